@@ -1,0 +1,18 @@
+//! Scenes for Prism: the TOML scene format, loaders for OBJ/MTL, glTF 2.0 and PLY, mesh
+//! writers, and the built-in scenes (`cornell`, `whitted`, ...).
+
+pub mod error;
+pub mod gltf_io;
+pub mod imported;
+pub mod light;
+pub mod material;
+pub mod mesh_io;
+pub mod obj;
+pub mod ply;
+pub mod texture;
+
+pub use error::{Result, SceneError};
+pub use imported::Imported;
+pub use light::Light;
+pub use material::{ColorSource, Material};
+pub use texture::Texture;
