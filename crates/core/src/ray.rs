@@ -18,7 +18,13 @@ impl Ray {
     /// A ray from `origin` along `dir` (normalised here), over (0, infinity), at time 0.
     #[inline]
     pub fn new(origin: impl Into<Vec3A>, dir: impl Into<Vec3A>) -> Self {
-        Ray { origin: origin.into(), dir: dir.into().normalize(), t_min: 0.0, t_max: f32::INFINITY, time: 0.0 }
+        Ray {
+            origin: origin.into(),
+            dir: dir.into().normalize(),
+            t_min: 0.0,
+            t_max: f32::INFINITY,
+            time: 0.0,
+        }
     }
 
     /// A segment from `from` to `to`, excluding a relative margin at both ends: the shadow
