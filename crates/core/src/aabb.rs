@@ -73,21 +73,23 @@ impl Aabb {
     /// The slab test: the parametric interval `(t_enter, t_exit)` where the ray is inside the
     /// box, clipped to the ray's own interval, or `None`.
     ///
-    /// `inv_dir` is `1 / ray.dir`. A zero direction component gives an infinite inverse; the
-    /// `0 * inf = NaN` that appears when the origin also lies on that slab is discarded by the
-    /// NaN-ignoring `min`/`max`, so axis-parallel rays are handled without special cases.
+    /// `inv_dir` is `ray.dir.recip()`. A zero direction component is decided exactly: the ray
+    /// is inside that slab for all `t` if its origin is (boundary included), else never. No
+    /// `0 * inf = NaN` reaches the comparisons, so the box is closed and the answer does not
+    /// depend on operand order.
     #[inline]
     pub fn intersect(&self, ray: &Ray, inv_dir: Vec3A) -> Option<(f32, f32)> {
         let t0 = (self.min - ray.origin) * inv_dir;
         let t1 = (self.max - ray.origin) * inv_dir;
-        let tnear = t0.min(t1);
-        let tfar = t0.max(t1);
-        // f32::max/min return the non-NaN operand.
-        let enter = ray.t_min.max(tnear.x).max(tnear.y).max(tnear.z);
-        let exit = ray.t_max.min(tfar.x).min(tfar.y).min(tfar.z);
+        let zero = ray.dir.cmpeq(Vec3A::ZERO);
+        let inside = ray.origin.cmpge(self.min) & ray.origin.cmple(self.max);
+        let inf = Vec3A::INFINITY;
+        let tnear = Vec3A::select(zero, Vec3A::select(inside, -inf, inf), t0.min(t1));
+        let tfar = Vec3A::select(zero, Vec3A::select(inside, inf, -inf), t0.max(t1));
+        let enter = ray.t_min.max(tnear.max_element());
         // Rounding in the divisions may shrink the interval by an ulp; grow the exit a little
         // so rays grazing a face are not lost (Ize 2013).
-        let exit = exit * (1.0 + 2.0 * f32::EPSILON * 2.0);
+        let exit = ray.t_max.min(tfar.min_element() * (1.0 + 4.0 * f32::EPSILON));
         (enter <= exit).then_some((enter, exit))
     }
 

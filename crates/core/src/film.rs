@@ -1,1 +1,245 @@
+//! HDR film: weighted accumulation of radiance samples through a reconstruction filter.
+//!
+//! A pixel's value is `sum w(x - c) L / sum w(x - c)` over the samples near its centre `c`.
+//! Films add up associatively (weighted sums, never averages of averages), so tiles rendered
+//! apart, by any number of threads or machines, merge into exactly the same image as long as
+//! they are merged in a fixed order.
 
+use crate::color::Rgb;
+use crate::hdr_image::HdrImage;
+use glam::Vec2;
+
+/// A separable reconstruction filter, `w(dx, dy) = f(dx) f(dy)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Filter {
+    /// Each sample counts for the one pixel it falls in (radius 0.5).
+    Box,
+    /// A triangle of the given radius in pixels.
+    Tent { radius: f32 },
+    /// A Gaussian of standard deviation `sigma`, cut at `radius` and shifted so it reaches 0
+    /// there (Mitsuba's windowed Gaussian: sigma 0.5, radius 2).
+    Gaussian { sigma: f32, radius: f32 },
+}
+
+impl Default for Filter {
+    fn default() -> Self {
+        Filter::Gaussian { sigma: 0.5, radius: 2.0 }
+    }
+}
+
+impl Filter {
+    pub fn radius(&self) -> f32 {
+        match *self {
+            Filter::Box => 0.5,
+            Filter::Tent { radius } | Filter::Gaussian { radius, .. } => radius,
+        }
+    }
+
+    #[inline]
+    fn eval_1d(&self, x: f32) -> f32 {
+        match *self {
+            Filter::Box => {
+                if (-0.5..0.5).contains(&x) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Filter::Tent { radius } => (1.0 - x.abs() / radius).max(0.0),
+            Filter::Gaussian { sigma, radius } => {
+                let g = |v: f32| (-v * v / (2.0 * sigma * sigma)).exp();
+                (g(x) - g(radius)).max(0.0)
+            }
+        }
+    }
+
+    #[inline]
+    pub fn eval(&self, d: Vec2) -> f32 {
+        self.eval_1d(d.x) * self.eval_1d(d.y)
+    }
+}
+
+/// A rectangle of accumulated samples. The whole image is one `Film`; a tile is a `Film` with
+/// an offset, covering its pixels plus a border of the filter radius.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    pub width: usize,
+    pub height: usize,
+    /// Position of this rectangle's pixel (0, 0) in the full image.
+    pub x0: i64,
+    pub y0: i64,
+    /// The full image size, so samples are never splatted outside it.
+    pub full: (usize, usize),
+    pub filter: Filter,
+    sum: Vec<[f32; 3]>,
+    weight: Vec<f32>,
+}
+
+impl Film {
+    pub fn new(width: usize, height: usize, filter: Filter) -> Self {
+        Film::tile(0, 0, width, height, (width, height), filter)
+    }
+
+    /// A tile covering pixels `[x0, x0 + w) x [y0, y0 + h)` of a `full` image.
+    pub fn tile(x0: i64, y0: i64, width: usize, height: usize, full: (usize, usize), filter: Filter) -> Self {
+        let n = width * height;
+        Film { width, height, x0, y0, full, filter, sum: vec![[0.0; 3]; n], weight: vec![0.0; n] }
+    }
+
+    /// A tile for rendering samples with film positions in `[x0, x1) x [y0, y1)`: it also
+    /// covers the border that the filter reaches into, clipped to the image.
+    pub fn tile_for(x0: usize, y0: usize, x1: usize, y1: usize, full: (usize, usize), filter: Filter) -> Self {
+        let r = filter.radius().ceil() as i64;
+        let tx0 = (x0 as i64 - r).max(0);
+        let ty0 = (y0 as i64 - r).max(0);
+        let tx1 = (x1 as i64 + r).min(full.0 as i64);
+        let ty1 = (y1 as i64 + r).min(full.1 as i64);
+        Film::tile(tx0, ty0, (tx1 - tx0) as usize, (ty1 - ty0) as usize, full, filter)
+    }
+
+    /// Add radiance `l` seen at continuous image position `p` (pixels, full-image frame).
+    /// Non-finite samples are dropped rather than poisoning the pixel.
+    #[inline]
+    pub fn add_sample(&mut self, p: Vec2, l: Rgb) {
+        if !l.is_finite() {
+            return;
+        }
+        let r = self.filter.radius();
+        // Pixel i covers [i, i + 1) with its centre at i + 0.5.
+        let lo_x = ((p.x - 0.5 - r).ceil() as i64).max(self.x0).max(0);
+        let hi_x = ((p.x - 0.5 + r).floor() as i64).min(self.x0 + self.width as i64 - 1).min(self.full.0 as i64 - 1);
+        let lo_y = ((p.y - 0.5 - r).ceil() as i64).max(self.y0).max(0);
+        let hi_y = ((p.y - 0.5 + r).floor() as i64).min(self.y0 + self.height as i64 - 1).min(self.full.1 as i64 - 1);
+        for y in lo_y..=hi_y {
+            for x in lo_x..=hi_x {
+                let w = self.filter.eval(Vec2::new(p.x - (x as f32 + 0.5), p.y - (y as f32 + 0.5)));
+                if w <= 0.0 {
+                    continue;
+                }
+                let i = (y - self.y0) as usize * self.width + (x - self.x0) as usize;
+                let s = &mut self.sum[i];
+                s[0] += w * l.x;
+                s[1] += w * l.y;
+                s[2] += w * l.z;
+                self.weight[i] += w;
+            }
+        }
+    }
+
+    /// Add another film's sums into this one where they overlap.
+    pub fn merge(&mut self, other: &Film) {
+        for oy in 0..other.height {
+            let y = other.y0 + oy as i64 - self.y0;
+            if y < 0 || y >= self.height as i64 {
+                continue;
+            }
+            for ox in 0..other.width {
+                let x = other.x0 + ox as i64 - self.x0;
+                if x < 0 || x >= self.width as i64 {
+                    continue;
+                }
+                let (i, j) = (y as usize * self.width + x as usize, oy * other.width + ox);
+                for c in 0..3 {
+                    self.sum[i][c] += other.sum[j][c];
+                }
+                self.weight[i] += other.weight[j];
+            }
+        }
+    }
+
+    /// Sum of filter weights at a pixel of this rectangle.
+    pub fn weight_at(&self, x: usize, y: usize) -> f32 {
+        self.weight[y * self.width + x]
+    }
+
+    /// The image: weighted sums divided by weights (pixels with no weight are black).
+    pub fn resolve(&self) -> HdrImage {
+        let pixels = self
+            .sum
+            .iter()
+            .zip(&self.weight)
+            .map(|(s, &w)| if w > 0.0 { Rgb::new(s[0], s[1], s[2]) / w } else { Rgb::ZERO })
+            .collect();
+        HdrImage { width: self.width, height: self.height, pixels }
+    }
+
+    /// Raw sums and weights, for checkpoint files.
+    pub fn raw(&self) -> (&[[f32; 3]], &[f32]) {
+        (&self.sum, &self.weight)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constant_radiance_resolves_to_itself_with_every_filter() {
+        for filter in [Filter::Box, Filter::Tent { radius: 1.5 }, Filter::default()] {
+            let mut f = Film::new(8, 6, filter);
+            let mut s = crate::sampling::Sampler::new(1, 0, 0);
+            for y in 0..6 {
+                for x in 0..8 {
+                    for _ in 0..16 {
+                        let p = Vec2::new(x as f32, y as f32) + s.next_2d();
+                        f.add_sample(p, Rgb::new(0.25, 0.5, 2.0));
+                    }
+                }
+            }
+            for p in f.resolve().pixels {
+                assert!((p - Rgb::new(0.25, 0.5, 2.0)).length() < 1e-5, "{filter:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn box_keeps_samples_in_their_pixel_and_gaussian_spreads() {
+        let mut f = Film::new(4, 4, Filter::Box);
+        f.add_sample(Vec2::new(1.5, 2.5), Rgb::ONE);
+        assert_eq!(f.weight_at(1, 2), 1.0);
+        assert_eq!(f.raw().1.iter().filter(|&&w| w > 0.0).count(), 1);
+        let mut g = Film::new(8, 8, Filter::default());
+        g.add_sample(Vec2::new(4.5, 4.5), Rgb::ONE);
+        assert!(g.weight_at(4, 4) > g.weight_at(5, 4) && g.weight_at(5, 4) > 0.0);
+        assert_eq!(g.weight_at(7, 4), 0.0, "radius 2 stops before 3 pixels");
+        g.add_sample(Vec2::new(1.0, 1.0), Rgb::splat(f32::NAN));
+        assert!(g.resolve().pixels.iter().all(|p| p.is_finite()));
+    }
+
+    #[test]
+    fn tiles_merge_to_the_same_image_as_one_film() {
+        let filter = Filter::default();
+        let (w, h) = (10, 7);
+        let sample = |x: usize, y: usize, k: u64| {
+            let mut s = crate::sampling::Sampler::new(9, (y * w + x) as u64, k);
+            let p = Vec2::new(x as f32, y as f32) + s.next_2d();
+            (p, Rgb::new(s.next_f32(), s.next_f32(), 1.0))
+        };
+        let mut whole = Film::new(w, h, filter);
+        for y in 0..h {
+            for x in 0..w {
+                for k in 0..4 {
+                    let (p, l) = sample(x, y, k);
+                    whole.add_sample(p, l);
+                }
+            }
+        }
+        let mut merged = Film::new(w, h, filter);
+        for (tx, ty) in [(0, 0), (5, 0), (0, 4), (5, 4)] {
+            let mut t = Film::tile_for(tx, ty, (tx + 5).min(w), (ty + 4).min(h), (w, h), filter);
+            for y in ty..(ty + 4).min(h) {
+                for x in tx..(tx + 5).min(w) {
+                    for k in 0..4 {
+                        let (p, l) = sample(x, y, k);
+                        t.add_sample(p, l);
+                    }
+                }
+            }
+            merged.merge(&t);
+        }
+        let (a, b) = (whole.resolve(), merged.resolve());
+        for (p, q) in a.pixels.iter().zip(&b.pixels) {
+            assert!((*p - *q).length() < 1e-5);
+        }
+    }
+}

@@ -21,10 +21,10 @@ pub mod test_data;
 pub mod tonemap;
 
 pub use aabb::Aabb;
-// pub use camera::{Aperture, Camera, CameraKind};
+pub use camera::{Aperture, Camera, CameraKind};
 pub use color::Rgb;
 pub use error::{CoreError, Result};
-// pub use film::{Film, Filter};
+pub use film::{Film, Filter};
 pub use hdr_image::HdrImage;
 pub use mesh::Mesh;
 pub use ray::Ray;
