@@ -97,7 +97,14 @@ pub struct Camera {
 impl Camera {
     /// A camera at `eye` looking at `target` with `up` roughly up. `None` when the view
     /// direction is zero or parallel to `up`.
-    pub fn look_at(kind: CameraKind, eye: Vec3, target: Vec3, up: Vec3, width: u32, height: u32) -> Option<Self> {
+    pub fn look_at(
+        kind: CameraKind,
+        eye: Vec3,
+        target: Vec3,
+        up: Vec3,
+        width: u32,
+        height: u32,
+    ) -> Option<Self> {
         let f = (target - eye).try_normalize()?;
         let r = f.cross(up).try_normalize()?;
         let u = r.cross(f);

@@ -88,7 +88,14 @@ impl Film {
 
     /// A tile for rendering samples with film positions in `[x0, x1) x [y0, y1)`: it also
     /// covers the border that the filter reaches into, clipped to the image.
-    pub fn tile_for(x0: usize, y0: usize, x1: usize, y1: usize, full: (usize, usize), filter: Filter) -> Self {
+    pub fn tile_for(
+        x0: usize,
+        y0: usize,
+        x1: usize,
+        y1: usize,
+        full: (usize, usize),
+        filter: Filter,
+    ) -> Self {
         let r = filter.radius().ceil() as i64;
         let tx0 = (x0 as i64 - r).max(0);
         let ty0 = (y0 as i64 - r).max(0);
@@ -107,9 +114,12 @@ impl Film {
         let r = self.filter.radius();
         // Pixel i covers [i, i + 1) with its centre at i + 0.5.
         let lo_x = ((p.x - 0.5 - r).ceil() as i64).max(self.x0).max(0);
-        let hi_x = ((p.x - 0.5 + r).floor() as i64).min(self.x0 + self.width as i64 - 1).min(self.full.0 as i64 - 1);
+        let hi_x =
+            ((p.x - 0.5 + r).floor() as i64).min(self.x0 + self.width as i64 - 1).min(self.full.0 as i64 - 1);
         let lo_y = ((p.y - 0.5 - r).ceil() as i64).max(self.y0).max(0);
-        let hi_y = ((p.y - 0.5 + r).floor() as i64).min(self.y0 + self.height as i64 - 1).min(self.full.1 as i64 - 1);
+        let hi_y = ((p.y - 0.5 + r).floor() as i64)
+            .min(self.y0 + self.height as i64 - 1)
+            .min(self.full.1 as i64 - 1);
         for y in lo_y..=hi_y {
             for x in lo_x..=hi_x {
                 let w = self.filter.eval(Vec2::new(p.x - (x as f32 + 0.5), p.y - (y as f32 + 0.5)));

@@ -55,8 +55,11 @@ pub fn concentric_disc(u: Vec2) -> Vec2 {
     if o == Vec2::ZERO {
         return Vec2::ZERO;
     }
-    let (r, theta) =
-        if o.x.abs() > o.y.abs() { (o.x, FRAC_PI_4 * (o.y / o.x)) } else { (o.y, PI / 2.0 - FRAC_PI_4 * (o.x / o.y)) };
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, FRAC_PI_4 * (o.y / o.x))
+    } else {
+        (o.y, PI / 2.0 - FRAC_PI_4 * (o.x / o.y))
+    };
     Vec2::new(theta.cos(), theta.sin()) * r
 }
 

@@ -13,7 +13,8 @@ use rayon::prelude::*;
 #[test]
 fn million_rays_from_inside_a_closed_sphere_never_escape() {
     let mesh = icosphere(2); // 320 triangles, 480 shared edges
-    let tris: Vec<Triangle> = (0..mesh.triangle_count()).map(|i| Triangle::from_array(mesh.triangle(i))).collect();
+    let tris: Vec<Triangle> =
+        (0..mesh.triangle_count()).map(|i| Triangle::from_array(mesh.triangle(i))).collect();
     let mut edges: Vec<(Vec3A, Vec3A)> = Vec::new();
     for t in &mesh.indices {
         for k in 0..3 {

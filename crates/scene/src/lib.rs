@@ -16,3 +16,9 @@ pub use imported::Imported;
 pub use light::Light;
 pub use material::{ColorSource, Material};
 pub use texture::Texture;
+pub mod builtin;
+pub mod format;
+pub mod scene;
+
+pub use format::{load_scene_file, parse_scene};
+pub use scene::{Object, RenderSettings, Scene, Shape};

@@ -90,7 +90,7 @@ impl Polygon {
             InsideTest::EdgeSide => inside_edge_side(&self.projected, q),
             InsideTest::Crossing => inside_crossing(&self.projected, q),
         };
-        inside.then(|| SurfaceHit { t, point, normal: self.plane.normal, uv: q })
+        inside.then_some(SurfaceHit { t, point, normal: self.plane.normal, uv: q })
     }
 }
 
@@ -166,7 +166,8 @@ mod tests {
         assert!(!inside_crossing(&poly, Vec2::new(0.7, 0.7)));
         // The edge-side test is wrong here, as the notes' method assumes convexity.
         assert!(!inside_edge_side(&poly, Vec2::new(0.2, 0.8)));
-        let p = Polygon::new(v.iter().map(|&(x, y)| Vec3A::new(x, 0.0, y)).collect(), InsideTest::Crossing).unwrap();
+        let p = Polygon::new(v.iter().map(|&(x, y)| Vec3A::new(x, 0.0, y)).collect(), InsideTest::Crossing)
+            .unwrap();
         assert!(!p.is_convex());
         assert!(square(InsideTest::Crossing).is_convex());
     }
@@ -175,7 +176,9 @@ mod tests {
     fn degenerate_polygons_are_rejected() {
         assert!(Polygon::new(vec![Vec3A::ZERO, Vec3A::X], InsideTest::Crossing).is_none());
         assert!(Polygon::new(vec![Vec3A::ZERO, Vec3A::X, Vec3A::X * 2.0], InsideTest::Crossing).is_none());
-        assert!(Polygon::new(vec![Vec3A::ZERO, Vec3A::X, Vec3A::splat(f32::NAN)], InsideTest::Crossing).is_none());
+        assert!(
+            Polygon::new(vec![Vec3A::ZERO, Vec3A::X, Vec3A::splat(f32::NAN)], InsideTest::Crossing).is_none()
+        );
     }
 
     /// A convex polygon: points at sorted random angles on an ellipse.
@@ -184,7 +187,8 @@ mod tests {
             |(mut t, a, b, cw)| {
                 t.sort_by(|x, y| x.total_cmp(y));
                 t.dedup_by(|x, y| (*x - *y).abs() < 1e-3);
-                let mut v: Vec<Vec2> = t.iter().map(|&s| Vec2::new(a * (s * TAU).cos(), b * (s * TAU).sin())).collect();
+                let mut v: Vec<Vec2> =
+                    t.iter().map(|&s| Vec2::new(a * (s * TAU).cos(), b * (s * TAU).sin())).collect();
                 if cw {
                     v.reverse();
                 }

@@ -135,7 +135,8 @@ mod tests {
 
     #[test]
     fn hit_with_barycentrics() {
-        let tri = Triangle::new(Vec3A::new(0.0, 0.0, -2.0), Vec3A::new(1.0, 0.0, -2.0), Vec3A::new(0.0, 1.0, -2.0));
+        let tri =
+            Triangle::new(Vec3A::new(0.0, 0.0, -2.0), Vec3A::new(1.0, 0.0, -2.0), Vec3A::new(0.0, 1.0, -2.0));
         let h = tri.intersect(&Ray::new(Vec3A::new(0.25, 0.25, 0.0), Vec3A::NEG_Z)).unwrap();
         assert!((h.t - 2.0).abs() < 1e-6);
         assert!((h.b[0] - 0.5).abs() < 1e-6 && (h.b[1] - 0.25).abs() < 1e-6 && (h.b[2] - 0.25).abs() < 1e-6);
@@ -144,7 +145,9 @@ mod tests {
         assert!((h.t - 2.0).abs() < 1e-6);
         assert!(tri.intersect(&Ray::new(Vec3A::new(0.75, 0.75, 0.0), Vec3A::NEG_Z)).is_none());
         assert!(tri.intersect(&Ray::new(Vec3A::new(0.25, 0.25, 0.0), Vec3A::Z)).is_none());
-        assert!(tri.intersect(&Ray::new(Vec3A::new(0.25, 0.25, 0.0), Vec3A::NEG_Z).with_t_max(1.0)).is_none());
+        assert!(
+            tri.intersect(&Ray::new(Vec3A::new(0.25, 0.25, 0.0), Vec3A::NEG_Z).with_t_max(1.0)).is_none()
+        );
     }
 
     proptest! {

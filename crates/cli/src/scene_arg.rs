@@ -1,0 +1,35 @@
+//! Turning a SCENE argument into a scene: a file path (TOML scene or mesh) or a built-in name.
+
+use anyhow::{Result, bail};
+use prism_scene::Scene;
+use std::path::Path;
+
+pub const MESH_EXTENSIONS: &[&str] = &["obj", "ply", "gltf", "glb"];
+
+pub fn extension(path: &Path) -> String {
+    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default()
+}
+
+/// Load `arg` as a scene. Files win over built-in names.
+pub fn load(arg: &str) -> Result<Scene> {
+    let path = Path::new(arg);
+    if path.exists() {
+        let ext = extension(path);
+        if ext == "toml" {
+            return Ok(prism_scene::load_scene_file(path)?);
+        }
+        if MESH_EXTENSIONS.contains(&ext.as_str()) {
+            let imported = prism_scene::mesh_io::load_mesh_file(path)?;
+            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            return Ok(prism_scene::builtin::scene_from_mesh(&name, imported));
+        }
+        bail!("{arg}: not a scene (.toml) or mesh ({}) file", MESH_EXTENSIONS.join(", "));
+    }
+    if prism_scene::builtin::is_builtin(arg) {
+        return Ok(prism_scene::builtin::builtin(arg)?);
+    }
+    if path.extension().is_some() {
+        bail!("{arg}: no such file");
+    }
+    Ok(prism_scene::builtin::builtin(arg)?)
+}

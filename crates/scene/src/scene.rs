@@ -1,0 +1,140 @@
+//! The scene: a camera, materials, textures, objects and lights, all in world space except
+//! analytic shapes, which keep a local frame and a transform.
+
+use crate::{Light, Material, Texture};
+use glam::{Affine3A, Vec3};
+use prism_core::shape::{Cone, Cylinder, InsideTest};
+use prism_core::{Camera, Filter, Mesh, Rgb};
+use std::sync::Arc;
+
+/// The geometry of one object, in the object's local frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Sphere { center: Vec3, radius: f32 },
+    /// The infinite plane `normal . p + d = 0`.
+    Plane { normal: Vec3, d: f32 },
+    /// A planar polygon with any number of vertices, convex or concave.
+    Polygon { vertices: Vec<Vec3>, test: InsideTest },
+    /// An axis-aligned box in local space (rotated by the transform).
+    Box { min: Vec3, max: Vec3 },
+    Disc { center: Vec3, normal: Vec3, radius: f32 },
+    Cylinder(Cylinder),
+    Cone(Cone),
+    /// A triangle mesh; its `material_ids` index the scene's materials (already offset).
+    Mesh(Arc<Mesh>),
+}
+
+impl Shape {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Shape::Sphere { .. } => "sphere",
+            Shape::Plane { .. } => "plane",
+            Shape::Polygon { .. } => "polygon",
+            Shape::Box { .. } => "box",
+            Shape::Disc { .. } => "disc",
+            Shape::Cylinder(_) => "cylinder",
+            Shape::Cone(_) => "cone",
+            Shape::Mesh(_) => "mesh",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    pub name: String,
+    pub shape: Shape,
+    /// Index into `Scene::materials` (meshes may override it per triangle).
+    pub material: u32,
+    pub transform: Affine3A,
+}
+
+/// Render settings that travel with a scene; the command line may override them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub spp: u32,
+    pub filter: Filter,
+    /// Radiance of rays that leave the scene.
+    pub background: Rgb,
+    /// The ambient term of local illumination (notes, section 7.3 question 4).
+    pub ambient: Rgb,
+    pub max_depth: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings { spp: 16, filter: Filter::default(), background: Rgb::ZERO, ambient: Rgb::ZERO, max_depth: 8 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub name: String,
+    pub camera: Camera,
+    pub settings: RenderSettings,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+}
+
+impl Scene {
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum()
+    }
+
+    /// Add a material and return its index.
+    pub fn add_material(&mut self, m: Material) -> u32 {
+        self.materials.push(m);
+        self.materials.len() as u32 - 1
+    }
+
+    pub fn add_object(&mut self, name: &str, shape: Shape, material: u32, transform: Affine3A) {
+        self.objects.push(Object { name: name.into(), shape, material, transform });
+    }
+
+    /// Bring an imported file's materials and textures into the scene, returning the mesh with
+    /// its material ids rebased onto the scene's tables.
+    pub fn absorb(&mut self, imported: crate::Imported) -> (Mesh, Vec<Light>) {
+        let tex_base = self.textures.len() as u32;
+        let mat_base = self.materials.len() as u32;
+        self.textures.extend(imported.textures);
+        for mut m in imported.materials {
+            if let Some(t) = &mut m.diffuse.texture {
+                *t += tex_base;
+            }
+            self.materials.push(m);
+        }
+        let mut mesh = imported.mesh;
+        if mat_base > 0 {
+            for id in &mut mesh.material_ids {
+                *id += mat_base;
+            }
+        }
+        (mesh, imported.lights)
+    }
+
+    /// A multi-line summary for `prism info`.
+    pub fn summary(&self) -> String {
+        let mut kinds = std::collections::BTreeMap::new();
+        for o in &self.objects {
+            *kinds.entry(o.shape.kind()).or_insert(0) += 1;
+        }
+        let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        let emissive = self.materials.iter().filter(|m| m.is_emissive()).count();
+        format!(
+            "scene {}\n  camera: {:?} at {:?}, {}x{}\n  objects: {} ({})\n  triangles: {}\n  materials: {} ({} emissive)\n  textures: {}\n  lights: {} (+ emissive objects)",
+            self.name,
+            self.camera.kind,
+            self.camera.position(),
+            self.camera.width,
+            self.camera.height,
+            self.objects.len(),
+            kinds.join(", "),
+            self.triangle_count(),
+            self.materials.len(),
+            emissive,
+            self.textures.len(),
+            self.lights.len(),
+        )
+    }
+}
