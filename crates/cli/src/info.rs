@@ -11,7 +11,15 @@ pub fn run(arg: &str) -> Result<()> {
     let ext = extension(path);
     if path.exists() && MESH_EXTENSIONS.contains(&ext.as_str()) {
         let t = std::time::Instant::now();
-        let imp = prism_scene::mesh_io::load_mesh_file(path)?;
+        // A model whose material files are missing is still worth inspecting: show its
+        // geometry and say what is missing.
+        let (imp, warning) = match prism_scene::mesh_io::load_mesh_file(path) {
+            Ok(imp) => (imp, None),
+            Err(e) => match prism_scene::mesh_io::load_mesh_geometry(path) {
+                Ok(imp) => (imp, Some(e)),
+                Err(_) => return Err(e.into()),
+            },
+        };
         let m = &imp.mesh;
         let b = m.bounds();
         println!("mesh {arg}");
@@ -24,8 +32,16 @@ pub fn run(arg: &str) -> Result<()> {
         );
         println!("  bounds: {:?} .. {:?}", b.min.to_array(), b.max.to_array());
         println!("  surface area: {:.6}", m.area());
-        println!("  materials: {}  textures: {}  lights: {}", imp.materials.len(), imp.textures.len(), imp.lights.len());
+        println!(
+            "  materials: {}  textures: {}  lights: {}",
+            imp.materials.len(),
+            imp.textures.len(),
+            imp.lights.len()
+        );
         println!("  loaded in {:.3} s", t.elapsed().as_secs_f64());
+        if let Some(w) = warning {
+            println!("  warning: materials not loaded: {w}");
+        }
         return Ok(());
     }
     if path.exists() && IMAGE_EXTENSIONS.contains(&ext.as_str()) {

@@ -125,9 +125,11 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let tiles_total = w.div_ceil(opts.tile) * h.div_ceil(opts.tile);
     let bar = ProgressBar::with_draw_target(Some(tiles_total as u64), ProgressDrawTarget::hidden());
     bar.set_style(
-        ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent:>3}% {elapsed_precise} ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {percent:>3}% {elapsed_precise} ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let shown = AtomicBool::new(false);
     let t0 = Instant::now();

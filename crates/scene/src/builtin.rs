@@ -1,5 +1,9 @@
 //! Built-in scenes, usable by name wherever a scene file is accepted.
 
+// Mitsuba's matrices and reflectances are quoted at full float32 precision (`%.9g`), so the
+// numbers can be checked against `../shared/peers/cornell_box.md` digit by digit.
+#![allow(clippy::excessive_precision)]
+
 use crate::error::{Result, SceneError};
 use crate::scene::{RenderSettings, Scene, Shape};
 use crate::{ColorSource, Light, Material, Texture};
@@ -121,9 +125,12 @@ pub fn cornell() -> Scene {
 /// measured spectra, and its light (Ka 20) becomes an emitter.
 pub fn cornell_original() -> Result<Scene> {
     let rel = "meshes/cornell_box/original_cornell_data_tinyobjloader/cornell_box.obj";
-    let path = prism_core::test_data::data_dir().map(|d| d.join(rel)).filter(|p| p.exists()).ok_or_else(|| {
-        SceneError::NotFound(format!("cornell-original: needs {rel} under the data folder (set PRISM_DATA)"))
-    })?;
+    let path =
+        prism_core::test_data::data_dir().map(|d| d.join(rel)).filter(|p| p.exists()).ok_or_else(|| {
+            SceneError::NotFound(format!(
+                "cornell-original: needs {rel} under the data folder (set PRISM_DATA)"
+            ))
+        })?;
     let imported = crate::mesh_io::load_mesh_file(&path)?;
     let cam = pinhole(39.3, Vec3::new(278.0, 273.0, -800.0), Vec3::new(278.0, 273.0, 0.0), 512, 512);
     let mut s = empty("cornell-original", cam);
@@ -179,8 +186,18 @@ pub fn whitted() -> Scene {
     });
     let floor = quad([[-6.0, 0.0, 4.0], [6.0, 0.0, 4.0], [6.0, 0.0, -12.0], [-6.0, 0.0, -12.0]]);
     s.add_object("checkerboard", floor, checker, Affine3A::IDENTITY);
-    s.add_object("mirror-sphere", Shape::Sphere { center: Vec3::new(-0.7, 0.75, -1.2), radius: 0.75 }, mirror, Affine3A::IDENTITY);
-    s.add_object("glass-sphere", Shape::Sphere { center: Vec3::new(0.65, 0.9, 0.4), radius: 0.6 }, glass, Affine3A::IDENTITY);
+    s.add_object(
+        "mirror-sphere",
+        Shape::Sphere { center: Vec3::new(-0.7, 0.75, -1.2), radius: 0.75 },
+        mirror,
+        Affine3A::IDENTITY,
+    );
+    s.add_object(
+        "glass-sphere",
+        Shape::Sphere { center: Vec3::new(0.65, 0.9, 0.4), radius: 0.6 },
+        glass,
+        Affine3A::IDENTITY,
+    );
     s.lights.push(Light::Point { position: Vec3::new(3.0, 6.0, 4.0), intensity: Rgb::splat(40.0) });
     s.lights.push(Light::Point { position: Vec3::new(-4.0, 5.0, 2.0), intensity: Rgb::splat(15.0) });
     s
@@ -188,7 +205,8 @@ pub fn whitted() -> Scene {
 
 /// `n` spheres of random size and colour scattered over a plane (deterministic), under a sun.
 pub fn spheres(n: u32) -> Scene {
-    let mut s = empty("spheres", pinhole(40.0, Vec3::new(0.0, 9.0, 22.0), Vec3::new(0.0, 0.0, 0.0), 640, 480));
+    let mut s =
+        empty("spheres", pinhole(40.0, Vec3::new(0.0, 9.0, 22.0), Vec3::new(0.0, 0.0, 0.0), 640, 480));
     s.settings.background = Rgb::new(0.6, 0.7, 0.9);
     s.settings.ambient = Rgb::splat(0.15);
     let ground = s.add_material(Material::diffuse("ground", Rgb::splat(0.5)));
@@ -206,18 +224,27 @@ pub fn spheres(n: u32) -> Scene {
             shininess: 64.0,
             ..Material::diffuse(&format!("sphere{i}"), colour)
         });
-        s.add_object(&format!("sphere{i}"), Shape::Sphere { center: Vec3::new(x, radius, z), radius }, m, Affine3A::IDENTITY);
+        s.add_object(
+            &format!("sphere{i}"),
+            Shape::Sphere { center: Vec3::new(x, radius, z), radius },
+            m,
+            Affine3A::IDENTITY,
+        );
     }
-    s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -1.0, -0.5).normalize(), irradiance: Rgb::splat(2.5) });
+    s.lights.push(Light::Directional {
+        direction: Vec3::new(-0.4, -1.0, -0.5).normalize(),
+        irradiance: Rgb::splat(2.5),
+    });
     s
 }
 
 /// The Stanford bunny (69,451 triangles) on a floor, with a key light and an area light.
 pub fn bunny() -> Result<Scene> {
     let rel = "meshes/stanford_bunny/bun_zipper.ply";
-    let path = prism_core::test_data::data_dir().map(|d| d.join(rel)).filter(|p| p.exists()).ok_or_else(|| {
-        SceneError::NotFound(format!("bunny: needs {rel} under the data folder (set PRISM_DATA)"))
-    })?;
+    let path =
+        prism_core::test_data::data_dir().map(|d| d.join(rel)).filter(|p| p.exists()).ok_or_else(|| {
+            SceneError::NotFound(format!("bunny: needs {rel} under the data folder (set PRISM_DATA)"))
+        })?;
     let mut imported = crate::mesh_io::load_mesh_file(&path)?;
     imported.materials.clear();
     let mut s = scene_from_mesh("bunny", imported);
@@ -250,15 +277,32 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
         mesh.compute_smooth_normals();
     }
     let floor_mat = s.add_material(Material::diffuse("floor", Rgb::splat(0.6)));
-    let light = s.add_material(Material { emission: Rgb::splat(12.0), two_sided: false, ..Material::diffuse("light", Rgb::ZERO) });
+    let light = s.add_material(Material {
+        emission: Rgb::splat(12.0),
+        two_sided: false,
+        ..Material::diffuse("light", Rgb::ZERO)
+    });
     let y0 = b.min.y;
     let e = 4.0 * r;
-    let floor = quad([[c.x - e, y0, c.z + e], [c.x + e, y0, c.z + e], [c.x + e, y0, c.z - e], [c.x - e, y0, c.z - e]]);
+    let floor = quad([
+        [c.x - e, y0, c.z + e],
+        [c.x + e, y0, c.z + e],
+        [c.x + e, y0, c.z - e],
+        [c.x - e, y0, c.z - e],
+    ]);
     s.add_object("floor", floor, floor_mat, Affine3A::IDENTITY);
     s.add_object(name, Shape::Mesh(Arc::new(mesh)), clay, Affine3A::IDENTITY);
     let (ly, h) = (b.max.y + 2.0 * r, 0.6 * r);
-    let lq = quad([[c.x - h, ly, c.z - h], [c.x + h, ly, c.z - h], [c.x + h, ly, c.z + h], [c.x - h, ly, c.z + h]]);
+    let lq = quad([
+        [c.x - h, ly, c.z - h],
+        [c.x + h, ly, c.z - h],
+        [c.x + h, ly, c.z + h],
+        [c.x - h, ly, c.z + h],
+    ]);
     s.add_object("light", lq, light, Affine3A::IDENTITY);
-    s.lights.push(Light::Point { position: c + Vec3::new(2.0 * r, 3.0 * r, 2.5 * r), intensity: Rgb::splat(2.0 * r * r) });
+    s.lights.push(Light::Point {
+        position: c + Vec3::new(2.0 * r, 3.0 * r, 2.5 * r),
+        intensity: Rgb::splat(2.0 * r * r),
+    });
     s
 }

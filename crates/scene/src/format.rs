@@ -66,9 +66,9 @@ enum FileAperture {
 #[serde(deny_unknown_fields)]
 struct FileFilm {
     #[serde(default = "default_res")]
-    width: u32,
+    width: u64,
     #[serde(default = "default_res")]
-    height: u32,
+    height: u64,
     #[serde(default = "default_filter")]
     filter: String,
     filter_radius: Option<f32>,
@@ -229,7 +229,7 @@ fn default_up() -> [f32; 3] {
 fn default_fov() -> f32 {
     40.0
 }
-fn default_res() -> u32 {
+fn default_res() -> u64 {
     512
 }
 fn default_filter() -> String {
@@ -241,7 +241,12 @@ fn yes() -> bool {
 
 impl Default for FileFilm {
     fn default() -> Self {
-        FileFilm { width: default_res(), height: default_res(), filter: default_filter(), filter_radius: None }
+        FileFilm {
+            width: default_res(),
+            height: default_res(),
+            filter: default_filter(),
+            filter_radius: None,
+        }
     }
 }
 
@@ -281,7 +286,11 @@ impl Builder<'_> {
     }
 
     fn finite(&self, what: &str, vals: &[f32]) -> Result<()> {
-        if vals.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(self.err(format!("{what}: values must be finite"))) }
+        if vals.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.err(format!("{what}: values must be finite")))
+        }
     }
 
     fn resolve(&self, p: &Path) -> PathBuf {
@@ -294,7 +303,9 @@ impl Builder<'_> {
             ("box", _) => Filter::Box,
             ("tent", r) => Filter::Tent { radius: r.unwrap_or(1.0) },
             ("gaussian", r) => Filter::Gaussian { sigma: 0.5, radius: r.unwrap_or(2.0) },
-            (other, _) => return Err(self.err(format!("film.filter: unknown filter '{other}' (box, tent, gaussian)"))),
+            (other, _) => {
+                return Err(self.err(format!("film.filter: unknown filter '{other}' (box, tent, gaussian)")));
+            }
         };
         if filter.radius() <= 0.0 || !filter.radius().is_finite() || filter.radius() > 16.0 {
             return Err(self.err("film.filter_radius must be in (0, 16]"));
@@ -310,8 +321,15 @@ impl Builder<'_> {
         self.finite("render.background", &settings.background.to_array())?;
         self.finite("render.ambient", &settings.ambient.to_array())?;
         let name = self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let mut scene =
-            Scene { name, camera, settings, materials: vec![], textures: vec![], objects: vec![], lights: vec![] };
+        let mut scene = Scene {
+            name,
+            camera,
+            settings,
+            materials: vec![],
+            textures: vec![],
+            objects: vec![],
+            lights: vec![],
+        };
         let mut by_name = BTreeMap::new();
         for (name, m) in &f.materials {
             let mat = self.material(name, m, &mut scene.textures)?;
@@ -333,14 +351,16 @@ impl Builder<'_> {
                 Some(t) => self.transform(&format!("objects[{i}].transform"), t)?,
             };
             let name = o.name.clone().unwrap_or_else(|| format!("object{i}"));
-            let shape = self.shape(&format!("objects[{i}]"), &o.shape, o.material.is_some(), material, &mut scene)?;
+            let shape =
+                self.shape(&format!("objects[{i}]"), &o.shape, o.material.is_some(), material, &mut scene)?;
             scene.objects.push(Object { name, shape, material, transform });
         }
         Ok(scene)
     }
 
     fn camera(&self, c: &FileCamera, film: &FileFilm) -> Result<Camera> {
-        if film.width == 0 || film.height == 0 || film.width > MAX_RESOLUTION || film.height > MAX_RESOLUTION {
+        let max = MAX_RESOLUTION as u64;
+        if film.width == 0 || film.height == 0 || film.width > max || film.height > max {
             return Err(self.err(format!(
                 "film: resolution {}x{} must be between 1 and {MAX_RESOLUTION} on each side",
                 film.width, film.height
@@ -354,38 +374,45 @@ impl Builder<'_> {
         let fov = c.fov.to_radians();
         let kind = match c.kind.as_str() {
             "pinhole" => CameraKind::Pinhole { fov },
-            "orthographic" => {
-                CameraKind::Orthographic { size: c.size.ok_or_else(|| self.err("camera.size is required for orthographic"))? }
-            }
+            "orthographic" => CameraKind::Orthographic {
+                size: c.size.ok_or_else(|| self.err("camera.size is required for orthographic"))?,
+            },
             "thin-lens" => {
                 let aperture = match &c.aperture {
                     None | Some(FileAperture::Disc) => Aperture::Disc,
                     Some(FileAperture::Polygon { blades, rotation }) => {
                         if *blades < 3 || *blades > 64 {
-                            return Err(self.err(format!("camera.aperture.blades: {blades} is not in 3..=64")));
+                            return Err(
+                                self.err(format!("camera.aperture.blades: {blades} is not in 3..=64"))
+                            );
                         }
                         Aperture::Polygon { blades: *blades, rotation: rotation.to_radians() }
                     }
                     Some(FileAperture::Mask { image }) => {
                         let p = self.resolve(image);
-                        let img = prism_core::image_io::read_image(&p)?;
-                        let mask = prism_core::camera::ApertureMask::from_image(&img)
-                            .ok_or_else(|| self.err(format!("camera.aperture: mask {} is entirely black", p.display())))?;
+                        let img = prism_core::image_io::read_image(&p)
+                            .map_err(|e| self.err(format!("camera.aperture: {e}")))?;
+                        let mask = prism_core::camera::ApertureMask::from_image(&img).ok_or_else(|| {
+                            self.err(format!("camera.aperture: mask {} is entirely black", p.display()))
+                        })?;
                         Aperture::Mask(Arc::new(mask))
                     }
                 };
                 let focus = c.focus_distance.unwrap_or_else(|| (v3(c.target) - v3(c.eye)).length());
                 let lens_radius = c.lens_radius.unwrap_or(0.05);
-                if !(focus > 0.0 && focus.is_finite()) || !(lens_radius >= 0.0 && lens_radius.is_finite()) {
+                if !(focus > 0.0 && focus.is_finite() && lens_radius >= 0.0 && lens_radius.is_finite()) {
                     return Err(self.err("camera: focus_distance must be > 0 and lens_radius >= 0"));
                 }
                 CameraKind::ThinLens { fov, lens_radius, focus_distance: focus, aperture }
             }
             other => {
-                return Err(self.err(format!("camera.type: unknown '{other}' (pinhole, orthographic, thin-lens)")));
+                return Err(
+                    self.err(format!("camera.type: unknown '{other}' (pinhole, orthographic, thin-lens)"))
+                );
             }
         };
-        let mut cam = Camera::look_at(kind, v3(c.eye), v3(c.target), v3(c.up), film.width, film.height)
+        let (w, h) = (film.width as u32, film.height as u32);
+        let mut cam = Camera::look_at(kind, v3(c.eye), v3(c.target), v3(c.up), w, h)
             .ok_or_else(|| self.err("camera: eye equals target, or up is parallel to the view direction"))?;
         if let Some([a, b]) = c.shutter {
             if !(a.is_finite() && b.is_finite() && a <= b) {
@@ -412,7 +439,10 @@ impl Builder<'_> {
             two_sided: m.two_sided.unwrap_or(d.two_sided),
         };
         let what = format!("materials.{name}");
-        self.finite(&what, &[mat.diffuse.value, mat.specular, mat.mirror, mat.emission].map(|c| c.to_array()).concat())?;
+        self.finite(
+            &what,
+            &[mat.diffuse.value, mat.specular, mat.mirror, mat.emission].map(|c| c.to_array()).concat(),
+        )?;
         self.finite(&what, &[mat.shininess, mat.transparency, mat.ior, mat.roughness, mat.metallic])?;
         if mat.ior <= 0.0 || mat.shininess < 0.0 || !(0.0..=1.0).contains(&mat.transparency) {
             return Err(self.err(format!("{what}: need ior > 0, shininess >= 0, transparency in [0, 1]")));
@@ -421,7 +451,8 @@ impl Builder<'_> {
             let tex = match t {
                 FileTexture::File(p) => {
                     let p = self.resolve(p);
-                    let image: HdrImage = prism_core::image_io::read_image(&p)?;
+                    let image: HdrImage = prism_core::image_io::read_image(&p)
+                        .map_err(|e| self.err(format!("{what}.diffuse_texture: {e}")))?;
                     Texture::Image { path: p, image: Arc::new(image) }
                 }
                 FileTexture::Checker { checker, scale } => {
@@ -455,17 +486,27 @@ impl Builder<'_> {
             }
             FileLight::Directional { direction, irradiance } => {
                 self.finite(&what, &[direction, irradiance].concat())?;
-                let direction = v3(direction).try_normalize().ok_or_else(|| self.err(format!("{what}: zero direction")))?;
+                let direction = v3(direction)
+                    .try_normalize()
+                    .ok_or_else(|| self.err(format!("{what}: zero direction")))?;
                 scene.lights.push(Light::Directional { direction, irradiance: v3(irradiance) });
             }
             FileLight::Spot { position, direction, intensity, inner_angle, outer_angle } => {
                 self.finite(&what, &[position, direction, intensity].concat())?;
-                let direction = v3(direction).try_normalize().ok_or_else(|| self.err(format!("{what}: zero direction")))?;
+                let direction = v3(direction)
+                    .try_normalize()
+                    .ok_or_else(|| self.err(format!("{what}: zero direction")))?;
                 if !(0.0 <= inner_angle && inner_angle <= outer_angle && outer_angle <= 180.0) {
                     return Err(self.err(format!("{what}: need 0 <= inner_angle <= outer_angle <= 180")));
                 }
                 let (inner, outer) = (inner_angle.to_radians(), outer_angle.to_radians());
-                scene.lights.push(Light::Spot { position: v3(position), direction, intensity: v3(intensity), inner, outer });
+                scene.lights.push(Light::Spot {
+                    position: v3(position),
+                    direction,
+                    intensity: v3(intensity),
+                    inner,
+                    outer,
+                });
             }
             FileLight::Quad { corner, u, v, radiance, two_sided } => {
                 self.finite(&what, &[corner, u, v, radiance].concat())?;
@@ -480,12 +521,18 @@ impl Builder<'_> {
             }
             FileLight::Disc { center, normal, radius, radiance, two_sided } => {
                 self.finite(&what, &[center, normal, radiance].concat())?;
-                let normal = v3(normal).try_normalize().ok_or_else(|| self.err(format!("{what}: zero normal")))?;
+                let normal =
+                    v3(normal).try_normalize().ok_or_else(|| self.err(format!("{what}: zero normal")))?;
                 if !(radius > 0.0 && radius.is_finite()) {
                     return Err(self.err(format!("{what}: radius must be > 0")));
                 }
                 let m = emitter(scene, radiance, two_sided);
-                scene.add_object(&what, Shape::Disc { center: v3(center), normal, radius }, m, Affine3A::IDENTITY);
+                scene.add_object(
+                    &what,
+                    Shape::Disc { center: v3(center), normal, radius },
+                    m,
+                    Affine3A::IDENTITY,
+                );
             }
         }
         Ok(())
@@ -494,7 +541,9 @@ impl Builder<'_> {
     fn transform(&self, what: &str, t: &FileTransform) -> Result<Affine3A> {
         let m = if let Some(m) = t.matrix {
             if t.scale.is_some() || t.rotate.is_some() || t.translate.is_some() {
-                return Err(self.err(format!("{what}: give either matrix or scale/rotate/translate, not both")));
+                return Err(
+                    self.err(format!("{what}: give either matrix or scale/rotate/translate, not both"))
+                );
             }
             self.finite(what, &m)?;
             // Row-major in the file, as written on paper.
@@ -523,9 +572,20 @@ impl Builder<'_> {
         Ok(m)
     }
 
-    fn shape(&self, what: &str, s: &FileShape, has_material: bool, material: u32, scene: &mut Scene) -> Result<Shape> {
+    fn shape(
+        &self,
+        what: &str,
+        s: &FileShape,
+        has_material: bool,
+        material: u32,
+        scene: &mut Scene,
+    ) -> Result<Shape> {
         let positive = |name: &str, v: f32| -> Result<()> {
-            if v > 0.0 && v.is_finite() { Ok(()) } else { Err(self.err(format!("{what}: {name} must be > 0"))) }
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(self.err(format!("{what}: {name} must be > 0")))
+            }
         };
         Ok(match s {
             FileShape::Sphere { center, radius } => {
@@ -547,11 +607,15 @@ impl Builder<'_> {
                 let test = match inside_test.as_deref() {
                     None | Some("crossing") => InsideTest::Crossing,
                     Some("edge-side") => InsideTest::EdgeSide,
-                    Some(o) => return Err(self.err(format!("{what}: inside_test '{o}' (crossing, edge-side)"))),
+                    Some(o) => {
+                        return Err(self.err(format!("{what}: inside_test '{o}' (crossing, edge-side)")));
+                    }
                 };
                 let vs: Vec<Vec3> = vertices.iter().map(|&v| v3(v)).collect();
                 if prism_core::shape::Polygon::new(vs.iter().map(|&v| v.into()).collect(), test).is_none() {
-                    return Err(self.err(format!("{what}: a polygon needs at least 3 vertices spanning an area")));
+                    return Err(
+                        self.err(format!("{what}: a polygon needs at least 3 vertices spanning an area"))
+                    );
                 }
                 Shape::Polygon { vertices: vs, test }
             }
@@ -565,12 +629,13 @@ impl Builder<'_> {
             FileShape::Disc { center, normal, radius } => {
                 self.finite(what, &[*center, *normal].concat())?;
                 positive("radius", *radius)?;
-                let normal = v3(*normal).try_normalize().ok_or_else(|| self.err(format!("{what}: zero normal")))?;
+                let normal =
+                    v3(*normal).try_normalize().ok_or_else(|| self.err(format!("{what}: zero normal")))?;
                 Shape::Disc { center: v3(*center), normal, radius: *radius }
             }
             FileShape::Cylinder { radius, y_min, y_max, capped } => {
                 positive("radius", *radius)?;
-                if !(y_min < y_max) || !y_min.is_finite() || !y_max.is_finite() {
+                if !(y_min.is_finite() && y_max.is_finite() && y_min < y_max) {
                     return Err(self.err(format!("{what}: need finite y_min < y_max")));
                 }
                 Shape::Cylinder(Cylinder { radius: *radius, y_min: *y_min, y_max: *y_max, capped: *capped })
@@ -582,7 +647,8 @@ impl Builder<'_> {
             }
             FileShape::Mesh { file, smooth } => {
                 let p = self.resolve(file);
-                let imported = crate::mesh_io::load_mesh_file(&p)?;
+                let imported =
+                    crate::mesh_io::load_mesh_file(&p).map_err(|e| self.err(format!("{what}: mesh: {e}")))?;
                 let keep_file_materials = !has_material && !imported.materials.is_empty();
                 let (mut mesh, lights) = if keep_file_materials {
                     scene.absorb(imported)

@@ -10,14 +10,30 @@ use std::sync::Arc;
 /// The geometry of one object, in the object's local frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Sphere { center: Vec3, radius: f32 },
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
     /// The infinite plane `normal . p + d = 0`.
-    Plane { normal: Vec3, d: f32 },
+    Plane {
+        normal: Vec3,
+        d: f32,
+    },
     /// A planar polygon with any number of vertices, convex or concave.
-    Polygon { vertices: Vec<Vec3>, test: InsideTest },
+    Polygon {
+        vertices: Vec<Vec3>,
+        test: InsideTest,
+    },
     /// An axis-aligned box in local space (rotated by the transform).
-    Box { min: Vec3, max: Vec3 },
-    Disc { center: Vec3, normal: Vec3, radius: f32 },
+    Box {
+        min: Vec3,
+        max: Vec3,
+    },
+    Disc {
+        center: Vec3,
+        normal: Vec3,
+        radius: f32,
+    },
     Cylinder(Cylinder),
     Cone(Cone),
     /// A triangle mesh; its `material_ids` index the scene's materials (already offset).
@@ -62,7 +78,13 @@ pub struct RenderSettings {
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings { spp: 16, filter: Filter::default(), background: Rgb::ZERO, ambient: Rgb::ZERO, max_depth: 8 }
+        RenderSettings {
+            spp: 16,
+            filter: Filter::default(),
+            background: Rgb::ZERO,
+            ambient: Rgb::ZERO,
+            max_depth: 8,
+        }
     }
 }
 

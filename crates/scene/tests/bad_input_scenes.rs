@@ -17,7 +17,7 @@ fn expected(name: &str) -> &'static str {
         "scene-missing-mesh.toml" => "no-such-mesh.obj",
         "scene-unknown-material.toml" => "gold",
         "scene-zero-resolution.toml" => "resolution",
-        "scene-absurd-resolution.toml" => "width",
+        "scene-absurd-resolution.toml" => "4000000000x4000000000",
         "scene-missing-camera.toml" => "camera",
         "scene-syntax-error.toml" => "line 5",
         "scene-missing-texture.toml" => "no-such-texture.png",

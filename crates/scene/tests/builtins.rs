@@ -22,7 +22,10 @@ fn cornell_matches_mitsuba_cornell_box() {
     // Its corners as listed there.
     let want = [(0.13582, 0.005397), (0.709603, 0.18082), (0.53418, 0.754603), (-0.039603, 0.57918)];
     for (x, z) in want {
-        assert!(m.positions.iter().any(|p| (p.x - x).abs() < 1e-4 && (p.z - z).abs() < 1e-4), "corner {x},{z}");
+        assert!(
+            m.positions.iter().any(|p| (p.x - x).abs() < 1e-4 && (p.z - z).abs() < 1e-4),
+            "corner {x},{z}"
+        );
     }
 }
 

@@ -115,7 +115,9 @@ fn a_file_with_every_feature_parses() {
     assert_eq!(s.settings.filter, Filter::Tent { radius: 1.5 });
     assert_eq!(s.settings.spp, 4);
     assert_eq!(s.lights.len(), 3);
-    assert!(matches!(s.lights[2], Light::Directional { direction, .. } if (direction.length() - 1.0).abs() < 1e-6));
+    assert!(
+        matches!(s.lights[2], Light::Directional { direction, .. } if (direction.length() - 1.0).abs() < 1e-6)
+    );
     // 7 objects plus the quad light's emitter polygon.
     assert_eq!(s.objects.len(), 8);
     assert!(s.materials.iter().any(|m| m.is_emissive()));

@@ -133,6 +133,12 @@ impl Emitters {
                 (center + a * d.x + b * d.y, normal)
             }
         };
-        Some(LightSample { point, normal, radiance: e.radiance, two_sided: e.two_sided, pdf_area: p_pick / e.area })
+        Some(LightSample {
+            point,
+            normal,
+            radiance: e.radiance,
+            two_sided: e.two_sided,
+            pdf_area: p_pick / e.area,
+        })
     }
 }

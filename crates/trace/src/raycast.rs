@@ -76,14 +76,17 @@ impl<'a> Raycast<'a> {
                     let fall = Light::spot_falloff(direction, inner, outer, (-wi).into());
                     (wi, r2.sqrt(), intensity * fall / r2)
                 }
-                Light::Directional { direction, irradiance } => (-Vec3A::from(direction), f32::INFINITY, irradiance),
+                Light::Directional { direction, irradiance } => {
+                    (-Vec3A::from(direction), f32::INFINITY, irradiance)
+                }
             };
             let cos = ns.dot(wi);
             if cos <= 0.0 || ng.dot(wi) <= 0.0 || e.max_element() <= 0.0 {
                 continue;
             }
             stats.shadow += 1;
-            let feeler = Ray { origin: p, dir: wi, t_min: 0.0, t_max: dist * (1.0 - 1e-4), time: hit_time(hit) };
+            let feeler =
+                Ray { origin: p, dir: wi, t_min: 0.0, t_max: dist * (1.0 - 1e-4), time: hit_time(hit) };
             if !self.world.occluded(&feeler) {
                 l += brdf(wi) * e * cos;
             }
@@ -97,7 +100,8 @@ impl<'a> Raycast<'a> {
             let cos_l = if ls.two_sided { cos_l.abs() } else { cos_l };
             if cos > 0.0 && ng.dot(wi) > 0.0 && cos_l > 0.0 && r2 > 0.0 {
                 stats.shadow += 1;
-                let target = offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
+                let target =
+                    offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
                 let feeler = Ray::between(p, target).with_time(hit_time(hit));
                 if !self.world.occluded(&feeler) {
                     l += brdf(wi) * ls.radiance * (cos * cos_l / (r2 * ls.pdf_area));

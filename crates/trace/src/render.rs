@@ -49,7 +49,8 @@ where
 {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let ts = opts.tile.max(1);
-    let tiles: Vec<(usize, usize)> = (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
+    let tiles: Vec<(usize, usize)> =
+        (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
     let done = std::sync::atomic::AtomicUsize::new(0);
     // Stratify when spp is a perfect square; else independent samples.
     let side = (opts.spp as f64).sqrt() as u32;

@@ -138,7 +138,9 @@ impl World {
                     }
                 }
                 Shape::Box { min, max } => Geometry::Box(Aabb::new(*min, *max)),
-                Shape::Disc { center, normal, radius } => Geometry::Disc(Disc::new(*center, *normal, *radius)),
+                Shape::Disc { center, normal, radius } => {
+                    Geometry::Disc(Disc::new(*center, *normal, *radius))
+                }
                 Shape::Cylinder(c) => Geometry::Cylinder(*c),
                 Shape::Cone(c) => Geometry::Cone(*c),
             };
@@ -173,7 +175,11 @@ impl World {
                 wr.t_max = h.t;
                 ray.t_max = h.t;
                 best_b = h.b;
-                best = Some((i, true, SurfaceHit { t: h.t, point: Vec3A::ZERO, normal: Vec3A::ZERO, uv: Vec2::ZERO }));
+                best = Some((
+                    i,
+                    true,
+                    SurfaceHit { t: h.t, point: Vec3A::ZERO, normal: Vec3A::ZERO, uv: Vec2::ZERO },
+                ));
             }
         }
         for (i, a) in self.analytic.iter().enumerate() {
@@ -183,7 +189,11 @@ impl World {
             }
         }
         let (i, is_tri, h) = best?;
-        Some(if is_tri { self.triangle_hit(&self.triangles[i], &ray, h.t, best_b) } else { self.analytic_hit(i, h) })
+        Some(if is_tri {
+            self.triangle_hit(&self.triangles[i], &ray, h.t, best_b)
+        } else {
+            self.analytic_hit(i, h)
+        })
     }
 
     /// Whether anything blocks the ray within its interval (a shadow feeler): stops at the
@@ -226,7 +236,11 @@ impl World {
     /// vertex colour.
     pub fn diffuse(&self, hit: &Hit) -> Rgb {
         let m = &self.materials[hit.material as usize];
-        let tex = m.diffuse.texture.and_then(|t| self.textures.get(t as usize)).map_or(Rgb::ONE, |t| t.eval(hit.uv));
+        let tex = m
+            .diffuse
+            .texture
+            .and_then(|t| self.textures.get(t as usize))
+            .map_or(Rgb::ONE, |t| t.eval(hit.uv));
         m.diffuse.value * tex * hit.color
     }
 }
@@ -259,7 +273,11 @@ fn local_bounds(g: &Geometry) -> Option<Aabb> {
         Geometry::Polygon(p) => p.vertices.iter().fold(Aabb::EMPTY, |b, &v| b.union_point(v)),
         Geometry::Box(b) => *b,
         Geometry::Disc(d) => Aabb::new(d.center - d.radius, d.center + d.radius),
-        Geometry::Cylinder(c) => Aabb::new(Vec3A::new(-c.radius, c.y_min, -c.radius), Vec3A::new(c.radius, c.y_max, c.radius)),
-        Geometry::Cone(c) => Aabb::new(Vec3A::new(-c.radius, 0.0, -c.radius), Vec3A::new(c.radius, c.height, c.radius)),
+        Geometry::Cylinder(c) => {
+            Aabb::new(Vec3A::new(-c.radius, c.y_min, -c.radius), Vec3A::new(c.radius, c.y_max, c.radius))
+        }
+        Geometry::Cone(c) => {
+            Aabb::new(Vec3A::new(-c.radius, 0.0, -c.radius), Vec3A::new(c.radius, c.height, c.radius))
+        }
     })
 }

@@ -1,0 +1,159 @@
+//! The `prism` command end to end: renders, errors, listing, info and Ctrl-C.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn prism(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_prism")).args(args).output().expect("run prism")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/cli");
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn bad_input() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/bad-input")
+}
+
+#[test]
+fn renders_the_builtin_cornell_box_to_png_exr_and_pfm() {
+    for ext in ["png", "exr", "pfm"] {
+        let out = scratch(&format!("cornell.{ext}"));
+        let _ = std::fs::remove_file(&out);
+        let o = prism(&[
+            "render",
+            "cornell",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "24",
+            "--height",
+            "20",
+            "--spp",
+            "2",
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = prism_core::image_io::read_image(&out).unwrap();
+        assert_eq!((img.width, img.height), (24, 20));
+        assert!(img.mean().x > 0.01, "{ext}: image is black");
+    }
+}
+
+#[test]
+fn every_bad_input_gives_one_line_and_a_nonzero_exit() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(bad_input()).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let args: Vec<&str> = if name.starts_with("scene-") || name.starts_with("mesh-") {
+            vec!["render", path.to_str().unwrap(), "-o", "/dev/null", "--quiet"]
+        } else if name.starts_with("image-") {
+            vec!["info", path.to_str().unwrap()]
+        } else {
+            continue;
+        };
+        let t = Instant::now();
+        let o = prism(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name} was accepted");
+        assert_eq!(o.status.code(), Some(1), "{name}: exit {:?} (a panic?): {err}", o.status);
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: not one line: {err}");
+        assert!(
+            err.contains(&name) || err.contains(path.file_stem().unwrap().to_str().unwrap()),
+            "{name}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(t.elapsed() < Duration::from_secs(5), "{name}: took {:?}", t.elapsed());
+        n += 1;
+    }
+    assert!(n >= 25, "only {n} bad inputs");
+}
+
+#[test]
+fn bad_options_are_refused() {
+    for args in [
+        vec!["render", "cornell", "--spp", "0"],
+        vec!["render", "cornell", "--width", "0"],
+        vec!["render", "cornell", "--tonemap", "sepia"],
+        vec!["render", "no-such-scene"],
+        vec!["render", "no-such-file.toml"],
+        vec!["render", "cornell", "-o", "out.gif", "--width", "4", "--height", "4", "--spp", "1"],
+    ] {
+        let o = prism(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn scenes_and_info() {
+    let o = prism(&["scenes"]);
+    let s = String::from_utf8_lossy(&o.stdout);
+    for name in ["cornell", "cornell-original", "whitted", "spheres", "bunny"] {
+        assert!(s.contains(name), "{s}");
+    }
+    let o = prism(&["info", "whitted"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("2 sphere"));
+}
+
+#[test]
+fn info_reads_every_mesh_in_the_data_folder() {
+    let Some(dir) = prism_core::test_data::data_file("meshes") else { return };
+    let mut stack = vec![dir];
+    let mut n = 0;
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+                continue;
+            }
+            let ext = p.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+            if !["obj", "ply", "gltf", "glb"].contains(&ext.as_str()) {
+                continue;
+            }
+            let o = prism(&["info", p.to_str().unwrap()]);
+            let out = String::from_utf8_lossy(&o.stdout);
+            assert!(o.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&o.stderr));
+            assert!(out.contains("triangles: "), "{out}");
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "only {n} meshes");
+}
+
+#[test]
+fn ctrl_c_keeps_the_image_so_far_and_exits_nonzero() {
+    let out = scratch("interrupted.png");
+    let _ = std::fs::remove_file(&out);
+    let child = Command::new(env!("CARGO_BIN_EXE_prism"))
+        .args([
+            "render",
+            "cornell",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "512",
+            "--height",
+            "512",
+            "--spp",
+            "100000",
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let ok = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success();
+    assert!(ok);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    assert!(Path::new(&out).exists(), "no partial image written");
+    let img = prism_core::image_io::read_image(&out).unwrap();
+    assert_eq!((img.width, img.height), (512, 512));
+}
