@@ -6,8 +6,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use prism_core::image_io::{ExrPrecision, WriteOptions, write_image};
 use prism_core::tonemap::{ToneMap, ToneSettings};
 use prism_core::{Filter, HdrImage};
-use prism_trace::raycast::Raycast;
-use prism_trace::{Emitters, RenderOptions, World, render};
+use prism_trace::local::LightSampling;
+use prism_trace::optics::FresnelMode;
+use prism_trace::whitted::WhittedOptions;
+use prism_trace::{AccelKind, PixelSampling, RenderOptions, Renderer, RendererOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -18,6 +20,32 @@ use std::time::{Duration, Instant};
 pub enum Method {
     /// Primary rays with local illumination and shadow feelers.
     Raycast,
+    /// Whitted's recursive ray tracing: reflection, refraction, shadows.
+    Whitted,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum AccelArg {
+    /// Bounding volume hierarchy (binned SAH).
+    Bvh,
+    /// Test every primitive (the reference).
+    Brute,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SamplingArg {
+    /// A regular sub-pixel grid.
+    Grid,
+    /// Stratified jitter.
+    Jittered,
+    /// Refine pixels whose corner samples differ (see --adaptive-threshold).
+    Adaptive,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum FresnelArg {
+    Exact,
+    Schlick,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -36,6 +64,36 @@ pub struct RenderArgs {
     pub output: PathBuf,
     #[arg(long, value_enum, default_value_t = Method::Raycast)]
     pub method: Method,
+    /// Acceleration structure.
+    #[arg(long, value_enum, default_value_t = AccelArg::Bvh)]
+    pub accel: AccelArg,
+    /// Where samples go in each pixel.
+    #[arg(long, value_enum, default_value_t = SamplingArg::Jittered)]
+    pub sampling: SamplingArg,
+    /// Adaptive sampling: relative luminance contrast between corners that splits a square.
+    #[arg(long, default_value_t = 0.1)]
+    pub adaptive_threshold: f32,
+    /// Adaptive sampling: most levels of splitting (1..=3).
+    #[arg(long, default_value_t = 3)]
+    pub adaptive_depth: u32,
+    /// Shadow feelers per area light at each shading point (soft shadows).
+    #[arg(long, default_value_t = 1)]
+    pub light_samples: u32,
+    /// Fire 4 probe feelers first, the rest only where they disagree (shadow boundaries).
+    #[arg(long)]
+    pub adaptive_shadows: bool,
+    /// Whitted: most ray segments from the eye (default: the scene's).
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    /// Whitted: stop rays whose weight falls below this.
+    #[arg(long, default_value_t = 1e-3)]
+    pub min_weight: f32,
+    /// Whitted: dielectric reflectance by the exact Fresnel equations or Schlick's approximation.
+    #[arg(long, value_enum, default_value_t = FresnelArg::Exact)]
+    pub fresnel: FresnelArg,
+    /// Ray-marching steps through participating media (fog).
+    #[arg(long, default_value_t = 32)]
+    pub media_steps: u32,
     /// Image width in pixels (default: the scene's).
     #[arg(long)]
     pub width: Option<u32>,
@@ -110,8 +168,26 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         Some(FilterArg::Tent) => Filter::Tent { radius: 1.0 },
         Some(FilterArg::Gaussian) => Filter::default(),
     };
-    let world = World::new(&scene);
-    let emitters = Emitters::new(&world);
+    let accel = match args.accel {
+        AccelArg::Bvh => AccelKind::Bvh,
+        AccelArg::Brute => AccelKind::BruteForce,
+    };
+    if args.adaptive_threshold.is_nan()
+        || args.adaptive_threshold < 0.0
+        || !(1..=3).contains(&args.adaptive_depth)
+    {
+        bail!("--adaptive-threshold must be >= 0 and --adaptive-depth in 1..=3");
+    }
+    if args.light_samples == 0 || args.light_samples > 4096 {
+        bail!("--light-samples {}: must be between 1 and 4096", args.light_samples);
+    }
+    if args.media_steps == 0 || args.media_steps > 4096 {
+        bail!("--media-steps {}: must be between 1 and 4096", args.media_steps);
+    }
+    if !args.min_weight.is_finite() || args.min_weight < 0.0 {
+        bail!("--min-weight must be a finite number >= 0");
+    }
+    let renderer = Renderer::new(&scene, accel);
     let load_s = t_load.elapsed().as_secs_f64();
 
     let cancel = Arc::new(AtomicBool::new(false));
@@ -120,9 +196,32 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         // Ctrl-C stops handing out tiles; the image so far is written, then we exit non-zero.
         let _ = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst));
     }
-    let opts = RenderOptions { spp, seed: args.seed, filter, tile: 16 };
+    let sampling = match args.sampling {
+        SamplingArg::Grid => PixelSampling::Grid,
+        SamplingArg::Jittered => PixelSampling::Jittered,
+        SamplingArg::Adaptive => {
+            PixelSampling::Adaptive { threshold: args.adaptive_threshold, max_depth: args.adaptive_depth }
+        }
+    };
+    let opts = RendererOptions {
+        method: match args.method {
+            Method::Raycast => prism_trace::Method::Raycast,
+            Method::Whitted => prism_trace::Method::Whitted,
+        },
+        render: RenderOptions { spp, seed: args.seed, filter, sampling, tile: 16 },
+        lights: LightSampling { samples: args.light_samples, adaptive: args.adaptive_shadows },
+        whitted: WhittedOptions {
+            max_depth: args.max_depth.unwrap_or(scene.settings.max_depth).max(1),
+            min_weight: args.min_weight,
+            fresnel: match args.fresnel {
+                FresnelArg::Exact => FresnelMode::Exact,
+                FresnelArg::Schlick => FresnelMode::Schlick,
+            },
+        },
+        media_steps: args.media_steps,
+    };
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let tiles_total = w.div_ceil(opts.tile) * h.div_ceil(opts.tile);
+    let tiles_total = w.div_ceil(opts.render.tile) * h.div_ceil(opts.render.tile);
     let bar = ProgressBar::with_draw_target(Some(tiles_total as u64), ProgressDrawTarget::hidden());
     bar.set_style(
         ProgressStyle::with_template(
@@ -141,12 +240,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         }
         bar.set_position(done as u64);
     };
-    let out = match args.method {
-        Method::Raycast => {
-            let integrator = Raycast::new(&scene, &world, &emitters);
-            render(&scene.camera, &opts, &cancel, &progress, |ray, s, st| integrator.radiance(ray, s, st))
-        }
-    };
+    let out = renderer.render(&opts, &cancel, &progress);
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let image: HdrImage = out.film.resolve();
@@ -162,7 +256,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             w,
             h,
             spp,
-            world.primitive_count(),
+            renderer.world.primitive_count(),
             secs,
             load_s,
             args.output.display()

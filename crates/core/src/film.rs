@@ -108,7 +108,14 @@ impl Film {
     /// Non-finite samples are dropped rather than poisoning the pixel.
     #[inline]
     pub fn add_sample(&mut self, p: Vec2, l: Rgb) {
-        if !l.is_finite() {
+        self.add_weighted_sample(p, l, 1.0);
+    }
+
+    /// Add a sample that stands for `weight` ordinary ones (e.g. a sub-square of an
+    /// adaptively refined pixel, weighted by its area).
+    #[inline]
+    pub fn add_weighted_sample(&mut self, p: Vec2, l: Rgb, weight: f32) {
+        if !l.is_finite() || weight.is_nan() || weight <= 0.0 {
             return;
         }
         let r = self.filter.radius();
@@ -122,7 +129,7 @@ impl Film {
             .min(self.full.1 as i64 - 1);
         for y in lo_y..=hi_y {
             for x in lo_x..=hi_x {
-                let w = self.filter.eval(Vec2::new(p.x - (x as f32 + 0.5), p.y - (y as f32 + 0.5)));
+                let w = weight * self.filter.eval(Vec2::new(p.x - (x as f32 + 0.5), p.y - (y as f32 + 0.5)));
                 if w <= 0.0 {
                     continue;
                 }

@@ -52,6 +52,7 @@ fn empty(name: &str, camera: Camera) -> Scene {
         textures: vec![],
         objects: vec![],
         lights: vec![],
+        media: vec![],
     }
 }
 

@@ -26,6 +26,21 @@ struct FileScene {
     lights: Vec<FileLight>,
     #[serde(default)]
     objects: Vec<FileObject>,
+    #[serde(default)]
+    media: Vec<FileMedium>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileMedium {
+    min: [f32; 3],
+    max: [f32; 3],
+    #[serde(default)]
+    sigma_a: [f32; 3],
+    #[serde(default)]
+    sigma_s: [f32; 3],
+    #[serde(default)]
+    g: f32,
 }
 
 #[derive(Deserialize)]
@@ -100,6 +115,7 @@ struct FileMaterial {
     mirror: Option<[f32; 3]>,
     transparency: Option<f32>,
     ior: Option<f32>,
+    absorption: Option<[f32; 3]>,
     emission: Option<[f32; 3]>,
     roughness: Option<f32>,
     metallic: Option<f32>,
@@ -216,6 +232,9 @@ struct FileObject {
     material: Option<String>,
     #[serde(default)]
     transform: Option<FileTransform>,
+    /// Displacement per unit of time, for motion blur.
+    #[serde(default)]
+    motion: Option<[f32; 3]>,
     #[serde(flatten)]
     shape: FileShape,
 }
@@ -329,7 +348,25 @@ impl Builder<'_> {
             textures: vec![],
             objects: vec![],
             lights: vec![],
+            media: vec![],
         };
+        for (i, m) in f.media.iter().enumerate() {
+            let what = format!("media[{i}]");
+            self.finite(&what, &[m.min, m.max, m.sigma_a, m.sigma_s, [m.g, 0.0, 0.0]].concat())?;
+            if (0..3).any(|k| m.min[k] >= m.max[k]) {
+                return Err(self.err(format!("{what}: min must be below max on every axis")));
+            }
+            if m.sigma_a.iter().chain(&m.sigma_s).any(|&c| c < 0.0) || !(m.g > -1.0 && m.g < 1.0) {
+                return Err(self.err(format!("{what}: need sigma_a, sigma_s >= 0 and -1 < g < 1")));
+            }
+            scene.media.push(crate::scene::Medium {
+                min: v3(m.min),
+                max: v3(m.max),
+                sigma_a: v3(m.sigma_a),
+                sigma_s: v3(m.sigma_s),
+                g: m.g,
+            });
+        }
         let mut by_name = BTreeMap::new();
         for (name, m) in &f.materials {
             let mat = self.material(name, m, &mut scene.textures)?;
@@ -353,7 +390,9 @@ impl Builder<'_> {
             let name = o.name.clone().unwrap_or_else(|| format!("object{i}"));
             let shape =
                 self.shape(&format!("objects[{i}]"), &o.shape, o.material.is_some(), material, &mut scene)?;
-            scene.objects.push(Object { name, shape, material, transform });
+            let motion = o.motion.map(v3).unwrap_or(Vec3::ZERO);
+            self.finite(&format!("objects[{i}].motion"), &motion.to_array())?;
+            scene.objects.push(Object { name, shape, material, transform, motion });
         }
         Ok(scene)
     }
@@ -433,6 +472,7 @@ impl Builder<'_> {
             mirror: m.mirror.map(v3).unwrap_or(d.mirror),
             transparency: m.transparency.unwrap_or(d.transparency),
             ior: m.ior.unwrap_or(d.ior),
+            absorption: m.absorption.map(v3).unwrap_or(d.absorption),
             emission: m.emission.map(v3).unwrap_or(d.emission),
             roughness: m.roughness.unwrap_or(d.roughness),
             metallic: m.metallic.unwrap_or(d.metallic),
@@ -441,11 +481,19 @@ impl Builder<'_> {
         let what = format!("materials.{name}");
         self.finite(
             &what,
-            &[mat.diffuse.value, mat.specular, mat.mirror, mat.emission].map(|c| c.to_array()).concat(),
+            &[mat.diffuse.value, mat.specular, mat.mirror, mat.emission, mat.absorption]
+                .map(|c| c.to_array())
+                .concat(),
         )?;
         self.finite(&what, &[mat.shininess, mat.transparency, mat.ior, mat.roughness, mat.metallic])?;
-        if mat.ior <= 0.0 || mat.shininess < 0.0 || !(0.0..=1.0).contains(&mat.transparency) {
-            return Err(self.err(format!("{what}: need ior > 0, shininess >= 0, transparency in [0, 1]")));
+        if mat.ior <= 0.0
+            || mat.shininess < 0.0
+            || !(0.0..=1.0).contains(&mat.transparency)
+            || mat.absorption.min_element() < 0.0
+        {
+            return Err(self.err(format!(
+                "{what}: need ior > 0, shininess >= 0, transparency in [0, 1], absorption >= 0"
+            )));
         }
         if let Some(t) = &m.diffuse_texture {
             let tex = match t {
@@ -453,7 +501,7 @@ impl Builder<'_> {
                     let p = self.resolve(p);
                     let image: HdrImage = prism_core::image_io::read_image(&p)
                         .map_err(|e| self.err(format!("{what}.diffuse_texture: {e}")))?;
-                    Texture::Image { path: p, image: Arc::new(image) }
+                    Texture::image(p, Arc::new(image))
                 }
                 FileTexture::Checker { checker, scale } => {
                     Texture::Checker { a: v3(checker[0]), b: v3(checker[1]), scale: *scale }

@@ -761,7 +761,7 @@ impl Ctx<'_> {
             Some(uri) if !uri.starts_with("data:") => resolve_uri(&self.dir, uri).unwrap_or_default(),
             _ => PathBuf::from(format!("{}#image{image}", self.path.display())),
         };
-        self.textures.push(Texture::Image { path, image: img });
+        self.textures.push(Texture::image(path, img));
         let t = self.textures.len() as u32 - 1;
         self.texture_of_image.insert(image, t);
         Ok(t)
@@ -784,7 +784,7 @@ impl Ctx<'_> {
                 let file = resolve_uri(&self.dir, uri).map_err(|e| self.bad(format!("{context}: {e}")))?;
                 match read_texture(&file).map_err(|e| self.bad(format!("{context}: {e}")))? {
                     Texture::Image { image, .. } => image,
-                    Texture::Checker { .. } => unreachable!("read_texture returns images"),
+                    _ => unreachable!("read_texture returns images"),
                 }
             }
             _ => {

@@ -21,4 +21,4 @@ pub mod format;
 pub mod scene;
 
 pub use format::{load_scene_file, parse_scene};
-pub use scene::{Object, RenderSettings, Scene, Shape};
+pub use scene::{Medium, Object, RenderSettings, Scene, Shape};

@@ -34,6 +34,9 @@ pub struct Material {
     pub transparency: f32,
     /// Index of refraction of the inside.
     pub ior: f32,
+    /// Absorption coefficient of the inside per unit length (Beer-Lambert): light crossing a
+    /// distance d of the material keeps exp(-absorption * d) of each channel.
+    pub absorption: Rgb,
     /// Emitted radiance, W/(m^2 sr) per channel.
     pub emission: Rgb,
     /// Microfacet roughness in [0, 1] (glTF), for glossy BRDFs.
@@ -54,6 +57,7 @@ impl Default for Material {
             mirror: Rgb::ZERO,
             transparency: 0.0,
             ior: 1.5,
+            absorption: Rgb::ZERO,
             emission: Rgb::ZERO,
             roughness: 1.0,
             metallic: 0.0,

@@ -79,7 +79,7 @@ pub(crate) fn read_texture(file: &Path) -> std::result::Result<Texture, String> 
         let prefix = format!("{}: ", file.display());
         format!("cannot read texture {}: {}", file.display(), msg.strip_prefix(&prefix).unwrap_or(&msg))
     })?;
-    Ok(Texture::Image { path: file.to_path_buf(), image: Arc::new(image) })
+    Ok(Texture::image(file.to_path_buf(), Arc::new(image)))
 }
 
 /// Merge loaded parts (each with `material_ids` set, one per triangle) into one mesh.

@@ -62,6 +62,21 @@ pub struct Object {
     /// Index into `Scene::materials` (meshes may override it per triangle).
     pub material: u32,
     pub transform: Affine3A,
+    /// Displacement per unit of time (motion blur): at time t the object is moved by
+    /// `motion * t`. Zero for still objects.
+    pub motion: Vec3,
+}
+
+/// A homogeneous participating medium (fog, smoke) filling an axis-aligned box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Medium {
+    pub min: Vec3,
+    pub max: Vec3,
+    /// Absorption and scattering coefficients per unit length.
+    pub sigma_a: Rgb,
+    pub sigma_s: Rgb,
+    /// Henyey-Greenstein asymmetry in (-1, 1): 0 scatters evenly, > 0 forward.
+    pub g: f32,
 }
 
 /// Render settings that travel with a scene; the command line may override them.
@@ -97,6 +112,7 @@ pub struct Scene {
     pub textures: Vec<Texture>,
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
+    pub media: Vec<Medium>,
 }
 
 impl Scene {
@@ -111,7 +127,7 @@ impl Scene {
     }
 
     pub fn add_object(&mut self, name: &str, shape: Shape, material: u32, transform: Affine3A) {
-        self.objects.push(Object { name: name.into(), shape, material, transform });
+        self.objects.push(Object { name: name.into(), shape, material, transform, motion: Vec3::ZERO });
     }
 
     /// Bring an imported file's materials and textures into the scene, returning the mesh with

@@ -1,13 +1,20 @@
 //! Prism's ray tracers: a [`World`] of intersectable primitives built from a scene, the
-//! tiled, deterministic render loop ([`render`]), and the integrators (`raycast` so far).
+//! tiled, deterministic render loop ([`render`]), and the integrators: `raycast` (primary
+//! rays and local illumination) and `whitted` (recursive reflection and refraction).
 
 pub mod emitters;
+pub mod local;
+pub mod media;
+pub mod optics;
 pub mod raycast;
 pub mod render;
+pub mod renderer;
 pub mod stats;
+pub mod whitted;
 pub mod world;
 
 pub use emitters::Emitters;
-pub use render::{RenderOptions, RenderOutput, render};
+pub use render::{PixelSampling, RenderOptions, RenderOutput, render};
+pub use renderer::{Method, Renderer, RendererOptions};
 pub use stats::RayStats;
-pub use world::{Hit, World};
+pub use world::{AccelKind, Hit, World};

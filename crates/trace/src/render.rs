@@ -4,23 +4,44 @@
 
 use crate::stats::RayStats;
 use glam::Vec2;
+use prism_core::color::luminance;
 use prism_core::sampling::Sampler;
 use prism_core::{Camera, Film, Filter, Ray, Rgb};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// Where in a pixel the camera samples go (supersampling, section 6 step 6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PixelSampling {
+    /// A regular sub-pixel grid: sample k of n at the centre of cell k of a ceil(sqrt n)
+    /// square grid. Deterministic; aliases on regular patterns.
+    Grid,
+    /// Stratified (jittered) when spp is a perfect square, else independent uniform.
+    Jittered,
+    /// Sample the pixel's corners; where they differ by more than `threshold` (relative
+    /// luminance contrast) split it into four and repeat, up to `max_depth` levels.
+    Adaptive { threshold: f32, max_depth: u32 },
+}
 
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
     pub spp: u32,
     pub seed: u64,
     pub filter: Filter,
+    pub sampling: PixelSampling,
     /// Tile side in pixels.
     pub tile: usize,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { spp: 16, seed: 0, filter: Filter::default(), tile: 16 }
+        RenderOptions {
+            spp: 16,
+            seed: 0,
+            filter: Filter::default(),
+            sampling: PixelSampling::Jittered,
+            tile: 16,
+        }
     }
 }
 
@@ -32,6 +53,9 @@ pub struct RenderOutput {
     pub tiles_done: usize,
     pub tiles_total: usize,
 }
+
+/// Most levels of adaptive refinement (a 9 x 9 lattice of samples per pixel).
+pub const MAX_ADAPTIVE_DEPTH: u32 = 3;
 
 /// Render with `radiance(ray, sampler, stats)` giving the light arriving along a camera ray.
 ///
@@ -51,10 +75,7 @@ where
     let ts = opts.tile.max(1);
     let tiles: Vec<(usize, usize)> =
         (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    // Stratify when spp is a perfect square; else independent samples.
-    let side = (opts.spp as f64).sqrt() as u32;
-    let strata = if side * side == opts.spp { side } else { 0 };
+    let done = AtomicUsize::new(0);
     let results: Vec<Option<(Film, RayStats)>> = tiles
         .par_iter()
         .map(|&(x0, y0)| {
@@ -67,19 +88,27 @@ where
             for y in y0..y1 {
                 for x in x0..x1 {
                     let pixel = (y * w + x) as u64;
-                    for s in 0..opts.spp {
-                        let mut sampler = Sampler::new(opts.seed, pixel, s as u64);
-                        let mut jitter = sampler.next_2d();
-                        if strata > 0 {
-                            let (sx, sy) = (s % strata, s / strata);
-                            jitter = (Vec2::new(sx as f32, sy as f32) + jitter) / strata as f32;
-                        }
-                        let p = Vec2::new(x as f32, y as f32) + jitter;
+                    let corner = Vec2::new(x as f32, y as f32);
+                    let mut shoot = |p: Vec2, index: u64, stats: &mut RayStats| {
+                        let mut sampler = Sampler::new(opts.seed, pixel, index);
                         let (u_lens, u_time) = (sampler.next_2d(), sampler.next_f32());
                         let ray = camera.generate_ray(p, u_lens, u_time);
                         stats.primary += 1;
-                        let l = radiance(&ray, &mut sampler, &mut stats);
-                        film.add_sample(p, l);
+                        radiance(&ray, &mut sampler, stats)
+                    };
+                    match opts.sampling {
+                        PixelSampling::Adaptive { threshold, max_depth } => {
+                            adaptive_pixel(corner, threshold, max_depth, &mut film, &mut stats, &mut shoot)
+                        }
+                        PixelSampling::Grid | PixelSampling::Jittered => {
+                            let grid = opts.sampling == PixelSampling::Grid;
+                            for s in 0..opts.spp {
+                                let offset = sample_offset(s, opts.spp, grid, opts.seed, pixel);
+                                let p = corner + offset;
+                                let l = shoot(p, s as u64, &mut stats);
+                                film.add_sample(p, l);
+                            }
+                        }
                     }
                 }
             }
@@ -97,4 +126,66 @@ where
         tiles_done += 1;
     }
     RenderOutput { film, stats, complete: tiles_done == tiles.len(), tiles_done, tiles_total: tiles.len() }
+}
+
+/// Position of sample `s` of `n` inside the unit pixel.
+#[inline]
+fn sample_offset(s: u32, n: u32, grid: bool, seed: u64, pixel: u64) -> Vec2 {
+    let side = (n as f64).sqrt().ceil() as u32;
+    let cell = Vec2::new((s % side) as f32, (s / side) as f32);
+    if grid {
+        return (cell + 0.5) / side as f32;
+    }
+    // Jitter from a stream separate from the ray's own dimensions.
+    let mut j = Sampler::new(seed ^ 0x5a5a_5a5a, pixel, s as u64);
+    if side * side == n { (cell + j.next_2d()) / side as f32 } else { j.next_2d() }
+}
+
+/// Adaptive supersampling of one pixel on a lattice of (2^d + 1)^2 points: each square is
+/// split while its four corners disagree. Samples are memoised in a fixed array, so shared
+/// corners are traced once and nothing is allocated.
+fn adaptive_pixel(
+    corner: Vec2,
+    threshold: f32,
+    max_depth: u32,
+    film: &mut Film,
+    stats: &mut RayStats,
+    shoot: &mut impl FnMut(Vec2, u64, &mut RayStats) -> Rgb,
+) {
+    const N: usize = (1 << MAX_ADAPTIVE_DEPTH) + 1;
+    let depth = max_depth.min(MAX_ADAPTIVE_DEPTH);
+    let step = 1usize << (MAX_ADAPTIVE_DEPTH - depth); // lattice units per finest cell
+    let mut memo = [[None::<Rgb>; N]; N];
+    let mut at = |i: usize, j: usize, stats: &mut RayStats| -> Rgb {
+        *memo[j][i].get_or_insert_with(|| {
+            let p = corner + Vec2::new(i as f32, j as f32) / (N - 1) as f32;
+            shoot(p, (j * N + i) as u64, stats)
+        })
+    };
+    // Explicit stack of squares (i, j, size in lattice units): no recursion, no allocation.
+    let mut stack = [(0usize, 0usize, 0usize); 4 * MAX_ADAPTIVE_DEPTH as usize + 4];
+    let mut top = 1;
+    stack[0] = (0, 0, N - 1);
+    while top > 0 {
+        top -= 1;
+        let (i, j, size) = stack[top];
+        let c =
+            [at(i, j, stats), at(i + size, j, stats), at(i, j + size, stats), at(i + size, j + size, stats)];
+        let lum = c.map(luminance);
+        let (lo, hi) = lum.iter().fold((f32::INFINITY, 0.0f32), |(a, b), &v| (a.min(v), b.max(v)));
+        let contrast = (hi - lo) / (hi + lo).max(1e-6);
+        if contrast > threshold && size > step {
+            let half = size / 2;
+            for (di, dj) in [(0, 0), (half, 0), (0, half), (half, half)] {
+                stack[top] = (i + di, j + dj, half);
+                top += 1;
+            }
+        } else {
+            let mean = (c[0] + c[1] + c[2] + c[3]) * 0.25;
+            let s = size as f32 / (N - 1) as f32;
+            let centre = corner
+                + Vec2::new(i as f32 + size as f32 * 0.5, j as f32 + size as f32 * 0.5) / (N - 1) as f32;
+            film.add_weighted_sample(centre, mean, s * s);
+        }
+    }
 }

@@ -3,9 +3,10 @@
 //! Meshes are baked into world-space triangles (the common case stays transform-free);
 //! analytic shapes keep their local frame and are hit by transforming the ray, so a rotated
 //! box or a squashed sphere is exact. Closed sets are enums: no dynamic dispatch per ray.
-//! Until the acceleration structures land, closest-hit is brute force over every primitive.
+//! A BVH finds the candidates; brute force stays available as the reference.
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
+use prism_accel::Bvh;
 use prism_core::shape::{Cone, Cylinder, Disc, Plane, Polygon, Sphere, SurfaceHit, Triangle, WatertightRay};
 use prism_core::{Aabb, Mesh, Ray, Rgb};
 use prism_scene::{Material, Scene, Shape, Texture};
@@ -67,6 +68,8 @@ pub struct Analytic {
     pub normal_matrix: Mat3A,
     pub identity: bool,
     pub material: u32,
+    /// Displacement per unit time (motion blur).
+    pub motion: Vec3A,
 }
 
 /// A world-space triangle and where its attributes live.
@@ -91,27 +94,65 @@ pub struct Hit {
     pub material: u32,
     /// Interpolated vertex colour (white when the mesh has none).
     pub color: Rgb,
+    /// The time of the ray that found it (motion blur).
+    pub time: f32,
+}
+
+/// How the world finds what a ray hits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AccelKind {
+    /// A binned-SAH bounding volume hierarchy over every bounded primitive.
+    #[default]
+    Bvh,
+    /// Test every primitive: the reference the structures are checked against.
+    BruteForce,
 }
 
 pub struct World {
     pub analytic: Vec<Analytic>,
     pub triangles: Vec<Tri>,
     pub meshes: Vec<Arc<Mesh>>,
+    /// Displacement per unit time of each mesh (motion blur), indexed like `meshes`.
+    pub mesh_motion: Vec<Vec3A>,
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub bounds: Aabb,
+    pub accel: AccelKind,
+    /// Over primitive ids: `0..triangles.len()` are triangles, then `bounded` analytic shapes.
+    bvh: Bvh,
+    /// Analytic shapes with finite bounds (in the BVH) and without (planes: always tested).
+    bounded: Vec<u32>,
+    unbounded: Vec<u32>,
 }
 
 impl World {
     pub fn new(scene: &Scene) -> World {
+        World::with_accel(scene, AccelKind::Bvh)
+    }
+
+    pub fn with_accel(scene: &Scene, accel: AccelKind) -> World {
         let mut w = World {
             analytic: vec![],
             triangles: vec![],
             meshes: vec![],
+            mesh_motion: vec![],
             materials: scene.materials.clone(),
             textures: scene.textures.clone(),
             bounds: Aabb::EMPTY,
+            accel,
+            bvh: Bvh::default(),
+            bounded: vec![],
+            unbounded: vec![],
         };
+        let (t0, t1) = scene.camera.shutter;
+        // Bounds of something moving by `motion * t` over the shutter interval.
+        let swept = |b: Aabb, motion: Vec3| {
+            let m = Vec3A::from(motion);
+            Aabb { min: b.min + m * t0, max: b.max + m * t0 }
+                .union(Aabb { min: b.min + m * t1, max: b.max + m * t1 })
+        };
+        let mut prim_bounds = Vec::new();
+        let mut analytic_bounds = Vec::new();
         for o in &scene.objects {
             let geometry = match &o.shape {
                 Shape::Mesh(m) => {
@@ -123,10 +164,13 @@ impl World {
                     for i in 0..mesh.triangle_count() {
                         let material = mesh.material_ids.get(i).copied().unwrap_or(o.material);
                         let tri = Triangle::from_array(mesh.triangle(i));
-                        w.bounds = w.bounds.union_point(tri.v[0]).union_point(tri.v[1]).union_point(tri.v[2]);
+                        let b = swept(Aabb::new(tri.v[0], tri.v[1]).union_point(tri.v[2]), o.motion);
+                        w.bounds = w.bounds.union(b);
+                        prim_bounds.push(b);
                         w.triangles.push(Tri { tri, mesh: id, index: i as u32, material });
                     }
                     w.meshes.push(Arc::new(mesh));
+                    w.mesh_motion.push(o.motion.into());
                     continue;
                 }
                 Shape::Sphere { center, radius } => Geometry::Sphere(Sphere::new(*center, *radius)),
@@ -144,17 +188,29 @@ impl World {
                 Shape::Cylinder(c) => Geometry::Cylinder(*c),
                 Shape::Cone(c) => Geometry::Cone(*c),
             };
-            if let Some(b) = local_bounds(&geometry) {
-                w.bounds = w.bounds.union(b.transformed(&o.transform));
+            let index = w.analytic.len() as u32;
+            match local_bounds(&geometry) {
+                Some(b) => {
+                    let b = swept(b.transformed(&o.transform), o.motion);
+                    w.bounds = w.bounds.union(b);
+                    w.bounded.push(index);
+                    analytic_bounds.push(b);
+                }
+                None => w.unbounded.push(index),
             }
             w.analytic.push(Analytic {
                 geometry,
                 to_world: o.transform,
                 to_local: o.transform.inverse(),
                 normal_matrix: o.transform.matrix3.inverse().transpose(),
-                identity: o.transform == Affine3A::IDENTITY,
+                identity: o.transform == Affine3A::IDENTITY && o.motion == Vec3::ZERO,
                 material: o.material,
+                motion: o.motion.into(),
             });
+        }
+        prim_bounds.extend(analytic_bounds);
+        if accel == AccelKind::Bvh {
+            w.bvh = Bvh::build(&prim_bounds);
         }
         w
     }
@@ -163,45 +219,96 @@ impl World {
         self.analytic.len() + self.triangles.len()
     }
 
+    /// The BVH, for statistics.
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
+    /// Distance to primitive `p` (see `bvh`) along `ray`, if it is hit in the ray's interval.
+    #[inline]
+    fn prim_t(&self, p: u32, ray: &Ray, wr: &WatertightRay) -> Option<f32> {
+        let nt = self.triangles.len() as u32;
+        if p < nt {
+            let t = &self.triangles[p as usize];
+            let mut wr = *wr;
+            wr.t_max = ray.t_max;
+            let motion = self.mesh_motion[t.mesh as usize];
+            if motion != Vec3A::ZERO {
+                wr.origin = ray.origin - motion * ray.time;
+            }
+            t.tri.intersect_watertight(&wr).map(|h| h.t)
+        } else {
+            intersect_analytic(&self.analytic[self.bounded[(p - nt) as usize] as usize], ray).map(|h| h.t)
+        }
+    }
+
     /// The closest hit in the ray's interval.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let mut ray = *ray;
-        let mut best: Option<(usize, bool, SurfaceHit)> = None; // (index, is_triangle, hit)
-        let mut best_b = [0.0f32; 3];
+        let nt = self.triangles.len() as u32;
+        // Primitive id: triangles, then bounded analytic; unbounded ones as nt + bounded + k.
+        let mut best: Option<u32> = None;
+        for (k, &a) in self.unbounded.iter().enumerate() {
+            if let Some(h) = intersect_analytic(&self.analytic[a as usize], &ray) {
+                ray.t_max = h.t;
+                best = Some(nt + self.bounded.len() as u32 + k as u32);
+            }
+        }
         let wr = WatertightRay::new(&ray);
-        let mut wr = wr;
-        for (i, t) in self.triangles.iter().enumerate() {
-            if let Some(h) = t.tri.intersect_watertight(&wr) {
-                wr.t_max = h.t;
-                ray.t_max = h.t;
-                best_b = h.b;
-                best = Some((
-                    i,
-                    true,
-                    SurfaceHit { t: h.t, point: Vec3A::ZERO, normal: Vec3A::ZERO, uv: Vec2::ZERO },
-                ));
+        match self.accel {
+            AccelKind::Bvh => {
+                if let Some((p, t)) = self.bvh.closest_hit(&ray, |p, r| self.prim_t(p, r, &wr)) {
+                    ray.t_max = t;
+                    best = Some(p);
+                }
+            }
+            AccelKind::BruteForce => {
+                for p in 0..nt + self.bounded.len() as u32 {
+                    if let Some(t) = self.prim_t(p, &ray, &wr) {
+                        ray.t_max = t;
+                        best = Some(p);
+                    }
+                }
             }
         }
-        for (i, a) in self.analytic.iter().enumerate() {
-            if let Some(h) = intersect_analytic(a, &ray) {
-                ray.t_max = h.t;
-                best = Some((i, false, h));
-            }
+        self.finish_hit(best?, &ray)
+    }
+
+    /// Recompute the winning primitive's full hit record (the traversal only keeps `t`); the
+    /// same arithmetic on the same ray gives the same `t`.
+    fn finish_hit(&self, p: u32, ray: &Ray) -> Option<Hit> {
+        let nt = self.triangles.len() as u32;
+        let nb = self.bounded.len() as u32;
+        if p < nt {
+            let t = &self.triangles[p as usize];
+            let motion = self.mesh_motion[t.mesh as usize];
+            let shifted = Ray { origin: ray.origin - motion * ray.time, ..*ray };
+            let h = t.tri.intersect(&shifted)?;
+            let mut hit = self.triangle_hit(t, &shifted, h.t, h.b);
+            hit.point += motion * ray.time;
+            return Some(hit);
         }
-        let (i, is_tri, h) = best?;
-        Some(if is_tri {
-            self.triangle_hit(&self.triangles[i], &ray, h.t, best_b)
+        let a = if p < nt + nb {
+            self.bounded[(p - nt) as usize]
         } else {
-            self.analytic_hit(i, h)
-        })
+            self.unbounded[(p - nt - nb) as usize]
+        };
+        let h = intersect_analytic(&self.analytic[a as usize], ray)?;
+        Some(self.analytic_hit(a as usize, h, ray))
     }
 
     /// Whether anything blocks the ray within its interval (a shadow feeler): stops at the
     /// first blocker.
     pub fn occluded(&self, ray: &Ray) -> bool {
+        if self.unbounded.iter().any(|&a| intersect_analytic(&self.analytic[a as usize], ray).is_some()) {
+            return true;
+        }
         let wr = WatertightRay::new(ray);
-        self.triangles.iter().any(|t| t.tri.intersect_watertight(&wr).is_some())
-            || self.analytic.iter().any(|a| intersect_analytic(a, ray).is_some())
+        match self.accel {
+            AccelKind::Bvh => self.bvh.any_hit(ray, |p, r| self.prim_t(p, r, &wr).is_some()),
+            AccelKind::BruteForce => (0..(self.triangles.len() + self.bounded.len()) as u32)
+                .any(|p| self.prim_t(p, ray, &wr).is_some()),
+        }
     }
 
     fn triangle_hit(&self, t: &Tri, ray: &Ray, dist: f32, b: [f32; 3]) -> Hit {
@@ -219,17 +326,18 @@ impl World {
             mesh.uvs[i0] * b[0] + mesh.uvs[i1] * b[1] + mesh.uvs[i2] * b[2]
         };
         let color = if mesh.colors.is_empty() { Rgb::ONE } else { Vec3::from(interp3(&mesh.colors)) };
-        Hit { t: dist, point: ray.at(dist), ng, ns, uv, material: t.material, color }
+        Hit { t: dist, point: ray.at(dist), ng, ns, uv, material: t.material, color, time: ray.time }
     }
 
-    fn analytic_hit(&self, i: usize, h: SurfaceHit) -> Hit {
+    fn analytic_hit(&self, i: usize, h: SurfaceHit, ray: &Ray) -> Hit {
         let a = &self.analytic[i];
         let (point, ng) = if a.identity {
             (h.point, h.normal)
         } else {
             (a.to_world.transform_point3a(h.point), (a.normal_matrix * h.normal).normalize())
         };
-        Hit { t: h.t, point, ng, ns: ng, uv: h.uv, material: a.material, color: Rgb::ONE }
+        let point = point + a.motion * ray.time;
+        Hit { t: h.t, point, ng, ns: ng, uv: h.uv, material: a.material, color: Rgb::ONE, time: ray.time }
     }
 
     /// The diffuse reflectance at a hit: the material's constant times its texture and the
@@ -255,7 +363,7 @@ fn intersect_analytic(a: &Analytic, ray: &Ray) -> Option<SurfaceHit> {
     let d = a.to_local.transform_vector3a(ray.dir);
     let len = d.length();
     let local = Ray {
-        origin: a.to_local.transform_point3a(ray.origin),
+        origin: a.to_local.transform_point3a(ray.origin - a.motion * ray.time),
         dir: d / len,
         t_min: ray.t_min * len,
         t_max: ray.t_max * len,

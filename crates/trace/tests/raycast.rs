@@ -3,20 +3,37 @@
 use glam::{Affine3A, Vec3};
 use prism_core::{Camera, CameraKind, Filter, Rgb};
 use prism_scene::{Light, Material, RenderSettings, Scene, Shape};
-use prism_trace::raycast::Raycast;
-use prism_trace::{Emitters, RenderOptions, World, render};
+use prism_trace::{AccelKind, PixelSampling, RenderOptions, Renderer, RendererOptions};
 use std::f32::consts::PI;
 use std::sync::atomic::AtomicBool;
 
 fn render_scene(scene: &Scene, spp: u32, seed: u64) -> prism_core::HdrImage {
-    let world = World::new(scene);
-    let emitters = Emitters::new(&world);
-    let rc = Raycast::new(scene, &world, &emitters);
-    let opts = RenderOptions { spp, seed, filter: Filter::Box, tile: 8 };
-    let out =
-        render(&scene.camera, &opts, &AtomicBool::new(false), &|_| {}, |r, s, st| rc.radiance(r, s, st));
+    render_with(scene, spp, seed, AccelKind::Bvh)
+}
+
+fn render_with(scene: &Scene, spp: u32, seed: u64, accel: AccelKind) -> prism_core::HdrImage {
+    let r = Renderer::new(scene, accel);
+    let render = RenderOptions { spp, seed, filter: Filter::Box, sampling: PixelSampling::Jittered, tile: 8 };
+    let opts = RendererOptions { render, ..Default::default() };
+    let out = r.render(&opts, &AtomicBool::new(false), &|_| {});
     assert!(out.complete);
     out.film.resolve()
+}
+
+#[test]
+fn bvh_and_brute_force_render_the_same_image() {
+    for mut scene in
+        [prism_scene::builtin::cornell(), prism_scene::builtin::whitted(), prism_scene::builtin::spheres(300)]
+    {
+        scene.camera.width = 48;
+        scene.camera.height = 36;
+        assert_eq!(
+            render_with(&scene, 2, 3, AccelKind::Bvh),
+            render_with(&scene, 2, 3, AccelKind::BruteForce),
+            "{}",
+            scene.name
+        );
+    }
 }
 
 /// A Lambertian floor under a point light, seen straight down by an orthographic camera.
@@ -38,6 +55,7 @@ fn lit_floor(light: Light, albedo: f32) -> Scene {
         textures: vec![],
         objects: vec![],
         lights: vec![light],
+        media: vec![],
     };
     let m = s.add_material(Material::diffuse("grey", Rgb::splat(albedo)));
     s.add_object("floor", Shape::Plane { normal: Vec3::Y, d: 0.0 }, m, Affine3A::IDENTITY);
