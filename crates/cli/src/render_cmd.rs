@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use prism_core::image_io::{ExrPrecision, WriteOptions, write_image};
 use prism_core::tonemap::{ToneMap, ToneSettings};
 use prism_core::{Filter, HdrImage};
-use prism_trace::local::LightSampling;
+use prism_trace::local::{LightSampling, SpecularModel};
 use prism_trace::optics::FresnelMode;
 use prism_trace::whitted::WhittedOptions;
 use prism_trace::{AccelKind, PixelSampling, RenderOptions, Renderer, RendererOptions};
@@ -40,6 +40,12 @@ pub enum SamplingArg {
     Jittered,
     /// Refine pixels whose corner samples differ (see --adaptive-threshold).
     Adaptive,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SpecularArg {
+    Phong,
+    BlinnPhong,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -82,6 +88,9 @@ pub struct RenderArgs {
     /// Fire 4 probe feelers first, the rest only where they disagree (shadow boundaries).
     #[arg(long)]
     pub adaptive_shadows: bool,
+    /// Specular lobe of the local illumination model.
+    #[arg(long, value_enum, default_value_t = SpecularArg::Phong)]
+    pub specular: SpecularArg,
     /// Whitted: most ray segments from the eye (default: the scene's).
     #[arg(long)]
     pub max_depth: Option<u32>,
@@ -210,6 +219,10 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         },
         render: RenderOptions { spp, seed: args.seed, filter, sampling, tile: 16 },
         lights: LightSampling { samples: args.light_samples, adaptive: args.adaptive_shadows },
+        specular: match args.specular {
+            SpecularArg::Phong => SpecularModel::Phong,
+            SpecularArg::BlinnPhong => SpecularModel::BlinnPhong,
+        },
         whitted: WhittedOptions {
             max_depth: args.max_depth.unwrap_or(scene.settings.max_depth).max(1),
             min_weight: args.min_weight,

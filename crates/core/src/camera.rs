@@ -149,6 +149,18 @@ impl Camera {
         Ray::new(origin, dir).with_time(time)
     }
 
+    /// The width of one pixel's ray cone: `base + angle * distance` in world units, for
+    /// texture filtering.
+    pub fn pixel_footprint(&self) -> (f32, f32) {
+        let s = self.width.min(self.height).max(1) as f32;
+        match &self.kind {
+            CameraKind::Pinhole { fov } | CameraKind::ThinLens { fov, .. } => {
+                (0.0, 2.0 * (fov * 0.5).tan() / s)
+            }
+            CameraKind::Orthographic { size } => (size / s, 0.0),
+        }
+    }
+
     /// Camera position in the world.
     pub fn position(&self) -> Vec3A {
         self.to_world.translation

@@ -20,6 +20,13 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("cornell-original", "the Cornell University box from its published coordinates (needs ../shared/data)"),
     ("whitted", "a mirror sphere and a glass sphere over a checkerboard, after Whitted 1980"),
     ("spheres", "1,000 spheres on a plane, for acceleration tests"),
+    (
+        "dof",
+        "a row of objects, a shallow focus on the third, and a hexagonal aperture (try --method whitted)",
+    ),
+    ("soft-shadows", "objects under a large area light (try --light-samples 16 --adaptive-shadows)"),
+    ("fog", "a spot light's beam through fog between pillars (try --method whitted)"),
+    ("motion-blur", "spheres moving during the shutter interval"),
     ("bunny", "the Stanford bunny on a floor (needs ../shared/data)"),
 ];
 
@@ -35,6 +42,10 @@ pub fn builtin(name: &str) -> Result<Scene> {
         "cornell-original" => cornell_original(),
         "whitted" => Ok(whitted()),
         "spheres" => Ok(spheres(1000)),
+        "dof" => Ok(dof()),
+        "soft-shadows" => Ok(soft_shadows()),
+        "fog" => Ok(fog()),
+        "motion-blur" => Ok(motion_blur()),
         "bunny" => bunny(),
         _ => Err(SceneError::NotFound(format!(
             "{name}: not a scene file or a built-in scene (built-ins: {})",
@@ -305,5 +316,170 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
         position: c + Vec3::new(2.0 * r, 3.0 * r, 2.5 * r),
         intensity: Rgb::splat(2.0 * r * r),
     });
+    s
+}
+
+/// A checkerboard floor on the xz plane, `half` units each way, `squares` per unit.
+fn checker_floor(s: &mut Scene, half: f32, squares: f32, a: Rgb, b: Rgb) {
+    s.textures.push(Texture::Checker { a, b, scale: squares });
+    let tex = s.textures.len() as u32 - 1;
+    let m = s.add_material(Material {
+        name: "floor".into(),
+        diffuse: ColorSource { value: Rgb::ONE, texture: Some(tex) },
+        ..Default::default()
+    });
+    let q = quad([[-half, 0.0, half], [half, 0.0, half], [half, 0.0, -half], [-half, 0.0, -half]]);
+    s.add_object("floor", q, m, Affine3A::IDENTITY);
+}
+
+/// Depth of field: five objects in a diagonal row, focused on the middle one, through a
+/// hexagonal aperture, so the nearest and farthest are blurred and highlights become hexagons.
+pub fn dof() -> Scene {
+    let kind = CameraKind::ThinLens {
+        fov: 40f32.to_radians(),
+        lens_radius: 0.25,
+        focus_distance: (Vec3::new(0.0, 1.0, 6.0) - Vec3::new(0.0, 0.5, 0.0)).length(),
+        aperture: prism_core::Aperture::Polygon { blades: 6, rotation: 0.0 },
+    };
+    let cam = Camera::look_at(kind, Vec3::new(0.0, 1.0, 6.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y, 640, 360)
+        .expect("valid camera");
+    let mut s = empty("dof", cam);
+    s.settings.background = Rgb::new(0.02, 0.02, 0.04);
+    s.settings.ambient = Rgb::splat(0.05);
+    checker_floor(&mut s, 20.0, 1.0, Rgb::splat(0.7), Rgb::splat(0.15));
+    for k in 0..5 {
+        let z = 3.0 - 2.5 * k as f32;
+        let x = -2.0 + 1.0 * k as f32;
+        let hue = Rgb::new(0.9 - 0.2 * k as f32, 0.2 + 0.15 * k as f32, 0.3 + 0.1 * k as f32);
+        let m = s.add_material(Material {
+            specular: Rgb::splat(0.8),
+            shininess: 400.0,
+            mirror: Rgb::splat(0.15),
+            ..Material::diffuse(&format!("ball{k}"), hue)
+        });
+        s.add_object(
+            &format!("ball{k}"),
+            Shape::Sphere { center: Vec3::new(x, 0.5, z), radius: 0.5 },
+            m,
+            Affine3A::IDENTITY,
+        );
+    }
+    // Small bright lights behind the row: out of focus they show the aperture's shape.
+    let glow = s.add_material(Material {
+        emission: Rgb::new(40.0, 30.0, 12.0),
+        ..Material::diffuse("glow", Rgb::ZERO)
+    });
+    for k in 0..7 {
+        let c = Vec3::new(-3.0 + k as f32, 1.6 + 0.2 * (k % 3) as f32, -14.0);
+        s.add_object(
+            &format!("glow{k}"),
+            Shape::Sphere { center: c, radius: 0.06 },
+            glow,
+            Affine3A::IDENTITY,
+        );
+    }
+    s.lights.push(Light::Point { position: Vec3::new(4.0, 6.0, 6.0), intensity: Rgb::splat(60.0) });
+    s
+}
+
+/// Soft shadows: a sphere, a box and a cylinder under one large square area light, whose
+/// penumbrae are wide enough that uniform and adaptive shadow sampling differ visibly.
+pub fn soft_shadows() -> Scene {
+    let mut s =
+        empty("soft-shadows", pinhole(40.0, Vec3::new(0.0, 3.5, 7.0), Vec3::new(0.0, 0.6, 0.0), 512, 384));
+    s.settings.ambient = Rgb::splat(0.02);
+    let floor = s.add_material(Material::diffuse("floor", Rgb::splat(0.75)));
+    let q = quad([[-10.0, 0.0, 10.0], [10.0, 0.0, 10.0], [10.0, 0.0, -10.0], [-10.0, 0.0, -10.0]]);
+    s.add_object("floor", q, floor, Affine3A::IDENTITY);
+    let red = s.add_material(Material::diffuse("red", Rgb::new(0.8, 0.2, 0.15)));
+    let blue = s.add_material(Material::diffuse("blue", Rgb::new(0.15, 0.3, 0.8)));
+    let green = s.add_material(Material::diffuse("green", Rgb::new(0.2, 0.7, 0.25)));
+    s.add_object(
+        "sphere",
+        Shape::Sphere { center: Vec3::new(-1.6, 0.7, 0.0), radius: 0.7 },
+        red,
+        Affine3A::IDENTITY,
+    );
+    let turn =
+        Affine3A::from_rotation_translation(glam::Quat::from_rotation_y(0.5), Vec3::new(0.2, 0.0, -0.6));
+    s.add_object(
+        "box",
+        Shape::Box { min: Vec3::new(-0.5, 0.0, -0.5), max: Vec3::new(0.5, 1.2, 0.5) },
+        blue,
+        turn,
+    );
+    let cyl = prism_core::shape::Cylinder { radius: 0.35, y_min: 0.0, y_max: 1.6, capped: true };
+    s.add_object(
+        "cylinder",
+        Shape::Cylinder(cyl),
+        green,
+        Affine3A::from_translation(Vec3::new(1.7, 0.0, 0.4)),
+    );
+    let light = s.add_material(Material {
+        emission: Rgb::splat(6.0),
+        two_sided: false,
+        ..Material::diffuse("light", Rgb::ZERO)
+    });
+    let (h, y) = (1.0, 4.0);
+    let lq = quad([[-h, y, -h], [h, y, -h], [h, y, h], [-h, y, h]]);
+    s.add_object("light", lq, light, Affine3A::from_translation(Vec3::new(0.5, 0.0, 0.3)));
+    s
+}
+
+/// Participating media: a spot light shining through a box of fog between pillars, so the
+/// beam and the pillars' shadows in it are visible (single scattering by ray marching).
+pub fn fog() -> Scene {
+    let mut s = empty("fog", pinhole(45.0, Vec3::new(0.0, 2.0, 8.0), Vec3::new(0.0, 1.5, 0.0), 512, 384));
+    s.settings.background = Rgb::new(0.01, 0.01, 0.015);
+    s.settings.ambient = Rgb::splat(0.01);
+    let floor = s.add_material(Material::diffuse("floor", Rgb::splat(0.5)));
+    let q = quad([[-10.0, 0.0, 10.0], [10.0, 0.0, 10.0], [10.0, 0.0, -10.0], [-10.0, 0.0, -10.0]]);
+    s.add_object("floor", q, floor, Affine3A::IDENTITY);
+    let stone = s.add_material(Material::diffuse("stone", Rgb::new(0.6, 0.55, 0.5)));
+    for k in 0..4 {
+        let x = -2.25 + 1.5 * k as f32;
+        let c = prism_core::shape::Cylinder { radius: 0.2, y_min: 0.0, y_max: 3.5, capped: true };
+        s.add_object(
+            &format!("pillar{k}"),
+            Shape::Cylinder(c),
+            stone,
+            Affine3A::from_translation(Vec3::new(x, 0.0, -1.0)),
+        );
+    }
+    s.lights.push(Light::Spot {
+        position: Vec3::new(0.0, 5.0, -4.0),
+        direction: Vec3::new(0.0, -1.0, 1.2).normalize(),
+        intensity: Rgb::new(120.0, 110.0, 90.0),
+        inner: 15f32.to_radians(),
+        outer: 22f32.to_radians(),
+    });
+    s.media.push(crate::scene::Medium {
+        min: Vec3::new(-6.0, 0.0, -6.0),
+        max: Vec3::new(6.0, 5.5, 6.0),
+        sigma_a: Rgb::splat(0.01),
+        sigma_s: Rgb::splat(0.06),
+        g: 0.3,
+    });
+    s
+}
+
+/// Motion blur: three spheres moving at different speeds while the shutter is open.
+pub fn motion_blur() -> Scene {
+    let mut cam = pinhole(40.0, Vec3::new(0.0, 1.5, 6.0), Vec3::new(0.0, 0.7, 0.0), 512, 288);
+    cam.shutter = (0.0, 1.0);
+    let mut s = empty("motion-blur", cam);
+    s.settings.ambient = Rgb::splat(0.08);
+    s.settings.background = Rgb::new(0.3, 0.4, 0.6);
+    checker_floor(&mut s, 20.0, 1.0, Rgb::splat(0.8), Rgb::splat(0.2));
+    for (k, speed) in [0.0f32, 0.6, 1.5].iter().enumerate() {
+        let m =
+            s.add_material(Material::diffuse(&format!("ball{k}"), Rgb::new(0.8, 0.3 + 0.2 * k as f32, 0.2)));
+        let c = Vec3::new(-1.8 + 1.6 * k as f32, 0.5, 0.0);
+        s.add_object(&format!("ball{k}"), Shape::Sphere { center: c, radius: 0.5 }, m, Affine3A::IDENTITY);
+        if let Some(o) = s.objects.last_mut() {
+            o.motion = Vec3::new(*speed, 0.0, 0.0);
+        }
+    }
+    s.lights.push(Light::Point { position: Vec3::new(2.0, 5.0, 4.0), intensity: Rgb::splat(50.0) });
     s
 }

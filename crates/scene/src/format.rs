@@ -102,7 +102,20 @@ struct FileRender {
 #[serde(untagged)]
 enum FileTexture {
     File(PathBuf),
-    Checker { checker: [[f32; 3]; 2], scale: f32 },
+    Checker {
+        checker: [[f32; 3]; 2],
+        scale: f32,
+    },
+    Noise {
+        noise: [[f32; 3]; 2],
+        scale: f32,
+        #[serde(default = "default_octaves")]
+        octaves: u32,
+    },
+}
+
+fn default_octaves() -> u32 {
+    4
 }
 
 #[derive(Deserialize, Default)]
@@ -504,7 +517,18 @@ impl Builder<'_> {
                     Texture::image(p, Arc::new(image))
                 }
                 FileTexture::Checker { checker, scale } => {
+                    self.finite(&what, &[checker.concat(), vec![*scale]].concat())?;
                     Texture::Checker { a: v3(checker[0]), b: v3(checker[1]), scale: *scale }
+                }
+                FileTexture::Noise { noise, scale, octaves } => {
+                    self.finite(&what, &[noise.concat(), vec![*scale]].concat())?;
+                    if *octaves == 0 || *octaves > crate::texture::noise::MAX_OCTAVES {
+                        return Err(self.err(format!(
+                            "{what}: noise octaves must be in 1..={}",
+                            crate::texture::noise::MAX_OCTAVES
+                        )));
+                    }
+                    Texture::Noise { a: v3(noise[0]), b: v3(noise[1]), scale: *scale, octaves: *octaves }
                 }
             };
             textures.push(tex);

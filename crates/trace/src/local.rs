@@ -31,6 +31,16 @@ impl Default for LightSampling {
     }
 }
 
+/// The specular lobe of the local illumination model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SpecularModel {
+    /// Phong: (R . V)^n, normalised by (n + 2) / (2 pi).
+    #[default]
+    Phong,
+    /// Blinn-Phong: (N . H)^n with the half vector H, normalised by (n + 8) / (8 pi).
+    BlinnPhong,
+}
+
 /// Everything local illumination reads.
 pub struct Local<'a> {
     pub world: &'a World,
@@ -39,25 +49,48 @@ pub struct Local<'a> {
     pub media: &'a Media,
     pub ambient: Rgb,
     pub sampling: LightSampling,
+    pub specular: SpecularModel,
+    /// A pixel's ray-cone width at distance d is `footprint.0 + footprint.1 * d`.
+    pub footprint: (f32, f32),
 }
 
 impl Local<'_> {
     /// Radiance leaving `hit` toward `wo` (unit, toward the viewer) by local illumination.
-    pub fn shade(&self, hit: &Hit, wo: Vec3A, sampler: &mut Sampler, stats: &mut RayStats) -> Rgb {
+    /// `distance` is how far the ray travelled from the eye (all segments), for texture
+    /// filtering.
+    pub fn shade(
+        &self,
+        hit: &Hit,
+        wo: Vec3A,
+        distance: f32,
+        sampler: &mut Sampler,
+        stats: &mut RayStats,
+    ) -> Rgb {
         let m = &self.world.materials[hit.material as usize];
         let front = hit.ng.dot(wo) > 0.0;
         if !front && !m.two_sided {
             return Rgb::ZERO; // one-sided surfaces are black from behind (as Mitsuba)
         }
         let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
-        let kd = self.world.diffuse(hit);
+        // The ray cone's width, stretched by the obliqueness of the surface (isotropic filter).
+        let width = (self.footprint.0 + self.footprint.1 * distance) / ns.dot(wo).abs().max(0.2);
+        let kd = self.world.diffuse(hit, width);
         let p = offset_origin(hit.point, ng);
         let brdf = |wi: Vec3A| -> Rgb {
             let mut f = kd * FRAC_1_PI;
             if m.specular.max_element() > 0.0 {
-                let r = (2.0 * ns.dot(wi)) * ns - wi;
-                let c = r.dot(wo).max(0.0);
-                f += m.specular * ((m.shininess + 2.0) / (2.0 * PI)) * c.powf(m.shininess);
+                let n = m.shininess;
+                f += m.specular
+                    * match self.specular {
+                        SpecularModel::Phong => {
+                            let r = (2.0 * ns.dot(wi)) * ns - wi;
+                            (n + 2.0) / (2.0 * PI) * r.dot(wo).max(0.0).powf(n)
+                        }
+                        SpecularModel::BlinnPhong => {
+                            let h = (wi + wo).normalize_or_zero();
+                            (n + 8.0) / (8.0 * PI) * ns.dot(h).max(0.0).powf(n)
+                        }
+                    };
             }
             f
         };
@@ -109,9 +142,20 @@ impl Local<'_> {
         sampler: &mut Sampler,
         stats: &mut RayStats,
     ) -> Rgb {
-        // One light sample: (contribution, visible?). `None` when it cannot contribute at all
-        // (behind the surface or the light), which is no evidence of a shadow edge.
-        let one = |u_pick: f32, u: Vec2, stats: &mut RayStats| -> Option<(Rgb, bool)> {
+        // Light sample k: its unshadowed contribution and its shadow feeler, or `None` when
+        // it cannot contribute at all (behind the surface or the light).
+        let n = self.sampling.samples.max(1);
+        let side = (n as f32).sqrt() as u32;
+        let stratified = side * side == n;
+        let base = sampler.next_u64();
+        let sample = |k: u32| -> Option<(Rgb, Ray)> {
+            let mut r = Sampler::new(base, k as u64, 0);
+            let u_pick = r.next_f32();
+            let u = if stratified {
+                (Vec2::new((k % side) as f32, (k / side) as f32) + r.next_2d()) / side as f32
+            } else {
+                r.next_2d()
+            };
             let ls = self.emitters.sample(u_pick, u)?;
             let d = ls.point - p;
             let r2 = d.length_squared();
@@ -122,51 +166,49 @@ impl Local<'_> {
             if cos <= 0.0 || ng.dot(wi) <= 0.0 || cos_l <= 0.0 || r2 <= 0.0 {
                 return None;
             }
-            stats.shadow += 1;
             let target =
                 offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
             let feeler = Ray::between(p, target).with_time(time);
-            if self.world.occluded(&feeler) {
-                return Some((Rgb::ZERO, false));
-            }
-            let tr = self.media.transmittance(&feeler);
-            Some((brdf(wi) * ls.radiance * tr * (cos * cos_l / (r2 * ls.pdf_area)), true))
+            let c = brdf(wi) * ls.radiance * (cos * cos_l / (r2 * ls.pdf_area));
+            Some((c, feeler))
         };
-        let n = self.sampling.samples.max(1);
-        if n == 1 {
-            return one(sampler.next_f32(), sampler.next_2d(), stats).map_or(Rgb::ZERO, |s| s.0);
-        }
+        let visible = |feeler: &Ray, stats: &mut RayStats| -> Option<Rgb> {
+            stats.shadow += 1;
+            (!self.world.occluded(feeler)).then(|| self.media.transmittance(feeler))
+        };
         let mut sum = Rgb::ZERO;
-        let mut taken = 0u32;
-        if self.sampling.adaptive && n > 4 {
-            // Four probes, one per quadrant of the light's sample square.
+        if self.sampling.adaptive && stratified && side >= 4 {
+            // Probe the four corner strata of the light. If they agree the point is fully lit
+            // or fully in shadow: use every sample's unshadowed value (no more feelers) or
+            // nothing. Otherwise it is in a penumbra: send a feeler for every sample.
+            let probes = [0, side - 1, side * (side - 1), side * side - 1];
             let (mut lit, mut dark) = (false, false);
-            for k in 0..4 {
-                let u = (Vec2::new((k % 2) as f32, (k / 2) as f32) + sampler.next_2d()) * 0.5;
-                if let Some((c, vis)) = one(sampler.next_f32(), u, stats) {
-                    sum += c;
-                    lit |= vis;
-                    dark |= !vis;
+            for &k in &probes {
+                if let Some((_, f)) = sample(k) {
+                    let v = visible(&f, stats);
+                    lit |= v.is_some();
+                    dark |= v.is_none();
                 }
-                taken += 1;
             }
             if !(lit && dark) {
-                return sum / taken as f32;
+                if dark {
+                    return Rgb::ZERO;
+                }
+                for k in 0..n {
+                    if let Some((c, f)) = sample(k) {
+                        sum += c * self.media.transmittance(&f);
+                    }
+                }
+                return sum / n as f32;
             }
         }
-        let rest = n - taken;
-        let side = (rest as f32).sqrt() as u32;
-        for k in 0..rest {
-            let u = if side * side == rest {
-                (Vec2::new((k % side) as f32, (k / side) as f32) + sampler.next_2d()) / side as f32
-            } else {
-                sampler.next_2d()
-            };
-            if let Some((c, _)) = one(sampler.next_f32(), u, stats) {
-                sum += c;
+        for k in 0..n {
+            if let Some((c, f)) = sample(k)
+                && let Some(tr) = visible(&f, stats)
+            {
+                sum += c * tr;
             }
-            taken += 1;
         }
-        sum / taken as f32
+        sum / n as f32
     }
 }

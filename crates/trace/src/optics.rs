@@ -88,6 +88,30 @@ mod tests {
         assert!(just_below > 0.9 && just_below < 1.0, "{just_below}");
     }
 
+    /// Reflected plus transmitted power is the incident power for a lossless dielectric:
+    /// R from the reflection amplitudes (our function) plus T from the independent
+    /// transmission amplitudes, T = (n2 cos t) / (n1 cos i) |t|^2, is 1 at every angle.
+    #[test]
+    fn reflected_plus_refracted_energy_is_the_incident_energy() {
+        for (n1, n2) in [(1.0f32, 1.5f32), (1.5, 1.0), (1.0, 2.4), (1.33, 1.0)] {
+            let eta = n1 / n2;
+            for i in 0..90 {
+                let ci = (i as f32).to_radians().cos();
+                let r = fresnel_dielectric(ci, eta, FresnelMode::Exact);
+                let s2t = eta * eta * (1.0 - ci * ci);
+                if s2t >= 1.0 {
+                    assert_eq!(r, 1.0);
+                    continue;
+                }
+                let ct = (1.0 - s2t).sqrt();
+                let ts = 2.0 * n1 * ci / (n1 * ci + n2 * ct);
+                let tp = 2.0 * n1 * ci / (n2 * ci + n1 * ct);
+                let t = (n2 * ct) / (n1 * ci) * 0.5 * (ts * ts + tp * tp);
+                assert!((r + t - 1.0).abs() < 1e-5, "n {n1}->{n2} at {i} deg: R {r} + T {t}");
+            }
+        }
+    }
+
     #[test]
     fn fresnel_known_values_and_schlick_close() {
         // Normal incidence on glass: ((1 - 1.5) / (1 + 1.5))^2 = 0.04.

@@ -19,6 +19,6 @@ impl Raycast<'_> {
             return self.background;
         };
         stats.max_depth = stats.max_depth.max(1);
-        self.local.shade(&hit, -ray.dir, sampler, stats)
+        self.local.shade(&hit, -ray.dir, hit.t, sampler, stats)
     }
 }

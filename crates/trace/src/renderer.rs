@@ -2,7 +2,7 @@
 //! once per render (a `match`, not a virtual call per ray), run the render loop.
 
 use crate::emitters::Emitters;
-use crate::local::{LightSampling, Local};
+use crate::local::{LightSampling, Local, SpecularModel};
 use crate::media::Media;
 use crate::raycast::Raycast;
 use crate::render::{RenderOptions, RenderOutput, render};
@@ -26,6 +26,7 @@ pub struct RendererOptions {
     pub method: Method,
     pub render: RenderOptions,
     pub lights: LightSampling,
+    pub specular: SpecularModel,
     pub whitted: WhittedOptions,
     /// Ray-marching steps through participating media.
     pub media_steps: u32,
@@ -59,6 +60,8 @@ impl<'a> Renderer<'a> {
             media: &media,
             ambient: self.scene.settings.ambient,
             sampling: opts.lights,
+            specular: opts.specular,
+            footprint: self.scene.camera.pixel_footprint(),
         };
         let background = self.scene.settings.background;
         let camera = &self.scene.camera;

@@ -30,6 +30,25 @@ impl Default for WhittedOptions {
     }
 }
 
+/// Where a ray stands in the tree of rays from one camera sample.
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    /// Segments from the eye (the primary ray is 1).
+    depth: u32,
+    /// Distance from the eye to this ray's origin, for texture filtering.
+    travelled: f32,
+    /// What this ray's radiance is multiplied by in the pixel.
+    weight: Rgb,
+    /// Beer-Lambert coefficient of the medium the ray travels in (zero outside objects).
+    absorption: Rgb,
+}
+
+impl Segment {
+    fn next(self, travelled: f32, weight: Rgb, absorption: Rgb) -> Segment {
+        Segment { depth: self.depth + 1, travelled, weight, absorption }
+    }
+}
+
 pub struct Whitted<'a> {
     pub local: Local<'a>,
     pub world: &'a World,
@@ -41,21 +60,12 @@ pub struct Whitted<'a> {
 impl Whitted<'_> {
     /// Radiance along a camera ray.
     pub fn radiance(&self, ray: &Ray, sampler: &mut Sampler, stats: &mut RayStats) -> Rgb {
-        self.trace(ray, 1, Rgb::ONE, Rgb::ZERO, sampler, stats)
+        let eye = Segment { depth: 1, travelled: 0.0, weight: Rgb::ONE, absorption: Rgb::ZERO };
+        self.trace(ray, eye, sampler, stats)
     }
 
-    /// `depth` counts segments (the primary ray is 1); `weight` is what this ray's radiance
-    /// is multiplied by in the pixel; `absorption` is the Beer-Lambert coefficient of the
-    /// medium the ray travels in (zero outside objects).
-    fn trace(
-        &self,
-        ray: &Ray,
-        depth: u32,
-        weight: Rgb,
-        absorption: Rgb,
-        sampler: &mut Sampler,
-        stats: &mut RayStats,
-    ) -> Rgb {
+    fn trace(&self, ray: &Ray, seg: Segment, sampler: &mut Sampler, stats: &mut RayStats) -> Rgb {
+        let Segment { depth, travelled, weight, absorption } = seg;
         stats.max_depth = stats.max_depth.max(depth);
         let hit = self.world.intersect(ray);
         let t_end = hit.map_or(f32::INFINITY, |h| h.t);
@@ -72,7 +82,8 @@ impl Whitted<'_> {
         let inside = (-absorption * hit.t).exp();
         let wo = -ray.dir;
         let m = &self.world.materials[hit.material as usize];
-        let mut l = self.local.shade(&hit, wo, sampler, stats);
+        let distance = travelled + hit.t;
+        let mut l = self.local.shade(&hit, wo, distance, sampler, stats);
         if depth < self.opts.max_depth {
             let front = hit.ng.dot(wo) > 0.0;
             let (ng, ns) = if front { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
@@ -90,7 +101,7 @@ impl Whitted<'_> {
                         let origin = offset_origin(hit.point, -ng);
                         let r = Ray { origin, dir, t_min: 0.0, t_max: f32::INFINITY, time: ray.time };
                         let next_abs = if front { m.absorption } else { Rgb::ZERO };
-                        l += wt * self.trace(&r, depth + 1, w, next_abs, sampler, stats);
+                        l += wt * self.trace(&r, seg.next(distance, w, next_abs), sampler, stats);
                     }
                 }
             }
@@ -107,7 +118,7 @@ impl Whitted<'_> {
                         time: ray.time,
                     };
                     // A reflected ray stays in the medium it came from.
-                    l += mirror * self.trace(&r, depth + 1, w, absorption, sampler, stats);
+                    l += mirror * self.trace(&r, seg.next(distance, w, absorption), sampler, stats);
                 }
             }
         }

@@ -70,6 +70,8 @@ pub struct Analytic {
     pub material: u32,
     /// Displacement per unit time (motion blur).
     pub motion: Vec3A,
+    /// Typical uv units per world unit on the surface (see `Hit::uv_scale`).
+    pub uv_scale: f32,
 }
 
 /// A world-space triangle and where its attributes live.
@@ -91,6 +93,9 @@ pub struct Hit {
     /// Unit shading normal (interpolated for meshes with normals), on the side of `ng`.
     pub ns: Vec3A,
     pub uv: Vec2,
+    /// Texture-coordinate units per world unit at the hit, to turn a footprint in the world
+    /// into one in uv for mip-mapping.
+    pub uv_scale: f32,
     pub material: u32,
     /// Interpolated vertex colour (white when the mesh has none).
     pub color: Rgb,
@@ -189,6 +194,7 @@ impl World {
                 Shape::Cone(c) => Geometry::Cone(*c),
             };
             let index = w.analytic.len() as u32;
+            let uv_scale = uv_scale(&geometry) / o.transform.matrix3.determinant().abs().cbrt().max(1e-20);
             match local_bounds(&geometry) {
                 Some(b) => {
                     let b = swept(b.transformed(&o.transform), o.motion);
@@ -206,6 +212,7 @@ impl World {
                 identity: o.transform == Affine3A::IDENTITY && o.motion == Vec3::ZERO,
                 material: o.material,
                 motion: o.motion.into(),
+                uv_scale,
             });
         }
         prim_bounds.extend(analytic_bounds);
@@ -326,7 +333,23 @@ impl World {
             mesh.uvs[i0] * b[0] + mesh.uvs[i1] * b[1] + mesh.uvs[i2] * b[2]
         };
         let color = if mesh.colors.is_empty() { Rgb::ONE } else { Vec3::from(interp3(&mesh.colors)) };
-        Hit { t: dist, point: ray.at(dist), ng, ns, uv, material: t.material, color, time: ray.time }
+        let uv_scale = if mesh.uvs.is_empty() {
+            1.0 / (2.0 * t.tri.area()).sqrt().max(1e-12)
+        } else {
+            let (a, b, c) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
+            ((b - a).perp_dot(c - a).abs() / (2.0 * t.tri.area()).max(1e-20)).sqrt()
+        };
+        Hit {
+            t: dist,
+            point: ray.at(dist),
+            ng,
+            ns,
+            uv,
+            uv_scale,
+            material: t.material,
+            color,
+            time: ray.time,
+        }
     }
 
     fn analytic_hit(&self, i: usize, h: SurfaceHit, ray: &Ray) -> Hit {
@@ -337,18 +360,30 @@ impl World {
             (a.to_world.transform_point3a(h.point), (a.normal_matrix * h.normal).normalize())
         };
         let point = point + a.motion * ray.time;
-        Hit { t: h.t, point, ng, ns: ng, uv: h.uv, material: a.material, color: Rgb::ONE, time: ray.time }
+        let uv_scale = a.uv_scale;
+        Hit {
+            t: h.t,
+            point,
+            ng,
+            ns: ng,
+            uv: h.uv,
+            uv_scale,
+            material: a.material,
+            color: Rgb::ONE,
+            time: ray.time,
+        }
     }
 
     /// The diffuse reflectance at a hit: the material's constant times its texture and the
-    /// vertex colour.
-    pub fn diffuse(&self, hit: &Hit) -> Rgb {
+    /// vertex colour. `footprint` is the width in world units that the lookup stands for (the
+    /// ray cone's width at the hit): textures are filtered over it (mip-mapping).
+    pub fn diffuse(&self, hit: &Hit, footprint: f32) -> Rgb {
         let m = &self.materials[hit.material as usize];
         let tex = m
             .diffuse
             .texture
             .and_then(|t| self.textures.get(t as usize))
-            .map_or(Rgb::ONE, |t| t.eval(hit.uv));
+            .map_or(Rgb::ONE, |t| t.eval_filtered(hit.uv, footprint * hit.uv_scale));
         m.diffuse.value * tex * hit.color
     }
 }
@@ -372,6 +407,25 @@ fn intersect_analytic(a: &Analytic, ray: &Ray) -> Option<SurfaceHit> {
     let mut h = a.geometry.intersect(&local)?;
     h.t /= len;
     Some(h)
+}
+
+/// Rough uv units per local unit of each shape's parameterisation (isotropic: the geometric
+/// mean of the two directions).
+fn uv_scale(g: &Geometry) -> f32 {
+    use std::f32::consts::PI;
+    match g {
+        // Planes and polygons use world coordinates in their plane as uv.
+        Geometry::Plane(_) | Geometry::Polygon(_) => 1.0,
+        // u around (2 pi r), v pole to pole (pi r).
+        Geometry::Sphere(s) => 1.0 / (PI * s.radius * std::f32::consts::SQRT_2),
+        Geometry::Disc(d) => 1.0 / (d.radius * (2.0 * PI).sqrt()),
+        Geometry::Cylinder(c) => 1.0 / (2.0 * PI * c.radius * (c.y_max - c.y_min)).sqrt(),
+        Geometry::Cone(c) => 1.0 / (2.0 * PI * c.radius * c.height).sqrt(),
+        Geometry::Box(b) => {
+            let e = b.extent();
+            1.0 / ((e.x * e.y * e.z).cbrt()).max(1e-20)
+        }
+    }
 }
 
 fn local_bounds(g: &Geometry) -> Option<Aabb> {

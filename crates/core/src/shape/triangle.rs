@@ -76,6 +76,10 @@ impl Triangle {
         Triangle { v: v.map(Vec3A::from) }
     }
 
+    pub fn area(&self) -> f32 {
+        0.5 * (self.v[1] - self.v[0]).cross(self.v[2] - self.v[0]).length()
+    }
+
     /// Unit geometric normal by the right-hand rule of the vertex order.
     pub fn normal(&self) -> Vec3A {
         (self.v[1] - self.v[0]).cross(self.v[2] - self.v[0]).normalize_or_zero()
