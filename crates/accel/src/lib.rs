@@ -10,7 +10,10 @@
 
 mod build;
 pub mod bvh;
+mod bvh_queries;
 mod node;
+pub mod query;
 
 pub use bvh::{Bvh, BvhStats};
 pub use node::BvhNode;
+pub use query::{BruteForce, Frustum, IndexStats, Primitives, Region, SpatialIndex};
