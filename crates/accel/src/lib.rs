@@ -13,7 +13,9 @@ pub mod bvh;
 mod bvh_queries;
 mod node;
 pub mod query;
+pub mod triangles;
 
 pub use bvh::{Bvh, BvhStats};
 pub use node::BvhNode;
 pub use query::{BruteForce, Frustum, IndexStats, Primitives, Region, SpatialIndex};
+pub use triangles::Triangles;

@@ -1,7 +1,11 @@
 //! `prism`: the command line. Errors are printed as one line and exit non-zero.
 
+mod bench_accel;
+mod bench_whitted;
 mod info;
+mod npy;
 mod render_cmd;
+mod report;
 mod scene_arg;
 
 use clap::{Parser, Subcommand};
@@ -24,11 +28,22 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// List the built-in scenes.
     Scenes,
+    /// Benchmarks: each prints a table, or one JSON object with --json.
+    #[command(subcommand)]
+    Bench(BenchCommand),
     /// Summarise a scene, mesh or image file.
     Info {
         /// A scene (.toml or built-in name), mesh (.obj .ply .gltf .glb) or image (.png .jpg .exr .hdr .pfm).
         file: String,
     },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// The Whitted tracer: rays per second of each kind, traversal versus shading.
+    Whitted(bench_whitted::BenchWhittedArgs),
+    /// Acceleration structures: build time, memory, closest- and any-hit Mrays/s.
+    Accel(bench_accel::BenchAccelArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +57,8 @@ fn main() -> ExitCode {
             Ok(ExitCode::SUCCESS)
         }
         Command::Info { file } => info::run(&file).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Whitted(a)) => bench_whitted::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

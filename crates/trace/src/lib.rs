@@ -17,4 +17,4 @@ pub use emitters::Emitters;
 pub use render::{PixelSampling, RenderOptions, RenderOutput, render};
 pub use renderer::{Method, Renderer, RendererOptions};
 pub use stats::RayStats;
-pub use world::{AccelKind, Hit, World};
+pub use world::{AccelKind, Hit, TraversalClock, World};

@@ -128,6 +128,34 @@ pub struct World {
     /// Analytic shapes with finite bounds (in the BVH) and without (planes: always tested).
     bounded: Vec<u32>,
     unbounded: Vec<u32>,
+    /// Off unless a benchmark asks: time spent finding hits (`prism bench` reports the share
+    /// of traversal against shading).
+    pub clock: TraversalClock,
+}
+
+/// Accumulated nanoseconds inside `intersect` and `occluded`, when enabled.
+#[derive(Debug, Default)]
+pub struct TraversalClock {
+    pub enabled: bool,
+    nanos: std::sync::atomic::AtomicU64,
+}
+
+impl TraversalClock {
+    #[inline]
+    fn time<T>(&self, f: impl FnOnce() -> T) -> T {
+        if !self.enabled {
+            return f();
+        }
+        let t = std::time::Instant::now();
+        let r = f();
+        self.nanos.fetch_add(t.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+        r
+    }
+
+    /// Seconds measured so far (summed over threads).
+    pub fn seconds(&self) -> f64 {
+        self.nanos.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9
+    }
 }
 
 impl World {
@@ -148,6 +176,7 @@ impl World {
             bvh: Bvh::default(),
             bounded: vec![],
             unbounded: vec![],
+            clock: TraversalClock::default(),
         };
         let (t0, t1) = scene.camera.shutter;
         // Bounds of something moving by `motion * t` over the shutter interval.
@@ -250,7 +279,12 @@ impl World {
     }
 
     /// The closest hit in the ray's interval.
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.clock.time(|| self.intersect_untimed(ray))
+    }
+
+    fn intersect_untimed(&self, ray: &Ray) -> Option<Hit> {
         let mut ray = *ray;
         let nt = self.triangles.len() as u32;
         // Primitive id: triangles, then bounded analytic; unbounded ones as nt + bounded + k.
@@ -306,7 +340,12 @@ impl World {
 
     /// Whether anything blocks the ray within its interval (a shadow feeler): stops at the
     /// first blocker.
+    #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
+        self.clock.time(|| self.occluded_untimed(ray))
+    }
+
+    fn occluded_untimed(&self, ray: &Ray) -> bool {
         if self.unbounded.iter().any(|&a| intersect_analytic(&self.analytic[a as usize], ray).is_some()) {
             return true;
         }
