@@ -22,6 +22,8 @@ pub enum Method {
     Raycast,
     /// Whitted's recursive ray tracing: reflection, refraction, shadows.
     Whitted,
+    /// Monte Carlo path tracing (next-event estimation, MIS, Russian roulette).
+    Path,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -216,6 +218,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         method: match args.method {
             Method::Raycast => prism_trace::Method::Raycast,
             Method::Whitted => prism_trace::Method::Whitted,
+            Method::Path => prism_trace::Method::Path,
         },
         render: RenderOptions { spp, seed: args.seed, filter, sampling, tile: 16 },
         lights: LightSampling { samples: args.light_samples, adaptive: args.adaptive_shadows },
@@ -232,6 +235,11 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             },
         },
         media_steps: args.media_steps,
+        path: prism_trace::path::PathOptions {
+            max_depth: args.max_depth.unwrap_or(scene.settings.max_depth).max(1),
+            rr_depth: 5,
+            blinn: matches!(args.specular, SpecularArg::BlinnPhong),
+        },
     };
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let tiles_total = w.div_ceil(opts.render.tile) * h.div_ceil(opts.render.tile);

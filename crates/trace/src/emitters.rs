@@ -99,6 +99,14 @@ impl Emitters {
         Emitters { list, cdf, total }
     }
 
+    /// Area density with which `sample` picks a point on an emitter of this radiance: the
+    /// emitters are chosen in proportion to area times luminance, so the density per unit
+    /// area depends only on the luminance. Zero when there are no emitters.
+    #[inline]
+    pub fn pdf_area(&self, radiance: Rgb) -> f32 {
+        if self.total > 0.0 { luminance(radiance).max(1e-6) / self.total } else { 0.0 }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.list.is_empty()
     }

@@ -2,10 +2,13 @@
 //! tiled, deterministic render loop ([`render`]), and the integrators: `raycast` (primary
 //! rays and local illumination) and `whitted` (recursive reflection and refraction).
 
+pub mod bsdf;
 pub mod emitters;
 pub mod local;
+pub mod material_bsdf;
 pub mod media;
 pub mod optics;
+pub mod path;
 pub mod raycast;
 pub mod render;
 pub mod renderer;

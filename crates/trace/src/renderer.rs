@@ -4,6 +4,7 @@
 use crate::emitters::Emitters;
 use crate::local::{LightSampling, Local, SpecularModel};
 use crate::media::Media;
+use crate::path::{PathOptions, PathTracer};
 use crate::raycast::Raycast;
 use crate::render::{RenderOptions, RenderOutput, render};
 use crate::whitted::{Whitted, WhittedOptions};
@@ -19,6 +20,8 @@ pub enum Method {
     Raycast,
     /// Recursive reflection and refraction (Whitted 1980).
     Whitted,
+    /// Monte Carlo path tracing of the rendering equation (Kajiya 1986).
+    Path,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -28,6 +31,7 @@ pub struct RendererOptions {
     pub lights: LightSampling,
     pub specular: SpecularModel,
     pub whitted: WhittedOptions,
+    pub path: PathOptions,
     /// Ray-marching steps through participating media.
     pub media_steps: u32,
 }
@@ -69,6 +73,18 @@ impl<'a> Renderer<'a> {
             Method::Raycast => {
                 let rc = Raycast { local, background };
                 render(camera, &opts.render, cancel, progress, |r, s, st| rc.radiance(r, s, st))
+            }
+            Method::Path => {
+                let pt = PathTracer {
+                    world: &self.world,
+                    emitters: &self.emitters,
+                    lights: &self.scene.lights,
+                    media: &media,
+                    background,
+                    footprint: camera.pixel_footprint(),
+                    opts: opts.path,
+                };
+                render(camera, &opts.render, cancel, progress, |r, s, st| pt.radiance(r, s, st))
             }
             Method::Whitted => {
                 let wt = Whitted { local, world: &self.world, media: &media, background, opts: opts.whitted };

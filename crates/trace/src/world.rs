@@ -101,6 +101,8 @@ pub struct Hit {
     pub color: Rgb,
     /// The time of the ray that found it (motion blur).
     pub time: f32,
+    /// Whether `Emitters` can sample this surface when it emits (so MIS may weight it).
+    pub samplable: bool,
 }
 
 /// How the world finds what a ray hits.
@@ -388,6 +390,7 @@ impl World {
             material: t.material,
             color,
             time: ray.time,
+            samplable: true,
         }
     }
 
@@ -400,6 +403,7 @@ impl World {
         };
         let point = point + a.motion * ray.time;
         let uv_scale = a.uv_scale;
+        let samplable = matches!(a.geometry, Geometry::Polygon(_) | Geometry::Sphere(_) | Geometry::Disc(_));
         Hit {
             t: h.t,
             point,
@@ -410,6 +414,7 @@ impl World {
             material: a.material,
             color: Rgb::ONE,
             time: ray.time,
+            samplable,
         }
     }
 

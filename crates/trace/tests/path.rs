@@ -1,0 +1,142 @@
+//! The path tracer: the rendering equation's known answers, and Mitsuba 3's Cornell box.
+
+use glam::{Affine3A, Vec3};
+use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
+use prism_scene::{Material, RenderSettings, Scene, Shape};
+use prism_trace::path::PathOptions;
+use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions};
+use std::sync::atomic::AtomicBool;
+
+fn path_opts(spp: u32, seed: u64, filter: Filter, max_depth: u32) -> RendererOptions {
+    RendererOptions {
+        method: Method::Path,
+        render: RenderOptions { spp, seed, filter, sampling: PixelSampling::Jittered, tile: 16 },
+        path: PathOptions { max_depth, ..Default::default() },
+        ..Default::default()
+    }
+}
+
+fn render(scene: &Scene, opts: &RendererOptions) -> HdrImage {
+    let out = Renderer::new(scene, AccelKind::Bvh).render(opts, &AtomicBool::new(false), &|_| {});
+    assert!(out.complete);
+    out.film.resolve()
+}
+
+/// relMSE as `../shared/peers/image_diff.py` computes it.
+fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
+    let mut s = 0.0;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            s += (x - y) * (x - y) / (y * y + 1e-2);
+        }
+    }
+    s / (3 * a.pixels.len()) as f64
+}
+
+/// Against `../shared/peers/refs/cornell_mitsuba_4096spp.exr`. Convergence study (release
+/// build, seed 1, `prism render cornell --method path --spp N`, relMSE from image_diff.py):
+/// 16 spp 0.0052, 64 spp 0.0013, 256 spp 0.00035; Mitsuba's own: 0.0053, 0.0013, 0.00035.
+/// The threshold is Mitsuba's 16-spp error plus 30 %: a bias of a few percent fails it.
+#[test]
+fn cornell_matches_mitsuba_3() {
+    let reference =
+        prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
+    if !reference.exists() {
+        eprintln!("skipped: {} is missing", reference.display());
+        return;
+    }
+    let reference = prism_core::image_io::read_image(&reference).unwrap();
+    let scene = prism_scene::builtin::cornell();
+    let img = render(&scene, &path_opts(16, 1, Filter::default(), 8));
+    let e = relmse(&img, &reference);
+    eprintln!("relMSE against Mitsuba at 16 spp: {e:.5}");
+    assert!(e < 0.0053 * 1.3, "relMSE {e}");
+    let (m, r) = (img.mean(), reference.mean());
+    assert!(((m - r) / r).abs().max_element() < 0.01, "mean {m} vs Mitsuba {r}");
+}
+
+fn furnace(material: Material) -> Scene {
+    let cam = Camera::look_at(
+        CameraKind::Pinhole { fov: 0.5 },
+        Vec3::new(0.0, 0.0, 4.0),
+        Vec3::ZERO,
+        Vec3::Y,
+        12,
+        12,
+    )
+    .unwrap();
+    let mut s = Scene {
+        name: "furnace".into(),
+        camera: cam,
+        settings: RenderSettings { background: Rgb::ONE, ..Default::default() },
+        materials: vec![],
+        textures: vec![],
+        objects: vec![],
+        lights: vec![],
+        media: vec![],
+    };
+    let m = s.add_material(material);
+    s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, m, Affine3A::IDENTITY);
+    s
+}
+
+/// An object that loses no energy, inside a uniform white environment, is invisible: every
+/// pixel is the environment's radiance.
+#[test]
+fn white_furnace() {
+    let white = |m: Material| Material { diffuse: prism_scene::ColorSource::constant(Rgb::ZERO), ..m };
+    let cases = [
+        ("diffuse", Material::diffuse("d", Rgb::ONE)),
+        ("mirror", white(Material { mirror: Rgb::ONE, ..Default::default() })),
+        ("glass", white(Material { transparency: 1.0, ior: 1.5, ..Default::default() })),
+        ("figure 3 mix", Material { mirror: Rgb::splat(0.3), ..Material::diffuse("m", Rgb::splat(0.7)) }),
+        ("clamped mix", Material { mirror: Rgb::splat(0.8), ..Material::diffuse("m", Rgb::splat(0.8)) }),
+    ];
+    for (name, m) in cases {
+        let img = render(&furnace(m), &path_opts(256, 2, Filter::Box, 200));
+        let mean = img.mean();
+        assert!((mean - Rgb::ONE).abs().max_element() < 0.01, "{name}: mean {mean}");
+        for p in &img.pixels {
+            assert!((*p - Rgb::ONE).abs().max_element() < 0.12, "{name}: pixel {p}");
+        }
+    }
+}
+
+#[test]
+fn same_path_traced_image_with_1_2_and_4_threads() {
+    let mut scene = prism_scene::builtin::cornell();
+    scene.camera.width = 32;
+    scene.camera.height = 32;
+    let opts = path_opts(4, 5, Filter::default(), 8);
+    let imgs: Vec<HdrImage> = [1, 2, 4]
+        .iter()
+        .map(|&n| {
+            rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(|| render(&scene, &opts))
+        })
+        .collect();
+    assert_eq!(imgs[0], imgs[1]);
+    assert_eq!(imgs[0], imgs[2]);
+}
+
+/// Depth 1 shows only the light; depth 2 adds direct light, which equals the raycast
+/// renderer's area-light estimate in expectation.
+#[test]
+fn depth_limits_count_segments() {
+    let mut scene = prism_scene::builtin::cornell();
+    scene.camera.width = 32;
+    scene.camera.height = 32;
+    let one = render(&scene, &path_opts(4, 1, Filter::Box, 1));
+    let lit = one.pixels.iter().filter(|p| p.max_element() > 0.0).count();
+    assert!(lit > 0 && lit < 32 * 4, "only the light is visible at depth 1: {lit} pixels");
+    let two = render(&scene, &path_opts(64, 1, Filter::Box, 2)).mean();
+    let mut o = path_opts(64, 1, Filter::Box, 2);
+    o.method = Method::Raycast;
+    let raycast = render(&scene, &o).mean();
+    assert!(
+        ((two - raycast) / raycast).abs().max_element() < 0.03,
+        "path depth 2 {two} vs raycast {raycast}"
+    );
+    let full = render(&scene, &path_opts(16, 1, Filter::Box, 8)).mean();
+    assert!(full.x > 1.3 * two.x, "indirect light adds: {full} vs {two}");
+}
