@@ -1,6 +1,7 @@
 //! `prism`: the command line. Errors are printed as one line and exit non-zero.
 
 mod bench_accel;
+mod bench_path;
 mod bench_whitted;
 mod info;
 mod npy;
@@ -42,6 +43,8 @@ enum Command {
 enum BenchCommand {
     /// The Whitted tracer: rays per second of each kind, traversal versus shading.
     Whitted(bench_whitted::BenchWhittedArgs),
+    /// The path tracer on Mitsuba's Cornell box: samples per second, error against the reference.
+    Path(bench_path::BenchPathArgs),
     /// Acceleration structures: build time, memory, closest- and any-hit Mrays/s.
     Accel(bench_accel::BenchAccelArgs),
 }
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         }
         Command::Info { file } => info::run(&file).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Whitted(a)) => bench_whitted::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Path(a)) => bench_path::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),
     };
     match result {

@@ -127,13 +127,31 @@ impl Film {
         let hi_y = ((p.y - 0.5 + r).floor() as i64)
             .min(self.y0 + self.height as i64 - 1)
             .min(self.full.1 as i64 - 1);
-        for y in lo_y..=hi_y {
-            for x in lo_x..=hi_x {
-                let w = weight * self.filter.eval(Vec2::new(p.x - (x as f32 + 0.5), p.y - (y as f32 + 0.5)));
+        // The filter is separable: evaluate each axis once (at most 2r + 1 taps per axis).
+        const TAPS: usize = 34;
+        let (nx, ny) = ((hi_x - lo_x + 1).max(0) as usize, (hi_y - lo_y + 1).max(0) as usize);
+        if nx == 0 || ny == 0 || nx > TAPS || ny > TAPS {
+            return;
+        }
+        let mut wx = [0f32; TAPS];
+        let mut wy = [0f32; TAPS];
+        for (k, w) in wx[..nx].iter_mut().enumerate() {
+            *w = self.filter.eval_1d(p.x - ((lo_x + k as i64) as f32 + 0.5));
+        }
+        for (k, w) in wy[..ny].iter_mut().enumerate() {
+            *w = weight * self.filter.eval_1d(p.y - ((lo_y + k as i64) as f32 + 0.5));
+        }
+        for (ky, &fy) in wy[..ny].iter().enumerate() {
+            if fy <= 0.0 {
+                continue;
+            }
+            let row = (lo_y + ky as i64 - self.y0) as usize * self.width;
+            for (kx, &fx) in wx[..nx].iter().enumerate() {
+                let w = fx * fy;
                 if w <= 0.0 {
                     continue;
                 }
-                let i = (y - self.y0) as usize * self.width + (x - self.x0) as usize;
+                let i = row + (lo_x + kx as i64 - self.x0) as usize;
                 let s = &mut self.sum[i];
                 s[0] += w * l.x;
                 s[1] += w * l.y;

@@ -1,0 +1,99 @@
+//! `prism bench path`: path-tracing throughput on Mitsuba 3's Cornell box (samples per
+//! second), and the error against Mitsuba's 4096-spp reference at the same sample count.
+
+use crate::report::Table;
+use anyhow::Result;
+use clap::Args;
+use prism_core::{Filter, HdrImage};
+use prism_trace::path::PathOptions;
+use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions};
+use serde_json::json;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchPathArgs {
+    #[arg(long, default_value_t = 256)]
+    pub size: u32,
+    #[arg(long, default_value_t = 64)]
+    pub spp: u32,
+    #[arg(long, default_value_t = 8)]
+    pub max_depth: u32,
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// relMSE as `../shared/peers/image_diff.py` defines it.
+pub fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
+    let mut s = 0.0;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            s += (x - y) * (x - y) / (y * y + 1e-2);
+        }
+    }
+    s / (3 * a.pixels.len().max(1)) as f64
+}
+
+pub fn run(args: BenchPathArgs) -> Result<()> {
+    let mut scene = prism_scene::builtin::cornell();
+    scene.camera.width = args.size;
+    scene.camera.height = args.size;
+    let renderer = Renderer::new(&scene, AccelKind::Bvh);
+    let mut times = Vec::new();
+    let mut errors = Vec::new();
+    let reference =
+        prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
+    let reference =
+        prism_core::image_io::read_image(&reference).ok().filter(|r| r.width == args.size as usize);
+    for k in 0..args.repeats.max(1) {
+        let opts = RendererOptions {
+            method: Method::Path,
+            render: RenderOptions {
+                spp: args.spp,
+                seed: 1000 + k as u64,
+                filter: Filter::default(),
+                sampling: PixelSampling::Jittered,
+                tile: 16,
+            },
+            path: PathOptions { max_depth: args.max_depth, ..Default::default() },
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let out = renderer.render(&opts, &AtomicBool::new(false), &|_| {});
+        times.push(t.elapsed().as_secs_f64());
+        if let Some(r) = &reference {
+            errors.push(relmse(&out.film.resolve(), r));
+        }
+    }
+    let mut sorted = times.clone();
+    sorted.sort_by(|a, b| a.total_cmp(b));
+    let median = sorted[sorted.len() / 2];
+    let samples = (args.size as f64).powi(2) * args.spp as f64;
+    let msps = samples / median / 1e6;
+    let err = if errors.is_empty() { None } else { Some(errors.iter().sum::<f64>() / errors.len() as f64) };
+    let threads = rayon::current_num_threads();
+    if args.json {
+        println!(
+            "{}",
+            json!({"bench": "path", "scene": "cornell", "size": args.size, "spp": args.spp, "max_depth": args.max_depth,
+                "threads": threads, "repeats": args.repeats, "seconds_median": median, "times_s": times,
+                "msamples_per_s": msps, "relmse_vs_mitsuba_4096spp": err})
+        );
+        return Ok(());
+    }
+    println!(
+        "path tracing, Mitsuba's Cornell box, {0}x{0}, {1} spp, depth {2}, {threads} threads",
+        args.size, args.spp, args.max_depth
+    );
+    let mut t = Table::new(&["seconds (median)", "Msamples/s", "relMSE vs Mitsuba 4096 spp"]);
+    t.row(vec![
+        format!("{median:.3}"),
+        format!("{msps:.3}"),
+        err.map_or("n/a".into(), |e| format!("{e:.5}")),
+    ]);
+    t.print();
+    Ok(())
+}
