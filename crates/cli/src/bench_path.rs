@@ -57,6 +57,7 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
                 filter: Filter::default(),
                 sampling: PixelSampling::Jittered,
                 tile: 16,
+                ..Default::default()
             },
             path: PathOptions { max_depth: args.max_depth, ..Default::default() },
             ..Default::default()

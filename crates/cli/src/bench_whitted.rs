@@ -118,6 +118,7 @@ fn bench_scene(scene: &Scene, args: &BenchWhittedArgs) -> Result<Row> {
             filter: Filter::default(),
             sampling: PixelSampling::Jittered,
             tile: 16,
+            ..Default::default()
         },
         whitted: WhittedOptions { max_depth: args.max_depth, ..Default::default() },
         ..Default::default()

@@ -1,10 +1,12 @@
 //! `prism`: the command line. Errors are printed as one line and exit non-zero.
 
+mod aux;
 mod bench_accel;
 mod bench_path;
 mod bench_whitted;
 mod info;
 mod npy;
+mod progressive;
 mod render_cmd;
 mod report;
 mod scene_arg;

@@ -1,9 +1,11 @@
 //! `prism render`: load a scene, render it with the chosen method, write the image.
 
+use crate::progressive::{self, Plan};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use prism_core::image_io::{ExrPrecision, WriteOptions, write_image};
+use prism_core::sampling::SamplerKind;
 use prism_core::tonemap::{ToneMap, ToneSettings};
 use prism_core::{Filter, HdrImage};
 use prism_trace::local::{LightSampling, SpecularModel};
@@ -48,6 +50,13 @@ pub enum SamplingArg {
 pub enum SpecularArg {
     Phong,
     BlinnPhong,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SamplerArg {
+    Independent,
+    Stratified,
+    Halton,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -135,6 +144,25 @@ pub struct RenderArgs {
     /// Print ray counts and rays per second after the render.
     #[arg(long)]
     pub stats: bool,
+    /// Random-number spreading: independent, stratified or halton.
+    #[arg(long, value_enum, default_value_t = SamplerArg::Independent)]
+    pub sampler: SamplerArg,
+    /// Render for this many seconds (in passes), then stop; with --spp, whichever comes first.
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Samples per pixel in each progressive pass (default: all at once, or 4 with --time,
+    /// --checkpoint or --resume).
+    #[arg(long)]
+    pub pass_spp: Option<u32>,
+    /// Write the image and OUTPUT.ckpt every this many seconds.
+    #[arg(long)]
+    pub checkpoint: Option<f64>,
+    /// Continue from OUTPUT.ckpt (same scene and settings) up to --spp.
+    #[arg(long)]
+    pub resume: bool,
+    /// Also write first-hit albedo, normal and depth images (OUTPUT.albedo.exr, ...).
+    #[arg(long)]
+    pub aux: bool,
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -220,7 +248,20 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
         },
-        render: RenderOptions { spp, seed: args.seed, filter, sampling, tile: 16 },
+        render: RenderOptions {
+            spp,
+            seed: args.seed,
+            filter,
+            sampling,
+            tile: 16,
+            total_spp: spp,
+            sampler: match args.sampler {
+                SamplerArg::Independent => SamplerKind::Independent,
+                SamplerArg::Stratified => SamplerKind::Stratified,
+                SamplerArg::Halton => SamplerKind::Halton,
+            },
+            ..Default::default()
+        },
         lights: LightSampling { samples: args.light_samples, adaptive: args.adaptive_shadows },
         specular: match args.specular {
             SpecularArg::Phong => SpecularModel::Phong,
@@ -243,7 +284,13 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     };
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let tiles_total = w.div_ceil(opts.render.tile) * h.div_ceil(opts.render.tile);
-    let bar = ProgressBar::with_draw_target(Some(tiles_total as u64), ProgressDrawTarget::hidden());
+    let pass_guess = args
+        .pass_spp
+        .unwrap_or(if args.time.is_some() || args.checkpoint.is_some() || args.resume { 4 } else { spp })
+        .max(1);
+    let bar_len = tiles_total as u64 * spp.div_ceil(pass_guess) as u64;
+    let bar = ProgressBar::with_draw_target(Some(bar_len), ProgressDrawTarget::hidden());
+    let ticks = std::sync::atomic::AtomicU64::new(0);
     bar.set_style(
         ProgressStyle::with_template(
             "{spinner} rendering [{bar:40}] {percent:>3}% {elapsed_precise} ETA {eta}",
@@ -253,23 +300,60 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     );
     let shown = AtomicBool::new(false);
     let t0 = Instant::now();
-    let progress = |done: usize| {
+    let progress = |_done: usize| {
         // Only renders longer than a second get a bar.
         if !args.quiet && !shown.load(Ordering::Relaxed) && t0.elapsed() > Duration::from_secs(1) {
             shown.store(true, Ordering::Relaxed);
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
-        bar.set_position(done as u64);
+        // One call per finished tile, over all passes.
+        bar.set_position(ticks.fetch_add(1, Ordering::Relaxed) + 1);
     };
-    let out = renderer.render(&opts, &cancel, &progress);
-    let secs = t0.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    let image: HdrImage = out.film.resolve();
     let wopts = WriteOptions {
         tone: ToneSettings { exposure: args.exposure, tonemap },
         exr_precision: if args.half { ExrPrecision::Half } else { ExrPrecision::Float },
     };
-    write_image(&args.output, &image, &wopts)?;
+    let write = |film: &prism_core::Film| -> Result<()> {
+        let image: HdrImage = film.resolve();
+        Ok(write_image(&args.output, &image, &wopts)?)
+    };
+    let progressive =
+        args.time.is_some() || args.checkpoint.is_some() || args.resume || args.pass_spp.is_some();
+    let plan = Plan {
+        spp: if args.time.is_some() && args.spp.is_none() { None } else { Some(spp) },
+        pass_spp: args.pass_spp.unwrap_or(if progressive { 4 } else { spp }).max(1),
+        time_limit: args.time,
+        checkpoint_every: args.checkpoint,
+        checkpoint_path: checkpoint_path(&args.output),
+        quiet: args.quiet,
+    };
+    if let Some(t) = args.time
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--time must be a positive number of seconds");
+    }
+    let id = progressive::identity(&scene.name, w, h, &opts);
+    let mut acc = if args.resume {
+        progressive::load(&plan.checkpoint_path, &id, w, h, filter)?
+    } else {
+        progressive::Accumulation::new(w, h, filter)
+    };
+    let complete = progressive::run(&renderer, &opts, &plan, &mut acc, &id, &cancel, &progress, &write)?;
+    let secs = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    if complete {
+        write(&acc.film())?;
+        if progressive {
+            progressive::save(&plan.checkpoint_path, &id, &acc)?;
+        }
+    } else if progressive && acc.passes > 0 {
+        progressive::save(&plan.checkpoint_path, &id, &acc)?;
+    }
+    if args.aux {
+        crate::aux::write_aux(&renderer, &args.output, &opts)?;
+    }
+    let out = AuxOut { stats: acc.stats, complete, spp_done: acc.spp_done };
+    let spp = out.spp_done;
     if !args.quiet || args.stats {
         eprintln!(
             "{}: {}x{} {} spp, {} primitives, {:.3} s ({:.3} s loading) -> {}",
@@ -297,12 +381,30 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     }
     if !out.complete {
         eprintln!(
-            "prism: interrupted: wrote the {} of {} tiles finished so far to {}",
-            out.tiles_done,
-            out.tiles_total,
-            args.output.display()
+            "prism: interrupted: wrote the {} spp finished so far (and the tiles of the pass in progress) to {}{}",
+            out.spp_done,
+            args.output.display(),
+            if progressive {
+                format!("; resume with --resume from {}", plan.checkpoint_path.display())
+            } else {
+                String::new()
+            }
         );
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What the summary lines report.
+struct AuxOut {
+    stats: prism_trace::RayStats,
+    complete: bool,
+    spp_done: u32,
+}
+
+/// OUTPUT.ckpt beside the output image.
+fn checkpoint_path(output: &std::path::Path) -> PathBuf {
+    let mut s = output.as_os_str().to_owned();
+    s.push(".ckpt");
+    PathBuf::from(s)
 }

@@ -157,3 +157,76 @@ fn ctrl_c_keeps_the_image_so_far_and_exits_nonzero() {
     let img = prism_core::image_io::read_image(&out).unwrap();
     assert_eq!((img.width, img.height), (512, 512));
 }
+
+#[test]
+fn a_resumed_render_equals_an_uninterrupted_one() {
+    let base = [
+        "render",
+        "cornell",
+        "--method",
+        "path",
+        "--width",
+        "24",
+        "--height",
+        "24",
+        "--spp",
+        "8",
+        "--pass-spp",
+        "2",
+        "--quiet",
+    ];
+    let (full, part) = (scratch("full.pfm"), scratch("part.pfm"));
+    let _ = std::fs::remove_file(scratch("part.pfm.ckpt"));
+    let run = |extra: &[&str], out: &Path| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(&["-o", out.to_str().unwrap()]);
+        a.extend_from_slice(extra);
+        let o = prism(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[], &full);
+    // Stop after the first pass (a tiny time budget), leaving a checkpoint, then resume.
+    run(&["--time", "0.000001"], &part);
+    assert!(scratch("part.pfm.ckpt").exists());
+    let first = prism_core::image_io::read_image(&part).unwrap();
+    run(&["--resume"], &part);
+    let (a, b) =
+        (prism_core::image_io::read_image(&full).unwrap(), prism_core::image_io::read_image(&part).unwrap());
+    assert_ne!(first, a, "the first pass alone differs");
+    assert_eq!(a, b, "resuming gives exactly the uninterrupted image");
+    // A checkpoint from another render is refused with one line.
+    let o = prism(&["render", "whitted", "-o", part.to_str().unwrap(), "--resume", "--quiet"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different render"));
+}
+
+#[test]
+fn aux_buffers_and_samplers() {
+    let out = scratch("aux.png");
+    for sampler in ["independent", "stratified", "halton"] {
+        let o = prism(&[
+            "render",
+            "cornell",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "4",
+            "--sampler",
+            sampler,
+            "--aux",
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{sampler}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let depth = prism_core::image_io::read_image(&scratch("aux.depth.exr")).unwrap();
+    // Above the tall box, the back wall is about 4.93 from the camera.
+    assert!((depth.get(8, 5).x - 4.93).abs() < 0.1, "depth {}", depth.get(8, 5));
+    let normal = prism_core::image_io::read_image(&scratch("aux.normal.exr")).unwrap();
+    assert!((normal.get(8, 5).z - 1.0).abs() < 0.05, "normal {}", normal.get(8, 5));
+    let albedo = prism_core::image_io::read_image(&scratch("aux.albedo.exr")).unwrap();
+    assert!(albedo.get(1, 8).x > 0.4 && albedo.get(1, 8).y < 0.1, "red wall albedo {}", albedo.get(1, 8));
+}

@@ -198,6 +198,27 @@ impl Film {
         HdrImage { width: self.width, height: self.height, pixels }
     }
 
+    /// A full-image film from saved sums and weights (a checkpoint); `None` when the sizes
+    /// do not match.
+    pub fn from_raw(
+        width: usize,
+        height: usize,
+        filter: Filter,
+        sum: Vec<[f32; 3]>,
+        weight: Vec<f32>,
+    ) -> Option<Self> {
+        (sum.len() == width * height && weight.len() == width * height).then_some(Film {
+            width,
+            height,
+            x0: 0,
+            y0: 0,
+            full: (width, height),
+            filter,
+            sum,
+            weight,
+        })
+    }
+
     /// Raw sums and weights, for checkpoint files.
     pub fn raw(&self) -> (&[[f32; 3]], &[f32]) {
         (&self.sum, &self.weight)

@@ -15,35 +15,176 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The random numbers of one camera sample: pixel `pixel` (a linear index), sample `index`.
-/// Each call to `next_*` uses the next dimension.
+/// How the numbers of a pixel's samples are spread.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SamplerKind {
+    /// Independent uniform numbers in every dimension.
+    #[default]
+    Independent,
+    /// Each pair of dimensions is stratified over the pixel's n samples (a sqrt(n) x sqrt(n)
+    /// grid, or n strata along the first axis with Latin-hypercube pairing when n is not a
+    /// square), with the strata shuffled independently per dimension pair (padding).
+    Stratified,
+    /// The Halton sequence (a prime base per dimension), randomised per pixel and dimension
+    /// by a Cranley-Patterson rotation.
+    Halton,
+}
+
+const PRIMES: [u32; 32] = [
+    2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97, 101, 103,
+    107, 109, 113, 127, 131,
+];
+
+/// The random numbers of one camera sample: pixel `pixel` (a linear index), sample `index`
+/// of `count`. Each call to `next_*` uses the next dimension.
 #[derive(Clone, Debug)]
 pub struct Sampler {
     key: u64,
     dim: u64,
+    kind: SamplerKind,
+    index: u32,
+    count: u32,
 }
 
 impl Sampler {
+    /// An independent sampler (every dimension its own hash).
     pub fn new(seed: u64, pixel: u64, index: u64) -> Self {
         let key = mix64(mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15).wrapping_add(pixel)).wrapping_add(index));
-        Sampler { key, dim: 0 }
+        Sampler { key, dim: 0, kind: SamplerKind::Independent, index: index as u32, count: 1 }
+    }
+
+    /// Sample `index` of `count` of a pixel, spread by `kind`.
+    pub fn with_kind(kind: SamplerKind, seed: u64, pixel: u64, index: u32, count: u32) -> Self {
+        let mut s = Sampler::new(seed, pixel, index as u64);
+        s.kind = kind;
+        s.index = index;
+        s.count = count.max(1);
+        // Per-pixel (not per-sample) key for the structured kinds' shuffles and rotations.
+        if kind != SamplerKind::Independent {
+            s.key = mix64(mix64(seed ^ 0x5bd1_e995).wrapping_add(pixel));
+        }
+        s
+    }
+
+    #[inline]
+    fn hash(&self, dim: u64, salt: u64) -> u64 {
+        mix64(self.key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
     }
 
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
         self.dim += 1;
-        mix64(self.key.wrapping_add(self.dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+        match self.kind {
+            SamplerKind::Independent => self.hash(self.dim, 0),
+            // Integers are never stratified: mix in the sample index.
+            _ => self.hash(self.dim, mix64(self.index as u64 + 1)),
+        }
     }
 
     /// Uniform in [0, 1).
     #[inline]
     pub fn next_f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+        match self.kind {
+            SamplerKind::Independent => to_unit(self.next_u64()),
+            SamplerKind::Stratified => {
+                self.dim += 1;
+                let d = self.dim;
+                let stratum = permute(self.index, self.count, self.hash(d, 1) as u32);
+                let jitter = to_unit(self.hash(d, mix64(self.index as u64 + 7)));
+                ((stratum as f32 + jitter) / self.count as f32).min(ONE_MINUS_EPS)
+            }
+            SamplerKind::Halton => {
+                self.dim += 1;
+                let d = self.dim as usize;
+                let base = PRIMES[(d - 1) % PRIMES.len()];
+                let shift = to_unit(self.hash(d as u64, 2));
+                let v = radical_inverse(base, self.index as u64 + (d / PRIMES.len()) as u64 * 7919) + shift;
+                (v - v.floor()).min(ONE_MINUS_EPS)
+            }
+        }
     }
 
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
+        if self.kind == SamplerKind::Stratified {
+            // A jittered grid when the count is a square; otherwise Latin-hypercube pairs.
+            let side = (self.count as f32).sqrt() as u32;
+            self.dim += 1;
+            let d = self.dim;
+            let j = Vec2::new(
+                to_unit(self.hash(d, 3 + self.index as u64 * 2)),
+                to_unit(self.hash(d, 4 + self.index as u64 * 2)),
+            );
+            if side * side == self.count {
+                let cell = permute(self.index, self.count, self.hash(d, 5) as u32);
+                let (cx, cy) = (cell % side, cell / side);
+                return ((Vec2::new(cx as f32, cy as f32) + j) / side as f32).min(Vec2::splat(ONE_MINUS_EPS));
+            }
+            let sx = permute(self.index, self.count, self.hash(d, 6) as u32);
+            let sy = permute(self.index, self.count, self.hash(d, 7) as u32);
+            return ((Vec2::new(sx as f32, sy as f32) + j) / self.count as f32)
+                .min(Vec2::splat(ONE_MINUS_EPS));
+        }
         Vec2::new(self.next_f32(), self.next_f32())
+    }
+}
+
+const ONE_MINUS_EPS: f32 = 1.0 - f32::EPSILON / 2.0;
+
+#[inline]
+fn to_unit(x: u64) -> f32 {
+    (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+/// The digits of `i` in base `b`, mirrored about the radix point.
+#[inline]
+pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
+    let inv = 1.0 / b as f64;
+    let (mut r, mut f) = (0.0f64, inv);
+    while i > 0 {
+        r += (i % b as u64) as f64 * f;
+        i /= b as u64;
+        f *= inv;
+    }
+    r as f32
+}
+
+/// A pseudo-random permutation of `0..n` (Kensler 2013, "Correlated Multi-Jittered
+/// Sampling"): an invertible hash on the next power of two, cycle-walked back into range.
+#[inline]
+pub fn permute(i: u32, n: u32, p: u32) -> u32 {
+    if n <= 1 {
+        return 0;
+    }
+    let mut w = n - 1;
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    let mut i = i;
+    loop {
+        i ^= p;
+        i = i.wrapping_mul(0xe170893d);
+        i ^= p >> 16;
+        i ^= (i & w) >> 4;
+        i ^= p >> 8;
+        i = i.wrapping_mul(0x0929eb3f);
+        i ^= p >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | p >> 27);
+        i = i.wrapping_mul(0x6935fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dcb303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e501cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < n {
+            return (i.wrapping_add(p)) % n;
+        }
     }
 }
 
@@ -126,6 +267,50 @@ mod tests {
         for h in hist {
             assert!((h as f64 - n as f64 / 10.0).abs() < 0.03 * n as f64 / 10.0 * 3.0);
         }
+    }
+
+    #[test]
+    fn permutations_are_bijections() {
+        for n in [1u32, 2, 3, 7, 16, 100, 1000] {
+            for p in [0u32, 1, 12345, 0xdead_beef] {
+                let mut seen = vec![false; n as usize];
+                for i in 0..n {
+                    let j = permute(i, n, p) as usize;
+                    assert!(!seen[j], "n {n} p {p}: {j} twice");
+                    seen[j] = true;
+                }
+            }
+        }
+    }
+
+    /// Integrating a smooth 2D function: stratified and Halton beat independent sampling at
+    /// the same count, as they should.
+    #[test]
+    fn structured_samplers_integrate_with_less_error() {
+        let f = |u: Vec2| (u.x * 3.0).sin() * (u.y * 2.0).cos() + u.x * u.y;
+        // Exact integral over the unit square.
+        let exact = (1.0 - 3f64.cos()) / 3.0 * (2f64.sin() / 2.0) + 0.25;
+        let n = 64u32;
+        let rms = |kind: SamplerKind| {
+            let mut se = 0.0f64;
+            for pixel in 0..400u64 {
+                let mut est = 0.0f64;
+                for i in 0..n {
+                    let mut s = Sampler::with_kind(kind, 9, pixel, i, n);
+                    let u = s.next_2d();
+                    assert!(u.x >= 0.0 && u.x < 1.0 && u.y >= 0.0 && u.y < 1.0);
+                    est += f(u) as f64 / n as f64;
+                }
+                se += (est - exact) * (est - exact);
+            }
+            (se / 400.0).sqrt()
+        };
+        let (ind, strat, halton) =
+            (rms(SamplerKind::Independent), rms(SamplerKind::Stratified), rms(SamplerKind::Halton));
+        assert!(
+            strat < 0.5 * ind && halton < 0.5 * ind,
+            "independent {ind}, stratified {strat}, halton {halton}"
+        );
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use crate::stats::RayStats;
 use glam::Vec2;
 use prism_core::color::luminance;
-use prism_core::sampling::Sampler;
+use prism_core::sampling::{Sampler, SamplerKind};
 use prism_core::{Camera, Film, Filter, Ray, Rgb};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -25,7 +25,14 @@ pub enum PixelSampling {
 
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
+    /// Samples per pixel in this pass.
     pub spp: u32,
+    /// Index of this pass's first sample, and the total the pixel will get over all passes
+    /// (0: just `spp`): progressive passes render disjoint sample ranges of one sequence.
+    pub first_sample: u32,
+    pub total_spp: u32,
+    /// How each sample's random numbers are spread.
+    pub sampler: SamplerKind,
     pub seed: u64,
     pub filter: Filter,
     pub sampling: PixelSampling,
@@ -37,6 +44,9 @@ impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
             spp: 16,
+            first_sample: 0,
+            total_spp: 0,
+            sampler: SamplerKind::Independent,
             seed: 0,
             filter: Filter::default(),
             sampling: PixelSampling::Jittered,
@@ -76,6 +86,7 @@ where
     let tiles: Vec<(usize, usize)> =
         (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
     let done = AtomicUsize::new(0);
+    let total = if opts.total_spp == 0 { opts.spp } else { opts.total_spp.max(opts.first_sample + opts.spp) };
     let results: Vec<Option<(Film, RayStats)>> = tiles
         .par_iter()
         .map(|&(x0, y0)| {
@@ -89,8 +100,9 @@ where
                 for x in x0..x1 {
                     let pixel = (y * w + x) as u64;
                     let corner = Vec2::new(x as f32, y as f32);
-                    let mut shoot = |p: Vec2, index: u64, stats: &mut RayStats| {
-                        let mut sampler = Sampler::new(opts.seed, pixel, index);
+                    let new_sampler =
+                        |index: u64| Sampler::with_kind(opts.sampler, opts.seed, pixel, index as u32, total);
+                    let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {
                         let (u_lens, u_time) = (sampler.next_2d(), sampler.next_f32());
                         let ray = camera.generate_ray(p, u_lens, u_time);
                         stats.primary += 1;
@@ -98,14 +110,23 @@ where
                     };
                     match opts.sampling {
                         PixelSampling::Adaptive { threshold, max_depth } => {
-                            adaptive_pixel(corner, threshold, max_depth, &mut film, &mut stats, &mut shoot)
+                            let mut at = |p: Vec2, index: u64, stats: &mut RayStats| {
+                                shoot(p, Sampler::new(opts.seed, pixel, index), stats)
+                            };
+                            adaptive_pixel(corner, threshold, max_depth, &mut film, &mut stats, &mut at)
                         }
                         PixelSampling::Grid | PixelSampling::Jittered => {
                             let grid = opts.sampling == PixelSampling::Grid;
-                            for s in 0..opts.spp {
-                                let offset = sample_offset(s, opts.spp, grid, opts.seed, pixel);
+                            for s in opts.first_sample..opts.first_sample + opts.spp {
+                                let mut sampler = new_sampler(s as u64);
+                                // Structured samplers place the film sample themselves.
+                                let offset = if opts.sampler == SamplerKind::Independent || grid {
+                                    sample_offset(s, total, grid, opts.seed, pixel)
+                                } else {
+                                    sampler.next_2d()
+                                };
                                 let p = corner + offset;
-                                let l = shoot(p, s as u64, &mut stats);
+                                let l = shoot(p, sampler, &mut stats);
                                 film.add_sample(p, l);
                             }
                         }

@@ -10,7 +10,14 @@ use std::sync::atomic::AtomicBool;
 fn path_opts(spp: u32, seed: u64, filter: Filter, max_depth: u32) -> RendererOptions {
     RendererOptions {
         method: Method::Path,
-        render: RenderOptions { spp, seed, filter, sampling: PixelSampling::Jittered, tile: 16 },
+        render: RenderOptions {
+            spp,
+            seed,
+            filter,
+            sampling: PixelSampling::Jittered,
+            tile: 16,
+            ..Default::default()
+        },
         path: PathOptions { max_depth, ..Default::default() },
         ..Default::default()
     }

@@ -13,7 +13,14 @@ fn render_scene(scene: &Scene, spp: u32, seed: u64) -> prism_core::HdrImage {
 
 fn render_with(scene: &Scene, spp: u32, seed: u64, accel: AccelKind) -> prism_core::HdrImage {
     let r = Renderer::new(scene, accel);
-    let render = RenderOptions { spp, seed, filter: Filter::Box, sampling: PixelSampling::Jittered, tile: 8 };
+    let render = RenderOptions {
+        spp,
+        seed,
+        filter: Filter::Box,
+        sampling: PixelSampling::Jittered,
+        tile: 8,
+        ..Default::default()
+    };
     let opts = RendererOptions { render, ..Default::default() };
     let out = r.render(&opts, &AtomicBool::new(false), &|_| {});
     assert!(out.complete);

@@ -26,6 +26,7 @@ fn whitted_opts(spp: u32, seed: u64) -> RendererOptions {
             filter: Filter::default(),
             sampling: PixelSampling::Jittered,
             tile: 8,
+            ..Default::default()
         },
         ..Default::default()
     }
@@ -243,6 +244,7 @@ fn motion_blur_spreads_a_moving_sphere_over_its_path() {
             filter: Filter::Box,
             sampling: PixelSampling::Jittered,
             tile: 8,
+            ..Default::default()
         },
         ..Default::default()
     };
