@@ -96,6 +96,8 @@ struct FileRender {
     max_depth: Option<u32>,
     background: Option<[f32; 3]>,
     ambient: Option<[f32; 3]>,
+    environment: Option<PathBuf>,
+    environment_scale: Option<f32>,
 }
 
 #[derive(Deserialize)]
@@ -349,6 +351,17 @@ impl Builder<'_> {
             background: f.render.background.map(v3).unwrap_or(d.background),
             ambient: f.render.ambient.map(v3).unwrap_or(d.ambient),
             max_depth: f.render.max_depth.unwrap_or(d.max_depth),
+            environment: match &f.render.environment {
+                None => None,
+                Some(p) => {
+                    let p = self.resolve(p);
+                    let img = prism_core::image_io::read_image(&p)
+                        .map_err(|e| self.err(format!("render.environment: {e}")))?;
+                    let scale = f.render.environment_scale.unwrap_or(1.0);
+                    self.finite("render.environment_scale", &[scale])?;
+                    Some((Arc::new(img), scale))
+                }
+            },
         };
         self.finite("render.background", &settings.background.to_array())?;
         self.finite("render.ambient", &settings.ambient.to_array())?;

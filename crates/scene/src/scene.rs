@@ -89,6 +89,9 @@ pub struct RenderSettings {
     /// The ambient term of local illumination (notes, section 7.3 question 4).
     pub ambient: Rgb,
     pub max_depth: u32,
+    /// An equirectangular environment map around the scene (replaces `background`), with a
+    /// radiance scale. Row 0 is straight up (+y); u = 0.5 looks down -z.
+    pub environment: Option<(Arc<prism_core::HdrImage>, f32)>,
 }
 
 impl Default for RenderSettings {
@@ -99,6 +102,7 @@ impl Default for RenderSettings {
             background: Rgb::ZERO,
             ambient: Rgb::ZERO,
             max_depth: 8,
+            environment: None,
         }
     }
 }

@@ -4,6 +4,7 @@
 
 pub mod bsdf;
 pub mod emitters;
+pub mod envmap;
 pub mod local;
 pub mod material_bsdf;
 pub mod media;

@@ -5,6 +5,7 @@
 //! 3's `path` integrator with the same depth limit.
 
 use crate::emitters::Emitters;
+use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
 use crate::media::Media;
 use crate::stats::RayStats;
@@ -37,8 +38,9 @@ pub struct PathTracer<'a> {
     pub emitters: &'a Emitters,
     pub lights: &'a [Light],
     pub media: &'a Media,
-    /// Radiance of rays that leave the scene (a uniform environment).
+    /// Radiance of rays that leave the scene (a uniform environment), unless `env` is set.
     pub background: Rgb,
+    pub env: Option<&'a EnvMap>,
     pub footprint: (f32, f32),
     pub opts: PathOptions,
 }
@@ -61,7 +63,18 @@ impl PathTracer<'_> {
         loop {
             stats.max_depth = stats.max_depth.max(depth);
             let Some(hit) = self.world.intersect(&ray) else {
-                l += beta * self.background;
+                l += beta
+                    * match self.env {
+                        None => self.background,
+                        Some(env) => {
+                            let w = if specular {
+                                1.0
+                            } else {
+                                power_heuristic(prev_pdf, self.env_pick() * env.pdf(ray.dir))
+                            };
+                            env.radiance(ray.dir) * w
+                        }
+                    };
                 break;
             };
             travelled += hit.t;
@@ -74,7 +87,9 @@ impl PathTracer<'_> {
                     1.0
                 } else {
                     let cos_l = hit.ng.dot(wo).abs();
-                    let light_pdf = self.emitters.pdf_area(m.emission) * hit.t * hit.t / cos_l.max(1e-12);
+                    let light_pdf =
+                        (1.0 - self.env_pick()) * self.emitters.pdf_area(m.emission) * hit.t * hit.t
+                            / cos_l.max(1e-12);
                     power_heuristic(prev_pdf, light_pdf)
                 };
                 l += beta * m.emission * w;
@@ -130,6 +145,16 @@ impl PathTracer<'_> {
         l
     }
 
+    /// Probability that a light sample goes to the environment rather than the area lights.
+    #[inline]
+    fn env_pick(&self) -> f32 {
+        match (self.env.is_some(), self.emitters.is_empty()) {
+            (false, _) => 0.0,
+            (true, true) => 1.0,
+            (true, false) => 0.5,
+        }
+    }
+
     /// Light arriving at `p` from one sampled point on the area lights (MIS-weighted against
     /// BSDF sampling) and from every point, spot and directional light, times the BSDF.
     #[allow(clippy::too_many_arguments)]
@@ -146,7 +171,27 @@ impl PathTracer<'_> {
     ) -> Rgb {
         let mut l = Rgb::ZERO;
         let (u_pick, u) = (sampler.next_f32(), sampler.next_2d());
-        if let Some(ls) = self.emitters.sample(u_pick, u) {
+        // Split light samples between the environment and the area lights.
+        let p_env = self.env_pick();
+        if let Some(env) = self.env
+            && u_pick < p_env
+        {
+            if let Some((wi, le, pdf)) = env.sample(u_pick / p_env, u)
+                && wi.dot(n) > 0.0
+            {
+                let wi_l = to_local(wi);
+                let f = bsdf.eval(wo_l, wi_l);
+                if f.max_element() > 0.0 {
+                    stats.shadow += 1;
+                    let feeler = Ray { origin: p, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time };
+                    if !self.world.occluded(&feeler) {
+                        let light_pdf = p_env * pdf;
+                        let w = power_heuristic(light_pdf, bsdf.pdf(wo_l, wi_l));
+                        l += f * le * (wi_l.z.abs() * w / light_pdf);
+                    }
+                }
+            }
+        } else if let Some(ls) = self.emitters.sample((u_pick - p_env) / (1.0 - p_env), u) {
             let d = ls.point - p;
             let r2 = d.length_squared();
             let wi = d / r2.sqrt();
@@ -161,7 +206,7 @@ impl PathTracer<'_> {
                         offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
                     let feeler = Ray::between(p, target).with_time(time);
                     if !self.world.occluded(&feeler) {
-                        let light_pdf = ls.pdf_area * r2 / cos_l;
+                        let light_pdf = (1.0 - p_env) * ls.pdf_area * r2 / cos_l;
                         let w = power_heuristic(light_pdf, bsdf.pdf(wo_l, wi_l));
                         l += f
                             * ls.radiance

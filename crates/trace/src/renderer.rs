@@ -2,6 +2,7 @@
 //! once per render (a `match`, not a virtual call per ray), run the render loop.
 
 use crate::emitters::Emitters;
+use crate::envmap::EnvMap;
 use crate::local::{LightSampling, Local, SpecularModel};
 use crate::media::Media;
 use crate::path::{PathOptions, PathTracer};
@@ -68,10 +69,12 @@ impl<'a> Renderer<'a> {
             footprint: self.scene.camera.pixel_footprint(),
         };
         let background = self.scene.settings.background;
+        let env =
+            self.scene.settings.environment.as_ref().map(|(img, scale)| EnvMap::new(img.clone(), *scale));
         let camera = &self.scene.camera;
         match opts.method {
             Method::Raycast => {
-                let rc = Raycast { local, background };
+                let rc = Raycast { local, background, env: env.as_ref() };
                 render(camera, &opts.render, cancel, progress, |r, s, st| rc.radiance(r, s, st))
             }
             Method::Path => {
@@ -81,13 +84,21 @@ impl<'a> Renderer<'a> {
                     lights: &self.scene.lights,
                     media: &media,
                     background,
+                    env: env.as_ref(),
                     footprint: camera.pixel_footprint(),
                     opts: opts.path,
                 };
                 render(camera, &opts.render, cancel, progress, |r, s, st| pt.radiance(r, s, st))
             }
             Method::Whitted => {
-                let wt = Whitted { local, world: &self.world, media: &media, background, opts: opts.whitted };
+                let wt = Whitted {
+                    local,
+                    world: &self.world,
+                    media: &media,
+                    background,
+                    env: env.as_ref(),
+                    opts: opts.whitted,
+                };
                 render(camera, &opts.render, cancel, progress, |r, s, st| wt.radiance(r, s, st))
             }
         }

@@ -54,6 +54,8 @@ pub struct Whitted<'a> {
     pub world: &'a World,
     pub media: &'a Media,
     pub background: Rgb,
+    /// Replaces `background` when set.
+    pub env: Option<&'a crate::envmap::EnvMap>,
     pub opts: WhittedOptions,
 }
 
@@ -77,7 +79,7 @@ impl Whitted<'_> {
         };
         let attenuation = self.media.transmittance(&segment);
         let Some(hit) = hit else {
-            return fog + attenuation * self.background;
+            return fog + attenuation * self.env.map_or(self.background, |e| e.radiance(ray.dir));
         };
         let inside = (-absorption * hit.t).exp();
         let wo = -ray.dir;

@@ -147,3 +147,21 @@ fn depth_limits_count_segments() {
     let full = render(&scene, &path_opts(16, 1, Filter::Box, 8)).mean();
     assert!(full.x > 1.3 * two.x, "indirect light adds: {full} vs {two}");
 }
+
+/// The furnace again, lit by a (constant) environment map: importance-sampled environment
+/// light plus BSDF sampling, weighted by MIS, must still give exactly the environment.
+#[test]
+fn white_furnace_under_an_environment_map() {
+    let mut s = furnace(Material::diffuse("d", Rgb::ONE));
+    let env = HdrImage::from_fn(16, 8, |_, _| Rgb::splat(0.5));
+    s.settings.environment = Some((std::sync::Arc::new(env), 2.0));
+    s.settings.background = Rgb::ZERO;
+    let img = render(&s, &path_opts(256, 3, Filter::Box, 200));
+    let mean = img.mean();
+    assert!((mean - Rgb::ONE).abs().max_element() < 0.01, "mean {mean}");
+    // A glossy conductor in a furnace loses a little energy but never gains any.
+    let mut s = furnace(Material { metallic: 1.0, roughness: 0.4, ..Material::diffuse("m", Rgb::ONE) });
+    s.settings.environment = Some((std::sync::Arc::new(HdrImage::from_fn(16, 8, |_, _| Rgb::ONE)), 1.0));
+    let m = render(&s, &path_opts(64, 3, Filter::Box, 50)).mean();
+    assert!(m.max_element() < 1.01 && m.min_element() > 0.85, "conductor furnace {m}");
+}
