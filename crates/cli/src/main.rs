@@ -10,6 +10,7 @@ mod progressive;
 mod render_cmd;
 mod report;
 mod scene_arg;
+mod volume_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -31,6 +32,9 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// List the built-in scenes.
     Scenes,
+    /// Volume data: info, histogram.
+    #[command(subcommand)]
+    Volume(volume_cmd::VolumeCommand),
     /// Benchmarks: each prints a table, or one JSON object with --json.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -62,6 +66,7 @@ fn main() -> ExitCode {
             Ok(ExitCode::SUCCESS)
         }
         Command::Info { file } => info::run(&file).map(|()| ExitCode::SUCCESS),
+        Command::Volume(c) => volume_cmd::run(c).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Whitted(a)) => bench_whitted::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Path(a)) => bench_path::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),

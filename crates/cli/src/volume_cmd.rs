@@ -1,0 +1,127 @@
+//! `prism volume ...`: volume data on the command line.
+
+use anyhow::{Result, bail};
+use clap::{Args, Subcommand};
+use prism_volume::{AnyVolume, Classification, Endian, Histogram, PeakOptions, RawHint, ScalarType, Scale};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Subcommand, Debug)]
+pub enum VolumeCommand {
+    /// Dimensions, sample type, spacing, value range and memory of a volume file.
+    Info(VolumeFile),
+    /// Draw the voxel-value histogram (log scale) with its peaks and material boundaries.
+    Histogram {
+        #[command(flatten)]
+        file: VolumeFile,
+        #[arg(short, long, default_value = "histogram.png")]
+        output: PathBuf,
+        #[arg(long, default_value_t = 256)]
+        bins: usize,
+        /// Linear instead of logarithmic counts.
+        #[arg(long)]
+        linear: bool,
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        #[arg(long, default_value_t = 400)]
+        height: u32,
+    },
+}
+
+/// A volume file and, for headerless raw data, how to read it.
+#[derive(Args, Debug)]
+pub struct VolumeFile {
+    /// .raw (.raw.gz), .nrrd/.nhdr, .mhd/.mha, .nii/.nii.gz, .vtk, .dcm or a folder of DICOM slices.
+    pub file: PathBuf,
+    /// Raw data: samples along x, y and z, as XxYxZ (default: from a name like NAME_256x256x128_uint8.raw).
+    #[arg(long)]
+    pub dims: Option<String>,
+    /// Raw data: u8, u16, i16 or f32.
+    #[arg(long = "type")]
+    pub scalar: Option<String>,
+    /// Raw data: little or big.
+    #[arg(long, default_value = "little")]
+    pub endian: String,
+    /// Raw data: voxel spacing X,Y,Z.
+    #[arg(long)]
+    pub spacing: Option<String>,
+}
+
+impl VolumeFile {
+    pub fn load(&self) -> Result<AnyVolume> {
+        let mut hint = RawHint::default();
+        if let Some(d) = &self.dims {
+            let v: Vec<usize> = d
+                .split(['x', 'X'])
+                .map(|s| s.trim().parse())
+                .collect::<Result<_, _>>()
+                .map_err(|_| anyhow::anyhow!("--dims {d}: expected XxYxZ, e.g. 256x256x128"))?;
+            if v.len() != 3 {
+                bail!("--dims {d}: expected three sizes XxYxZ");
+            }
+            hint.dims = Some([v[0], v[1], v[2]]);
+        }
+        if let Some(t) = &self.scalar {
+            hint.scalar = Some(
+                ScalarType::from_name(t)
+                    .ok_or_else(|| anyhow::anyhow!("--type {t}: expected u8, u16, i16 or f32"))?,
+            );
+        }
+        hint.endian = match self.endian.as_str() {
+            "little" => Endian::Little,
+            "big" => Endian::Big,
+            e => bail!("--endian {e}: expected little or big"),
+        };
+        if let Some(s) = &self.spacing {
+            let v: Vec<f32> = s
+                .split(',')
+                .map(|x| x.trim().parse())
+                .collect::<Result<_, _>>()
+                .map_err(|_| anyhow::anyhow!("--spacing {s}: expected X,Y,Z"))?;
+            if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                bail!("--spacing {s}: expected three positive numbers X,Y,Z");
+            }
+            hint.spacing = Some(prism_core::Vec3::new(v[0], v[1], v[2]));
+        }
+        Ok(prism_volume::load_volume(&self.file, &hint)?)
+    }
+}
+
+pub fn run(cmd: VolumeCommand) -> Result<()> {
+    match cmd {
+        VolumeCommand::Info(f) => {
+            let t = Instant::now();
+            let v = f.load()?;
+            let secs = t.elapsed().as_secs_f64();
+            let d = v.dims();
+            let (lo, hi) = v.value_range();
+            println!("volume {}", f.file.display());
+            println!("  dims: {} x {} x {} ({} voxels)", d[0], d[1], d[2], d[0] * d[1] * d[2]);
+            println!("  type: {:?}", v.scalar_type());
+            println!("  spacing: {:?}", v.spacing().to_array());
+            println!("  value range: {lo} .. {hi}");
+            println!("  memory: {}", if v.is_mapped() { "memory-mapped" } else { "in memory" });
+            println!("  loaded in {secs:.3} s");
+        }
+        VolumeCommand::Histogram { file, output, bins, linear, width, height } => {
+            if bins == 0 || bins > 1 << 20 {
+                bail!("--bins {bins}: must be between 1 and 1048576");
+            }
+            let v = file.load()?;
+            let h = Histogram::new(&v, bins).with_scale(if linear { Scale::Linear } else { Scale::Log });
+            let opts = PeakOptions::default();
+            let peaks = h.peaks(&opts);
+            let classes = Classification::automatic(&h, &opts);
+            h.draw_png_with(&output, width, height, &classes, &opts)?;
+            println!("{}: {} peaks", file.file.display(), peaks.len());
+            for p in &peaks {
+                println!("  peak at {} ({} voxels)", p.value, p.count);
+            }
+            for m in &classes.materials {
+                println!("  material {:<12} {} .. {}", m.name, m.min, m.max);
+            }
+            println!("wrote {}", output.display());
+        }
+    }
+    Ok(())
+}
