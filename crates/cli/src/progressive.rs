@@ -144,6 +144,8 @@ pub struct Plan {
     /// Write the image and the checkpoint every this many seconds.
     pub checkpoint_every: Option<f64>,
     pub checkpoint_path: PathBuf,
+    /// What the checkpoint is for (see `identity`).
+    pub identity: Value,
     pub quiet: bool,
 }
 
@@ -154,7 +156,6 @@ pub fn run(
     base: &RendererOptions,
     plan: &Plan,
     acc: &mut Accumulation,
-    id: &Value,
     cancel: &AtomicBool,
     progress: &(dyn Fn(usize) + Sync),
     write: &dyn Fn(&Film) -> Result<()>,
@@ -179,7 +180,7 @@ pub fn run(
             write(&f)?;
             return Ok(false);
         }
-        if acc.passes % 2 == 0 {
+        if acc.passes.is_multiple_of(2) {
             acc.even.merge(&out.film);
         } else {
             acc.odd.merge(&out.film);
@@ -200,7 +201,7 @@ pub fn run(
             && last_checkpoint.elapsed().as_secs_f64() >= every
         {
             write(&acc.film())?;
-            save(&plan.checkpoint_path, id, acc)?;
+            save(&plan.checkpoint_path, &plan.identity, acc)?;
             last_checkpoint = Instant::now();
         }
         if cancel.load(Ordering::Relaxed) {

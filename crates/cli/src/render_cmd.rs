@@ -325,6 +325,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         time_limit: args.time,
         checkpoint_every: args.checkpoint,
         checkpoint_path: checkpoint_path(&args.output),
+        identity: progressive::identity(&scene.name, w, h, &opts),
         quiet: args.quiet,
     };
     if let Some(t) = args.time
@@ -332,13 +333,13 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     {
         bail!("--time must be a positive number of seconds");
     }
-    let id = progressive::identity(&scene.name, w, h, &opts);
+    let id = plan.identity.clone();
     let mut acc = if args.resume {
         progressive::load(&plan.checkpoint_path, &id, w, h, filter)?
     } else {
         progressive::Accumulation::new(w, h, filter)
     };
-    let complete = progressive::run(&renderer, &opts, &plan, &mut acc, &id, &cancel, &progress, &write)?;
+    let complete = progressive::run(&renderer, &opts, &plan, &mut acc, &cancel, &progress, &write)?;
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     if complete {

@@ -118,7 +118,7 @@ impl Bsdf {
         }
         let wi = lobe.sample_dir(wo, u)?;
         let pdf = self.pdf(wo, wi);
-        if !(pdf > 0.0) || !pdf.is_finite() {
+        if pdf.is_nan() || pdf <= 0.0 || !pdf.is_finite() {
             return None;
         }
         let f = self.eval(wo, wi);
