@@ -15,15 +15,18 @@ pub fn load(arg: &str) -> Result<Scene> {
     let path = Path::new(arg);
     if path.exists() {
         let ext = extension(path);
-        if ext == "toml" {
-            return Ok(prism_scene::load_scene_file(path)?);
+        match ext.as_str() {
+            "toml" => return Ok(prism_scene::load_scene_file(path)?),
+            "pbrt" => return Ok(prism_scene::pbrt::load_pbrt(path)?),
+            "xml" => return Ok(prism_scene::mitsuba_xml::load_mitsuba_xml(path)?),
+            _ => {}
         }
         if MESH_EXTENSIONS.contains(&ext.as_str()) {
             let imported = prism_scene::mesh_io::load_mesh_file(path)?;
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             return Ok(prism_scene::builtin::scene_from_mesh(&name, imported));
         }
-        bail!("{arg}: not a scene (.toml) or mesh ({}) file", MESH_EXTENSIONS.join(", "));
+        bail!("{arg}: not a scene (.toml, .pbrt, Mitsuba .xml) or mesh ({}) file", MESH_EXTENSIONS.join(", "));
     }
     if prism_scene::builtin::is_builtin(arg) {
         return Ok(prism_scene::builtin::builtin(arg)?);

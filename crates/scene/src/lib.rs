@@ -7,7 +7,9 @@ pub mod imported;
 pub mod light;
 pub mod material;
 pub mod mesh_io;
+pub mod mitsuba_xml;
 pub mod obj;
+pub mod pbrt;
 pub mod ply;
 pub mod texture;
 

@@ -1,0 +1,1391 @@
+//! A reader for Mitsuba 3 XML scenes: [`load_mitsuba_xml`].
+//!
+//! Supported (everything Mitsuba's `cbox.xml` and its `cbox-rgb.xml` / `cbox-spectral.xml`
+//! variants use, and the common core around it):
+//!
+//! - `<scene version="2.x/3.x">`, `<default name value>` with `$name` substitution in every
+//!   attribute, `<include filename>`, `<path value>` (more folders to find files in), `id` on
+//!   any plugin and `<ref id>` to it.
+//! - `<integrator>` `path`, `volpath`, `volpathmis` (`max_depth`, -1 meaning unlimited, which
+//!   becomes 1024) and `direct` (depth 2). Mitsuba's `max_depth` counts path segments, as
+//!   Prism's does.
+//! - `<sensor type="perspective">` (`fov`, `fov_axis` x / y / diagonal / smaller / larger,
+//!   `to_world`) and `thinlens` (`aperture_radius`, `focus_distance`), with `<film
+//!   type="hdrfilm">` (`width`, `height`, `<rfilter>` box / tent / gaussian) and `<sampler>`
+//!   (`sample_count`). `near_clip` and `far_clip` are read and ignored: Prism has no clipping
+//!   planes (they rarely cut anything; the Cornell box's 10 and 2800 cut nothing).
+//! - `<transform>` with `<lookat origin target up>`, `<matrix value>` (row-major, 4x4 or 3x3),
+//!   `<translate>`, `<rotate>` (axis and `angle` in degrees) and `<scale>`, applied in order.
+//! - `<bsdf>` `diffuse` (`reflectance`), `twosided` (one nested BSDF), `conductor` /
+//!   `roughconductor` (`material` presets, `eta`/`k`, `specular_reflectance`, `alpha`),
+//!   `dielectric` (`int_ior`/`ext_ior`, numbers or Mitsuba's named media) and `plastic` /
+//!   `roughplastic` (diffuse under a Phong coat of Fresnel reflectance). Mitsuba's BSDFs are
+//!   one-sided: `Material::two_sided` is false unless the BSDF is wrapped in `twosided`.
+//! - `<shape>` `obj` (through [`crate::obj::load_obj_geometry`]: Mitsuba ignores `mtllib`),
+//!   `ply`, `rectangle`, `cube`, `sphere`, `disk`, `cylinder`, with `to_world`,
+//!   `flip_normals`, `face_normals`, a nested or referenced `<bsdf>` and `<emitter
+//!   type="area">` (`radiance`), nested or referenced.
+//! - `<emitter>` `point`, `spot`, `directional` and `constant` (the background).
+//!
+//! Colours: `<rgb>` values are linear sRGB as given. `<spectrum value="λ:v, ...">` is reduced
+//! to RGB as Mitsuba 3's RGB variants do: the equal-energy CIE 1931 projection of
+//! [`crate::pbrt::spectrum`] (no white balance; reflectances clamped to [0, 1]); a single
+//! `value` is a constant. Spectrum files and blackbody spectra are errors.
+//!
+//! An emitting shape's material is one-sided, as Mitsuba's area lights emit on the front only
+//! (if its BSDF was `twosided`, its back is then black in Prism, not reflective). Everything
+//! else that is not supported, plugin types and properties alike, is an error naming the file,
+//! the line and the element.
+
+use crate::error::{Result, SceneError};
+use crate::format::MAX_RESOLUTION;
+use crate::pbrt::spectrum::{self, Piecewise};
+use crate::scene::{Object, RenderSettings, Scene, Shape};
+use crate::{ColorSource, Light, Material};
+use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec3};
+use prism_core::shape::{Cylinder, InsideTest};
+use prism_core::{Aperture, Camera, CameraKind, Filter, Mesh, Rgb};
+use roxmltree::Node;
+use std::cell::Cell;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Read a Mitsuba 3 XML scene. Relative file names are looked up in the scene's folder (and
+/// the folders its `<path>` elements add).
+pub fn load_mitsuba_xml(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
+    parse_mitsuba_xml(&text, path)
+}
+
+/// Read Mitsuba 3 XML text; `path` names it in errors and anchors relative file names.
+pub fn parse_mitsuba_xml(text: &str, path: &Path) -> Result<Scene> {
+    let mut l = Loader::new(path);
+    // Shapes may refer to BSDFs and emitters defined after them (Mitsuba resolves references
+    // once the whole file is read): read the definitions first, then the shapes.
+    l.document(text, path, 0, Pass::Definitions)?;
+    l.search.truncate(1);
+    l.document(text, path, 0, Pass::Shapes)?;
+    l.finish()
+}
+
+/// `max_depth = -1` (unlimited) becomes this many path segments.
+pub const UNLIMITED_DEPTH: u32 = 1024;
+
+const MAX_INCLUDE_DEPTH: usize = 16;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    Definitions,
+    Shapes,
+}
+
+/// One XML document being read, for error positions.
+struct Doc<'a, 'input> {
+    file: &'a Path,
+    doc: &'a roxmltree::Document<'input>,
+}
+
+impl Doc<'_, '_> {
+    fn line(&self, n: Node) -> u32 {
+        self.doc.text_pos_at(n.range().start).row
+    }
+
+    /// `<tag type="...">` or `<tag name="...">`, for messages.
+    fn describe(&self, n: Node) -> String {
+        let tag = n.tag_name().name();
+        match (n.attribute("type"), n.attribute("name")) {
+            (Some(t), _) => format!("<{tag} type=\"{t}\">"),
+            (None, Some(m)) => format!("<{tag} name=\"{m}\">"),
+            _ => format!("<{tag}>"),
+        }
+    }
+
+    fn err(&self, n: Node, msg: impl std::fmt::Display) -> SceneError {
+        SceneError::invalid(self.file, format!("line {}: {}: {msg}", self.line(n), self.describe(n)))
+    }
+}
+
+/// The value of a property element.
+#[derive(Clone, Debug)]
+enum Val {
+    Int(i64),
+    Float(f64),
+    Bool(bool),
+    Str(String),
+    Rgb(Rgb),
+    /// A constant spectrum.
+    Flat(f64),
+    Curve(Piecewise),
+    Point(DVec3),
+    Transform(DMat4),
+}
+
+impl Val {
+    fn kind(&self) -> &'static str {
+        match self {
+            Val::Int(_) => "integer",
+            Val::Float(_) => "float",
+            Val::Bool(_) => "boolean",
+            Val::Str(_) => "string",
+            Val::Rgb(_) => "rgb",
+            Val::Flat(_) | Val::Curve(_) => "spectrum",
+            Val::Point(_) => "point/vector",
+            Val::Transform(_) => "transform",
+        }
+    }
+}
+
+struct Prop<'a, 'input> {
+    name: String,
+    val: Val,
+    node: Node<'a, 'input>,
+    used: Cell<bool>,
+}
+
+/// A plugin element: its type, properties and nested plugins / references.
+struct Plugin<'a, 'input> {
+    node: Node<'a, 'input>,
+    ty: String,
+    props: Vec<Prop<'a, 'input>>,
+    /// Nested plugin elements and `<ref>`s, in order.
+    children: Vec<Node<'a, 'input>>,
+}
+
+/// A material as defined by a `<bsdf>`; it enters the scene when a shape uses it.
+#[derive(Clone, Debug)]
+struct BsdfDef {
+    material: Material,
+    index: Option<u32>,
+}
+
+struct Loader {
+    dir: PathBuf,
+    search: Vec<PathBuf>,
+    defaults: HashMap<String, String>,
+    scene: Scene,
+    bsdfs: HashMap<String, usize>,
+    defs: Vec<BsdfDef>,
+    /// Area emitters defined at the top level with an id: their radiance.
+    emitters: HashMap<String, Rgb>,
+    emissive: HashMap<(usize, [u32; 3]), u32>,
+    /// Camera: to_world, kind parameters, and film.
+    sensor_seen: bool,
+    camera: Option<(Affine3A, SensorKind)>,
+    resolution: (u32, u32),
+    fov_axis: String,
+    anonymous: usize,
+}
+
+#[derive(Clone, Copy)]
+enum SensorKind {
+    Perspective { fov: f64 },
+    ThinLens { fov: f64, radius: f64, focus: f64 },
+}
+
+impl Loader {
+    fn new(path: &Path) -> Self {
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let settings = RenderSettings {
+            spp: 4,
+            filter: Filter::Gaussian { sigma: 0.5, radius: 2.0 },
+            max_depth: UNLIMITED_DEPTH,
+            ..RenderSettings::default()
+        };
+        let scene = Scene {
+            name,
+            camera: Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 1, 1)
+                .expect("valid"),
+            settings,
+            materials: vec![],
+            textures: vec![],
+            objects: vec![],
+            lights: vec![],
+            media: vec![],
+        };
+        Loader {
+            dir: dir.clone(),
+            search: vec![dir],
+            defaults: HashMap::new(),
+            scene,
+            bsdfs: HashMap::new(),
+            defs: vec![],
+            emitters: HashMap::new(),
+            emissive: HashMap::new(),
+            sensor_seen: false,
+            camera: None,
+            resolution: (768, 576),
+            fov_axis: "x".into(),
+            anonymous: 0,
+        }
+    }
+
+    /// Find a file named in the scene: absolute, or in the first search folder holding it.
+    fn find(&self, name: &str) -> PathBuf {
+        let p = Path::new(name);
+        if p.is_absolute() {
+            return p.to_path_buf();
+        }
+        for d in self.search.iter().rev() {
+            let c = d.join(p);
+            if c.exists() {
+                return c;
+            }
+        }
+        self.dir.join(p)
+    }
+
+    /// An attribute with `$name` parameters substituted.
+    fn attr(&self, d: &Doc, n: Node, name: &str) -> Result<Option<String>> {
+        let Some(v) = n.attribute(name) else { return Ok(None) };
+        if !v.contains('$') {
+            return Ok(Some(v.to_string()));
+        }
+        let mut out = String::new();
+        let mut rest = v;
+        while let Some(i) = rest.find('$') {
+            out.push_str(&rest[..i]);
+            let after = &rest[i + 1..];
+            let len = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
+            let key = &after[..len];
+            let val = self
+                .defaults
+                .get(key)
+                .ok_or_else(|| d.err(n, format!("${key} is not defined (no <default name=\"{key}\">)")))?;
+            out.push_str(val);
+            rest = &after[len..];
+        }
+        out.push_str(rest);
+        Ok(Some(out))
+    }
+
+    fn req_attr(&self, d: &Doc, n: Node, name: &str) -> Result<String> {
+        self.attr(d, n, name)?.ok_or_else(|| d.err(n, format!("missing attribute '{name}'")))
+    }
+
+    /// Refuse attributes other than `allowed`.
+    fn only_attrs(&self, d: &Doc, n: Node, allowed: &[&str]) -> Result<()> {
+        for a in n.attributes() {
+            if !allowed.contains(&a.name()) {
+                return Err(d.err(n, format!("attribute '{}' is not supported here", a.name())));
+            }
+        }
+        Ok(())
+    }
+
+    // ---- documents ----------------------------------------------------------------------
+
+    fn document(&mut self, text: &str, path: &Path, depth: usize, pass: Pass) -> Result<()> {
+        if depth > MAX_INCLUDE_DEPTH {
+            return Err(SceneError::invalid(
+                path,
+                format!("includes nested more than {MAX_INCLUDE_DEPTH} deep"),
+            ));
+        }
+        let doc = roxmltree::Document::parse(text)
+            .map_err(|e| SceneError::invalid(path, format!("line {}: not valid XML: {e}", e.pos().row)))?;
+        let d = Doc { file: path, doc: &doc };
+        let root = doc.root_element();
+        if root.tag_name().name() != "scene" {
+            return Err(d.err(root, "the root element must be <scene>"));
+        }
+        self.only_attrs(&d, root, &["version"])?;
+        if let Some(v) = root.attribute("version") {
+            let major: u32 = v.split('.').next().and_then(|m| m.parse().ok()).unwrap_or(0);
+            if major < 2 {
+                return Err(
+                    d.err(root, format!("scene version {v}: only Mitsuba 2 and 3 scenes are supported"))
+                );
+            }
+        }
+        for n in root.children().filter(|n| n.is_element()) {
+            self.top_level(&d, n, depth, pass)?;
+        }
+        Ok(())
+    }
+
+    fn top_level(&mut self, d: &Doc, n: Node, depth: usize, pass: Pass) -> Result<()> {
+        let tag = n.tag_name().name();
+        let both = matches!(tag, "path" | "include");
+        if !both && (pass == Pass::Shapes) != (tag == "shape") {
+            return Ok(());
+        }
+        match tag {
+            "default" => {
+                self.only_attrs(d, n, &["name", "value"])?;
+                let name = self.req_attr(d, n, "name")?;
+                let value = self.req_attr(d, n, "value")?;
+                // A default never overrides a value set before (Mitsuba: command-line values win).
+                self.defaults.entry(name).or_insert(value);
+            }
+            "path" => {
+                self.only_attrs(d, n, &["value"])?;
+                let v = self.req_attr(d, n, "value")?;
+                let base = d.file.parent().unwrap_or(Path::new("."));
+                self.search.push(base.join(v));
+            }
+            "include" => {
+                self.only_attrs(d, n, &["filename"])?;
+                let f = self.req_attr(d, n, "filename")?;
+                let path = self.find(&f);
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| d.err(n, format!("{}: {e}", path.display())))?;
+                self.document(&text, &path, depth + 1, pass)?;
+            }
+            "integrator" => self.integrator(d, n)?,
+            "sensor" => self.sensor(d, n)?,
+            "bsdf" => {
+                let id = self.attr(d, n, "id")?;
+                let name = id.clone().unwrap_or_else(|| "bsdf".into());
+                let m = self.bsdf(d, n, &name)?;
+                // Without an id nothing can use it: it is only checked.
+                if let Some(id) = id {
+                    if self.bsdfs.contains_key(&id) {
+                        return Err(d.err(n, format!("id \"{id}\" is defined twice")));
+                    }
+                    self.defs.push(BsdfDef { material: m, index: None });
+                    self.bsdfs.insert(id, self.defs.len() - 1);
+                }
+            }
+            "emitter" => self.emitter(d, n)?,
+            "shape" => self.shape(d, n)?,
+            "texture" => return Err(d.err(n, "textures are not supported by the Mitsuba reader")),
+            "medium" | "phase" | "volume" => {
+                return Err(d.err(n, "participating media are not supported by the Mitsuba reader"));
+            }
+            other => return Err(d.err(n, format!("unknown element <{other}> in <scene>"))),
+        }
+        Ok(())
+    }
+
+    // ---- plugins and properties ----------------------------------------------------------
+
+    /// Read a plugin element's properties and nested elements.
+    fn plugin<'a, 'input>(&self, d: &Doc, n: Node<'a, 'input>) -> Result<Plugin<'a, 'input>> {
+        self.only_attrs(d, n, &["type", "id", "name"])?;
+        let ty = self.attr(d, n, "type")?.unwrap_or_default();
+        let mut props: Vec<Prop> = vec![];
+        let mut children = vec![];
+        for c in n.children().filter(|c| c.is_element()) {
+            let tag = c.tag_name().name();
+            match tag {
+                "bsdf" | "emitter" | "sampler" | "film" | "rfilter" | "texture" | "ref" | "shape"
+                | "integrator" | "medium" | "phase" | "volume" | "sensor" => children.push(c),
+                _ => {
+                    let name = self.req_attr(d, c, "name")?;
+                    let val = self.value(d, c)?;
+                    if props.iter().any(|p| p.name == name) {
+                        return Err(d.err(c, format!("property '{name}' given twice")));
+                    }
+                    props.push(Prop { name, val, node: c, used: Cell::new(false) });
+                }
+            }
+        }
+        Ok(Plugin { node: n, ty, props, children })
+    }
+
+    fn value(&self, d: &Doc, c: Node) -> Result<Val> {
+        let tag = c.tag_name().name();
+        let nums = |s: &str| -> Result<Vec<f64>> {
+            s.split(|ch: char| ch == ',' || ch.is_whitespace())
+                .filter(|w| !w.is_empty())
+                .map(|w| {
+                    w.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| d.err(c, format!("'{w}' is not a finite number")))
+                })
+                .collect()
+        };
+        Ok(match tag {
+            "integer" => {
+                self.only_attrs(d, c, &["name", "value"])?;
+                let v = self.req_attr(d, c, "value")?;
+                Val::Int(v.trim().parse().map_err(|_| d.err(c, format!("'{v}' is not an integer")))?)
+            }
+            "float" => {
+                self.only_attrs(d, c, &["name", "value"])?;
+                match nums(&self.req_attr(d, c, "value")?)?[..] {
+                    [v] => Val::Float(v),
+                    _ => return Err(d.err(c, "expected one number")),
+                }
+            }
+            "boolean" => {
+                self.only_attrs(d, c, &["name", "value"])?;
+                match self.req_attr(d, c, "value")?.trim() {
+                    "true" => Val::Bool(true),
+                    "false" => Val::Bool(false),
+                    v => return Err(d.err(c, format!("'{v}' is not true or false"))),
+                }
+            }
+            "string" => {
+                self.only_attrs(d, c, &["name", "value"])?;
+                Val::Str(self.req_attr(d, c, "value")?)
+            }
+            "rgb" | "color" => {
+                self.only_attrs(d, c, &["name", "value"])?;
+                match nums(&self.req_attr(d, c, "value")?)?[..] {
+                    [v] => Val::Rgb(Rgb::splat(v as f32)),
+                    [r, g, b] => Val::Rgb(Rgb::new(r as f32, g as f32, b as f32)),
+                    _ => return Err(d.err(c, "expected 1 or 3 numbers")),
+                }
+            }
+            "spectrum" => {
+                if c.has_attribute("filename") || c.has_attribute("type") {
+                    return Err(
+                        d.err(c, "spectrum files and spectrum plugins (blackbody, ...) are not supported")
+                    );
+                }
+                self.only_attrs(d, c, &["name", "value"])?;
+                let v = self.req_attr(d, c, "value")?;
+                if v.contains(':') {
+                    let mut pts = vec![];
+                    for pair in v.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+                        let (l, x) = pair
+                            .split_once(':')
+                            .ok_or_else(|| d.err(c, format!("'{pair}' is not wavelength:value")))?;
+                        let (l, x) = (nums(l)?, nums(x)?);
+                        let (&[l], &[x]) = (&l[..], &x[..]) else {
+                            return Err(d.err(c, format!("'{pair}' is not wavelength:value")));
+                        };
+                        pts.push((l, x));
+                    }
+                    Val::Curve(
+                        Piecewise::new(pts, false).ok_or_else(|| d.err(c, "wavelengths must increase"))?,
+                    )
+                } else {
+                    match nums(&v)?[..] {
+                        [x] => Val::Flat(x),
+                        _ => return Err(d.err(c, "expected one value or wavelength:value pairs")),
+                    }
+                }
+            }
+            "point" | "vector" => {
+                self.only_attrs(d, c, &["name", "value", "x", "y", "z"])?;
+                if let Some(v) = self.attr(d, c, "value")? {
+                    match nums(&v)?[..] {
+                        [x, y, z] => Val::Point(DVec3::new(x, y, z)),
+                        _ => return Err(d.err(c, "expected 3 numbers")),
+                    }
+                } else {
+                    let mut p = [0.0; 3];
+                    for (k, a) in ["x", "y", "z"].iter().enumerate() {
+                        if let Some(v) = self.attr(d, c, a)? {
+                            p[k] = match nums(&v)?[..] {
+                                [x] => x,
+                                _ => return Err(d.err(c, format!("{a}: expected a number"))),
+                            };
+                        }
+                    }
+                    Val::Point(DVec3::from(p))
+                }
+            }
+            "transform" => {
+                self.only_attrs(d, c, &["name"])?;
+                Val::Transform(self.transform(d, c, &nums)?)
+            }
+            other => return Err(d.err(c, format!("unknown element <{other}>"))),
+        })
+    }
+
+    /// The operations of a `<transform>`, each applied after (left of) the ones before.
+    fn transform(&self, d: &Doc, t: Node, nums: &dyn Fn(&str) -> Result<Vec<f64>>) -> Result<DMat4> {
+        let mut m = DMat4::IDENTITY;
+        let xyz = |n: Node, default: f64| -> Result<DVec3> {
+            let mut p = [default; 3];
+            for (k, a) in ["x", "y", "z"].iter().enumerate() {
+                if let Some(v) = self.attr(d, n, a)? {
+                    p[k] = match nums(&v)?[..] {
+                        [x] => x,
+                        _ => return Err(d.err(n, format!("{a}: expected a number"))),
+                    };
+                }
+            }
+            Ok(DVec3::from(p))
+        };
+        let vec3 = |n: Node, name: &str| -> Result<DVec3> {
+            match nums(&self.req_attr(d, n, name)?)?[..] {
+                [x, y, z] => Ok(DVec3::new(x, y, z)),
+                _ => Err(d.err(n, format!("{name}: expected 3 numbers"))),
+            }
+        };
+        for op in t.children().filter(|c| c.is_element()) {
+            let step = match op.tag_name().name() {
+                "translate" => {
+                    self.only_attrs(d, op, &["x", "y", "z", "value"])?;
+                    let v = if op.has_attribute("value") { vec3(op, "value")? } else { xyz(op, 0.0)? };
+                    DMat4::from_translation(v)
+                }
+                "scale" => {
+                    self.only_attrs(d, op, &["x", "y", "z", "value"])?;
+                    let v = match self.attr(d, op, "value")? {
+                        Some(v) => match nums(&v)?[..] {
+                            [s] => DVec3::splat(s),
+                            [x, y, z] => DVec3::new(x, y, z),
+                            _ => return Err(d.err(op, "value: expected 1 or 3 numbers")),
+                        },
+                        None => xyz(op, 1.0)?,
+                    };
+                    DMat4::from_scale(v)
+                }
+                "rotate" => {
+                    self.only_attrs(d, op, &["x", "y", "z", "value", "angle"])?;
+                    let axis = if op.has_attribute("value") { vec3(op, "value")? } else { xyz(op, 0.0)? };
+                    let angle = match nums(&self.req_attr(d, op, "angle")?)?[..] {
+                        [a] => a,
+                        _ => return Err(d.err(op, "angle: expected a number")),
+                    };
+                    let axis = axis.try_normalize().ok_or_else(|| d.err(op, "the rotation axis is zero"))?;
+                    DMat4::from_axis_angle(axis, angle.to_radians())
+                }
+                "matrix" => {
+                    self.only_attrs(d, op, &["value"])?;
+                    let v = nums(&self.req_attr(d, op, "value")?)?;
+                    match v.len() {
+                        // Row-major, as written.
+                        16 => DMat4::from_cols_array(&v.try_into().expect("16")).transpose(),
+                        9 => DMat4::from_mat3(DMat3::from_cols_array(&v.try_into().expect("9")).transpose()),
+                        n => return Err(d.err(op, format!("expected 16 or 9 numbers, found {n}"))),
+                    }
+                }
+                "lookat" => {
+                    self.only_attrs(d, op, &["origin", "target", "up"])?;
+                    let (o, t) = (vec3(op, "origin")?, vec3(op, "target")?);
+                    let up = if op.has_attribute("up") { vec3(op, "up")? } else { DVec3::Y };
+                    let dir = (t - o).try_normalize().ok_or_else(|| d.err(op, "origin equals target"))?;
+                    let left = up
+                        .try_normalize()
+                        .and_then(|u| u.cross(dir).try_normalize())
+                        .ok_or_else(|| d.err(op, "up is zero or parallel to the view direction"))?;
+                    let new_up = dir.cross(left);
+                    DMat4::from_cols(left.extend(0.0), new_up.extend(0.0), dir.extend(0.0), o.extend(1.0))
+                }
+                other => return Err(d.err(op, format!("unknown transform operation <{other}>"))),
+            };
+            m = step * m;
+        }
+        Ok(m)
+    }
+
+    /// Every property must have been read: report the first one that was not.
+    fn check_unused(&self, d: &Doc, p: &Plugin) -> Result<()> {
+        match p.props.iter().find(|q| !q.used.get()) {
+            None => Ok(()),
+            Some(q) => {
+                Err(d
+                    .err(q.node, format!("property '{}' is not supported by {}", q.name, d.describe(p.node))))
+            }
+        }
+    }
+
+    fn no_children(&self, d: &Doc, p: &Plugin) -> Result<()> {
+        match p.children.first() {
+            None => Ok(()),
+            Some(&c) => Err(d.err(c, format!("not supported inside {}", d.describe(p.node)))),
+        }
+    }
+
+    // ---- scene-wide plugins --------------------------------------------------------------
+
+    fn integrator(&mut self, d: &Doc, n: Node) -> Result<()> {
+        let p = self.plugin(d, n)?;
+        self.no_children(d, &p)?;
+        let depth = match p.ty.as_str() {
+            "path" | "volpath" | "volpathmis" | "prb" | "prbvolpath" => {
+                let depth = p.int(d, "max_depth", -1)?;
+                // Russian roulette changes the noise only.
+                p.ignore(&["rr_depth"]);
+                match depth {
+                    -1 => UNLIMITED_DEPTH,
+                    0..=100_000 => depth as u32,
+                    _ => return Err(d.err(n, format!("max_depth {depth} is not -1 or in 0..=100000"))),
+                }
+            }
+            "direct" => {
+                p.ignore(&["emitter_samples", "bsdf_samples", "shading_samples"]);
+                2
+            }
+            other => {
+                return Err(
+                    d.err(n, format!("integrator \"{other}\" is not supported (path, volpath, direct)"))
+                );
+            }
+        };
+        if p.bool(d, "hide_emitters", false)? {
+            return Err(d.err(n, "hide_emitters is not supported"));
+        }
+        self.check_unused(d, &p)?;
+        self.scene.settings.max_depth = depth;
+        Ok(())
+    }
+
+    fn sensor(&mut self, d: &Doc, n: Node) -> Result<()> {
+        if self.sensor_seen {
+            return Err(d.err(n, "only one <sensor> is supported"));
+        }
+        self.sensor_seen = true;
+        let p = self.plugin(d, n)?;
+        if p.has("focal_length") {
+            return Err(d.err(n, "focal_length is not supported (give fov)"));
+        }
+        let fov = p.float(d, "fov", 90.0)?;
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(d.err(n, format!("fov {fov} degrees is not in (0, 180)")));
+        }
+        let axis = p.string(d, "fov_axis", "x")?;
+        if !matches!(axis.as_str(), "x" | "y" | "diagonal" | "smaller" | "larger") {
+            return Err(d.err(n, format!("fov_axis \"{axis}\" (x, y, diagonal, smaller, larger)")));
+        }
+        for k in ["principal_point_offset_x", "principal_point_offset_y"] {
+            if p.float(d, k, 0.0)? != 0.0 {
+                return Err(d.err(n, format!("{k} is not supported")));
+            }
+        }
+        // Prism has no clipping planes; srf (spectral response) does not apply to RGB.
+        p.ignore(&["near_clip", "far_clip"]);
+        let kind = match p.ty.as_str() {
+            "perspective" => {
+                p.ignore(&["focus_distance"]); // a pinhole has no focus
+                SensorKind::Perspective { fov }
+            }
+            "thinlens" => {
+                let radius = p.float(d, "aperture_radius", 0.03)?;
+                let focus = p.float(d, "focus_distance", 0.0)?;
+                if !(radius >= 0.0 && focus > 0.0) {
+                    return Err(d.err(n, "thinlens: need aperture_radius >= 0 and focus_distance > 0"));
+                }
+                SensorKind::ThinLens { fov, radius, focus }
+            }
+            other => {
+                return Err(d.err(n, format!("sensor \"{other}\" is not supported (perspective, thinlens)")));
+            }
+        };
+        let to_world = p.transform(d, "to_world")?;
+        self.check_unused(d, &p)?;
+        for &c in &p.children {
+            match c.tag_name().name() {
+                "film" => self.film(d, c)?,
+                "sampler" => self.sampler(d, c)?,
+                _ => return Err(d.err(c, "not supported inside <sensor>")),
+            }
+        }
+        // Mitsuba's camera looks down +z with +x to the image's left; Prism's down -z, +x right.
+        let m = to_world * DMat4::from_scale(DVec3::new(-1.0, 1.0, -1.0));
+        let a = affine(m).ok_or_else(|| d.err(n, "to_world is singular or projective"))?;
+        self.camera = Some((a, kind));
+        self.fov_axis = axis;
+        Ok(())
+    }
+
+    fn film(&mut self, d: &Doc, n: Node) -> Result<()> {
+        let p = self.plugin(d, n)?;
+        if p.ty != "hdrfilm" {
+            return Err(d.err(n, format!("film \"{}\" is not supported (hdrfilm)", p.ty)));
+        }
+        let (w, h) = (p.int(d, "width", 768)?, p.int(d, "height", 576)?);
+        let max = MAX_RESOLUTION as i64;
+        if !(1..=max).contains(&w) || !(1..=max).contains(&h) {
+            return Err(
+                d.err(n, format!("resolution {w}x{h} must be between 1 and {MAX_RESOLUTION} on each side"))
+            );
+        }
+        for k in ["crop_offset_x", "crop_offset_y", "crop_width", "crop_height"] {
+            if p.has(k) {
+                return Err(d.err(n, format!("{k}: cropping is not supported")));
+            }
+        }
+        // Output format only.
+        p.ignore(&[
+            "pixel_format",
+            "component_format",
+            "file_format",
+            "sample_border",
+            "compensate",
+            "banner",
+        ]);
+        self.check_unused(d, &p)?;
+        for &c in &p.children {
+            if c.tag_name().name() != "rfilter" {
+                return Err(d.err(c, "not supported inside <film>"));
+            }
+            let f = self.plugin(d, c)?;
+            self.no_children(d, &f)?;
+            let filter = match f.ty.as_str() {
+                "box" => Filter::Box,
+                "tent" => Filter::Tent { radius: f.float(d, "radius", 1.0)? as f32 },
+                "gaussian" => {
+                    let s = f.float(d, "stddev", 0.5)?;
+                    Filter::Gaussian { sigma: s as f32, radius: (4.0 * s) as f32 }
+                }
+                other => {
+                    return Err(
+                        d.err(c, format!("rfilter \"{other}\" is not supported (box, tent, gaussian)"))
+                    );
+                }
+            };
+            self.check_unused(d, &f)?;
+            let r = filter.radius();
+            if !(r > 0.0 && r <= 16.0) {
+                return Err(d.err(c, "the filter radius must be in (0, 16]"));
+            }
+            self.scene.settings.filter = filter;
+        }
+        self.resolution = (w as u32, h as u32);
+        Ok(())
+    }
+
+    fn sampler(&mut self, d: &Doc, n: Node) -> Result<()> {
+        let p = self.plugin(d, n)?;
+        self.no_children(d, &p)?;
+        let known = ["independent", "stratified", "multijitter", "orthogonal", "ldsampler"];
+        if !known.contains(&p.ty.as_str()) {
+            return Err(d.err(n, format!("sampler \"{}\" is not known", p.ty)));
+        }
+        let spp = p.int(d, "sample_count", 4)?;
+        p.ignore(&["seed", "jitter", "strength"]); // the noise pattern only
+        self.check_unused(d, &p)?;
+        if !(1..=1 << 24).contains(&spp) {
+            return Err(d.err(n, format!("sample_count {spp} is not in 1..=16777216")));
+        }
+        self.scene.settings.spp = spp as u32;
+        Ok(())
+    }
+
+    // ---- colours -------------------------------------------------------------------------
+
+    /// A reflectance: rgb, spectrum (projected and clamped to [0, 1]) or float.
+    fn reflectance(&self, d: &Doc, p: &Plugin, name: &str, default: Rgb) -> Result<Rgb> {
+        let Some(q) = p.get(name) else {
+            if let Some(&c) = p.children.iter().find(|c| c.attribute("name") == Some(name)) {
+                return Err(d.err(c, "textures are not supported by the Mitsuba reader"));
+            }
+            return Ok(default);
+        };
+        Ok(match &q.val {
+            Val::Rgb(c) => *c,
+            Val::Float(v) | Val::Flat(v) => Rgb::splat(*v as f32),
+            Val::Curve(s) => spectrum::spectrum_to_rgb(|l| s.eval(l)).clamp(Rgb::ZERO, Rgb::ONE),
+            v => return Err(d.err(q.node, format!("expected rgb, spectrum or float, not {}", v.kind()))),
+        })
+    }
+
+    /// An emitted radiance or intensity: rgb, spectrum (projected, negatives cut) or float.
+    fn radiance(&self, d: &Doc, p: &Plugin, name: &str) -> Result<Rgb> {
+        let Some(q) = p.get(name) else {
+            return Err(d.err(p.node, format!("missing '{name}'")));
+        };
+        let c = match &q.val {
+            Val::Rgb(c) => *c,
+            Val::Float(v) | Val::Flat(v) => Rgb::splat(*v as f32),
+            Val::Curve(s) => spectrum::spectrum_to_rgb(|l| s.eval(l)).max(Rgb::ZERO),
+            v => return Err(d.err(q.node, format!("expected rgb, spectrum or float, not {}", v.kind()))),
+        };
+        if c.min_element() < 0.0 {
+            return Err(d.err(q.node, "must be >= 0"));
+        }
+        Ok(c)
+    }
+
+    /// An index of refraction: a number or one of Mitsuba's named media.
+    fn ior(&self, d: &Doc, p: &Plugin, name: &str, default: f64) -> Result<f64> {
+        let Some(q) = p.get(name) else { return Ok(default) };
+        let v = match &q.val {
+            Val::Float(v) => *v,
+            Val::Int(v) => *v as f64,
+            Val::Str(s) => {
+                named_ior(s).ok_or_else(|| d.err(q.node, format!("\"{s}\" is not a known medium")))?
+            }
+            v => return Err(d.err(q.node, format!("expected a float or a name, not {}", v.kind()))),
+        };
+        if v <= 0.0 {
+            return Err(d.err(q.node, "must be > 0"));
+        }
+        Ok(v)
+    }
+
+    /// Mitsuba's alpha (microfacet roughness); the anisotropic pair is averaged.
+    fn alpha(&self, d: &Doc, p: &Plugin) -> Result<f64> {
+        if let Some(dist) = p.get("distribution") {
+            match &dist.val {
+                // Prism's glossy lobe is GGX; a Beckmann lobe of the same alpha is close.
+                Val::Str(s) if s == "beckmann" || s == "ggx" => {}
+                _ => return Err(d.err(dist.node, "distribution: beckmann or ggx")),
+            }
+        }
+        p.ignore(&["sample_visible"]); // sampling only
+        let a = if p.has("alpha_u") || p.has("alpha_v") {
+            0.5 * (p.float(d, "alpha_u", 0.1)? + p.float(d, "alpha_v", 0.1)?)
+        } else {
+            p.float(d, "alpha", 0.1)?
+        };
+        if a < 0.0 {
+            return Err(d.err(p.node, "alpha must be >= 0"));
+        }
+        Ok(a)
+    }
+
+    // ---- BSDFs ---------------------------------------------------------------------------
+
+    fn bsdf(&mut self, d: &Doc, n: Node, name: &str) -> Result<Material> {
+        let p = self.plugin(d, n)?;
+        let base =
+            Material { name: name.into(), specular: Rgb::ZERO, two_sided: false, ..Default::default() };
+        let m = match p.ty.as_str() {
+            "twosided" => {
+                self.check_unused(d, &p)?;
+                let inner = match p.children[..] {
+                    [c] if c.tag_name().name() == "bsdf" => self.bsdf(d, c, name)?,
+                    [c] if c.tag_name().name() == "ref" => {
+                        let id = self.req_attr(d, c, "id")?;
+                        let &i = self
+                            .bsdfs
+                            .get(&id)
+                            .ok_or_else(|| d.err(c, format!("no <bsdf> with id \"{id}\"")))?;
+                        Material { name: name.into(), ..self.defs[i].material.clone() }
+                    }
+                    [] => return Err(d.err(n, "twosided needs one nested <bsdf>")),
+                    _ => {
+                        return Err(d.err(n, "twosided with different front and back BSDFs is not supported"));
+                    }
+                };
+                return Ok(Material { two_sided: true, ..inner });
+            }
+            "diffuse" => Material {
+                diffuse: ColorSource::constant(self.reflectance(d, &p, "reflectance", Rgb::splat(0.5))?),
+                ..base
+            },
+            "conductor" | "roughconductor" => {
+                let alpha = if p.ty == "roughconductor" { self.alpha(d, &p)? } else { 0.0 };
+                let f0 = self.conductor_f0(d, &p)?;
+                let tint = self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)?;
+                Material {
+                    diffuse: ColorSource::constant(f0 * tint),
+                    metallic: 1.0,
+                    roughness: alpha.sqrt() as f32,
+                    ..base
+                }
+            }
+            "dielectric" => {
+                let int = self.ior(d, &p, "int_ior", 1.5046)?;
+                let ext = self.ior(d, &p, "ext_ior", 1.000277)?;
+                for k in ["specular_reflectance", "specular_transmittance"] {
+                    if self.reflectance(d, &p, k, Rgb::ONE)? != Rgb::ONE {
+                        return Err(d.err(n, format!("{k} other than 1 is not supported")));
+                    }
+                }
+                Material {
+                    diffuse: ColorSource::constant(Rgb::ZERO),
+                    transparency: 1.0,
+                    ior: (int / ext) as f32,
+                    two_sided: true,
+                    ..base
+                }
+            }
+            "plastic" | "roughplastic" => {
+                let alpha = if p.ty == "roughplastic" { self.alpha(d, &p)? } else { 0.0 };
+                let kd = self.reflectance(d, &p, "diffuse_reflectance", Rgb::splat(0.5))?;
+                let int = self.ior(d, &p, "int_ior", 1.49)?;
+                let ext = self.ior(d, &p, "ext_ior", 1.000277)?;
+                if self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)? != Rgb::ONE {
+                    return Err(d.err(n, "specular_reflectance other than 1 is not supported"));
+                }
+                if p.bool(d, "nonlinear", false)? {
+                    return Err(d.err(n, "nonlinear is not supported"));
+                }
+                let eta = int / ext;
+                let f0 = (((eta - 1.0) / (eta + 1.0)).powi(2)) as f32;
+                if alpha == 0.0 {
+                    Material { diffuse: ColorSource::constant(kd), mirror: Rgb::splat(f0), ..base }
+                } else {
+                    let shininess = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 10_000.0) as f32;
+                    Material {
+                        diffuse: ColorSource::constant(kd),
+                        specular: Rgb::splat(f0),
+                        shininess,
+                        ..base
+                    }
+                }
+            }
+            other => {
+                return Err(d.err(
+                    n,
+                    format!("bsdf \"{other}\" is not supported (diffuse, twosided, conductor, roughconductor, dielectric, plastic, roughplastic)"),
+                ));
+            }
+        };
+        self.check_unused(d, &p)?;
+        self.no_children(d, &p)?;
+        Ok(m)
+    }
+
+    fn conductor_f0(&self, d: &Doc, p: &Plugin) -> Result<Rgb> {
+        if p.has("eta") || p.has("k") {
+            if p.has("material") {
+                return Err(d.err(p.node, "give either material or eta and k"));
+            }
+            let read = |name: &str| -> Result<Result<Rgb, Piecewise>> {
+                let Some(q) = p.get(name) else { return Err(d.err(p.node, format!("missing '{name}'"))) };
+                Ok(match &q.val {
+                    Val::Rgb(c) => Ok(*c),
+                    Val::Float(v) | Val::Flat(v) => Ok(Rgb::splat(*v as f32)),
+                    Val::Curve(c) => Err(Piecewise { hold: true, ..c.clone() }),
+                    v => {
+                        return Err(
+                            d.err(q.node, format!("expected rgb, spectrum or float, not {}", v.kind()))
+                        );
+                    }
+                })
+            };
+            return Ok(match (read("eta")?, read("k")?) {
+                (Ok(e), Ok(k)) => {
+                    let f = |i: usize| spectrum::conductor_f0(e[i] as f64, k[i] as f64) as f32;
+                    Rgb::new(f(0), f(1), f(2))
+                }
+                (e, k) => {
+                    let at = |s: &Result<Rgb, Piecewise>, l: f64| match s {
+                        Ok(c) => c.x as f64,
+                        Err(c) => c.eval(l),
+                    };
+                    spectrum::reflectance_to_rgb(|l| spectrum::conductor_f0(at(&e, l), at(&k, l)))
+                        .clamp(Rgb::ZERO, Rgb::ONE)
+                }
+            });
+        }
+        let m = p.string(d, "material", "none")?;
+        if m == "none" {
+            return Ok(Rgb::ONE); // a perfect mirror
+        }
+        spectrum::metal_f0(&m)
+            .ok_or_else(|| d.err(p.node, format!("conductor material \"{m}\" is not known")))
+    }
+
+    fn bsdf_material(&mut self, def: usize, emission: Option<Rgb>) -> u32 {
+        match emission {
+            Some(e) => {
+                let key = (def, e.to_array().map(f32::to_bits));
+                if let Some(&i) = self.emissive.get(&key) {
+                    return i;
+                }
+                // Mitsuba's area lights emit on the front only.
+                let m = Material { emission: e, two_sided: false, ..self.defs[def].material.clone() };
+                let i = self.scene.add_material(m);
+                self.emissive.insert(key, i);
+                i
+            }
+            None => {
+                if let Some(i) = self.defs[def].index {
+                    return i;
+                }
+                let i = self.scene.add_material(self.defs[def].material.clone());
+                self.defs[def].index = Some(i);
+                i
+            }
+        }
+    }
+
+    // ---- emitters ------------------------------------------------------------------------
+
+    fn emitter(&mut self, d: &Doc, n: Node) -> Result<()> {
+        let p = self.plugin(d, n)?;
+        self.no_children(d, &p)?;
+        let to_world = p.transform(d, "to_world")?;
+        let xf = affine(to_world).ok_or_else(|| d.err(n, "to_world is singular or projective"))?;
+        match p.ty.as_str() {
+            "area" => {
+                let l = self.radiance(d, &p, "radiance")?;
+                self.check_unused(d, &p)?;
+                let id = self
+                    .attr(d, n, "id")?
+                    .ok_or_else(|| d.err(n, "an area emitter outside a <shape> needs an id"))?;
+                self.emitters.insert(id, l);
+            }
+            "point" => {
+                let i = self.radiance(d, &p, "intensity")?;
+                let pos = match p.get("position") {
+                    Some(q) => match q.val {
+                        Val::Point(v) => v.as_vec3(),
+                        _ => return Err(d.err(q.node, "expected a point")),
+                    },
+                    None => xf.transform_point3(Vec3::ZERO),
+                };
+                self.check_unused(d, &p)?;
+                self.scene.lights.push(Light::Point { position: pos, intensity: i });
+            }
+            "spot" => {
+                let i = self.radiance(d, &p, "intensity")?;
+                let cutoff = p.float(d, "cutoff_angle", 20.0)?;
+                let beam = p.float(d, "beam_width", cutoff * 0.75)?;
+                if !(0.0 <= beam && beam <= cutoff && cutoff <= 180.0) {
+                    return Err(d.err(n, "need 0 <= beam_width <= cutoff_angle <= 180"));
+                }
+                self.check_unused(d, &p)?;
+                let direction =
+                    xf.transform_vector3(Vec3::Z).try_normalize().ok_or_else(|| d.err(n, "bad to_world"))?;
+                self.scene.lights.push(Light::Spot {
+                    position: xf.transform_point3(Vec3::ZERO),
+                    direction,
+                    intensity: i,
+                    inner: beam.to_radians() as f32,
+                    outer: cutoff.to_radians() as f32,
+                });
+            }
+            "directional" => {
+                let e = self.radiance(d, &p, "irradiance")?;
+                let dir = match p.get("direction") {
+                    Some(q) => match q.val {
+                        Val::Point(v) => v.as_vec3(),
+                        _ => return Err(d.err(q.node, "expected a vector")),
+                    },
+                    None => xf.transform_vector3(Vec3::Z),
+                };
+                self.check_unused(d, &p)?;
+                let direction = dir.try_normalize().ok_or_else(|| d.err(n, "the direction is zero"))?;
+                self.scene.lights.push(Light::Directional { direction, irradiance: e });
+            }
+            "constant" => {
+                let l = self.radiance(d, &p, "radiance")?;
+                self.check_unused(d, &p)?;
+                self.scene.settings.background += l;
+            }
+            other => {
+                return Err(d.err(
+                    n,
+                    format!(
+                        "emitter \"{other}\" is not supported (area, point, spot, directional, constant)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    // ---- shapes --------------------------------------------------------------------------
+
+    fn shape(&mut self, d: &Doc, n: Node) -> Result<()> {
+        let p = self.plugin(d, n)?;
+        let to_world = p.transform(d, "to_world")?;
+        let xf = affine(to_world).ok_or_else(|| d.err(n, "to_world is singular or projective"))?;
+        let flip = p.bool(d, "flip_normals", false)?;
+        // Material and emitter: nested or referenced.
+        let mut bsdf: Option<usize> = None;
+        let mut emission: Option<Rgb> = None;
+        for &c in &p.children {
+            match c.tag_name().name() {
+                "bsdf" => {
+                    if bsdf.is_some() {
+                        return Err(d.err(c, "a shape can have only one BSDF"));
+                    }
+                    self.anonymous += 1;
+                    let name = match self.attr(d, c, "id")? {
+                        Some(id) => id,
+                        None => format!("{}-bsdf{}", p.ty, self.anonymous),
+                    };
+                    let m = self.bsdf(d, c, &name)?;
+                    self.defs.push(BsdfDef { material: m, index: None });
+                    bsdf = Some(self.defs.len() - 1);
+                    // A nested BSDF with an id can be referenced by later shapes.
+                    if let Some(id) = self.attr(d, c, "id")? {
+                        self.bsdfs.entry(id).or_insert(self.defs.len() - 1);
+                    }
+                }
+                "emitter" => {
+                    let e = self.plugin(d, c)?;
+                    self.no_children(d, &e)?;
+                    if e.ty != "area" {
+                        return Err(d.err(c, "only area emitters can be attached to shapes"));
+                    }
+                    emission = Some(self.radiance(d, &e, "radiance")?);
+                    self.check_unused(d, &e)?;
+                }
+                "ref" => {
+                    self.only_attrs(d, c, &["id", "name"])?;
+                    let id = self.req_attr(d, c, "id")?;
+                    if let Some(&i) = self.bsdfs.get(&id) {
+                        if bsdf.is_some() {
+                            return Err(d.err(c, "a shape can have only one BSDF"));
+                        }
+                        bsdf = Some(i);
+                    } else if let Some(&e) = self.emitters.get(&id) {
+                        emission = Some(e);
+                    } else {
+                        return Err(d.err(c, format!("no <bsdf> or area <emitter> with id \"{id}\"")));
+                    }
+                }
+                _ => return Err(d.err(c, "not supported inside <shape>")),
+            }
+        }
+        let emission = emission.filter(|e| e.max_element() > 0.0);
+        let def = match bsdf {
+            Some(b) => b,
+            None => {
+                // Mitsuba's default BSDF: one-sided diffuse 0.5.
+                let m = Material {
+                    name: "default".into(),
+                    diffuse: ColorSource::constant(Rgb::splat(0.5)),
+                    two_sided: false,
+                    ..Default::default()
+                };
+                self.defs.push(BsdfDef { material: m, index: None });
+                self.defs.len() - 1
+            }
+        };
+        let file_stem = p.props.iter().find(|q| q.name == "filename").and_then(|q| match &q.val {
+            Val::Str(f) => Path::new(f).file_stem().map(|s| s.to_string_lossy().into_owned()),
+            _ => None,
+        });
+        let name = match (self.attr(d, n, "id")?, file_stem) {
+            (Some(id), _) => id,
+            (None, Some(stem)) => stem,
+            (None, None) => format!("{}{}", p.ty, self.scene.objects.len()),
+        };
+        let (shape, transform) = match p.ty.as_str() {
+            "obj" | "ply" => {
+                let f = p.string(d, "filename", "")?;
+                if f.is_empty() {
+                    return Err(d.err(n, "missing 'filename'"));
+                }
+                let path = self.find(&f);
+                let face_normals = p.bool(d, "face_normals", false)?;
+                let mut mesh = if p.ty == "obj" {
+                    let flip_uv = p.bool(d, "flip_tex_coords", true)?;
+                    let mut m = crate::obj::load_obj_geometry(&path).map_err(|e| d.err(n, e))?.mesh;
+                    // Mitsuba flips OBJ's v by default, to its own top-down convention, which
+                    // is Prism's OBJ convention again; not flipping means the other way round.
+                    if !flip_uv {
+                        m.uvs.iter_mut().for_each(|uv| uv.y = 1.0 - uv.y);
+                    }
+                    m
+                } else {
+                    let mut m = crate::ply::load_ply(&path).map_err(|e| d.err(n, e))?.mesh;
+                    m.uvs.iter_mut().for_each(|uv| uv.y = 1.0 - uv.y);
+                    m
+                };
+                mesh.colors.clear();
+                if face_normals {
+                    mesh.normals.clear();
+                } else if mesh.normals.is_empty() {
+                    // Mitsuba computes vertex normals for meshes without them.
+                    mesh.compute_smooth_normals();
+                }
+                mesh_shape(mesh, flip, xf)
+            }
+            "cube" => mesh_shape(prism_core::mesh::cube(), flip, xf),
+            "rectangle" => {
+                let mut v = vec![
+                    Vec3::new(-1.0, -1.0, 0.0),
+                    Vec3::new(1.0, -1.0, 0.0),
+                    Vec3::new(1.0, 1.0, 0.0),
+                    Vec3::new(-1.0, 1.0, 0.0),
+                ];
+                if flip {
+                    v.reverse();
+                }
+                (Shape::Polygon { vertices: v, test: InsideTest::EdgeSide }, xf)
+            }
+            "sphere" | "disk" | "cylinder" => {
+                if flip {
+                    return Err(d.err(n, format!("flip_normals on a {} is not supported", p.ty)));
+                }
+                match p.ty.as_str() {
+                    "sphere" => {
+                        let center = p.point(d, "center", DVec3::ZERO)?.as_vec3();
+                        let radius = p.float(d, "radius", 1.0)?;
+                        if radius <= 0.0 {
+                            return Err(d.err(n, "radius must be > 0"));
+                        }
+                        (Shape::Sphere { center, radius: radius as f32 }, xf)
+                    }
+                    "disk" => (Shape::Disc { center: Vec3::ZERO, normal: Vec3::Z, radius: 1.0 }, xf),
+                    _ => {
+                        let p0 = p.point(d, "p0", DVec3::ZERO)?;
+                        let p1 = p.point(d, "p1", DVec3::Z)?;
+                        let radius = p.float(d, "radius", 1.0)?;
+                        let axis = p1 - p0;
+                        let len = axis.length();
+                        if !(radius > 0.0 && len > 0.0) {
+                            return Err(d.err(n, "need radius > 0 and p0 != p1"));
+                        }
+                        // Prism's cylinder runs along +y from 0 to len.
+                        let rot = glam::DQuat::from_rotation_arc(DVec3::Y, axis / len);
+                        let local = DMat4::from_rotation_translation(rot, p0);
+                        let xf = affine(to_world * local).ok_or_else(|| d.err(n, "bad to_world"))?;
+                        let c =
+                            Cylinder { radius: radius as f32, y_min: 0.0, y_max: len as f32, capped: false };
+                        (Shape::Cylinder(c), xf)
+                    }
+                }
+            }
+            other => {
+                return Err(d.err(n, format!("shape \"{other}\" is not supported (obj, ply, rectangle, cube, sphere, disk, cylinder)")));
+            }
+        };
+        self.check_unused(d, &p)?;
+        let material = self.bsdf_material(def, emission);
+        let shape = match shape {
+            Shape::Mesh(m) => {
+                let mut m = Arc::try_unwrap(m).unwrap_or_else(|a| (*a).clone());
+                m.material_ids = vec![material; m.indices.len()];
+                m.validate(&name).map_err(|e| d.err(n, e))?;
+                Shape::Mesh(Arc::new(m))
+            }
+            s => s,
+        };
+        self.scene.objects.push(Object { name, shape, material, transform, motion: Vec3::ZERO });
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<Scene> {
+        let (w, h) = self.resolution;
+        let (to_world, kind) = self.camera.unwrap_or((
+            Affine3A::from_scale(Vec3::new(-1.0, 1.0, -1.0)),
+            SensorKind::Perspective { fov: 90.0 },
+        ));
+        let fov_of = |fov: f64| -> f32 {
+            // Prism's fov spans the smaller side.
+            let t = (fov.to_radians() * 0.5).tan();
+            let (w, h) = (w as f64, h as f64);
+            let s = w.min(h);
+            let t_small = match self.fov_axis.as_str() {
+                "x" => t * s / w,
+                "y" => t * s / h,
+                "diagonal" => t * s / (w * w + h * h).sqrt(),
+                "larger" => t * s / w.max(h),
+                _ => t,
+            };
+            (2.0 * t_small.atan()) as f32
+        };
+        let kind = match kind {
+            SensorKind::Perspective { fov } => CameraKind::Pinhole { fov: fov_of(fov) },
+            SensorKind::ThinLens { fov, radius, focus } => CameraKind::ThinLens {
+                fov: fov_of(fov),
+                lens_radius: radius as f32,
+                focus_distance: focus as f32,
+                aperture: Aperture::Disc,
+            },
+        };
+        self.scene.camera = Camera { kind, to_world, width: w, height: h, shutter: (0.0, 0.0) };
+        Ok(self.scene)
+    }
+}
+
+/// A mesh in the shape's local frame, placed by `xf` (baked into the vertices).
+fn mesh_shape(mut m: Mesh, flip: bool, xf: Affine3A) -> (Shape, Affine3A) {
+    if flip {
+        for t in &mut m.indices {
+            t.swap(1, 2);
+        }
+        for n in &mut m.normals {
+            *n = -*n;
+        }
+    }
+    m.transform(&xf);
+    (Shape::Mesh(Arc::new(m)), Affine3A::IDENTITY)
+}
+
+fn affine(m: DMat4) -> Option<Affine3A> {
+    if !m.is_finite() || (m.row(3) - DVec4::W).abs().max_element() > 1e-9 {
+        return None;
+    }
+    let a = Affine3A::from_mat4(m.as_mat4());
+    (a.matrix3.determinant().abs() > 1e-12).then_some(a)
+}
+
+/// Mitsuba's named indices of refraction.
+fn named_ior(name: &str) -> Option<f64> {
+    Some(match name {
+        "vacuum" => 1.0,
+        "helium" => 1.000036,
+        "hydrogen" => 1.000132,
+        "air" => 1.000277,
+        "carbon dioxide" => 1.00045,
+        "water" => 1.3330,
+        "acetone" => 1.36,
+        "ethanol" => 1.361,
+        "carbon tetrachloride" => 1.461,
+        "glycerol" => 1.4729,
+        "benzene" => 1.501,
+        "silicone oil" => 1.52045,
+        "bromine" => 1.661,
+        "water ice" => 1.31,
+        "fused quartz" => 1.458,
+        "pyrex" => 1.470,
+        "acrylic glass" => 1.49,
+        "polypropylene" => 1.49,
+        "bk7" => 1.5046,
+        "sodium chloride" => 1.544,
+        "amber" => 1.55,
+        "pet" => 1.5750,
+        "diamond" => 2.419,
+        _ => return None,
+    })
+}
+
+impl Plugin<'_, '_> {
+    fn get(&self, name: &str) -> Option<&Prop<'_, '_>> {
+        let p = self.props.iter().find(|p| p.name == name)?;
+        p.used.set(true);
+        Some(p)
+    }
+
+    fn has(&self, name: &str) -> bool {
+        self.props.iter().any(|p| p.name == name)
+    }
+
+    fn ignore(&self, names: &[&str]) {
+        for p in &self.props {
+            if names.contains(&p.name.as_str()) {
+                p.used.set(true);
+            }
+        }
+    }
+
+    fn int(&self, d: &Doc, name: &str, default: i64) -> Result<i64> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(Prop { val: Val::Int(v), .. }) => Ok(*v),
+            Some(q) => Err(d.err(q.node, format!("expected an integer, not {}", q.val.kind()))),
+        }
+    }
+
+    fn float(&self, d: &Doc, name: &str, default: f64) -> Result<f64> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(Prop { val: Val::Float(v), .. }) => Ok(*v),
+            Some(Prop { val: Val::Int(v), .. }) => Ok(*v as f64),
+            Some(q) => Err(d.err(q.node, format!("expected a float, not {}", q.val.kind()))),
+        }
+    }
+
+    fn bool(&self, d: &Doc, name: &str, default: bool) -> Result<bool> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(Prop { val: Val::Bool(v), .. }) => Ok(*v),
+            Some(q) => Err(d.err(q.node, format!("expected a boolean, not {}", q.val.kind()))),
+        }
+    }
+
+    fn string(&self, d: &Doc, name: &str, default: &str) -> Result<String> {
+        match self.get(name) {
+            None => Ok(default.into()),
+            Some(Prop { val: Val::Str(v), .. }) => Ok(v.clone()),
+            Some(q) => Err(d.err(q.node, format!("expected a string, not {}", q.val.kind()))),
+        }
+    }
+
+    fn point(&self, d: &Doc, name: &str, default: DVec3) -> Result<DVec3> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(Prop { val: Val::Point(v), .. }) => Ok(*v),
+            Some(q) => Err(d.err(q.node, format!("expected a point, not {}", q.val.kind()))),
+        }
+    }
+
+    fn transform(&self, d: &Doc, name: &str) -> Result<DMat4> {
+        match self.get(name) {
+            None => Ok(DMat4::IDENTITY),
+            Some(Prop { val: Val::Transform(m), .. }) => Ok(*m),
+            Some(q) => Err(d.err(q.node, format!("expected a transform, not {}", q.val.kind()))),
+        }
+    }
+}
