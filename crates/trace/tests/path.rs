@@ -165,3 +165,40 @@ fn white_furnace_under_an_environment_map() {
     let m = render(&s, &path_opts(64, 3, Filter::Box, 50)).mean();
     assert!(m.max_element() < 1.01 && m.min_element() > 0.85, "conductor furnace {m}");
 }
+
+/// Block means of an image, `n` x `n` blocks.
+fn blocks(img: &HdrImage, n: usize) -> Vec<Rgb> {
+    let (bw, bh) = (img.width / n, img.height / n);
+    let mut out = vec![Rgb::ZERO; n * n];
+    for y in 0..bh * n {
+        for x in 0..bw * n {
+            out[(y / bh) * n + x / bw] += img.get(x, y) / (bw * bh) as f32;
+        }
+    }
+    out
+}
+
+/// Bitterli's pbrt-v4 Cornell box, rendered by Prism, against its shipped Tungsten reference
+/// (1024 x 1024 EXR), compared as 8 x 8 block means so the comparison is about light
+/// transport, not pixel noise: every block within 6 %, the whole image within 2 %.
+#[test]
+fn bitterli_pbrt_cornell_box_matches_its_reference() {
+    let (Some(scene_file), Some(reference)) = (
+        prism_core::test_data::data_file("scenes/bitterli_cornell_box/pbrt-v4/scene-v4.pbrt"),
+        prism_core::test_data::data_file("scenes/bitterli_cornell_box/reference/TungstenRender.exr"),
+    ) else {
+        return;
+    };
+    let mut scene = prism_scene::pbrt::load_pbrt(&scene_file).unwrap();
+    scene.camera.width = 128;
+    scene.camera.height = 128;
+    let img = render(&scene, &path_opts(64, 1, Filter::Box, scene.settings.max_depth));
+    let reference = prism_core::image_io::read_image(&reference).unwrap();
+    let (a, b) = (blocks(&img, 8), blocks(&reference, 8));
+    for (i, (p, q)) in a.iter().zip(&b).enumerate() {
+        let rel = ((*p - *q).abs() / q.max(Rgb::splat(0.02))).max_element();
+        assert!(rel < 0.06, "block {i}: {p} vs reference {q}");
+    }
+    let (m, r) = (img.mean(), reference.mean());
+    assert!(((m - r) / r).abs().max_element() < 0.02, "mean {m} vs {r}");
+}
