@@ -49,8 +49,11 @@ fn every_bad_input_gives_one_line_and_a_nonzero_exit() {
     for entry in std::fs::read_dir(bad_input()).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let args: Vec<&str> = if name.starts_with("scene-") || name.starts_with("mesh-") {
+        let scene_like = ["scene-", "mesh-", "pbrt-", "mitsuba-"].iter().any(|p| name.starts_with(p));
+        let args: Vec<&str> = if scene_like {
             vec!["render", path.to_str().unwrap(), "-o", "/dev/null", "--quiet"]
+        } else if name.starts_with("volume-") {
+            vec!["volume", "info", path.to_str().unwrap()]
         } else if name.starts_with("image-") {
             vec!["info", path.to_str().unwrap()]
         } else {
@@ -70,7 +73,7 @@ fn every_bad_input_gives_one_line_and_a_nonzero_exit() {
         assert!(t.elapsed() < Duration::from_secs(5), "{name}: took {:?}", t.elapsed());
         n += 1;
     }
-    assert!(n >= 25, "only {n} bad inputs");
+    assert!(n >= 100, "only {n} bad inputs");
 }
 
 #[test]
