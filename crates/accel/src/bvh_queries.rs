@@ -96,7 +96,8 @@ impl SpatialIndex for Bvh {
         }
         // Best-first search: nodes and primitives in one heap keyed by box distance. A node's
         // box contains its primitives' boxes, so its key is a lower bound and the order is
-        // exact. Primitives sort before nodes at equal distance, then by id.
+        // exact. Nodes sort before primitives at equal distance (a node may still hold a
+        // lower id at that distance), primitives then by id.
         // Node boxes are stored in f32 and may not contain their primitives' boxes to the
         // last bit, so node keys are lowered by a hair: popping a node early is harmless.
         let node_key = |i: usize| {
@@ -104,20 +105,20 @@ impl SpatialIndex for Bvh {
             Key((d - 1e-5 * (1.0 + d)).max(0.0))
         };
         let mut heap = BinaryHeap::new();
-        heap.push(Reverse((node_key(0), 1u8, 0u32)));
+        heap.push(Reverse((node_key(0), 0u8, 0u32)));
         while let Some(Reverse((_, kind, i))) = heap.pop() {
-            if kind == 0 {
+            if kind == 1 {
                 out.push(i);
                 continue;
             }
             let node = &self.nodes()[i as usize];
             if node.is_leaf() {
                 for &p in &self.prim_indices()[node.prim_range()] {
-                    heap.push(Reverse((Key(box_distance(&prims.bounds(p), eye)), 0, p)));
+                    heap.push(Reverse((Key(box_distance(&prims.bounds(p), eye)), 1, p)));
                 }
             } else {
                 for c in [i as usize + 1, i as usize + node.right_offset() as usize] {
-                    heap.push(Reverse((node_key(c), 1, c as u32)));
+                    heap.push(Reverse((node_key(c), 0, c as u32)));
                 }
             }
         }

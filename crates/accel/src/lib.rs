@@ -8,14 +8,30 @@
 //! * [`Bvh`]: a binary BVH built with a binned surface-area heuristic, in parallel, flattened
 //!   into a depth-first array of 32-byte [`BvhNode`]s.
 
+pub mod bsp;
 mod build;
 pub mod bvh;
 mod bvh_queries;
+pub mod grid;
+pub mod kdtree;
 mod node;
+pub mod octree;
+pub mod packet;
 pub mod query;
+pub mod sphere_bvh;
 pub mod triangles;
+pub mod wide;
 
+pub use bsp::{BspConfig, BspNode, BspStats, BspTree, Piece, PieceId, SplitChoice};
 pub use bvh::{Bvh, BvhStats};
+pub use grid::Grid;
+pub use kdtree::{KdConfig, KdNode, KdTree};
 pub use node::BvhNode;
+pub use octree::Octree;
 pub use query::{BruteForce, Frustum, IndexStats, Primitives, Region, SpatialIndex};
+pub use sphere_bvh::{SphereBvh, SphereNode, TraversalCounts};
 pub use triangles::Triangles;
+pub use wide::{
+    WideBvh, WideBvh8, WideBvhN, WideChild, WideNode, WideNode8, WideNodeN, WideStats, WideTriangleBvh,
+    WideTriangleBvh8, WideTriangleBvhN,
+};

@@ -93,10 +93,14 @@ pub fn check_all<I: SpatialIndex>(index: &I, prims: &Tris, rays: usize) {
             brute.find_in(prims, region, &mut y);
             assert_eq!(x, y, "{region:?}");
         }
-        let (mut x, mut y) = (Vec::new(), Vec::new());
-        index.front_to_back(prims, c, &mut x);
-        brute.front_to_back(prims, c, &mut y);
-        assert_eq!(x, y, "front to back from {c:?}");
+        // Also from inside primitives' boxes (distance 0 to several at once).
+        let inside = prims.0[(k * 37) % prims.0.len()].v[0];
+        for eye in [c, inside] {
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            index.front_to_back(prims, eye, &mut x);
+            brute.front_to_back(prims, eye, &mut y);
+            assert_eq!(x, y, "front to back from {eye:?}");
+        }
     }
 }
 

@@ -5,7 +5,7 @@
 use crate::report::Table;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use prism_accel::{BruteForce, Bvh, Primitives, SpatialIndex, Triangles};
+use prism_accel::{BruteForce, Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex, Triangles};
 use prism_core::sampling::{Sampler, uniform_sphere};
 use prism_core::{Aabb, Ray, Vec3A};
 use rayon::prelude::*;
@@ -16,6 +16,9 @@ use std::time::Instant;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Structure {
     Bvh,
+    Grid,
+    Octree,
+    Kdtree,
     Brute,
 }
 
@@ -23,6 +26,9 @@ impl Structure {
     fn name(self) -> &'static str {
         match self {
             Structure::Bvh => "bvh",
+            Structure::Grid => "grid",
+            Structure::Octree => "octree",
+            Structure::Kdtree => "kdtree",
             Structure::Brute => "brute",
         }
     }
@@ -186,13 +192,36 @@ pub fn run(args: BenchAccelArgs) -> Result<()> {
             crate::npy::write_rays(&dir.join("incoherent.rays.npy"), &s.1)?;
         }
     }
-    let structures = if args.structure.is_empty() { vec![Structure::Bvh] } else { args.structure.clone() };
+    let structures = if args.structure.is_empty() {
+        vec![Structure::Bvh, Structure::Grid, Structure::Octree, Structure::Kdtree]
+    } else {
+        args.structure.clone()
+    };
     let bounds = tris.bounds();
     let mut results = Vec::new();
     for (k, s) in structures.iter().enumerate() {
         let (m, hits) = match s {
             Structure::Bvh => {
                 let (m, i) = measure(s.name(), || Bvh::build(&bounds), &tris, &sets, args.repeats);
+                (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
+            }
+            Structure::Grid => {
+                let (m, i) = measure(
+                    s.name(),
+                    || Grid::build(&tris, Grid::DEFAULT_DENSITY),
+                    &tris,
+                    &sets,
+                    args.repeats,
+                );
+                (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
+            }
+            Structure::Octree => {
+                let build = || Octree::build(&tris, Octree::DEFAULT_MAX_PER_LEAF, Octree::DEFAULT_MAX_DEPTH);
+                let (m, i) = measure(s.name(), build, &tris, &sets, args.repeats);
+                (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
+            }
+            Structure::Kdtree => {
+                let (m, i) = measure(s.name(), || KdTree::build(&tris), &tris, &sets, args.repeats);
                 (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
             }
             Structure::Brute => {

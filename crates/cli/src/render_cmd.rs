@@ -34,6 +34,12 @@ pub enum AccelArg {
     Bvh,
     /// Test every primitive (the reference).
     Brute,
+    /// Uniform grid, 3D-DDA.
+    Grid,
+    /// Adaptive octree.
+    Octree,
+    /// Axis-aligned BSP (kd-tree), SAH.
+    Kdtree,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -210,6 +216,9 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let accel = match args.accel {
         AccelArg::Bvh => AccelKind::Bvh,
         AccelArg::Brute => AccelKind::BruteForce,
+        AccelArg::Grid => AccelKind::Grid,
+        AccelArg::Octree => AccelKind::Octree,
+        AccelArg::Kdtree => AccelKind::KdTree,
     };
     if args.adaptive_threshold.is_nan()
         || args.adaptive_threshold < 0.0

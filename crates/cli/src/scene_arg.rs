@@ -26,7 +26,10 @@ pub fn load(arg: &str) -> Result<Scene> {
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             return Ok(prism_scene::builtin::scene_from_mesh(&name, imported));
         }
-        bail!("{arg}: not a scene (.toml, .pbrt, Mitsuba .xml) or mesh ({}) file", MESH_EXTENSIONS.join(", "));
+        bail!(
+            "{arg}: not a scene (.toml, .pbrt, Mitsuba .xml) or mesh ({}) file",
+            MESH_EXTENSIONS.join(", ")
+        );
     }
     if prism_scene::builtin::is_builtin(arg) {
         return Ok(prism_scene::builtin::builtin(arg)?);

@@ -6,7 +6,7 @@
 //! A BVH finds the candidates; brute force stays available as the reference.
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
-use prism_accel::Bvh;
+use prism_accel::{Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex};
 use prism_core::shape::{Cone, Cylinder, Disc, Plane, Polygon, Sphere, SurfaceHit, Triangle, WatertightRay};
 use prism_core::{Aabb, Mesh, Ray, Rgb};
 use prism_scene::{Material, Scene, Shape, Texture};
@@ -113,6 +113,43 @@ pub enum AccelKind {
     Bvh,
     /// Test every primitive: the reference the structures are checked against.
     BruteForce,
+    /// A uniform grid walked by 3D-DDA (section 11.1).
+    Grid,
+    /// An adaptive octree (section 11.2).
+    Octree,
+    /// An axis-aligned BSP tree with SAH splits (section 11.4).
+    KdTree,
+}
+
+impl AccelKind {
+    pub const ALL: [AccelKind; 5] =
+        [AccelKind::Bvh, AccelKind::BruteForce, AccelKind::Grid, AccelKind::Octree, AccelKind::KdTree];
+}
+
+/// The structure behind a world, for the kinds other than the default BVH (which keeps its
+/// own closure-based fast path).
+enum OtherIndex {
+    None,
+    Grid(Grid),
+    Octree(Octree),
+    Kd(KdTree),
+}
+
+/// The world's bounded primitives as `prism_accel::Primitives`, for the generic structures.
+struct WorldPrims<'a> {
+    world: &'a World,
+}
+
+impl Primitives for WorldPrims<'_> {
+    fn count(&self) -> usize {
+        self.world.prim_bounds.len()
+    }
+    fn bounds(&self, i: u32) -> Aabb {
+        self.world.prim_bounds[i as usize]
+    }
+    fn intersect(&self, i: u32, ray: &Ray) -> Option<f32> {
+        self.world.prim_t(i, ray, &WatertightRay::new(ray))
+    }
 }
 
 pub struct World {
@@ -129,6 +166,8 @@ pub struct World {
     bvh: Bvh,
     /// Analytic shapes with finite bounds (in the BVH) and without (planes: always tested).
     bounded: Vec<u32>,
+    prim_bounds: Vec<Aabb>,
+    other: OtherIndex,
     unbounded: Vec<u32>,
     /// Off unless a benchmark asks: time spent finding hits (`prism bench` reports the share
     /// of traversal against shading).
@@ -177,6 +216,8 @@ impl World {
             accel,
             bvh: Bvh::default(),
             bounded: vec![],
+            prim_bounds: vec![],
+            other: OtherIndex::None,
             unbounded: vec![],
             clock: TraversalClock::default(),
         };
@@ -250,6 +291,21 @@ impl World {
         if accel == AccelKind::Bvh {
             w.bvh = Bvh::build(&prim_bounds);
         }
+        w.prim_bounds = prim_bounds;
+        let other = {
+            let prims = WorldPrims { world: &w };
+            match accel {
+                AccelKind::Grid => OtherIndex::Grid(Grid::build(&prims, Grid::DEFAULT_DENSITY)),
+                AccelKind::Octree => OtherIndex::Octree(Octree::build(
+                    &prims,
+                    Octree::DEFAULT_MAX_PER_LEAF,
+                    Octree::DEFAULT_MAX_DEPTH,
+                )),
+                AccelKind::KdTree => OtherIndex::Kd(KdTree::build(&prims)),
+                AccelKind::Bvh | AccelKind::BruteForce => OtherIndex::None,
+            }
+        };
+        w.other = other;
         w
     }
 
@@ -313,6 +369,19 @@ impl World {
                     }
                 }
             }
+            _ => {
+                let prims = WorldPrims { world: self };
+                let hit = match &self.other {
+                    OtherIndex::Grid(g) => g.closest_hit(&prims, &ray),
+                    OtherIndex::Octree(o) => o.closest_hit(&prims, &ray),
+                    OtherIndex::Kd(k) => SpatialIndex::closest_hit(k, &prims, &ray),
+                    OtherIndex::None => None,
+                };
+                if let Some((p, t)) = hit {
+                    ray.t_max = t;
+                    best = Some(p);
+                }
+            }
         }
         self.finish_hit(best?, &ray)
     }
@@ -356,6 +425,15 @@ impl World {
             AccelKind::Bvh => self.bvh.any_hit(ray, |p, r| self.prim_t(p, r, &wr).is_some()),
             AccelKind::BruteForce => (0..(self.triangles.len() + self.bounded.len()) as u32)
                 .any(|p| self.prim_t(p, ray, &wr).is_some()),
+            _ => {
+                let prims = WorldPrims { world: self };
+                match &self.other {
+                    OtherIndex::Grid(g) => g.any_hit(&prims, ray),
+                    OtherIndex::Octree(o) => o.any_hit(&prims, ray),
+                    OtherIndex::Kd(k) => SpatialIndex::any_hit(k, &prims, ray),
+                    OtherIndex::None => false,
+                }
+            }
         }
     }
 

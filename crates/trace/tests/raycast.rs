@@ -28,18 +28,16 @@ fn render_with(scene: &Scene, spp: u32, seed: u64, accel: AccelKind) -> prism_co
 }
 
 #[test]
-fn bvh_and_brute_force_render_the_same_image() {
+fn every_acceleration_structure_renders_the_brute_force_image() {
     for mut scene in
         [prism_scene::builtin::cornell(), prism_scene::builtin::whitted(), prism_scene::builtin::spheres(300)]
     {
         scene.camera.width = 48;
         scene.camera.height = 36;
-        assert_eq!(
-            render_with(&scene, 2, 3, AccelKind::Bvh),
-            render_with(&scene, 2, 3, AccelKind::BruteForce),
-            "{}",
-            scene.name
-        );
+        let reference = render_with(&scene, 2, 3, AccelKind::BruteForce);
+        for accel in AccelKind::ALL {
+            assert_eq!(render_with(&scene, 2, 3, accel), reference, "{} with {accel:?}", scene.name);
+        }
     }
 }
 

@@ -19,7 +19,10 @@ mod data;
 pub mod error;
 pub mod formats;
 pub mod histogram;
+pub mod iso;
+pub mod render;
 pub mod sample;
+pub mod transfer;
 pub mod volume;
 
 use std::path::Path;
