@@ -2,6 +2,7 @@
 
 mod aux;
 mod bench_accel;
+mod bench_iso;
 mod bench_path;
 mod bench_whitted;
 mod info;
@@ -51,11 +52,20 @@ enum BenchCommand {
     Whitted(bench_whitted::BenchWhittedArgs),
     /// The path tracer on Mitsuba's Cornell box: samples per second, error against the reference.
     Path(bench_path::BenchPathArgs),
+    /// Isosurface extraction alone: time, triangles, vertices, area.
+    Iso(bench_iso::BenchIsoArgs),
     /// Acceleration structures: build time, memory, closest- and any-hit Mrays/s.
     Accel(bench_accel::BenchAccelArgs),
 }
 
 fn main() -> ExitCode {
+    // Output piped into `head` and closed early ends the program quietly, as Unix tools do,
+    // instead of a panic on the next write.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
@@ -69,6 +79,7 @@ fn main() -> ExitCode {
         Command::Volume(c) => volume_cmd::run(c).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Whitted(a)) => bench_whitted::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Path(a)) => bench_path::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Iso(a)) => bench_iso::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),
     };
     match result {

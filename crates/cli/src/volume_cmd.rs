@@ -10,6 +10,36 @@ use std::time::Instant;
 pub enum VolumeCommand {
     /// Dimensions, sample type, spacing, value range and memory of a volume file.
     Info(VolumeFile),
+    /// Extract isosurfaces by topologically correct marching cubes and write them as a mesh.
+    Iso {
+        #[command(flatten)]
+        file: VolumeFile,
+        /// Isovalue (repeat for several surfaces in one mesh).
+        #[arg(long = "level", required = true)]
+        levels: Vec<f32>,
+        /// .ply, .obj, .gltf or .glb.
+        #[arg(short, long, default_value = "iso.ply")]
+        output: PathBuf,
+        /// Skip the gradient normals.
+        #[arg(long)]
+        no_normals: bool,
+        /// Report triangles, vertices, components, Euler characteristic, genus, watertightness.
+        #[arg(long)]
+        stats: bool,
+    },
+    /// Isolines (marching squares, asymptotic decider) on a z-slice, as SVG or drawn over the slice as PNG.
+    Isolines {
+        #[command(flatten)]
+        file: VolumeFile,
+        /// Slice index along z (default: the middle).
+        #[arg(long)]
+        slice: Option<usize>,
+        #[arg(long = "level", required = true)]
+        levels: Vec<f32>,
+        /// .svg or .png.
+        #[arg(short, long, default_value = "isolines.svg")]
+        output: PathBuf,
+    },
     /// Draw the voxel-value histogram (log scale) with its peaks and material boundaries.
     Histogram {
         #[command(flatten)]
@@ -89,6 +119,62 @@ impl VolumeFile {
 
 pub fn run(cmd: VolumeCommand) -> Result<()> {
     match cmd {
+        VolumeCommand::Iso { file, levels, output, no_normals, stats } => {
+            if levels.iter().any(|l| !l.is_finite()) {
+                bail!("--level must be finite");
+            }
+            let v = file.load()?;
+            let t = Instant::now();
+            let opts = prism_volume::iso::IsoOptions { normals: !no_normals, ..Default::default() };
+            let iso = prism_volume::iso::extract_any(&v, &levels, &opts)?;
+            let secs = t.elapsed().as_secs_f64();
+            prism_scene::mesh_io::write_mesh_file(&output, &iso.mesh)?;
+            println!(
+                "{}: {} triangles, {} vertices in {:.3} s -> {}",
+                file.file.display(),
+                iso.stats.triangles,
+                iso.stats.vertices,
+                secs,
+                output.display()
+            );
+            if stats {
+                let topo = iso.mesh.topology();
+                println!(
+                    "  area {:.6}, components {}, Euler characteristic {}, genus {}, watertight {} ({} boundary edges, {} non-manifold)",
+                    iso.mesh.area(),
+                    topo.components,
+                    topo.euler,
+                    topo.genus().map_or("n/a (open)".into(), |g| g.to_string()),
+                    if topo.watertight() { "yes" } else { "no" },
+                    topo.boundary_edges,
+                    topo.bad_edges
+                );
+                println!(
+                    "  active cubes {}, ambiguous faces resolved in {} cubes, interior tests {}",
+                    iso.stats.active_cubes, iso.stats.ambiguous_cubes, iso.stats.interior_tests
+                );
+            }
+        }
+        VolumeCommand::Isolines { file, slice, levels, output } => {
+            let v = file.load()?;
+            let z = slice.unwrap_or(v.dims()[2] / 2);
+            if z >= v.dims()[2] {
+                bail!("--slice {z}: the volume has {} slices", v.dims()[2]);
+            }
+            let field = prism_volume::iso::Field2::z_slice_any(&v, z)?;
+            let lines = prism_volume::iso::isolines(&field, &levels);
+            let opts = prism_volume::iso::PlotOptions::default();
+            match crate::scene_arg::extension(&output).as_str() {
+                "svg" => prism_volume::iso::write_svg(&output, &field, &lines, &opts)?,
+                "png" => prism_volume::iso::write_png(&output, &field, &lines, &opts)?,
+                e => bail!("{}: isolines are written as .svg or .png, not .{e}", output.display()),
+            }
+            for l in &lines {
+                let closed = l.polylines.iter().filter(|p| p.closed).count();
+                println!("  level {}: {} polylines ({closed} closed)", l.value, l.polylines.len());
+            }
+            println!("wrote {}", output.display());
+        }
         VolumeCommand::Info(f) => {
             let t = Instant::now();
             let v = f.load()?;

@@ -154,6 +154,92 @@ impl Mesh {
     }
 }
 
+/// Edge-based topology of a triangle mesh: whether it is closed and manifold, and its Euler
+/// characteristic and genus.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Topology {
+    pub vertices: usize,
+    pub edges: usize,
+    pub faces: usize,
+    /// Edges used by exactly one triangle (the mesh's border).
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles, or twice in the same direction.
+    pub bad_edges: usize,
+    /// Connected components (by shared edges).
+    pub components: usize,
+    /// V - E + F over the vertices that triangles use.
+    pub euler: i64,
+}
+
+impl Topology {
+    /// Closed, consistently oriented 2-manifold: every edge used exactly twice, once each way.
+    pub fn watertight(&self) -> bool {
+        self.boundary_edges == 0 && self.bad_edges == 0
+    }
+
+    /// Total genus of a closed manifold: sum over components of (2 - chi_i) / 2.
+    pub fn genus(&self) -> Option<i64> {
+        self.watertight().then(|| (2 * self.components as i64 - self.euler) / 2)
+    }
+}
+
+impl Mesh {
+    pub fn topology(&self) -> Topology {
+        use std::collections::HashMap;
+        let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.indices.len() * 3);
+        for t in &self.indices {
+            for k in 0..3 {
+                *directed.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
+            }
+        }
+        let (mut edges, mut boundary, mut bad) = (0, 0, 0);
+        for (&(a, b), &n) in &directed {
+            let back = directed.get(&(b, a)).copied().unwrap_or(0);
+            if a < b || back == 0 {
+                edges += 1;
+                match (n, back) {
+                    (1, 1) => {}
+                    (1, 0) | (0, 1) => boundary += 1,
+                    _ => bad += 1,
+                }
+            }
+        }
+        // Components by union-find over vertices of shared triangles.
+        let mut parent: Vec<u32> = (0..self.positions.len() as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        let mut used = vec![false; self.positions.len()];
+        for t in &self.indices {
+            for &v in t {
+                used[v as usize] = true;
+            }
+            let a = find(&mut parent, t[0]);
+            for &v in &t[1..] {
+                let b = find(&mut parent, v);
+                parent[b as usize] = a;
+            }
+        }
+        let vertices = used.iter().filter(|&&u| u).count();
+        let components = (0..self.positions.len() as u32)
+            .filter(|&v| used[v as usize] && find(&mut parent, v) == v)
+            .count();
+        Topology {
+            vertices,
+            edges,
+            faces: self.indices.len(),
+            boundary_edges: boundary,
+            bad_edges: bad,
+            components,
+            euler: vertices as i64 - edges as i64 + self.indices.len() as i64,
+        }
+    }
+}
+
 fn fill<T: Copy>(v: &mut Vec<T>, wanted: bool, n: usize, d: T) {
     if wanted && v.len() < n {
         v.resize(n, d);
@@ -286,6 +372,20 @@ mod tests {
         let area = m.area();
         assert!((area - 4.0 * std::f64::consts::PI).abs() < 0.05 * 4.0 * std::f64::consts::PI);
         assert!(m.validate("icosphere").is_ok());
+    }
+
+    #[test]
+    fn topology_of_closed_and_open_meshes() {
+        let t = icosphere(2).topology();
+        assert!(t.watertight());
+        assert_eq!((t.euler, t.components, t.genus()), (2, 1, Some(0)));
+        let mut open = icosphere(1);
+        open.indices.pop();
+        let t = open.topology();
+        assert_eq!(t.boundary_edges, 3);
+        assert!(!t.watertight() && t.genus().is_none());
+        // The cube has 24 split vertices (one per face corner): its faces are not joined.
+        assert_eq!(cube().topology().components, 6);
     }
 
     #[test]
