@@ -5,7 +5,9 @@
 use crate::report::Table;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use prism_accel::{BruteForce, Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex, Triangles};
+use prism_accel::{
+    BruteForce, Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex, SphereBvh, Triangles, WideTriangleBvh8,
+};
 use prism_core::sampling::{Sampler, uniform_sphere};
 use prism_core::{Aabb, Ray, Vec3A};
 use rayon::prelude::*;
@@ -16,6 +18,12 @@ use std::time::Instant;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Structure {
     Bvh,
+    /// 8-wide BVH with triangles packed in its leaves (SIMD box and triangle tests).
+    BvhWide,
+    /// The same, tracing coherent rays in packets of 16.
+    BvhPacket,
+    /// Bounding-sphere hierarchy (section 11.3's first example).
+    BvhSphere,
     Grid,
     Octree,
     Kdtree,
@@ -26,6 +34,9 @@ impl Structure {
     fn name(self) -> &'static str {
         match self {
             Structure::Bvh => "bvh",
+            Structure::BvhWide => "bvh-wide",
+            Structure::BvhPacket => "bvh-packet",
+            Structure::BvhSphere => "bvh-sphere",
             Structure::Grid => "grid",
             Structure::Octree => "octree",
             Structure::Kdtree => "kdtree",
@@ -160,6 +171,57 @@ fn measure<I: SpatialIndex + Sync>(
     (Measure { structure: name, build_s: median(builds), bytes: st.bytes, nodes: st.nodes, sets: out }, index)
 }
 
+/// Like `measure`, for structures with their own ray functions (the triangle fast paths).
+#[allow(clippy::too_many_arguments)]
+fn measure_fast<T: Sync>(
+    name: &'static str,
+    build: impl Fn() -> T,
+    bytes: impl Fn(&T) -> usize,
+    closest: impl Fn(&T, &[Ray], &mut Vec<Option<(u32, f32)>>) + Sync,
+    any: impl Fn(&T, &Ray) -> bool + Sync,
+    sets: &[(String, Vec<Ray>)],
+    repeats: usize,
+) -> (Measure, T) {
+    let mut builds = Vec::new();
+    let mut index = None;
+    for _ in 0..repeats.clamp(1, 3) {
+        let t = Instant::now();
+        index = Some(build());
+        builds.push(t.elapsed().as_secs_f64());
+    }
+    let index = index.expect("built at least once");
+    let trace = |rays: &[Ray]| -> Vec<Option<(u32, f32)>> {
+        rays.par_chunks(1024)
+            .flat_map_iter(|c| {
+                let mut out = Vec::with_capacity(c.len());
+                closest(&index, c, &mut out);
+                out
+            })
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (set, rays) in sets {
+        let _ = trace(rays);
+        let (mut closest_t, mut any_t, mut hits) = (Vec::new(), Vec::new(), 0);
+        for _ in 0..repeats.max(1) {
+            let t = Instant::now();
+            let h = trace(rays);
+            closest_t.push(t.elapsed().as_secs_f64());
+            hits = h.iter().filter(|h| h.is_some()).count();
+        }
+        for _ in 0..repeats.max(1) {
+            let t = Instant::now();
+            let n: usize = rays.par_chunks(1024).map(|c| c.iter().filter(|r| any(&index, r)).count()).sum();
+            any_t.push(t.elapsed().as_secs_f64());
+            std::hint::black_box(n);
+        }
+        let n = rays.len() as f64;
+        out.push((set.clone(), n / median(closest_t) / 1e6, n / median(any_t) / 1e6, hits as f64 / n));
+    }
+    let b = bytes(&index);
+    (Measure { structure: name, build_s: median(builds), bytes: b, nodes: 0, sets: out }, index)
+}
+
 pub fn run(args: BenchAccelArgs) -> Result<()> {
     let mesh_path = match &args.mesh {
         Some(p) => p.clone(),
@@ -193,7 +255,14 @@ pub fn run(args: BenchAccelArgs) -> Result<()> {
         }
     }
     let structures = if args.structure.is_empty() {
-        vec![Structure::Bvh, Structure::Grid, Structure::Octree, Structure::Kdtree]
+        vec![
+            Structure::Bvh,
+            Structure::BvhWide,
+            Structure::BvhPacket,
+            Structure::Grid,
+            Structure::Octree,
+            Structure::Kdtree,
+        ]
     } else {
         args.structure.clone()
     };
@@ -203,6 +272,41 @@ pub fn run(args: BenchAccelArgs) -> Result<()> {
         let (m, hits) = match s {
             Structure::Bvh => {
                 let (m, i) = measure(s.name(), || Bvh::build(&bounds), &tris, &sets, args.repeats);
+                (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
+            }
+            Structure::BvhWide | Structure::BvhPacket => {
+                let packets = *s == Structure::BvhPacket;
+                let closest = move |b: &WideTriangleBvh8, rays: &[Ray], out: &mut Vec<Option<(u32, f32)>>| {
+                    if packets {
+                        for c in rays.chunks(16) {
+                            if let Ok(p) = <&[Ray; 16]>::try_from(c) {
+                                out.extend(b.closest_hit_packet::<16>(p));
+                            } else {
+                                out.extend(c.iter().map(|r| b.closest_hit(r)));
+                            }
+                        }
+                    } else {
+                        out.extend(rays.iter().map(|r| b.closest_hit(r)));
+                    }
+                };
+                let (m, i) = measure_fast(
+                    s.name(),
+                    || WideTriangleBvh8::build(&tris.0),
+                    |b| b.bytes(),
+                    closest,
+                    |b, r| b.any_hit(r),
+                    &sets,
+                    args.repeats,
+                );
+                let hits = args.hits_out.as_ref().filter(|_| k == 0).map(|_| {
+                    let mut out = Vec::new();
+                    closest(&i, &sets[0].1, &mut out);
+                    out
+                });
+                (m, hits)
+            }
+            Structure::BvhSphere => {
+                let (m, i) = measure(s.name(), || SphereBvh::build(&bounds), &tris, &sets, args.repeats);
                 (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
             }
             Structure::Grid => {
