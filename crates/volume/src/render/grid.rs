@@ -231,29 +231,25 @@ pub(crate) fn gradient_volume<T: Sample>(v: &Volume<T>) -> Vec<Vec3A> {
     let [nx, ny, nz] = v.dims();
     let s = v.as_slice();
     let mut out = vec![Vec3A::ZERO; nx * ny * nz];
+    // Neighbours clamped to the grid and the reciprocal of their distance: (i+1, i-1, 1/2)
+    // inside, one-sided (1) at the borders, 0 along an axis of one sample.
+    let around = |i: usize, n: usize| {
+        let (lo, hi) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        (lo, hi, if hi > lo { 1.0 / (hi - lo) as f32 } else { 0.0 })
+    };
     out.par_chunks_mut(nx * ny).enumerate().for_each(|(z, slab)| {
-        let at = |x: usize, y: usize, z: usize| s[x + nx * (y + ny * z)].to_f32();
-        let diff = |i: usize, n: usize, f: &dyn Fn(usize) -> f32| -> f32 {
-            if n == 1 {
-                0.0
-            } else if i == 0 {
-                f(1) - f(0)
-            } else if i == n - 1 {
-                f(n - 1) - f(n - 2)
-            } else {
-                0.5 * (f(i + 1) - f(i - 1))
-            }
-        };
+        let (z0, z1, wz) = around(z, nz);
         for y in 0..ny {
+            let (y0, y1, wy) = around(y, ny);
+            let row = |yy: usize, zz: usize| &s[nx * (yy + ny * zz)..][..nx];
+            let (here, ym, yp, zm, zp) = (row(y, z), row(y0, z), row(y1, z), row(y, z0), row(y, z1));
             for x in 0..nx {
-                let gx = if x > 0 && x + 1 < nx {
-                    0.5 * (at(x + 1, y, z) - at(x - 1, y, z))
-                } else {
-                    diff(x, nx, &|i| at(i, y, z))
-                };
-                let gy = diff(y, ny, &|j| at(x, j, z));
-                let gz = diff(z, nz, &|k| at(x, y, k));
-                slab[x + nx * y] = Vec3A::new(gx, gy, gz);
+                let (x0, x1, wx) = around(x, nx);
+                slab[x + nx * y] = Vec3A::new(
+                    (here[x1].to_f32() - here[x0].to_f32()) * wx,
+                    (yp[x].to_f32() - ym[x].to_f32()) * wy,
+                    (zp[x].to_f32() - zm[x].to_f32()) * wz,
+                );
             }
         }
     });
