@@ -77,6 +77,62 @@ pub(crate) fn better(best: Option<(u32, f32)>, p: u32, t: f32, ray: &Ray) -> boo
     }
 }
 
+/// A structure that walks a ray through its cells in order (the grid by 3D-DDA, the octree
+/// front to back), so the ray queries can be written once for both.
+pub(crate) trait RayWalk {
+    /// Call `f` for each primitive and each cell boundary along `ray`; `f` returns `true` to
+    /// stop. For `Step::NextCell(t)`, no primitive met after it has a hit nearer than `t`.
+    fn walk_ray(&self, ray: &Ray, f: impl FnMut(Step) -> bool);
+}
+
+/// The closest hit along a cell walk: a hit found in one cell may lie beyond it (the primitive
+/// spans cells), so the walk stops only once the next cell starts past the best hit.
+pub(crate) fn walk_closest<W: RayWalk, P: Primitives>(w: &W, prims: &P, ray: &Ray) -> Option<(u32, f32)> {
+    let mut r = *ray;
+    let scale = ray.origin.abs().max_element();
+    let mut best: Option<(u32, f32)> = None;
+    w.walk_ray(ray, |s| match s {
+        Step::Prim(p) => {
+            if let Some(t) = prims.intersect(p, &r)
+                && better(best, p, t, &r)
+            {
+                best = Some((p, t));
+                r.t_max = t;
+            }
+            false
+        }
+        Step::NextCell(t) => best.is_some_and(|(_, bt)| t > bt + (bt.abs() + scale) * MARGIN),
+    });
+    best
+}
+
+/// Whether anything is hit along a cell walk; stops at the first hit.
+pub(crate) fn walk_any<W: RayWalk, P: Primitives>(w: &W, prims: &P, ray: &Ray) -> bool {
+    let mut hit = false;
+    w.walk_ray(ray, |s| match s {
+        Step::Prim(p) => {
+            hit = prims.intersect(p, ray).is_some();
+            hit
+        }
+        Step::NextCell(_) => false,
+    });
+    hit
+}
+
+/// Every hit along a cell walk, sorted, each primitive once.
+pub(crate) fn walk_all<W: RayWalk, P: Primitives>(w: &W, prims: &P, ray: &Ray, out: &mut Vec<(u32, f32)>) {
+    out.clear();
+    w.walk_ray(ray, |s| {
+        if let Step::Prim(p) = s
+            && let Some(t) = prims.intersect(p, ray)
+        {
+            out.push((p, t));
+        }
+        false
+    });
+    sort_hits(out);
+}
+
 /// An f32 ordered totally, for heaps.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub(crate) struct Key(pub f32);
@@ -501,51 +557,23 @@ impl std::fmt::Debug for Grid {
     }
 }
 
+impl RayWalk for Grid {
+    fn walk_ray(&self, ray: &Ray, f: impl FnMut(Step) -> bool) {
+        self.walk(ray, f)
+    }
+}
+
 impl SpatialIndex for Grid {
     fn closest_hit<P: Primitives>(&self, prims: &P, ray: &Ray) -> Option<(u32, f32)> {
-        let mut r = *ray;
-        let scale = ray.origin.abs().max_element();
-        let mut best: Option<(u32, f32)> = None;
-        self.walk(ray, |s| match s {
-            Step::Prim(p) => {
-                if let Some(t) = prims.intersect(p, &r)
-                    && better(best, p, t, &r)
-                {
-                    best = Some((p, t));
-                    r.t_max = t;
-                }
-                false
-            }
-            // A hit found in this cell may lie beyond it (the primitive spans cells): only
-            // stop once the ray leaves the cell past the best hit.
-            Step::NextCell(t_exit) => best.is_some_and(|(_, bt)| t_exit > bt + (bt.abs() + scale) * MARGIN),
-        });
-        best
+        walk_closest(self, prims, ray)
     }
 
     fn any_hit<P: Primitives>(&self, prims: &P, ray: &Ray) -> bool {
-        let mut hit = false;
-        self.walk(ray, |s| match s {
-            Step::Prim(p) => {
-                hit = prims.intersect(p, ray).is_some();
-                hit
-            }
-            Step::NextCell(_) => false,
-        });
-        hit
+        walk_any(self, prims, ray)
     }
 
     fn all_hits<P: Primitives>(&self, prims: &P, ray: &Ray, out: &mut Vec<(u32, f32)>) {
-        out.clear();
-        self.walk(ray, |s| {
-            if let Step::Prim(p) = s
-                && let Some(t) = prims.intersect(p, ray)
-            {
-                out.push((p, t));
-            }
-            false
-        });
-        sort_hits(out);
+        walk_all(self, prims, ray, out)
     }
 
     fn find_in<P: Primitives>(&self, prims: &P, region: &Region, out: &mut Vec<u32>) {

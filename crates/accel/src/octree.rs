@@ -26,9 +26,10 @@
 //! a flat scene lies on the low side of the mid planes rather than on them.
 
 use crate::grid::{
-    Key, LooseRegions, MARGIN, Seen, Step, better, cell_key, grown, magnitude_pad, prim_boxes, widened,
+    Key, LooseRegions, RayWalk, Seen, Step, cell_key, grown, magnitude_pad, prim_boxes, walk_all, walk_any,
+    walk_closest, widened,
 };
-use crate::query::{IndexStats, Primitives, Region, SpatialIndex, box_distance, sort_hits};
+use crate::query::{IndexStats, Primitives, Region, SpatialIndex, box_distance};
 use glam::Vec3A;
 use prism_core::{Aabb, Ray};
 use std::cmp::Reverse;
@@ -365,51 +366,23 @@ impl std::fmt::Debug for Octree {
     }
 }
 
+impl RayWalk for Octree {
+    fn walk_ray(&self, ray: &Ray, f: impl FnMut(Step) -> bool) {
+        self.walk(ray, f)
+    }
+}
+
 impl SpatialIndex for Octree {
     fn closest_hit<P: Primitives>(&self, prims: &P, ray: &Ray) -> Option<(u32, f32)> {
-        let mut r = *ray;
-        let scale = ray.origin.abs().max_element();
-        let mut best: Option<(u32, f32)> = None;
-        self.walk(ray, |s| match s {
-            Step::Prim(p) => {
-                if let Some(t) = prims.intersect(p, &r)
-                    && better(best, p, t, &r)
-                {
-                    best = Some((p, t));
-                    r.t_max = t;
-                }
-                false
-            }
-            // Leaves come nearest first: once the next one starts beyond the best hit, no
-            // later one can hold a nearer hit (hits beyond their own leaf are kept meanwhile).
-            Step::NextCell(t_enter) => best.is_some_and(|(_, bt)| t_enter > bt + (bt.abs() + scale) * MARGIN),
-        });
-        best
+        walk_closest(self, prims, ray)
     }
 
     fn any_hit<P: Primitives>(&self, prims: &P, ray: &Ray) -> bool {
-        let mut hit = false;
-        self.walk(ray, |s| match s {
-            Step::Prim(p) => {
-                hit = prims.intersect(p, ray).is_some();
-                hit
-            }
-            Step::NextCell(_) => false,
-        });
-        hit
+        walk_any(self, prims, ray)
     }
 
     fn all_hits<P: Primitives>(&self, prims: &P, ray: &Ray, out: &mut Vec<(u32, f32)>) {
-        out.clear();
-        self.walk(ray, |s| {
-            if let Step::Prim(p) = s
-                && let Some(t) = prims.intersect(p, ray)
-            {
-                out.push((p, t));
-            }
-            false
-        });
-        sort_hits(out);
+        walk_all(self, prims, ray, out)
     }
 
     fn find_in<P: Primitives>(&self, prims: &P, region: &Region, out: &mut Vec<u32>) {
