@@ -17,6 +17,29 @@ pub enum Light {
 }
 
 impl Light {
+    /// Light arriving at `p` from this light: the unit direction toward it, the distance
+    /// (infinite for directional lights) and the irradiance on a surface facing it.
+    #[inline]
+    pub fn incident(&self, p: glam::Vec3A) -> (glam::Vec3A, f32, Rgb) {
+        use glam::Vec3A;
+        match *self {
+            Light::Point { position, intensity } => {
+                let d = Vec3A::from(position) - p;
+                let r2 = d.length_squared();
+                (d / r2.sqrt(), r2.sqrt(), intensity / r2)
+            }
+            Light::Spot { position, direction, intensity, inner, outer } => {
+                let d = Vec3A::from(position) - p;
+                let r2 = d.length_squared();
+                let wi = d / r2.sqrt();
+                (wi, r2.sqrt(), intensity * Light::spot_falloff(direction, inner, outer, (-wi).into()) / r2)
+            }
+            Light::Directional { direction, irradiance } => {
+                (-Vec3A::from(direction), f32::INFINITY, irradiance)
+            }
+        }
+    }
+
     /// Intensity scale of a spot light in direction `w` (unit, from the light outward).
     pub fn spot_falloff(direction: Vec3, inner: f32, outer: f32, w: Vec3) -> f32 {
         let cos = direction.dot(w);

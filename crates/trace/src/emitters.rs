@@ -34,6 +34,46 @@ pub struct LightSample {
     pub pdf_area: f32,
 }
 
+/// A light sample seen from a point.
+#[derive(Clone, Copy, Debug)]
+pub struct Incoming {
+    /// Unit direction from the point to the light sample.
+    pub wi: Vec3A,
+    /// Squared distance to it.
+    pub r2: f32,
+    /// Cosine at the light (positive: the emitting side faces the point).
+    pub cos_l: f32,
+    /// The sample point moved off the light toward the point: where a shadow feeler ends.
+    pub target: Vec3A,
+}
+
+impl LightSample {
+    /// The geometry between `p` and this sample, or `None` when the light's emitting side
+    /// does not face `p`.
+    #[inline]
+    pub fn toward(&self, p: Vec3A) -> Option<Incoming> {
+        let d = self.point - p;
+        let r2 = d.length_squared();
+        if r2 <= 0.0 {
+            return None;
+        }
+        let wi = d / r2.sqrt();
+        let c = -self.normal.dot(wi);
+        let cos_l = if self.two_sided { c.abs() } else { c };
+        if cos_l <= 0.0 {
+            return None;
+        }
+        let target = crate::emitters::offset_toward(self.point, self.normal, wi);
+        Some(Incoming { wi, r2, cos_l, target })
+    }
+}
+
+/// Move a light point off its surface to the side the shadow feeler arrives from.
+#[inline]
+fn offset_toward(point: Vec3A, normal: Vec3A, wi: Vec3A) -> Vec3A {
+    prism_core::ray::offset_origin(point, if normal.dot(wi) < 0.0 { normal } else { -normal })
+}
+
 /// All emissive surfaces, chosen in proportion to their power (area times luminance).
 #[derive(Clone, Debug, Default)]
 pub struct Emitters {

@@ -5,7 +5,7 @@
 //! shadows are soft; the adaptive scheme first fires a few stratified probe feelers and only
 //! fires the rest where the probes disagree, i.e. in the penumbra near a shadow boundary.
 
-use crate::emitters::Emitters;
+use crate::emitters::{Emitters, Incoming};
 use crate::media::Media;
 use crate::stats::RayStats;
 use crate::world::{Hit, World};
@@ -96,23 +96,7 @@ impl Local<'_> {
         };
         let mut l = m.emission + self.ambient * kd;
         for light in self.lights {
-            let (wi, dist, e) = match *light {
-                Light::Point { position, intensity } => {
-                    let d = Vec3A::from(position) - p;
-                    let r2 = d.length_squared();
-                    (d / r2.sqrt(), r2.sqrt(), intensity / r2)
-                }
-                Light::Spot { position, direction, intensity, inner, outer } => {
-                    let d = Vec3A::from(position) - p;
-                    let r2 = d.length_squared();
-                    let wi = d / r2.sqrt();
-                    let fall = Light::spot_falloff(direction, inner, outer, (-wi).into());
-                    (wi, r2.sqrt(), intensity * fall / r2)
-                }
-                Light::Directional { direction, irradiance } => {
-                    (-Vec3A::from(direction), f32::INFINITY, irradiance)
-                }
-            };
+            let (wi, dist, e) = light.incident(p);
             let cos = ns.dot(wi);
             if cos <= 0.0 || ng.dot(wi) <= 0.0 || e.max_element() <= 0.0 {
                 continue;
@@ -157,17 +141,11 @@ impl Local<'_> {
                 r.next_2d()
             };
             let ls = self.emitters.sample(u_pick, u)?;
-            let d = ls.point - p;
-            let r2 = d.length_squared();
-            let wi = d / r2.sqrt();
+            let Incoming { wi, r2, cos_l, target } = ls.toward(p)?;
             let cos = ns.dot(wi);
-            let cos_l = -ls.normal.dot(wi);
-            let cos_l = if ls.two_sided { cos_l.abs() } else { cos_l };
-            if cos <= 0.0 || ng.dot(wi) <= 0.0 || cos_l <= 0.0 || r2 <= 0.0 {
+            if cos <= 0.0 || ng.dot(wi) <= 0.0 {
                 return None;
             }
-            let target =
-                offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
             let feeler = Ray::between(p, target).with_time(time);
             let c = brdf(wi) * ls.radiance * (cos * cos_l / (r2 * ls.pdf_area));
             Some((c, feeler))

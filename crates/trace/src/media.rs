@@ -4,10 +4,9 @@
 use crate::local::Local;
 use crate::stats::RayStats;
 use glam::Vec3A;
-use prism_core::ray::offset_origin;
 use prism_core::sampling::Sampler;
 use prism_core::{Aabb, Ray, Rgb};
-use prism_scene::{Light, Medium};
+use prism_scene::Medium;
 use std::f32::consts::PI;
 
 #[derive(Clone, Debug)]
@@ -126,36 +125,14 @@ impl Media {
             }
         };
         for light in local.lights {
-            match *light {
-                Light::Point { position, intensity } => {
-                    let d = Vec3A::from(position) - x;
-                    let r2 = d.length_squared();
-                    add(d / r2.sqrt(), r2.sqrt(), intensity / r2, stats);
-                }
-                Light::Spot { position, direction, intensity, inner, outer } => {
-                    let d = Vec3A::from(position) - x;
-                    let r2 = d.length_squared();
-                    let wi = d / r2.sqrt();
-                    let fall = Light::spot_falloff(direction, inner, outer, (-wi).into());
-                    add(wi, r2.sqrt(), intensity * fall / r2, stats);
-                }
-                Light::Directional { direction, irradiance } => {
-                    add(-Vec3A::from(direction), f32::INFINITY, irradiance, stats);
-                }
-            }
+            let (wi, dist, e) = light.incident(x);
+            add(wi, dist, e, stats);
         }
-        if let Some(ls) = local.emitters.sample(sampler.next_f32(), sampler.next_2d()) {
-            let d = ls.point - x;
-            let r2 = d.length_squared();
-            let wi = d / r2.sqrt();
-            let cos_l = -ls.normal.dot(wi);
-            let cos_l = if ls.two_sided { cos_l.abs() } else { cos_l };
-            if cos_l > 0.0 && r2 > 0.0 {
-                let target =
-                    offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
-                let dist = (target - x).length();
-                add(wi, dist, ls.radiance * (cos_l / (r2 * ls.pdf_area)), stats);
-            }
+        if let Some(ls) = local.emitters.sample(sampler.next_f32(), sampler.next_2d())
+            && let Some(inc) = ls.toward(x)
+        {
+            let dist = (inc.target - x).length();
+            add(inc.wi, dist, ls.radiance * (inc.cos_l / (inc.r2 * ls.pdf_area)), stats);
         }
         l
     }

@@ -4,7 +4,7 @@
 //! sampling (power heuristic), and Russian roulette. Converges to the same image as Mitsuba
 //! 3's `path` integrator with the same depth limit.
 
-use crate::emitters::Emitters;
+use crate::emitters::{Emitters, Incoming};
 use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
 use crate::media::Media;
@@ -191,19 +191,14 @@ impl PathTracer<'_> {
                     }
                 }
             }
-        } else if let Some(ls) = self.emitters.sample((u_pick - p_env) / (1.0 - p_env), u) {
-            let d = ls.point - p;
-            let r2 = d.length_squared();
-            let wi = d / r2.sqrt();
-            let cos_l = -ls.normal.dot(wi);
-            let cos_l = if ls.two_sided { cos_l.abs() } else { cos_l };
+        } else if let Some(ls) = self.emitters.sample((u_pick - p_env) / (1.0 - p_env), u)
+            && let Some(Incoming { wi, r2, cos_l, target }) = ls.toward(p)
+        {
             let wi_l = to_local(wi);
-            if cos_l > 0.0 && r2 > 0.0 && wi.dot(n) > 0.0 {
+            if wi.dot(n) > 0.0 {
                 let f = bsdf.eval(wo_l, wi_l);
                 if f.max_element() > 0.0 {
                     stats.shadow += 1;
-                    let target =
-                        offset_origin(ls.point, if ls.normal.dot(wi) < 0.0 { ls.normal } else { -ls.normal });
                     let feeler = Ray::between(p, target).with_time(time);
                     if !self.world.occluded(&feeler) {
                         let light_pdf = (1.0 - p_env) * ls.pdf_area * r2 / cos_l;
@@ -217,26 +212,7 @@ impl PathTracer<'_> {
             }
         }
         for light in self.lights {
-            let (wi, dist, e) = match *light {
-                Light::Point { position, intensity } => {
-                    let d = Vec3A::from(position) - p;
-                    let r2 = d.length_squared();
-                    (d / r2.sqrt(), r2.sqrt(), intensity / r2)
-                }
-                Light::Spot { position, direction, intensity, inner, outer } => {
-                    let d = Vec3A::from(position) - p;
-                    let r2 = d.length_squared();
-                    let wi = d / r2.sqrt();
-                    (
-                        wi,
-                        r2.sqrt(),
-                        intensity * Light::spot_falloff(direction, inner, outer, (-wi).into()) / r2,
-                    )
-                }
-                Light::Directional { direction, irradiance } => {
-                    (-Vec3A::from(direction), f32::INFINITY, irradiance)
-                }
-            };
+            let (wi, dist, e) = light.incident(p);
             if wi.dot(n) <= 0.0 || e.max_element() <= 0.0 {
                 continue;
             }

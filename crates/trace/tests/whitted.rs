@@ -257,8 +257,8 @@ fn motion_blur_spreads_a_moving_sphere_over_its_path() {
     let px = |x: f32| ((x + 4.0) / 8.0 * 64.0) as usize;
     assert_eq!(still.get(px(1.2), 32).x, 0.0);
     assert!(moving.get(px(1.2), 32).x > 0.05);
-    // Near the middle of the path the sphere is there for about half the time... at x = 0,
-    // the sphere covers it while its centre is within 0.5: a third of the way... 1 of 2 units.
+    // The centre line at x = 0 is covered while the sphere's centre is within 0.5 of it: for
+    // 1 of the 2 units it travels, half the shutter time.
     let mid = moving.get(px(0.0), 32).x;
     assert!((mid - 0.5).abs() < 0.1, "mid-path coverage {mid}");
 }
