@@ -18,7 +18,7 @@ pub use cylinder::Cylinder;
 pub use disc::Disc;
 pub use plane::Plane;
 pub use polygon::{InsideTest, Polygon};
-pub use sphere::Sphere;
+pub use sphere::{Sphere, sphere_uv};
 pub use triangle::{Triangle, TriangleHit, WatertightRay};
 
 use glam::{Vec2, Vec3A};

@@ -21,6 +21,7 @@ pub use texture::Texture;
 pub mod builtin;
 pub mod format;
 pub mod scene;
+pub mod tessellate;
 
 pub use format::{load_scene_file, parse_scene};
 pub use scene::{Medium, Object, RenderSettings, Scene, Shape};
