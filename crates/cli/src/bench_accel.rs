@@ -2,7 +2,7 @@
 //! on a mesh, for primary (coherent) and incoherent rays, in the ray and hit file formats of
 //! `../shared/peers/README.md` so Embree can run on exactly the same rays.
 
-use crate::report::Table;
+use crate::report::{Table, median};
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use prism_accel::{
@@ -115,11 +115,6 @@ struct Measure {
     nodes: usize,
     /// (ray set, closest Mrays/s, any Mrays/s, hit fraction)
     sets: Vec<(String, f64, f64, f64)>,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
 }
 
 fn trace_closest<I: SpatialIndex + Sync>(

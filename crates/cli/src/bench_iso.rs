@@ -2,7 +2,7 @@
 //! with the figures `../shared/peers/marching_cubes.py` prints beside it.
 
 use crate::report::Table;
-use crate::volume_cmd::VolumeFile;
+use crate::volume_cmd::RawArgs;
 use anyhow::{Result, bail};
 use clap::Args;
 use prism_volume::iso::{IsoOptions, extract_any};
@@ -17,10 +17,8 @@ pub struct BenchIsoArgs {
     /// The Marschner-Lobb signal at N^3 samples on [-1, 1]^3 (as the peer script makes it).
     #[arg(long)]
     pub ml: Option<usize>,
-    #[arg(long)]
-    pub dims: Option<String>,
-    #[arg(long = "type")]
-    pub scalar: Option<String>,
+    #[command(flatten)]
+    pub raw: RawArgs,
     /// Isovalue (default 0.5 for --ml).
     #[arg(long)]
     pub level: Option<f32>,
@@ -55,16 +53,7 @@ pub fn marschner_lobb(n: usize) -> Result<Volume<f32>> {
 pub fn run(args: BenchIsoArgs) -> Result<()> {
     let (name, vol) = match (&args.file, args.ml) {
         (_, Some(n)) => (format!("marschner-lobb {n}^3"), AnyVolume::F32(marschner_lobb(n)?)),
-        (Some(f), None) => {
-            let vf = VolumeFile {
-                file: f.clone(),
-                dims: args.dims.clone(),
-                scalar: args.scalar.clone(),
-                endian: "little".into(),
-                spacing: None,
-            };
-            (f.display().to_string(), vf.load()?)
-        }
+        (Some(f), None) => (f.display().to_string(), args.raw.load(f)?),
         (None, None) => bail!("give a volume FILE or --ml N"),
     };
     let level = match (args.level, args.ml) {

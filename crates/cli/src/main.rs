@@ -4,6 +4,7 @@ mod aux;
 mod bench_accel;
 mod bench_iso;
 mod bench_path;
+mod bench_volume;
 mod bench_whitted;
 mod info;
 mod npy;
@@ -12,6 +13,7 @@ mod render_cmd;
 mod report;
 mod scene_arg;
 mod volume_cmd;
+mod volume_render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -33,7 +35,7 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// List the built-in scenes.
     Scenes,
-    /// Volume data: info, histogram.
+    /// Volume data: render, info, histogram, isosurfaces, isolines.
     #[command(subcommand)]
     Volume(volume_cmd::VolumeCommand),
     /// Benchmarks: each prints a table, or one JSON object with --json.
@@ -56,6 +58,8 @@ enum BenchCommand {
     Iso(bench_iso::BenchIsoArgs),
     /// Acceleration structures: build time, memory, closest- and any-hit Mrays/s.
     Accel(bench_accel::BenchAccelArgs),
+    /// Direct volume rendering: ms per frame, samples per second, early-termination and empty-space shares.
+    Volume(bench_volume::BenchVolumeArgs),
 }
 
 fn main() -> ExitCode {
@@ -81,6 +85,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Path(a)) => bench_path::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Iso(a)) => bench_iso::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Volume(a)) => bench_volume::run(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

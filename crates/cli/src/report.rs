@@ -1,4 +1,14 @@
-//! Plain-text tables for `prism bench` (the same figures go to `--json`).
+//! Plain-text tables for `prism bench` (the same figures go to `--json`), and the median
+//! the benches report.
+
+/// The median of `v` (the upper one of an even count); NaN for an empty list.
+pub fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
 
 pub struct Table {
     header: Vec<String>,

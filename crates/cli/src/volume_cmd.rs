@@ -3,11 +3,13 @@
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
 use prism_volume::{AnyVolume, Classification, Endian, Histogram, PeakOptions, RawHint, ScalarType, Scale};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Subcommand, Debug)]
 pub enum VolumeCommand {
+    /// Direct volume rendering (raycast, shear-warp, splat, slices) to an image or a turntable of images.
+    Render(crate::volume_render::VolumeRenderArgs),
     /// Dimensions, sample type, spacing, value range and memory of a volume file.
     Info(VolumeFile),
     /// Extract isosurfaces by topologically correct marching cubes and write them as a mesh.
@@ -63,6 +65,19 @@ pub enum VolumeCommand {
 pub struct VolumeFile {
     /// .raw (.raw.gz), .nrrd/.nhdr, .mhd/.mha, .nii/.nii.gz, .vtk, .dcm or a folder of DICOM slices.
     pub file: PathBuf,
+    #[command(flatten)]
+    pub raw: RawArgs,
+}
+
+impl VolumeFile {
+    pub fn load(&self) -> Result<AnyVolume> {
+        self.raw.load(&self.file)
+    }
+}
+
+/// How to read headerless raw data (ignored by the formats with a header).
+#[derive(Args, Debug, Clone)]
+pub struct RawArgs {
     /// Raw data: samples along x, y and z, as XxYxZ (default: from a name like NAME_256x256x128_uint8.raw).
     #[arg(long)]
     pub dims: Option<String>,
@@ -77,8 +92,9 @@ pub struct VolumeFile {
     pub spacing: Option<String>,
 }
 
-impl VolumeFile {
-    pub fn load(&self) -> Result<AnyVolume> {
+impl RawArgs {
+    /// The hint these options give the raw reader.
+    pub fn hint(&self) -> Result<RawHint> {
         let mut hint = RawHint::default();
         if let Some(d) = &self.dims {
             let v: Vec<usize> = d
@@ -113,12 +129,18 @@ impl VolumeFile {
             }
             hint.spacing = Some(prism_core::Vec3::new(v[0], v[1], v[2]));
         }
-        Ok(prism_volume::load_volume(&self.file, &hint)?)
+        Ok(hint)
+    }
+
+    /// Loads `file` with these hints.
+    pub fn load(&self, file: &Path) -> Result<AnyVolume> {
+        Ok(prism_volume::load_volume(file, &self.hint()?)?)
     }
 }
 
 pub fn run(cmd: VolumeCommand) -> Result<()> {
     match cmd {
+        VolumeCommand::Render(args) => crate::volume_render::run(args)?,
         VolumeCommand::Iso { file, levels, output, no_normals, stats } => {
             if levels.iter().any(|l| !l.is_finite()) {
                 bail!("--level must be finite");

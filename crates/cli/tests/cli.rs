@@ -1,17 +1,14 @@
 //! The `prism` command end to end: renders, errors, listing, info and Ctrl-C.
 
+mod common;
+
+use common::prism;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn prism(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_prism")).args(args).output().expect("run prism")
-}
-
 fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/cli");
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    common::scratch_in("cli", name)
 }
 
 fn bad_input() -> PathBuf {

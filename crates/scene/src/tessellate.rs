@@ -90,7 +90,8 @@ fn polygon(vertices: &[Vec3]) -> Option<Mesh> {
     let uv: Vec<Vec2> = vertices.iter().map(|v| Vec2::new(v[axes.0], v[axes.1])).collect();
     // Orientation of the projection: ears must turn the same way as the whole polygon.
     let (u, v) = prism_core::shape::orthonormal_basis(n.into());
-    let flat: Vec<Vec2> = vertices.iter().map(|&p| Vec2::new(Vec3::from(u).dot(p), Vec3::from(v).dot(p))).collect();
+    let flat: Vec<Vec2> =
+        vertices.iter().map(|&p| Vec2::new(Vec3::from(u).dot(p), Vec3::from(v).dot(p))).collect();
     let indices = ear_clip(&flat)?;
     Some(Mesh {
         positions: vertices.to_vec(),
@@ -138,7 +139,13 @@ fn ear_clip(p: &[Vec2]) -> Option<Vec<[u32; 3]>> {
         let i = ear.unwrap_or_else(|| {
             (0..m)
                 .max_by(|&i, &j| {
-                    let c = |i: usize| cross(p[left[(i + m - 1) % m] as usize], p[left[i] as usize], p[left[(i + 1) % m] as usize]);
+                    let c = |i: usize| {
+                        cross(
+                            p[left[(i + m - 1) % m] as usize],
+                            p[left[i] as usize],
+                            p[left[(i + 1) % m] as usize],
+                        )
+                    };
                     c(i).total_cmp(&c(j))
                 })
                 .unwrap_or(0)
@@ -327,7 +334,8 @@ mod tests {
         let (_, v) = area_and_volume(&c);
         assert!((v / (2.0 * PI / 3.0) - 1.0).abs() < 1e-3, "cone volume {v}");
 
-        let b = tessellate(&object(Shape::Box { min: Vec3::ZERO, max: Vec3::new(1.0, 2.0, 3.0) }), &t).unwrap();
+        let b =
+            tessellate(&object(Shape::Box { min: Vec3::ZERO, max: Vec3::new(1.0, 2.0, 3.0) }), &t).unwrap();
         let (a, v) = area_and_volume(&b);
         assert!((a - 22.0).abs() < 1e-4 && (v - 6.0).abs() < 1e-4, "box {a} {v}");
     }
@@ -337,8 +345,11 @@ mod tests {
         // An L shape, counter-clockwise seen from +z.
         let l = [(0., 0.), (2., 0.), (2., 1.), (1., 1.), (1., 2.), (0., 2.)];
         let verts: Vec<Vec3> = l.iter().map(|&(x, y)| Vec3::new(x, y, 0.0)).collect();
-        let m = tessellate(&object(Shape::Polygon { vertices: verts, test: Default::default() }), &Default::default())
-            .unwrap();
+        let m = tessellate(
+            &object(Shape::Polygon { vertices: verts, test: Default::default() }),
+            &Default::default(),
+        )
+        .unwrap();
         assert_eq!(m.triangle_count(), 4);
         let mut area = 0.0;
         for i in 0..4 {
@@ -376,6 +387,8 @@ mod tests {
         assert!(tessellate(&object(Shape::Sphere { center: Vec3::ZERO, radius: 0.0 }), &t).is_none());
         assert!(tessellate(&object(Shape::Sphere { center: Vec3::NAN, radius: 1.0 }), &t).is_none());
         let line = vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0];
-        assert!(tessellate(&object(Shape::Polygon { vertices: line, test: Default::default() }), &t).is_none());
+        assert!(
+            tessellate(&object(Shape::Polygon { vertices: line, test: Default::default() }), &t).is_none()
+        );
     }
 }
