@@ -4,11 +4,13 @@ mod aux;
 mod bench_accel;
 mod bench_iso;
 mod bench_path;
+mod bench_radiosity;
 mod bench_volume;
 mod bench_whitted;
 mod info;
 mod npy;
 mod progressive;
+mod radiosity_cmd;
 mod render_cmd;
 mod report;
 mod scene_arg;
@@ -33,6 +35,8 @@ struct Cli {
 enum Command {
     /// Render a scene (a .toml file, a mesh file, or a built-in name) to an image.
     Render(render_cmd::RenderArgs),
+    /// Solve a scene by radiosity: coloured mesh, light maps, images, progress snapshots.
+    Radiosity(radiosity_cmd::RadiosityArgs),
     /// List the built-in scenes.
     Scenes,
     /// Volume data: render, info, histogram, isosurfaces, isolines.
@@ -60,6 +64,8 @@ enum BenchCommand {
     Accel(bench_accel::BenchAccelArgs),
     /// Direct volume rendering: ms per frame, samples per second, early-termination and empty-space shares.
     Volume(bench_volume::BenchVolumeArgs),
+    /// Radiosity on the Cornell box at 1,000 to 100,000 elements with each method, and the hemicube's aliasing.
+    Radiosity(bench_radiosity::BenchRadiosityArgs),
 }
 
 fn main() -> ExitCode {
@@ -73,6 +79,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
+        Command::Radiosity(args) => radiosity_cmd::run(args),
         Command::Scenes => {
             for (name, what) in prism_scene::builtin::BUILTINS {
                 println!("{name:<18} {what}");
@@ -86,6 +93,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Iso(a)) => bench_iso::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Volume(a)) => bench_volume::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Radiosity(a)) => bench_radiosity::run(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

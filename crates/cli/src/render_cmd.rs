@@ -26,6 +26,9 @@ pub enum Method {
     Whitted,
     /// Monte Carlo path tracing (next-event estimation, MIS, Russian roulette).
     Path,
+    /// Radiosity (diffuse interreflection solved on patches), displayed from the camera with
+    /// mirrors and glass ray traced on top; see `prism radiosity` for every option.
+    Radiosity,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -172,6 +175,8 @@ pub struct RenderArgs {
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub radiosity: crate::radiosity_cmd::SolveArgs,
 }
 
 const MAX_SPP: u32 = 1 << 20;
@@ -206,6 +211,31 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let spp = args.spp.unwrap_or(scene.settings.spp);
     if spp == 0 || spp > MAX_SPP {
         bail!("--spp {spp}: must be between 1 and {MAX_SPP}");
+    }
+    if let Method::Radiosity = args.method {
+        let view = crate::radiosity_cmd::ViewArgs {
+            shading: crate::radiosity_cmd::ShadingArg::Gouraud,
+            no_specular: false,
+            display_spp: spp.min(4096),
+            width: Some(scene.camera.width),
+            height: Some(scene.camera.height),
+            exposure: args.exposure,
+        };
+        let t = Instant::now();
+        let (image, interrupted) =
+            crate::radiosity_cmd::render_image(&scene, &args.radiosity, &view, args.quiet)?;
+        let wopts =
+            WriteOptions { tone: ToneSettings { exposure: args.exposure, tonemap }, ..Default::default() };
+        write_image(&args.output, &image, &wopts)?;
+        if !args.quiet {
+            eprintln!(
+                "{}: radiosity, {:.3} s -> {}",
+                scene.name,
+                t.elapsed().as_secs_f64(),
+                args.output.display()
+            );
+        }
+        return Ok(if interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS });
     }
     let filter = match args.filter {
         None => scene.settings.filter,
@@ -256,6 +286,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             Method::Raycast => prism_trace::Method::Raycast,
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
+            Method::Radiosity => unreachable!("handled above"),
         },
         render: RenderOptions {
             spp,

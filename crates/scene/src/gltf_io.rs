@@ -145,13 +145,24 @@ pub fn load_gltf(path: &Path) -> Result<Imported> {
 /// TEXCOORD_0 (v flipped to glTF's convention) and COLOR_0 (linear RGB) when present;
 /// one primitive per run of equal material ids, with placeholder materials.
 pub fn write_gltf(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_gltf_as(path, mesh, false)
+}
+
+/// Like [`write_gltf`], but every primitive gets a white `KHR_materials_unlit` material, so
+/// viewers show the vertex colours as they are instead of lighting them again: for baked
+/// lighting such as a radiosity solution.
+pub fn write_gltf_unlit(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_gltf_as(path, mesh, true)
+}
+
+fn write_gltf_as(path: &Path, mesh: &Mesh, unlit: bool) -> Result<()> {
     mesh.validate(&path.display().to_string())?;
     let glb = extension(path) == "glb";
-    let bytes = gltf_bytes(mesh, glb);
+    let bytes = gltf_bytes(mesh, glb, unlit);
     std::fs::write(path, bytes).map_err(|e| SceneError::io(path, e))
 }
 
-fn gltf_bytes(mesh: &Mesh, glb: bool) -> Vec<u8> {
+fn gltf_bytes(mesh: &Mesh, glb: bool, unlit: bool) -> Vec<u8> {
     use serde_json::{Value, json};
     let mut bin: Vec<u8> = Vec::new();
     let mut views: Vec<Value> = Vec::new();
@@ -221,7 +232,7 @@ fn gltf_bytes(mesh: &Mesh, glb: bool) -> Vec<u8> {
                 "count": (end - start) * 3, "type": "SCALAR"}));
             let mut prim =
                 json!({"attributes": attributes.clone(), "indices": accessors.len() - 1, "mode": 4});
-            if let Some(id) = id {
+            if let Some(id) = id.or(unlit.then_some(0)) {
                 prim["material"] = json!(id);
                 material_count = material_count.max(id as usize + 1);
             }
@@ -241,10 +252,18 @@ fn gltf_bytes(mesh: &Mesh, glb: bool) -> Vec<u8> {
         doc["bufferViews"] = json!(views);
         let materials: Vec<Value> = (0..material_count)
             .map(|k| {
-                json!({"name": format!("material_{k}"), "doubleSided": true, "pbrMetallicRoughness":
-                    {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}})
+                let mut m = json!({"name": format!("material_{k}"), "doubleSided": true, "pbrMetallicRoughness":
+                    {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}});
+                if unlit {
+                    m["pbrMetallicRoughness"]["baseColorFactor"] = json!([1.0, 1.0, 1.0, 1.0]);
+                    m["extensions"] = json!({"KHR_materials_unlit": {}});
+                }
+                m
             })
             .collect();
+        if unlit {
+            doc["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+        }
         if !materials.is_empty() {
             doc["materials"] = json!(materials);
         }
@@ -1071,7 +1090,7 @@ mod tests {
         assert!(e.contains("bad magic"), "{e}");
         let e = err("tiny.glb", b"glTF\x02\0");
         assert!(e.contains("truncated GLB"), "{e}");
-        let cube = gltf_bytes(&prism_core::mesh::cube(), true);
+        let cube = gltf_bytes(&prism_core::mesh::cube(), true, false);
         let e = err("cut.glb", &cube[..cube.len() - 10]);
         assert!(e.contains("truncated GLB"), "{e}");
         let mut wrong = cube.clone();
@@ -1114,6 +1133,26 @@ mod tests {
         assert!(back.materials.is_empty());
         write_gltf(&p, &Mesh::default()).unwrap();
         assert_eq!(load_gltf(&p).unwrap().mesh, Mesh::default());
+    }
+
+    #[test]
+    fn write_gltf_unlit_marks_white_unlit_materials() {
+        let d = tmp("unlit");
+        let mut m = prism_core::mesh::cube();
+        m.colors = m.positions.iter().map(|p| *p * 0.25 + 0.5).collect();
+        for name in ["cube.gltf", "cube.glb"] {
+            let p = d.join(name);
+            write_gltf_unlit(&p, &m).unwrap();
+            let back = load_gltf(&p).unwrap();
+            assert_eq!(back.mesh.colors, m.colors, "{name}");
+            // Without material ids every primitive still gets the one unlit material.
+            assert_eq!(back.materials.len(), 1, "{name}");
+            assert_eq!(back.materials[0].diffuse.value, Rgb::ONE, "{name}");
+        }
+        let text = std::fs::read_to_string(d.join("cube.gltf")).unwrap();
+        assert!(text.contains("KHR_materials_unlit") && text.contains("extensionsUsed"));
+        write_gltf(&d.join("lit.gltf"), &m).unwrap();
+        assert!(!std::fs::read_to_string(d.join("lit.gltf")).unwrap().contains("unlit"));
     }
 
     #[test]

@@ -1,0 +1,482 @@
+//! `prism radiosity`: solve a scene by radiosity, write the coloured mesh, light maps and
+//! images from its camera; progress snapshots like the notes' Figure 12.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use prism_core::HdrImage;
+use prism_core::image_io::{WriteOptions, write_image};
+use prism_core::tonemap::{ToneMap, ToneSettings};
+use prism_radiosity::display::{Display, DisplayOptions, Shading};
+use prism_radiosity::formfactor::FormFactorMethod;
+use prism_radiosity::lightmap::{LightmapOptions, bake, write_lightmap};
+use prism_radiosity::output::coloured_mesh;
+use prism_radiosity::pipeline::{Adaptive, Settings, Solved, solve_scene};
+use prism_radiosity::solve::{Method, Progress, SolveSettings};
+use prism_radiosity::transport::FormFactorSettings;
+use prism_radiosity::{Discrete, Hierarchy, Sizes};
+use prism_scene::Scene;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ShadingArg {
+    Gouraud,
+    Flat,
+}
+
+/// Options shared by `prism radiosity` and `prism render --method radiosity`.
+#[derive(Args, Debug, Clone)]
+pub struct SolveArgs {
+    /// Solver: matrix-jacobi, matrix-gs, progressive or hierarchical.
+    #[arg(long = "radiosity-method", visible_alias = "rmethod", default_value = "progressive")]
+    pub method: Method,
+    /// Form factors: analytic (exact contour integral with shadow rays), hemicube or raycast.
+    #[arg(long = "form-factor", default_value = "analytic")]
+    pub form_factor: FormFactorMethod,
+    /// Longest patch edge (shooters, matrix unknowns); default: an eighth of the largest surface.
+    #[arg(long)]
+    pub patch_size: Option<f32>,
+    /// Longest element edge (receivers); default: a quarter of the patch size.
+    #[arg(long)]
+    pub element_size: Option<f32>,
+    /// Pixels along the hemicube's top face.
+    #[arg(long, default_value_t = 128)]
+    pub hemicube_res: usize,
+    /// Shadow rays per form factor (analytic, raycast, hierarchical links).
+    #[arg(long, default_value_t = 4)]
+    pub ff_samples: u32,
+    /// Progressive: stop when this fraction of the energy is shot.
+    #[arg(long, default_value_t = 0.99)]
+    pub fraction: f32,
+    /// Matrix and hierarchical: stop when an iteration changes radiosity by less than this (relative).
+    #[arg(long, default_value_t = 1e-4)]
+    pub tolerance: f32,
+    /// Progressive: add the ambient term (an estimate of the light not yet shot).
+    #[arg(long)]
+    pub ambient: bool,
+    /// Hierarchical: link nodes whose form-factor estimates are below this.
+    #[arg(long, default_value_t = 0.02)]
+    pub f_eps: f32,
+    /// Cast rays from the lights past occluder edges and subdivide where shadows will fall, before solving.
+    #[arg(long)]
+    pub shadow_subdivision: bool,
+    /// Rounds of subdividing where neighbouring elements differ, each followed by a new solution.
+    #[arg(long, default_value_t = 0)]
+    pub refine: usize,
+    /// --refine: relative difference between neighbours that splits them.
+    #[arg(long, default_value_t = 0.25)]
+    pub refine_threshold: f32,
+    /// --refine and --shadow-subdivision: smallest element edge (default: a quarter of the element size).
+    #[arg(long)]
+    pub min_element: Option<f32>,
+}
+
+#[derive(Args, Debug)]
+pub struct RadiosityArgs {
+    /// A scene file (.toml), a mesh file or a built-in scene name.
+    pub scene: String,
+    #[command(flatten)]
+    pub solve: SolveArgs,
+    /// The solved mesh with per-vertex colours: .ply, .obj, .gltf or .glb.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// An image from the scene's camera: .png, .exr, .pfm, .hdr.
+    #[arg(long)]
+    pub image: Option<PathBuf>,
+    /// Light maps on the scene's original polygons: a mesh (.obj gets a .mtl; .glb, .gltf, .ply)
+    /// and its atlas beside it (PNG for .obj, EXR otherwise).
+    #[arg(long)]
+    pub lightmap: Option<PathBuf>,
+    /// Light-map texel size in scene units.
+    #[arg(long, default_value_t = 0.02)]
+    pub texel: f32,
+    /// Write an image after every K shots (progressive) or every iteration (matrix, hierarchical) into this folder.
+    #[arg(long)]
+    pub snapshots: Option<PathBuf>,
+    /// Progressive snapshots: shots between images (default: a quarter of the number of patches).
+    #[arg(long)]
+    pub snapshot_every: Option<usize>,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// No progress bar or summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// How images of the solution are made.
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// Gouraud (smooth) or flat (each element's own colour, showing the elements).
+    #[arg(long, value_enum, default_value_t = ShadingArg::Gouraud)]
+    pub shading: ShadingArg,
+    /// Do not ray trace mirrors and glass on top of the solution.
+    #[arg(long)]
+    pub no_specular: bool,
+    /// Samples per pixel of the display.
+    #[arg(long = "display-spp", default_value_t = 4)]
+    pub display_spp: u32,
+    /// Image width and height (default: the scene's).
+    #[arg(long)]
+    pub width: Option<u32>,
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Exposure in stops for PNG images and mesh colours.
+    #[arg(long, default_value_t = 0.0)]
+    pub exposure: f32,
+}
+
+impl SolveArgs {
+    pub fn settings(&self) -> Result<Settings> {
+        let finite_pos = |x: f32| x > 0.0 && x.is_finite();
+        let sizes = match (self.patch_size, self.element_size) {
+            (None, None) => None,
+            (p, e) => {
+                let patch = p.or(e.map(|e| e * 4.0)).unwrap_or(1.0);
+                let element = e.unwrap_or(patch / 4.0);
+                if !finite_pos(patch) || !finite_pos(element) {
+                    bail!("--patch-size {patch} and --element-size {element} must be positive numbers");
+                }
+                Some(Sizes { patch, element: element.min(patch) })
+            }
+        };
+        if !(self.fraction > 0.0 && self.fraction < 1.0) {
+            bail!("--fraction {}: must be between 0 and 1", self.fraction);
+        }
+        if !finite_pos(self.tolerance) || !finite_pos(self.f_eps) || !finite_pos(self.refine_threshold) {
+            bail!("--tolerance, --f-eps and --refine-threshold must be positive numbers");
+        }
+        if let Some(m) = self.min_element
+            && !finite_pos(m)
+        {
+            bail!("--min-element {m}: must be a positive number");
+        }
+        if self.refine > 20 {
+            bail!("--refine {}: at most 20 rounds", self.refine);
+        }
+        Ok(Settings {
+            sizes,
+            form_factors: FormFactorSettings {
+                method: self.form_factor,
+                hemicube_res: self.hemicube_res,
+                samples: self.ff_samples,
+            },
+            solve: SolveSettings {
+                method: self.method,
+                tolerance: self.tolerance,
+                shoot_fraction: self.fraction,
+                ambient: self.ambient,
+                f_eps: self.f_eps,
+                ..Default::default()
+            },
+            adaptive: Adaptive {
+                shadows: self.shadow_subdivision,
+                rounds: self.refine,
+                threshold: self.refine_threshold,
+                min_size: self.min_element.unwrap_or(0.0),
+            },
+            ..Default::default()
+        })
+    }
+}
+
+impl ViewArgs {
+    fn display_options(&self) -> Result<DisplayOptions> {
+        if !(1..=4096).contains(&self.display_spp) {
+            bail!("--display-spp {}: must be between 1 and 4096", self.display_spp);
+        }
+        if !self.exposure.is_finite() {
+            bail!("--exposure must be a finite number");
+        }
+        Ok(DisplayOptions {
+            shading: match self.shading {
+                ShadingArg::Gouraud => Shading::Gouraud,
+                ShadingArg::Flat => Shading::Flat,
+            },
+            spp: self.display_spp,
+            specular: !self.no_specular,
+            ..Default::default()
+        })
+    }
+
+    fn camera(&self, scene: &Scene) -> Result<prism_core::Camera> {
+        let mut cam = scene.camera.clone();
+        if self.width.is_some() || self.height.is_some() {
+            let w = self.width.unwrap_or(cam.width);
+            let h = self.height.unwrap_or(cam.height);
+            if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+                bail!("--width and --height must be between 1 and 16384");
+            }
+            cam.width = w;
+            cam.height = h;
+        }
+        Ok(cam)
+    }
+
+    fn tone(&self) -> ToneSettings {
+        ToneSettings { exposure: self.exposure, tonemap: ToneMap::Filmic }
+    }
+}
+
+/// The image of a solution from the scene's camera.
+fn image_of(
+    scene: &Scene,
+    h: &Hierarchy,
+    d: &Discrete,
+    b: &[prism_core::Rgb],
+    view: &ViewArgs,
+) -> Result<HdrImage> {
+    let mesh = coloured_mesh(h, d, b);
+    let camera = view.camera(scene)?;
+    Ok(Display::new(scene, &mesh, &view.display_options()?).render(&camera))
+}
+
+/// Solves with a progress bar (and optional snapshots); Ctrl-C stops the solver and keeps
+/// what it has.
+fn solve_with_progress(
+    scene: &Scene,
+    settings: &Settings,
+    quiet: bool,
+    mut snapshot: impl FnMut(usize, &[prism_core::Rgb]) -> Result<()>,
+    snapshot_every: usize,
+) -> Result<(Solved, bool)> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let c = cancel.clone();
+        let _ = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst));
+    }
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} radiosity [{bar:40}] {percent:>3}% {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let t0 = Instant::now();
+    let mut shown = false;
+    let mut snap_error = None;
+    let mut callback = |p: Progress| {
+        if !quiet && !shown && t0.elapsed() > Duration::from_secs(1) {
+            shown = true;
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        let (k, radiosity, every) = match p {
+            Progress::Shot { shot, shot_fraction, radiosity } => {
+                let goal = settings.solve.shoot_fraction.max(1e-6);
+                bar.set_position((shot_fraction / goal * 1000.0).min(1000.0) as u64);
+                bar.set_message(format!("{shot} shots, {:.2}% shot", shot_fraction * 100.0));
+                (shot, radiosity, snapshot_every)
+            }
+            Progress::Iteration { iteration, residual, radiosity } => {
+                let goal = settings.solve.tolerance.max(1e-12).ln();
+                let done = if residual > 0.0 { (residual.ln() / goal).clamp(0.0, 1.0) } else { 1.0 };
+                bar.set_position((done * 1000.0) as u64);
+                bar.set_message(format!("iteration {iteration}, change {residual:.2e}"));
+                (iteration, radiosity, 1)
+            }
+        };
+        if snap_error.is_none()
+            && k % every.max(1) == 0
+            && let Err(e) = snapshot(k, radiosity)
+        {
+            snap_error = Some(e);
+        }
+        !cancel.load(Ordering::SeqCst)
+    };
+    let solved = solve_scene(scene, settings, &mut callback)?;
+    bar.finish_and_clear();
+    if let Some(e) = snap_error {
+        return Err(e);
+    }
+    Ok((solved, cancel.load(Ordering::SeqCst)))
+}
+
+pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
+    if let Some(n) = args.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().ok();
+    }
+    let scene = crate::scene_arg::load(&args.scene)?;
+    let settings = args.solve.settings()?;
+    let view = args.view.clone();
+    view.display_options()?;
+    view.camera(&scene)?;
+    for p in [&args.output, &args.image, &args.lightmap].into_iter().flatten() {
+        check_writable(p)?;
+    }
+    if let Some(dir) = &args.snapshots {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the snapshot folder", dir.display()))?;
+    }
+    let t0 = Instant::now();
+    // Snapshots need the hierarchy the solver is working on: the solver reports element
+    // radiosities in the order of the discretisation it was handed, which for the
+    // non-hierarchical methods is that of a hierarchy built the same way, so rebuild it once.
+    let mut snapshot_state: Option<(Hierarchy, Discrete)> = None;
+    let snap_dir = args.snapshots.clone();
+    let every = args.snapshot_every.unwrap_or(0);
+    let mut snaps = 0usize;
+    let snapshot = |k: usize, b: &[prism_core::Rgb]| -> Result<()> {
+        let Some(dir) = &snap_dir else { return Ok(()) };
+        if snapshot_state.as_ref().is_none_or(|(_, d)| d.len() != b.len()) {
+            snapshot_state = rebuild_for_snapshot(&scene, &settings, b.len())?;
+        }
+        let Some((h, d)) = &snapshot_state else { return Ok(()) };
+        let img = image_of(&scene, h, d, b, &view)?;
+        let path = dir.join(format!("snapshot_{k:05}.png"));
+        write_image(&path, &img, &WriteOptions { tone: view.tone(), ..Default::default() })?;
+        snaps += 1;
+        Ok(())
+    };
+    // Figure 12 has six stages: by default an image every quarter of the patch count.
+    let default_every = match (&args.snapshots, every) {
+        (Some(_), 0) => {
+            let input = prism_radiosity::scene_surfaces(&scene, &settings.tessellation)?;
+            let sizes = settings.sizes.unwrap_or_else(|| prism_radiosity::pipeline::default_sizes(&input));
+            (Hierarchy::build(&scene, input, sizes)?.patches.len() / 4).max(1)
+        }
+        _ => usize::MAX,
+    };
+    let (solved, interrupted) = solve_with_progress(
+        &scene,
+        &settings,
+        args.quiet,
+        snapshot,
+        if every > 0 { every } else { default_every },
+    )?;
+    let solve_s = t0.elapsed().as_secs_f64();
+    let sol = &solved.solution;
+    let mesh = coloured_mesh(&solved.hierarchy, &sol.discrete, &sol.radiosity);
+    if let Some(p) = &args.output {
+        mesh.write(p, &view.tone()).with_context(|| p.display().to_string())?;
+    }
+    if let Some(p) = &args.image {
+        let camera = view.camera(&scene)?;
+        let img = Display::new(&scene, &mesh, &view.display_options()?).render(&camera);
+        write_image(p, &img, &WriteOptions { tone: view.tone(), ..Default::default() })?;
+    }
+    if let Some(p) = &args.lightmap {
+        if !(args.texel > 0.0 && args.texel.is_finite()) {
+            bail!("--texel {}: must be a positive number", args.texel);
+        }
+        let lm =
+            bake(&solved.hierarchy, &mesh, &LightmapOptions { texel: args.texel, ..Default::default() })?;
+        let image = lightmap_image_path(p);
+        write_lightmap(&solved.hierarchy, &lm, p, &image, &view.tone())
+            .with_context(|| p.display().to_string())?;
+    }
+    if !args.quiet {
+        let s = &sol.stats;
+        eprintln!(
+            "{}: {} by {} form factors; {} elements, {} patches (element {:.4}, patch {:.4}); form factors {:.0} ms, solve {:.0} ms, {} {}{}",
+            scene.name,
+            settings.solve.method,
+            settings.form_factors.method,
+            s.elements,
+            s.patches,
+            solved.sizes.element,
+            solved.sizes.patch,
+            s.form_factor_ms,
+            s.solve_ms,
+            s.iterations,
+            if settings.solve.method == Method::Progressive { "shots" } else { "iterations" },
+            if s.links > 0 { format!(", {} links", s.links) } else { String::new() },
+        );
+        if let Some(r) = &solved.shadow_report {
+            eprintln!(
+                "shadow subdivision: {} rays past {} edges, {} leaves split, {} -> {} elements",
+                r.rays, r.edges, r.leaves_split, r.elements_before, r.elements_after
+            );
+        }
+        for (i, r) in solved.refine_reports.iter().enumerate() {
+            eprintln!(
+                "adaptive round {}: {} split, {} -> {} elements",
+                i + 1,
+                r.split,
+                r.elements_before,
+                r.elements_after
+            );
+        }
+        eprintln!("energy: {}", sol.energy);
+        if mesh.t_vertices > 0 {
+            eprintln!(
+                "output mesh: {} triangles, {} T-vertices removed",
+                mesh.mesh.triangle_count(),
+                mesh.t_vertices
+            );
+        }
+        if snaps > 0 {
+            eprintln!(
+                "{snaps} snapshots in {}",
+                args.snapshots.as_deref().unwrap_or(Path::new(".")).display()
+            );
+        }
+        eprintln!("total {:.2} s", solve_s.max(t0.elapsed().as_secs_f64()));
+    }
+    if interrupted {
+        eprintln!("prism: interrupted; wrote the solution so far");
+        return Ok(std::process::ExitCode::from(130));
+    }
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+/// The hierarchy a solver's progress refers to (rebuilt the way the pipeline builds it),
+/// or `None` if it cannot be matched (adaptive rounds change it as they go).
+fn rebuild_for_snapshot(
+    scene: &Scene,
+    settings: &Settings,
+    elements: usize,
+) -> Result<Option<(Hierarchy, Discrete)>> {
+    if settings.solve.method == Method::Hierarchical || settings.adaptive.shadows {
+        return Ok(None);
+    }
+    let input = prism_radiosity::scene_surfaces(scene, &settings.tessellation)?;
+    let sizes = settings.sizes.unwrap_or_else(|| prism_radiosity::pipeline::default_sizes(&input));
+    let h = Hierarchy::build(scene, input, sizes)?;
+    let d = Discrete::new(&h);
+    Ok((d.len() == elements).then_some((h, d)))
+}
+
+fn lightmap_image_path(mesh: &Path) -> PathBuf {
+    let ext = if crate::scene_arg::extension(mesh) == "obj" { "png" } else { "exr" };
+    mesh.with_file_name(format!(
+        "{}_lightmap.{ext}",
+        mesh.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "lightmap".into())
+    ))
+}
+
+/// Fails before any work if the output's folder does not exist.
+fn check_writable(p: &Path) -> Result<()> {
+    if let Some(dir) = p.parent()
+        && !dir.as_os_str().is_empty()
+        && !dir.is_dir()
+    {
+        bail!("{}: the folder {} does not exist", p.display(), dir.display());
+    }
+    Ok(())
+}
+
+/// `prism render --method radiosity`: solve, then the image from the scene's camera.
+pub fn render_image(
+    scene: &Scene,
+    solve: &SolveArgs,
+    view: &ViewArgs,
+    quiet: bool,
+) -> Result<(HdrImage, bool)> {
+    let settings = solve.settings()?;
+    let (solved, interrupted) = solve_with_progress(scene, &settings, quiet, |_, _| Ok(()), usize::MAX)?;
+    let sol = &solved.solution;
+    if !quiet {
+        eprintln!(
+            "radiosity: {} elements, {}; energy: {}",
+            sol.stats.elements, settings.solve.method, sol.energy
+        );
+    }
+    Ok((image_of(scene, &solved.hierarchy, &sol.discrete, &sol.radiosity, view)?, interrupted))
+}

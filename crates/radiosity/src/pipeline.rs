@@ -1,0 +1,145 @@
+//! The whole job: scene -> surfaces -> patches and elements -> form factors -> solution.
+
+use prism_scene::Scene;
+use prism_scene::tessellate::Tessellation;
+
+use crate::adaptive::{
+    RefineReport, RefineSettings, ShadowReport, ShadowSettings, presubdivide_shadows, refine,
+};
+use crate::error::Result;
+use crate::hierarchy::{Discrete, Hierarchy, Sizes};
+use crate::solve::{self, Method, Progress, Solution, SolveSettings};
+use crate::surface::{SceneSurfaces, scene_surfaces};
+use crate::transport::{FormFactorSettings, Transport};
+
+/// Everything a radiosity solution depends on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Settings {
+    /// Patch and element sizes; `None` picks them from the scene (see [`default_sizes`]).
+    pub sizes: Option<Sizes>,
+    pub form_factors: FormFactorSettings,
+    pub solve: SolveSettings,
+    pub tessellation: Tessellation,
+    pub adaptive: Adaptive,
+}
+
+/// Adaptive subdivision (section 8.2): shadow outlines found by rays before solving, and
+/// rounds of splitting where neighbours differ after each solution. Off by default.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Adaptive {
+    /// Cast rays from the lights past occluder edges and split where they land.
+    pub shadows: bool,
+    /// Solve-and-refine rounds after the first solution.
+    pub rounds: usize,
+    /// Relative luminance difference between neighbours that splits them.
+    pub threshold: f32,
+    /// Smallest element (longest edge); 0 picks a quarter of the element size.
+    pub min_size: f32,
+}
+
+/// A solved scene: the hierarchy (for output and display) and the solution.
+pub struct Solved {
+    pub input: SceneSurfaces,
+    pub hierarchy: Hierarchy,
+    pub solution: Solution,
+    pub sizes: Sizes,
+    pub shadow_report: Option<ShadowReport>,
+    pub refine_reports: Vec<RefineReport>,
+}
+
+/// Patches a tenth of the scene's largest surface side, elements a quarter of that.
+pub fn default_sizes(input: &SceneSurfaces) -> Sizes {
+    let longest = input.surfaces.iter().map(|s| s.polygon.longest_edge()).fold(0.0f32, f32::max);
+    let patch = (longest / 8.0).max(1e-6);
+    Sizes { patch, element: patch / 4.0 }
+}
+
+/// The uniform element size that cuts surfaces of total `area` into about `count` square
+/// elements (for benchmarks that ask for 1,000 or 100,000 elements).
+pub fn element_size_for(area: f64, count: usize) -> f32 {
+    (area / count.max(1) as f64).sqrt() as f32
+}
+
+/// A distance beyond the scene (where directional light comes from).
+fn far_distance(input: &SceneSurfaces) -> f32 {
+    let mut b = prism_core::Aabb::EMPTY;
+    for t in &input.occluders {
+        for v in t {
+            b = b.union_point(*v);
+        }
+    }
+    (b.max - b.min).length().max(1.0) * 4.0
+}
+
+/// Solves `scene`, reporting progress to `progress` (return false to stop early and keep
+/// what has been computed).
+pub fn solve_scene(
+    scene: &Scene,
+    s: &Settings,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<Solved> {
+    let input = scene_surfaces(scene, &s.tessellation)?;
+    let sizes = s.sizes.unwrap_or_else(|| default_sizes(&input));
+    sizes.check()?;
+    let transport = Transport::new(&input, s.form_factors)?;
+    let far = far_distance(&input);
+    let mut hierarchy = if s.solve.method == Method::Hierarchical {
+        // The hierarchy grows where the oracle asks: start from the patches only.
+        Hierarchy::build(scene, input.clone(), Sizes { patch: sizes.patch, element: sizes.patch })?
+    } else {
+        Hierarchy::build(scene, input.clone(), sizes)?
+    };
+    let a = &s.adaptive;
+    let min_size = if a.min_size > 0.0 { a.min_size } else { sizes.element / 4.0 };
+    let hierarchical = s.solve.method == Method::Hierarchical;
+    let shadow_report = (a.shadows && !hierarchical).then(|| {
+        let settings = ShadowSettings { min_size, ..Default::default() }.with_lights(&scene.lights);
+        presubdivide_shadows(&mut hierarchy, &input, &settings)
+    });
+    let mut solution = solve_hierarchy(&mut hierarchy, &transport, scene, far, sizes, &s.solve, progress)?;
+    let mut refine_reports = Vec::new();
+    if !hierarchical && !solution.stats.interrupted {
+        let rs = RefineSettings::new(if a.threshold > 0.0 { a.threshold } else { 0.25 }, min_size);
+        for _ in 0..a.rounds {
+            let r = refine(&mut hierarchy, &solution.discrete, &solution.radiosity, &rs);
+            refine_reports.push(r);
+            if r.split == 0 {
+                break;
+            }
+            solution = solve_hierarchy(&mut hierarchy, &transport, scene, far, sizes, &s.solve, progress)?;
+            if solution.stats.interrupted {
+                break;
+            }
+        }
+    }
+    Ok(Solved { input, hierarchy, solution, sizes, shadow_report, refine_reports })
+}
+
+/// Solves an already built hierarchy with the chosen method.
+pub fn solve_hierarchy(
+    h: &mut Hierarchy,
+    t: &Transport,
+    scene: &Scene,
+    far: f32,
+    sizes: Sizes,
+    s: &SolveSettings,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<Solution> {
+    match s.method {
+        Method::Hierarchical => {
+            let mut hs = *s;
+            if hs.min_area <= 0.0 {
+                hs.min_area = sizes.element * sizes.element;
+            }
+            solve::hierarchical::solve(h, t, &scene.lights, far, &hs, progress)
+        }
+        _ => {
+            let d = Discrete::new(h);
+            let direct = solve::lights::direct_irradiance(&d, &scene.lights, t.visibility(), far);
+            match s.method {
+                Method::Progressive => solve::progressive::solve(d, t, &direct, s, progress),
+                _ => solve::matrix::solve(d, t, &direct, s, progress),
+            }
+        }
+    }
+}

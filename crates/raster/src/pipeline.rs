@@ -1,0 +1,457 @@
+//! One frame: vertex transform, clipping and setup (in parallel over fixed chunks of
+//! triangles), binning, then every tile rasterized, resolved and shaded on its own.
+//!
+//! Work is split into pieces whose boundaries do not depend on the number of threads (chunks
+//! of triangles, tiles of pixels), the results are gathered in order, and a tile draws its
+//! triangles in submission order: the same frame is bit for bit the same image on any number
+//! of threads. Shading is deferred: a tile first resolves which triangle each pixel sees,
+//! then shades each visible pixel once.
+
+use crate::camera::RasterCamera;
+use crate::clip::{ClipPolygon, ClipVertex, Clipped, Clipper, MAX_VERTICES};
+use crate::error::Result;
+use crate::lights::RasterLight;
+use crate::options::{DebugView, RasterOptions, Shading};
+use crate::raster::{self, Coverage, Fragments, Painter, ZBuffer};
+use crate::scene::RasterScene;
+use crate::setup::{self, GUARD_PIXELS, RasterTri, ScreenVertex};
+use crate::shade::{CornerLight, Fetched, Lit, ShadeTri, Shader};
+use crate::stats::RasterStats;
+use crate::tiles::{Bins, TileRect, Tiles};
+use glam::{Vec3, Vec4};
+use prism_core::{Aabb, Camera, HdrImage, Rgb};
+use rayon::prelude::*;
+use std::ops::Range;
+use std::time::Instant;
+
+/// A rendered frame.
+#[derive(Clone, Debug)]
+pub struct RasterOutput {
+    pub image: HdrImage,
+    pub stats: RasterStats,
+}
+
+/// Triangles to draw, in order: clip-space corners with their weights of the scene
+/// triangle's corners, and that triangle's index.
+pub(crate) trait Primitives: Sync {
+    /// A position in the sequence.
+    type Cursor;
+    fn len(&self) -> usize;
+    fn cursor(&self, i: usize) -> Self::Cursor;
+    /// The primitive at the cursor; advances it.
+    fn next(&self, at: &mut Self::Cursor) -> ([ClipVertex; 3], u32);
+}
+
+/// How a tile decides what a pixel sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Visibility {
+    ZBuffer,
+    Painter,
+}
+
+/// Triangles per unit of front-end work (fixed, so chunking never depends on threads).
+const CHUNK: usize = 2048;
+/// A pixel no triangle covers.
+const EMPTY: u32 = u32::MAX;
+
+/// Draw every triangle of `scene` as seen by `camera`, with a z-buffer.
+pub fn render(scene: &RasterScene, camera: &Camera, options: &RasterOptions) -> Result<RasterOutput> {
+    let all: Vec<usize> = (0..scene.objects.len()).collect();
+    render_objects(scene, camera, options, &all)
+}
+
+/// Draw only the listed objects (indices into `scene.objects`), in that order: the entry
+/// point for culling, which decides what is worth drawing.
+pub fn render_objects(
+    scene: &RasterScene,
+    camera: &Camera,
+    options: &RasterOptions,
+    objects: &[usize],
+) -> Result<RasterOutput> {
+    let start = Instant::now();
+    options.validate()?;
+    let objects: Vec<usize> = objects.iter().copied().filter(|&o| o < scene.objects.len()).collect();
+    let bounds = objects.iter().fold(Aabb::EMPTY, |b, &o| b.union(scene.objects[o].bounds));
+    let rc = RasterCamera::fitted(camera, &bounds, options.near, options.far)?;
+    // The vertex stage: every vertex of the drawn objects to clip space once, in one
+    // parallel pass over the objects' (disjoint) vertex slices.
+    let mut clip = vec![Vec4::ZERO; scene.vertices.len()];
+    let mut sorted: Vec<usize> = objects.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut slices = Vec::with_capacity(sorted.len());
+    let mut rest: &mut [Vec4] = &mut clip;
+    let mut at = 0;
+    for &o in &sorted {
+        let r = &scene.objects[o].vertices;
+        let (_, tail) = rest.split_at_mut(r.start as usize - at);
+        let (mine, tail) = tail.split_at_mut(r.len());
+        slices.push((mine, r.start as usize));
+        rest = tail;
+        at = r.end as usize;
+    }
+    slices.into_par_iter().for_each(|(out, first)| {
+        for (c, v) in out.iter_mut().zip(&scene.vertices[first..]) {
+            *c = rc.to_clip(v.position.into());
+        }
+    });
+    let ranges: Vec<Range<u32>> = objects.iter().map(|&o| scene.objects[o].triangles.clone()).collect();
+    let prims = SceneTriangles::new(scene, &clip, ranges);
+    let mut out = draw(scene, &rc, options, &prims, Visibility::ZBuffer);
+    out.stats.time = start.elapsed();
+    Ok(out)
+}
+
+/// Scene triangles from object ranges, with their corners transformed already.
+struct SceneTriangles<'a> {
+    scene: &'a RasterScene,
+    clip: &'a [Vec4],
+    ranges: Vec<Range<u32>>,
+    /// Primitive index where each range starts.
+    starts: Vec<usize>,
+}
+
+impl<'a> SceneTriangles<'a> {
+    fn new(scene: &'a RasterScene, clip: &'a [Vec4], ranges: Vec<Range<u32>>) -> Self {
+        let mut starts = Vec::with_capacity(ranges.len() + 1);
+        let mut n = 0;
+        for r in &ranges {
+            starts.push(n);
+            n += r.len();
+        }
+        starts.push(n);
+        SceneTriangles { scene, clip, ranges, starts }
+    }
+}
+
+const CORNERS: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
+
+impl Primitives for SceneTriangles<'_> {
+    /// (range, triangle)
+    type Cursor = (usize, u32);
+
+    fn len(&self) -> usize {
+        *self.starts.last().unwrap_or(&0)
+    }
+
+    fn cursor(&self, i: usize) -> (usize, u32) {
+        let r = self
+            .starts
+            .partition_point(|&s| s <= i)
+            .saturating_sub(1)
+            .min(self.ranges.len().saturating_sub(1));
+        (r, self.ranges.get(r).map_or(0, |range| range.start + (i - self.starts[r]) as u32))
+    }
+
+    #[inline]
+    fn next(&self, (r, t): &mut (usize, u32)) -> ([ClipVertex; 3], u32) {
+        while *t >= self.ranges[*r].end {
+            *r += 1;
+            *t = self.ranges[*r].start;
+        }
+        let tri = *t;
+        *t += 1;
+        let v = self.scene.triangles[tri as usize].v;
+        (std::array::from_fn(|k| ClipVertex { pos: self.clip[v[k] as usize], bary: CORNERS[k] }), tri)
+    }
+}
+
+/// What one chunk of the front end hands the tiles. Chunks stay apart (no copying into one
+/// array); a screen triangle is named by [`pack`]ed (chunk, index), which sorts in submission
+/// order.
+#[derive(Default)]
+pub(crate) struct Front {
+    pub raster: Vec<RasterTri>,
+    pub shade: Vec<ShadeTri>,
+    /// Flat and Gouraud shading only.
+    pub lit: Vec<CornerLight>,
+    stats: RasterStats,
+}
+
+/// Bits of a screen triangle id for its index in its chunk: a chunk of `CHUNK` triangles
+/// clipped into at most `MAX_VERTICES - 2` pieces each fits.
+const INDEX_BITS: u32 = 15;
+const _: () = assert!(CHUNK * (MAX_VERTICES - 2) < 1 << INDEX_BITS);
+
+/// Most triangles one frame can submit (the chunk part of a packed id has 32 - INDEX_BITS
+/// bits); beyond it triangles are counted as culled and not drawn.
+pub const MAX_TRIANGLES: usize = CHUNK << (32 - INDEX_BITS);
+
+#[inline]
+pub(crate) fn pack(chunk: usize, index: usize) -> u32 {
+    ((chunk as u32) << INDEX_BITS) | index as u32
+}
+
+#[inline]
+pub(crate) fn unpack(id: u32) -> (usize, usize) {
+    ((id >> INDEX_BITS) as usize, (id & ((1 << INDEX_BITS) - 1)) as usize)
+}
+
+/// The frame after the vertex stage: shared by the z-buffer and the painter.
+pub(crate) fn draw<P: Primitives>(
+    scene: &RasterScene,
+    camera: &RasterCamera,
+    options: &RasterOptions,
+    prims: &P,
+    visibility: Visibility,
+) -> RasterOutput {
+    let t0 = Instant::now();
+    let mut lights: Vec<RasterLight> = scene.lights.iter().map(|l| RasterLight::Scene(l.clone())).collect();
+    if options.emitters_as_lights {
+        lights.extend(scene.emitters.iter().map(|&e| RasterLight::Emitter(e)));
+    }
+    let shader = Shader { scene, camera, lights: &lights, options };
+    let (w, h) = (camera.width, camera.height);
+    let clipper =
+        Clipper { guard: (1.0 + 2.0 * GUARD_PIXELS / w as f32, 1.0 + 2.0 * GUARD_PIXELS / h as f32) };
+    let corner_light = options.debug.is_none() && options.shading != Shading::Phong;
+
+    // Clip and set up, in chunks gathered in order.
+    let n = prims.len().min(MAX_TRIANGLES);
+    let chunks: Vec<Front> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+            let mut f = Front {
+                raster: Vec::with_capacity(range.len()),
+                shade: Vec::with_capacity(range.len()),
+                ..Default::default()
+            };
+            let mut poly = ClipPolygon::default();
+            let mut sv = [ScreenVertex::default(); MAX_VERTICES];
+            let mut cursor = prims.cursor(range.start);
+            for _ in range {
+                let (tri, source) = prims.next(&mut cursor);
+                f.stats.triangles_in += 1;
+                let verts: &[ClipVertex] = match clipper.clip(&tri, &mut poly) {
+                    Clipped::Outside => {
+                        f.stats.triangles_culled += 1;
+                        continue;
+                    }
+                    Clipped::Inside => &tri,
+                    Clipped::Cut => {
+                        f.stats.triangles_clipped += 1;
+                        poly.vertices()
+                    }
+                };
+                for (s, v) in sv.iter_mut().zip(verts) {
+                    *s = ScreenVertex::new(camera, v);
+                }
+                let mut surface = None;
+                for k in 1..verts.len() - 1 {
+                    if let Some((r, weights)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
+                        let (surface, lit) = *surface.get_or_insert_with(|| shader.surface(source));
+                        f.raster.push(r);
+                        f.shade.push(ShadeTri { weights, surface });
+                        if corner_light {
+                            f.lit.push(lit);
+                        }
+                    }
+                }
+            }
+            f.stats.triangles_drawn = f.raster.len() as u64;
+            f
+        })
+        .collect();
+    let mut stats = RasterStats::default();
+    for c in &chunks {
+        stats += c.stats;
+    }
+    let excess = (prims.len() - n) as u64;
+    stats.triangles_in += excess;
+    stats.triangles_culled += excess;
+    let tiles = Tiles::new(w, h, options.tile_size);
+    let bins = Bins::build(
+        &tiles,
+        chunks
+            .iter()
+            .enumerate()
+            .flat_map(|(c, f)| f.raster.iter().enumerate().map(move |(i, r)| (pack(c, i), r))),
+    );
+    stats.bin_references = bins.references() as u64;
+    stats.setup_time = t0.elapsed();
+
+    // Every tile on its own.
+    let t1 = Instant::now();
+    let done: Vec<(Vec<Rgb>, RasterStats)> = (0..tiles.count())
+        .into_par_iter()
+        .map(|t| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility))
+        .collect();
+    let mut image = HdrImage::new(w as usize, h as usize);
+    for (t, (pixels, s)) in done.into_iter().enumerate() {
+        stats += s;
+        let r = tiles.rect(t);
+        for (row, y) in (r.y0..r.y1).enumerate() {
+            let dst = y as usize * image.width + r.x0 as usize;
+            image.pixels[dst..dst + r.width()]
+                .copy_from_slice(&pixels[row * r.width()..(row + 1) * r.width()]);
+        }
+    }
+    stats.tile_time = t1.elapsed();
+    stats.time = t0.elapsed();
+    RasterOutput { image, stats }
+}
+
+/// Draw a tile's triangles in order; returns the fragments.
+fn draw_list<F: Fragments>(chunks: &[Front], list: &[u32], rect: &TileRect, sink: &mut F) -> u64 {
+    let mut fragments = 0;
+    for &id in list {
+        let (c, i) = unpack(id);
+        fragments += raster::draw(&chunks[c].raster[i], id, rect, sink);
+    }
+    fragments
+}
+
+/// Rasterize tile `t`'s triangles, resolve visibility, shade.
+fn draw_tile(
+    shader: &Shader,
+    tiles: &Tiles,
+    bins: &Bins,
+    chunks: &[Front],
+    t: usize,
+    visibility: Visibility,
+) -> (Vec<Rgb>, RasterStats) {
+    let rect = tiles.rect(t);
+    let n = rect.pixels();
+    let mut stats = RasterStats::default();
+    let list = bins.tile(t);
+    if shader.options.debug == Some(DebugView::Coverage) {
+        let mut counts = vec![0u32; n];
+        stats.fragments = draw_list(chunks, list, &rect, &mut Coverage { counts: &mut counts });
+        return (counts.iter().map(|&c| Rgb::splat(c as f32)).collect(), stats);
+    }
+    let mut ids = vec![EMPTY; n];
+    stats.fragments = match visibility {
+        Visibility::ZBuffer => {
+            let mut depth = vec![f32::NEG_INFINITY; n];
+            draw_list(chunks, list, &rect, &mut ZBuffer { depth: &mut depth, ids: &mut ids })
+        }
+        Visibility::Painter => draw_list(chunks, list, &rect, &mut Painter { ids: &mut ids }),
+    };
+    const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
+    let w = rect.width();
+    let mut pixels = Vec::with_capacity(n);
+    // Neighbouring pixels mostly see the same triangle: fetch its data once per run.
+    let mut fetched: Option<(u32, Fetched)> = None;
+    for (row, y) in (rect.y0..rect.y1).enumerate() {
+        for (&id, x) in ids[row * w..(row + 1) * w].iter().zip(rect.x0..) {
+            if id == EMPTY {
+                pixels.push(shader.background(x, y));
+                continue;
+            }
+            stats.pixels_shaded += 1;
+            let (c, i) = unpack(id);
+            let (front, st) = (&chunks[c], &chunks[c].shade[i]);
+            let f = match &fetched {
+                Some((source, f)) if *source == st.surface.source => f,
+                _ => &fetched.insert((st.surface.source, shader.fetch(st.surface.source))).1,
+            };
+            pixels.push(shader.pixel(x, y, st, f, front.lit.get(i).unwrap_or(&NO_LIGHT)));
+        }
+    }
+    (pixels, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::DebugView;
+    use glam::{Affine3A, Vec3};
+    use prism_core::{CameraKind, Mesh};
+    use prism_scene::{Material, RenderSettings, Scene, Shape};
+    use std::sync::Arc;
+
+    fn scene_of(quads: &[[Vec3; 4]]) -> Scene {
+        let camera = Camera::look_at(
+            CameraKind::Orthographic { size: 16.0 },
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::ZERO,
+            Vec3::Y,
+            16,
+            16,
+        )
+        .unwrap();
+        let mut s = Scene {
+            name: "t".into(),
+            camera,
+            settings: RenderSettings { ambient: Rgb::ONE, ..Default::default() },
+            materials: vec![Material::default()],
+            textures: vec![],
+            objects: vec![],
+            lights: vec![],
+            media: vec![],
+        };
+        for (k, q) in quads.iter().enumerate() {
+            let mesh =
+                Mesh { positions: q.to_vec(), indices: vec![[0, 1, 2], [0, 2, 3]], ..Default::default() };
+            s.add_object(&format!("q{k}"), Shape::Mesh(Arc::new(mesh)), 0, Affine3A::IDENTITY);
+        }
+        s
+    }
+
+    fn square(x0: f32, y0: f32, x1: f32, y1: f32, z: f32) -> [Vec3; 4] {
+        [Vec3::new(x0, y0, z), Vec3::new(x1, y0, z), Vec3::new(x1, y1, z), Vec3::new(x0, y1, z)]
+    }
+
+    #[test]
+    fn stats_count_what_the_frame_did() {
+        // In view (4 x 4 pixels), behind the camera plane, and crossing the far plane.
+        let s = scene_of(&[
+            square(-2.0, -2.0, 2.0, 2.0, 0.0),
+            square(-2.0, -2.0, 2.0, 2.0, 6.0),
+            [
+                Vec3::new(4.0, 4.0, 1.0),
+                Vec3::new(6.0, 4.0, 1.0),
+                Vec3::new(6.0, 6.0, -20.0),
+                Vec3::new(4.0, 6.0, -20.0),
+            ],
+        ]);
+        let rs = RasterScene::new(&s);
+        let opts = RasterOptions { far: Some(10.0), ..Default::default() };
+        let out = render(&rs, &s.camera, &opts).unwrap();
+        let st = out.stats;
+        assert_eq!(st.triangles_in, 6);
+        assert_eq!(st.triangles_culled, 2, "{st}");
+        assert_eq!(st.triangles_clipped, 2, "{st}");
+        // The square's 2, and the far-clipped triangles fanned into 2 + 1.
+        assert_eq!(st.triangles_drawn, 5, "{st}");
+        // 16 pixels of the square; the far-clipped strip covers the rest.
+        let covered = out.image.pixels.iter().filter(|p| **p != Rgb::ZERO).count() as u64;
+        assert_eq!(st.pixels_shaded, covered);
+        assert_eq!(st.fragments, covered, "no overlap, so every fragment is shaded");
+        assert!(covered > 16);
+        assert!(st.time >= st.tile_time && st.bin_references >= st.triangles_drawn);
+    }
+
+    #[test]
+    fn render_objects_draws_only_the_listed_objects_in_order() {
+        let s = scene_of(&[square(-4.0, -4.0, 4.0, 4.0, 0.0), square(-2.0, -2.0, 2.0, 2.0, 0.0)]);
+        let rs = RasterScene::new(&s);
+        let ids = RasterOptions::with_debug(DebugView::TriangleId);
+        let only_big = render_objects(&rs, &s.camera, &ids, &[0]).unwrap().image;
+        assert!(only_big.pixels.iter().all(|p| p.x == 0.0 || p.x == 1.0 || p.x == 2.0));
+        assert_eq!(only_big.pixels.iter().filter(|p| p.x > 0.0).count(), 64);
+        // Coplanar squares: on ties the first drawn stays, so the order given decides.
+        let small_first = render_objects(&rs, &s.camera, &ids, &[1, 0]).unwrap().image;
+        assert!((3.0..=4.0).contains(&small_first.get(8, 8).x));
+        let big_first = render_objects(&rs, &s.camera, &ids, &[0, 1]).unwrap().image;
+        assert!((1.0..=2.0).contains(&big_first.get(8, 8).x));
+        // Nothing listed, or an index out of range: the background.
+        assert!(render_objects(&rs, &s.camera, &ids, &[7]).unwrap().image.pixels.iter().all(|p| p.x == 0.0));
+    }
+
+    #[test]
+    fn bad_options_and_cameras_are_errors() {
+        let s = scene_of(&[]);
+        let rs = RasterScene::new(&s);
+        let opts = RasterOptions { tile_size: 0, ..Default::default() };
+        assert!(render(&rs, &s.camera, &opts).is_err());
+        let mut cam = s.camera.clone();
+        cam.height = 0;
+        assert!(render(&rs, &cam, &RasterOptions::default()).is_err());
+        // An empty scene is just the background.
+        let out = render(&rs, &s.camera, &RasterOptions::default()).unwrap();
+        assert_eq!(out.stats.triangles_in, 0);
+        assert!(out.image.pixels.iter().all(|&p| p == s.settings.background));
+    }
+}
