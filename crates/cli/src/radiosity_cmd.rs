@@ -32,8 +32,8 @@ pub enum ShadingArg {
 #[derive(Args, Debug, Clone)]
 pub struct SolveArgs {
     /// Solver: matrix-jacobi, matrix-gs, progressive or hierarchical.
-    #[arg(long = "radiosity-method", visible_alias = "rmethod", default_value = "progressive")]
-    pub method: Method,
+    #[arg(long = "radiosity-method", default_value = "progressive")]
+    pub radiosity_method: Method,
     /// Form factors: analytic (exact contour integral with shadow rays), hemicube or raycast.
     #[arg(long = "form-factor", default_value = "analytic")]
     pub form_factor: FormFactorMethod,
@@ -167,7 +167,7 @@ impl SolveArgs {
                 samples: self.ff_samples,
             },
             solve: SolveSettings {
-                method: self.method,
+                method: self.radiosity_method,
                 tolerance: self.tolerance,
                 shoot_fraction: self.fraction,
                 ambient: self.ambient,
