@@ -34,12 +34,16 @@ pub struct BenchRadiosityArgs {
     pub samples: u32,
     #[arg(long, default_value_t = 128)]
     pub hemicube_res: usize,
-    /// Elements per patch side (patches are this many element sizes wide).
-    #[arg(long, default_value_t = 4.0)]
+    /// Elements per patch side (patches are this many element sizes wide): shooters and
+    /// matrix unknowns are patches, so this sets the cost; receivers are elements.
+    #[arg(long, default_value_t = 8.0)]
     pub patch_factor: f32,
     /// Progressive: the fraction of the energy to shoot.
     #[arg(long, default_value_t = 0.99)]
     pub fraction: f32,
+    /// Hierarchical: link nodes once both form-factor estimates are below this.
+    #[arg(long, default_value_t = 0.02)]
+    pub f_eps: f32,
     /// Skip full-matrix rows with more form factors than this (they are n^2).
     #[arg(long, default_value_t = 100_000_000)]
     pub max_matrix: u64,
@@ -75,7 +79,7 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
                     hemicube_res: a.hemicube_res,
                     samples: a.samples,
                 },
-                solve: SolveSettings { method, shoot_fraction: a.fraction, ..Default::default() },
+                solve: SolveSettings { method, shoot_fraction: a.fraction, f_eps: a.f_eps, ..Default::default() },
                 ..Default::default()
             };
             let approx_patches = n as f64 / (a.patch_factor as f64).powi(2);
@@ -140,7 +144,7 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
     if a.json {
         let out = json!({
             "bench": "radiosity", "scene": a.scene, "threads": a.threads, "form_factor": a.form_factor.to_string(),
-            "samples": a.samples, "hemicube_res": a.hemicube_res, "fraction": a.fraction, "rows": rows, "aliasing": aliasing,
+            "samples": a.samples, "hemicube_res": a.hemicube_res, "f_eps": a.f_eps, "patch_factor": a.patch_factor, "fraction": a.fraction, "rows": rows, "aliasing": aliasing,
         });
         println!("{out}");
         return Ok(());
@@ -173,7 +177,10 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
     for r in &rows {
         let method = r["method"].as_str().unwrap_or("").to_string();
         if let Some(why) = r["skipped"].as_str() {
-            t.row(vec![method, r["target"].to_string(), format!("skipped: {why}")]);
+            let mut cells = vec![method, r["target"].to_string()];
+            cells.extend(std::iter::repeat_n("-".to_string(), 10));
+            cells.push(format!("skipped: {why}"));
+            t.row(cells);
             continue;
         }
         t.row(vec![
@@ -189,6 +196,7 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
             f(r, "solver_mb", 1),
             r["lost"].as_f64().map_or("-".into(), |v| format!("{:.1}%", v * 100.0)),
             f(r, "growth", 2),
+            String::new(),
         ]);
     }
     t.print();
