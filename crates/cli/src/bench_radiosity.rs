@@ -79,7 +79,12 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
                     hemicube_res: a.hemicube_res,
                     samples: a.samples,
                 },
-                solve: SolveSettings { method, shoot_fraction: a.fraction, f_eps: a.f_eps, ..Default::default() },
+                solve: SolveSettings {
+                    method,
+                    shoot_fraction: a.fraction,
+                    f_eps: a.f_eps,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let approx_patches = n as f64 / (a.patch_factor as f64).powi(2);

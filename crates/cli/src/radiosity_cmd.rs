@@ -127,8 +127,21 @@ pub struct ViewArgs {
     #[arg(long)]
     pub height: Option<u32>,
     /// Exposure in stops for PNG images and mesh colours.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
+    /// View from this point X,Y,Z instead of the scene camera's (same lens and field of view).
+    #[arg(long)]
+    pub eye: Option<String>,
+    /// Look at this point X,Y,Z (default: the point the scene camera looks at, as far away as the scene's centre).
+    #[arg(long)]
+    pub target: Option<String>,
+    /// Up direction X,Y,Z for --eye/--target (default 0,1,0).
+    #[arg(long)]
+    pub up: Option<String>,
+    /// Write N images turning the camera about the up axis through the target, all from the
+    /// one solution (IMAGE_000.png, IMAGE_001.png, ...).
+    #[arg(long)]
+    pub orbit: Option<usize>,
 }
 
 impl SolveArgs {
@@ -206,6 +219,16 @@ impl ViewArgs {
 
     fn camera(&self, scene: &Scene) -> Result<prism_core::Camera> {
         let mut cam = scene.camera.clone();
+        if self.eye.is_some() || self.target.is_some() || self.up.is_some() {
+            let (eye0, target0) = scene_view(scene);
+            let eye = self.eye.as_deref().map(|s| parse_vec3("--eye", s)).transpose()?.unwrap_or(eye0);
+            let target =
+                self.target.as_deref().map(|s| parse_vec3("--target", s)).transpose()?.unwrap_or(target0);
+            let up = self.up.as_deref().map(|s| parse_vec3("--up", s)).transpose()?.unwrap_or(glam::Vec3::Y);
+            cam = prism_core::Camera::look_at(cam.kind, eye, target, up, cam.width, cam.height).ok_or_else(
+                || anyhow::anyhow!("--eye, --target and --up: the view direction is zero or parallel to up"),
+            )?;
+        }
         if self.width.is_some() || self.height.is_some() {
             let w = self.width.unwrap_or(cam.width);
             let h = self.height.unwrap_or(cam.height);
@@ -218,8 +241,64 @@ impl ViewArgs {
         Ok(cam)
     }
 
+    /// The cameras to render: one, or `--orbit N` turning about the up axis through the target.
+    fn cameras(&self, scene: &Scene) -> Result<Vec<prism_core::Camera>> {
+        let base = self.camera(scene)?;
+        let Some(n) = self.orbit else { return Ok(vec![base]) };
+        if !(1..=3600).contains(&n) {
+            bail!("--orbit {n}: must be between 1 and 3600");
+        }
+        let target = match &self.target {
+            Some(t) => parse_vec3("--target", t)?,
+            None => scene_view(scene).1,
+        };
+        let up = match &self.up {
+            Some(u) => parse_vec3("--up", u)?.normalize_or(glam::Vec3::Y),
+            None => glam::Vec3::Y,
+        };
+        Ok((0..n)
+            .map(|i| {
+                let turn = glam::Quat::from_axis_angle(up, std::f32::consts::TAU * i as f32 / n as f32);
+                let m = glam::Affine3A::from_translation(target)
+                    * glam::Affine3A::from_quat(turn)
+                    * glam::Affine3A::from_translation(-target);
+                prism_core::Camera { to_world: m * base.to_world, ..base.clone() }
+            })
+            .collect())
+    }
+
     fn tone(&self) -> ToneSettings {
         ToneSettings { exposure: self.exposure, tonemap: ToneMap::Filmic }
+    }
+}
+
+/// The scene camera's position and the point it looks at, at the distance of the scene's centre.
+fn scene_view(scene: &Scene) -> (glam::Vec3, glam::Vec3) {
+    let cam = &scene.camera;
+    let eye = glam::Vec3::from(cam.position());
+    let forward = -glam::Vec3::from(cam.to_world.matrix3.z_axis).normalize_or(glam::Vec3::NEG_Z);
+    let mut b = prism_core::Aabb::EMPTY;
+    for o in &scene.objects {
+        if let Some(m) = prism_scene::tessellate::tessellate(o, &Default::default()) {
+            for p in &m.positions {
+                b = b.union_point(*p);
+            }
+        }
+    }
+    let centre = if b.min.x <= b.max.x { glam::Vec3::from((b.min + b.max) * 0.5) } else { eye + forward };
+    let dist = (centre - eye).dot(forward).max(1e-3);
+    (eye, eye + forward * dist)
+}
+
+fn parse_vec3(name: &str, s: &str) -> Result<glam::Vec3> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("{name} {s:?}: expected three numbers X,Y,Z"))?;
+    match v[..] {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(glam::Vec3::new(x, y, z)),
+        _ => bail!("{name} {s:?}: expected three finite numbers X,Y,Z"),
     }
 }
 
@@ -306,7 +385,7 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     let settings = args.solve.settings()?;
     let view = args.view.clone();
     view.display_options()?;
-    view.camera(&scene)?;
+    view.cameras(&scene)?;
     for p in [&args.output, &args.image, &args.lightmap].into_iter().flatten() {
         check_writable(p)?;
     }
@@ -357,9 +436,13 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
         mesh.write(p, &view.tone()).with_context(|| p.display().to_string())?;
     }
     if let Some(p) = &args.image {
-        let camera = view.camera(&scene)?;
-        let img = Display::new(&scene, &mesh, &view.display_options()?).render(&camera);
-        write_image(p, &img, &WriteOptions { tone: view.tone(), ..Default::default() })?;
+        let cameras = view.cameras(&scene)?;
+        let display = Display::new(&scene, &mesh, &view.display_options()?);
+        for (i, camera) in cameras.iter().enumerate() {
+            let img = display.render(camera);
+            let path = if view.orbit.is_some() { numbered(p, i) } else { p.clone() };
+            write_image(&path, &img, &WriteOptions { tone: view.tone(), ..Default::default() })?;
+        }
     }
     if let Some(p) = &args.lightmap {
         if !(args.texel > 0.0 && args.texel.is_finite()) {
@@ -441,6 +524,13 @@ fn rebuild_for_snapshot(
     let h = Hierarchy::build(scene, input, sizes)?;
     let d = Discrete::new(&h);
     Ok((d.len() == elements).then_some((h, d)))
+}
+
+/// `out.png` -> `out_007.png`.
+fn numbered(p: &Path, i: usize) -> PathBuf {
+    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = p.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_else(|| "png".into());
+    p.with_file_name(format!("{stem}_{i:03}.{ext}"))
 }
 
 fn lightmap_image_path(mesh: &Path) -> PathBuf {

@@ -220,6 +220,10 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             width: Some(scene.camera.width),
             height: Some(scene.camera.height),
             exposure: args.exposure,
+            eye: None,
+            target: None,
+            up: None,
+            orbit: None,
         };
         let t = Instant::now();
         let (image, interrupted) =

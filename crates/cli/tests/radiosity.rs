@@ -22,12 +22,21 @@ const COARSE: [&str; 4] = ["--patch-size", "0.5", "--element-size", "0.25"];
 
 #[test]
 fn radiosity_writes_mesh_image_lightmap_and_snapshots() {
-    let (ply, glb, png, lm) = (scratch("box.ply"), scratch("box.glb"), scratch("box.png"), scratch("box_lm.obj"));
+    let (ply, glb, png, lm) =
+        (scratch("box.ply"), scratch("box.glb"), scratch("box.png"), scratch("box_lm.obj"));
     let snaps = scratch("snaps");
     let _ = std::fs::remove_dir_all(&snaps);
-    let mut args = vec!["radiosity", "cornell", "-o", ply.to_str().unwrap(), "--image", png.to_str().unwrap()];
+    let mut args =
+        vec!["radiosity", "cornell", "-o", ply.to_str().unwrap(), "--image", png.to_str().unwrap()];
     args.extend(COARSE);
-    args.extend(["--lightmap", lm.to_str().unwrap(), "--snapshots", snaps.to_str().unwrap(), "--snapshot-every", "20"]);
+    args.extend([
+        "--lightmap",
+        lm.to_str().unwrap(),
+        "--snapshots",
+        snaps.to_str().unwrap(),
+        "--snapshot-every",
+        "20",
+    ]);
     args.extend(["--width", "64", "--height", "64", "--display-spp", "1"]);
     let err = ok(&args);
     assert!(err.contains("energy: emitted"), "energy bookkeeping printed: {err}");
@@ -43,7 +52,8 @@ fn radiosity_writes_mesh_image_lightmap_and_snapshots() {
     let shots: Vec<_> = std::fs::read_dir(&snaps).unwrap().collect();
     assert!(shots.len() >= 2, "snapshots every 20 shots: {}", shots.len());
     // glTF output of a matrix solution.
-    let mut args = vec!["radiosity", "cornell", "-o", glb.to_str().unwrap(), "--radiosity-method", "matrix-gs", "-q"];
+    let mut args =
+        vec!["radiosity", "cornell", "-o", glb.to_str().unwrap(), "--radiosity-method", "matrix-gs", "-q"];
     args.extend(COARSE);
     ok(&args);
     let g = prism_scene::mesh_io::load_mesh_file(&glb).unwrap();
@@ -53,12 +63,23 @@ fn radiosity_writes_mesh_image_lightmap_and_snapshots() {
 #[test]
 fn render_method_radiosity_matches_prism_radiosity_image() {
     let (a, b) = (scratch("render.pfm"), scratch("direct.pfm"));
-    let mut args =
-        vec!["render", "cornell", "--method", "radiosity", "-o", a.to_str().unwrap(), "--width", "48", "--height", "48"];
+    let mut args = vec![
+        "render",
+        "cornell",
+        "--method",
+        "radiosity",
+        "-o",
+        a.to_str().unwrap(),
+        "--width",
+        "48",
+        "--height",
+        "48",
+    ];
     args.extend(["--spp", "1", "-q"]);
     args.extend(COARSE);
     ok(&args);
-    let mut args = vec!["radiosity", "cornell", "--image", b.to_str().unwrap(), "--width", "48", "--height", "48"];
+    let mut args =
+        vec!["radiosity", "cornell", "--image", b.to_str().unwrap(), "--width", "48", "--height", "48"];
     args.extend(["--display-spp", "1", "-q"]);
     args.extend(COARSE);
     ok(&args);
@@ -66,6 +87,37 @@ fn render_method_radiosity_matches_prism_radiosity_image() {
     assert_eq!(ia.pixels, ib.pixels, "same solution, same camera, same image");
     let mean: f32 = ia.pixels.iter().map(|p| p.x + p.y + p.z).sum::<f32>() / ia.pixels.len() as f32;
     assert!(mean > 0.05, "the box is lit: {mean}");
+}
+
+#[test]
+fn one_solution_seen_from_an_orbit_of_cameras() {
+    let img = scratch("orbit.png");
+    let mut args = vec!["radiosity", "cornell", "--image", img.to_str().unwrap(), "--orbit", "8", "-q"];
+    args.extend([
+        "--eye",
+        "0,0,2.5",
+        "--target",
+        "0,0,0",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--display-spp",
+        "1",
+    ]);
+    args.extend(COARSE);
+    ok(&args);
+    let _ = std::fs::remove_file(scratch("orbit_008.png"));
+    let frames: Vec<_> =
+        (0..8).map(|i| read_image(&scratch(&format!("orbit_{i:03}.png"))).unwrap()).collect();
+    assert!(!scratch("orbit_008.png").exists());
+    // Seen from the open front the box is lit; 45 degrees on, the view differs (the walls are
+    // one-sided, so from behind them the box is black).
+    let mean = |i: usize| {
+        frames[i].pixels.iter().map(|p| p.x + p.y + p.z).sum::<f32>() / frames[i].pixels.len() as f32
+    };
+    assert!(mean(0) > 0.05, "front view lit: {}", mean(0));
+    assert!(frames[0].pixels != frames[1].pixels, "the camera turned");
 }
 
 #[test]
@@ -82,6 +134,9 @@ fn bad_radiosity_options_are_one_line_errors() {
         &["radiosity", "cornell", "-o", "/no/such/folder/x.ply"],
         &["radiosity", "cornell", "--display-spp", "0", "--image", "x.png"],
         &["bench", "radiosity", "--elements", "0"],
+        &["radiosity", "cornell", "--eye", "1,2", "--image", "x.png"],
+        &["radiosity", "cornell", "--eye", "0,1,0", "--target", "0,2,0", "--image", "x.png"],
+        &["radiosity", "cornell", "--orbit", "0", "--image", "x.png"],
     ];
     for args in cases {
         let out = prism(args);
@@ -94,7 +149,15 @@ fn bad_radiosity_options_are_one_line_errors() {
 
 #[test]
 fn bench_radiosity_json_has_rows_and_the_aliasing_table() {
-    let out = prism(&["bench", "radiosity", "--elements", "150", "--json", "--methods", "matrix-gs,progressive,hierarchical"]);
+    let out = prism(&[
+        "bench",
+        "radiosity",
+        "--elements",
+        "150",
+        "--json",
+        "--methods",
+        "matrix-gs,progressive,hierarchical",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = v["rows"].as_array().unwrap();

@@ -59,7 +59,19 @@ fn iso_writes_the_same_closed_torus_in_every_format_and_it_renders() {
     // The surface renderers take the mesh (shown on a floor under a light).
     let png = scratch("torus.png");
     let ply = scratch("torus.ply");
-    run_ok(&["render", ply.to_str().unwrap(), "-o", png.to_str().unwrap(), "--width", "64", "--height", "48", "--spp", "1", "-q"]);
+    run_ok(&[
+        "render",
+        ply.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--spp",
+        "1",
+        "-q",
+    ]);
     let img = read_image(&png).unwrap();
     assert_eq!((img.width, img.height), (64, 48));
     let lit = img.pixels.iter().filter(|p| p.max_element() > 0.05).count();
@@ -74,7 +86,8 @@ fn isolines_write_svg_polylines_and_a_png() {
     run_ok(&["volume", "isolines", v, "--level", "0", "--level", "2", "-o", svg.to_str().unwrap()]);
     let text = std::fs::read_to_string(&svg).unwrap();
     // The middle slice of the torus cuts it in two rings per level: closed polylines.
-    let lines = text.matches("<polyline").count() + text.matches("<polygon").count() + text.matches("<path").count();
+    let lines =
+        text.matches("<polyline").count() + text.matches("<polygon").count() + text.matches("<path").count();
     assert!(lines >= 4, "two rings at each of two levels: {lines} in {svg:?}");
     let png = scratch("slice.png");
     run_ok(&["volume", "isolines", v, "--level", "0", "-o", png.to_str().unwrap()]);
