@@ -155,6 +155,15 @@ impl Hierarchy {
     /// Splits a leaf into its 2 or 4 children and returns them; a node at `MAX_DEPTH` or an
     /// inner node is left alone (empty range for a leaf that cannot split).
     pub fn subdivide(&mut self, node: u32) -> std::ops::Range<u32> {
+        self.split_with(node, |p, out| p.split(out))
+    }
+
+    /// Adds the children `split` cuts a leaf into (or returns an inner node's own).
+    fn split_with(
+        &mut self,
+        node: u32,
+        split: impl FnOnce(&Polygon, &mut Vec<Polygon>),
+    ) -> std::ops::Range<u32> {
         let n = self.nodes[node as usize];
         if !n.is_leaf() {
             return n.children();
@@ -164,7 +173,7 @@ impl Hierarchy {
         }
         let mut kids = std::mem::take(&mut self.scratch);
         kids.clear();
-        n.polygon.split(&mut kids);
+        split(&n.polygon, &mut kids);
         let first = self.nodes.len() as u32;
         for k in &kids {
             let child = self.make_node(*k, n.surface, node, n.depth + 1);
@@ -181,27 +190,7 @@ impl Hierarchy {
     /// Splits a leaf into a grid of children ([`Polygon::split_grid`]); like
     /// [`Hierarchy::subdivide`] otherwise.
     pub fn subdivide_grid(&mut self, node: u32, nu: usize, nv: usize) -> std::ops::Range<u32> {
-        let n = self.nodes[node as usize];
-        if !n.is_leaf() {
-            return n.children();
-        }
-        if n.depth >= MAX_DEPTH {
-            return 0..0;
-        }
-        let mut kids = std::mem::take(&mut self.scratch);
-        kids.clear();
-        n.polygon.split_grid(nu, nv, &mut kids);
-        let first = self.nodes.len() as u32;
-        for k in &kids {
-            let child = self.make_node(*k, n.surface, node, n.depth + 1);
-            self.nodes.push(child);
-        }
-        let count = kids.len() as u8;
-        self.scratch = kids;
-        let parent = &mut self.nodes[node as usize];
-        parent.first_child = first;
-        parent.children = count;
-        first..first + count as u32
+        self.split_with(node, |p, out| p.split_grid(nu, nv, out))
     }
 
     /// Splits `node` until every leaf below it has no edge longer than `size`, pushing those

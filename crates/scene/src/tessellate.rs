@@ -78,15 +78,10 @@ pub fn tessellate(object: &Object, t: &Tessellation) -> Option<Mesh> {
 /// Ear clipping in the plane of the polygon (fine for convex and concave simple polygons;
 /// the vertex order gives the front side, as for the ray tracer's Newell normal).
 fn polygon(vertices: &[Vec3]) -> Option<Mesh> {
-    let n = newell(vertices)?;
-    let a = n.abs();
-    let axes = if a.x >= a.y && a.x >= a.z {
-        (1, 2)
-    } else if a.y >= a.z {
-        (2, 0)
-    } else {
-        (0, 1)
-    };
+    let poly =
+        prism_core::shape::Polygon::new(vertices.iter().map(|&v| v.into()).collect(), Default::default())?;
+    let n = Vec3::from(poly.normal());
+    let axes = poly.axes();
     let uv: Vec<Vec2> = vertices.iter().map(|v| Vec2::new(v[axes.0], v[axes.1])).collect();
     // Orientation of the projection: ears must turn the same way as the whole polygon.
     let (u, v) = prism_core::shape::orthonormal_basis(n.into());
@@ -101,18 +96,6 @@ fn polygon(vertices: &[Vec3]) -> Option<Mesh> {
         indices,
         material_ids: Vec::new(),
     })
-}
-
-fn newell(vertices: &[Vec3]) -> Option<Vec3> {
-    if vertices.len() < 3 || vertices.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let mut n = Vec3::ZERO;
-    for (i, a) in vertices.iter().enumerate() {
-        let b = vertices[(i + 1) % vertices.len()];
-        n += Vec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
-    }
-    n.try_normalize()
 }
 
 /// Triangulates a simple polygon given counter-clockwise in 2D (O(n^2), polygons are small).

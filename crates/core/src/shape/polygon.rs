@@ -64,6 +64,12 @@ impl Polygon {
         self.plane.normal
     }
 
+    /// The two coordinates kept when projecting to 2D (the normal's dominant one dropped):
+    /// also the polygon's texture coordinates.
+    pub fn axes(&self) -> (usize, usize) {
+        self.axes
+    }
+
     /// Whether the polygon is convex (all turns the same way).
     pub fn is_convex(&self) -> bool {
         let p = &self.projected;
