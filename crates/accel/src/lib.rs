@@ -12,6 +12,7 @@ pub mod bsp;
 mod build;
 pub mod bvh;
 mod bvh_queries;
+pub mod dynamic;
 pub mod grid;
 pub mod kdtree;
 mod node;
@@ -24,6 +25,7 @@ pub mod wide;
 
 pub use bsp::{BspConfig, BspNode, BspStats, BspTree, Piece, PieceId, SplitChoice};
 pub use bvh::{Bvh, BvhStats};
+pub use dynamic::{DynamicBvh, DynamicStats, RebuildPolicy, Update};
 pub use grid::Grid;
 pub use kdtree::{KdConfig, KdNode, KdTree};
 pub use node::BvhNode;
