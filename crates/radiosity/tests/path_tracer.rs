@@ -17,22 +17,52 @@ use prism_trace::{Emitters, RayStats, World};
 use rayon::prelude::*;
 
 #[test]
-fn radiosity_matches_the_path_tracer_per_surface() {
-    let mut scene = builtin("cornell").unwrap();
-    scene.settings.max_depth = 64; // radiosity sums every bounce
-    let settings = Settings {
-        // Patches as small as elements: the sources' radiosity is then not averaged over
-        // large patches (with 0.25 patches the boxes come out 3-5% dark).
-        sizes: Some(Sizes { patch: 0.125, element: 0.125 }),
-        form_factors: FormFactorSettings {
-            method: FormFactorMethod::Analytic,
-            samples: 8,
+fn matrix_radiosity_matches_the_path_tracer_per_surface() {
+    compare(
+        &Settings {
+            // Patches as small as elements: the sources' radiosity is then not averaged over
+            // large patches (with 0.25 patches the boxes come out 3-5% dark).
+            sizes: Some(Sizes { patch: 0.125, element: 0.125 }),
+            form_factors: FormFactorSettings {
+                method: FormFactorMethod::Analytic,
+                samples: 8,
+                ..Default::default()
+            },
+            solve: SolveSettings { method: Method::MatrixGaussSeidel, tolerance: 1e-5, ..Default::default() },
             ..Default::default()
         },
-        solve: SolveSettings { method: Method::MatrixGaussSeidel, tolerance: 1e-5, ..Default::default() },
-        ..Default::default()
-    };
-    let solved = solve_scene(&scene, &settings, &mut quiet).unwrap();
+        0.05,
+    );
+}
+
+#[test]
+fn hierarchical_radiosity_matches_the_path_tracer_per_surface() {
+    compare(
+        &Settings {
+            sizes: Some(Sizes { patch: 0.5, element: 0.0625 }),
+            form_factors: FormFactorSettings {
+                method: FormFactorMethod::Analytic,
+                samples: 8,
+                ..Default::default()
+            },
+            solve: SolveSettings {
+                method: Method::Hierarchical,
+                tolerance: 1e-5,
+                f_eps: 0.02,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        // Links between large nodes carry a constant form factor over each: the floor and the
+        // small box come out 4-5% off at this oracle, the walls within 2%.
+        0.06,
+    );
+}
+
+fn compare(settings: &Settings, tolerance: f32) {
+    let mut scene = builtin("cornell").unwrap();
+    scene.settings.max_depth = 64; // radiosity sums every bounce
+    let solved = solve_scene(&scene, settings, &mut quiet).unwrap();
     let d = &solved.solution.discrete;
 
     let world = World::new(&scene);
@@ -81,7 +111,7 @@ fn radiosity_matches_the_path_tracer_per_surface() {
         let err = ((r - p).abs() / p.max(Rgb::splat(1e-3))).max_element();
         println!("{name:12} radiosity {r:?} path {p:?}: {:.2}%", err * 100.0);
         if name != "light" {
-            assert!(err < 0.05, "{name}: radiosity {r:?} vs path tracer {p:?}");
+            assert!(err < tolerance, "{name}: radiosity {r:?} vs path tracer {p:?}");
         }
     }
 }

@@ -218,18 +218,31 @@ fn compute_link_factors(h: &Hierarchy, t: &Transport, links: &mut [Link]) {
     links.par_iter_mut().for_each(|l| {
         let (np, nq) = (&h.nodes[l.receiver as usize], &h.nodes[l.source as usize]);
         let n = h.surfaces[np.surface as usize].normal;
+        let nq_normal = h.surfaces[nq.surface as usize].normal;
         let seed = pair_seed(l.receiver as usize, l.source as usize);
-        let mut f = 0.0;
+        // The exact unoccluded factor averaged over the receiver, times the visible share of
+        // the source weighted by the kernel cos cos / r^2: large sources are seen partly, and
+        // an unweighted share of their area would over-count their far, dim parts.
+        let (mut f, mut k_all, mut k_seen) = (0.0f32, 0.0f32, 0.0f32);
         for i in 0..rays {
             let mut sp = Sampler::with_kind(SamplerKind::Stratified, seed, 0, i, rays);
             let mut sq = Sampler::with_kind(SamplerKind::Stratified, seed, 1, i, rays);
             let a = point_in(&np.polygon, sp.next_2d());
             let fa = Transport::unoccluded(a, n, nq.polygon.vertices());
-            if fa > 0.0 && vis.visible(a, point_in(&nq.polygon, sq.next_2d())) {
-                f += fa;
+            if fa <= 0.0 {
+                continue;
+            }
+            f += fa;
+            let b = point_in(&nq.polygon, sq.next_2d());
+            let d = b - a;
+            let r2 = d.length_squared().max(1e-12);
+            let k = (n.dot(d).max(0.0) * (-nq_normal.dot(d)).max(0.0) / (r2 * r2)).max(1e-30);
+            k_all += k;
+            if vis.visible(a, b) {
+                k_seen += k;
             }
         }
-        l.f = f / rays as f32;
+        l.f = if k_all > 0.0 { f / rays as f32 * (k_seen / k_all) } else { 0.0 };
     });
 }
 
