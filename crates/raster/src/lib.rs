@@ -16,9 +16,14 @@
 //!
 //! [`BspPainter`] draws the same scene without a z-buffer: the polygon-aligned BSP tree of
 //! sections 11.5-11.6 orders the (split) triangles back to front for the painter's algorithm.
+//!
+//! [`cull`] is section 12's culling pipeline in front of the z-buffer (detail, backface,
+//! hierarchical frustum, hierarchical z-buffer occlusion, potentially visible sets, portals
+//! and mirrors), and [`worlds`] the built-in test worlds it is measured on.
 
 pub mod camera;
 pub mod clip;
+pub mod cull;
 pub mod error;
 pub mod lights;
 pub mod options;
@@ -31,8 +36,10 @@ pub mod shade;
 pub mod stats;
 pub mod tessellate;
 pub mod tiles;
+pub mod worlds;
 
 pub use camera::{Projection, RasterCamera};
+pub use cull::{Backface, CullOptions, CullStats, Culler, render_culled};
 pub use error::{RasterError, Result};
 pub use lights::{Emitter, RasterLight};
 pub use options::{DebugView, RasterOptions, Shading};
@@ -41,3 +48,4 @@ pub use pipeline::{RasterOutput, render, render_objects};
 pub use scene::{RasterObject, RasterScene, Triangle, Vertex};
 pub use stats::RasterStats;
 pub use tessellate::Tessellation;
+pub use worlds::{WORLDS, World, world};

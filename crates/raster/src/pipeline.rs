@@ -49,6 +49,34 @@ pub(crate) enum Visibility {
     Painter,
 }
 
+/// What a culling pass may ask of a frame besides the image (see [`crate::cull`]); the
+/// default asks nothing and draws exactly what [`draw`] draws.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Hooks<'a> {
+    /// Screen-space backface culling: drop a triangle by the winding of its (clipped)
+    /// projection. `Some(true)`: front faces wind negatively on the film (y down), as for a
+    /// right-handed camera; `Some(false)`: a mirrored camera.
+    pub cull_winding: Option<bool>,
+    /// Depth only: no shading (an occluder pass); the image stays black.
+    pub depth_only: bool,
+    /// Hand back the frame's z-buffer (reversed depth, `-inf` where nothing was drawn).
+    pub read_depth: bool,
+    /// Hand back the scene triangle seen at each pixel (`u32::MAX` for none).
+    pub read_ids: bool,
+    /// Shade only the pixels marked here (row-major, one per pixel); others stay black and
+    /// tiles with none are not rasterized (a stencil, for mirrors).
+    pub mask: Option<&'a [bool]>,
+}
+
+/// What [`Hooks`] asked for.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Readback {
+    pub depth: Vec<f32>,
+    pub ids: Vec<u32>,
+    /// Triangles dropped by the winding test.
+    pub backfacing: u64,
+}
+
 /// Triangles per unit of front-end work (fixed, so chunking never depends on threads).
 const CHUNK: usize = 2048;
 /// A pixel no triangle covers.
@@ -166,6 +194,7 @@ pub(crate) struct Front {
     /// Flat and Gouraud shading only.
     pub lit: Vec<CornerLight>,
     stats: RasterStats,
+    backfacing: u64,
 }
 
 /// Bits of a screen triangle id for its index in its chunk: a chunk of `CHUNK` triangles
@@ -195,6 +224,18 @@ pub(crate) fn draw<P: Primitives>(
     prims: &P,
     visibility: Visibility,
 ) -> RasterOutput {
+    draw_with(scene, camera, options, prims, visibility, &Hooks::default()).0
+}
+
+/// [`draw`] with the culling hooks.
+pub(crate) fn draw_with<P: Primitives>(
+    scene: &RasterScene,
+    camera: &RasterCamera,
+    options: &RasterOptions,
+    prims: &P,
+    visibility: Visibility,
+    hooks: &Hooks,
+) -> (RasterOutput, Readback) {
     let t0 = Instant::now();
     let mut lights: Vec<RasterLight> = scene.lights.iter().map(|l| RasterLight::Scene(l.clone())).collect();
     if options.emitters_as_lights {
@@ -237,6 +278,21 @@ pub(crate) fn draw<P: Primitives>(
                 for (s, v) in sv.iter_mut().zip(verts) {
                     *s = ScreenVertex::new(camera, v);
                 }
+                if let Some(front_negative) = hooks.cull_winding {
+                    let area = setup::polygon_area2(&sv[..verts.len()]);
+                    if area != 0 && (area > 0) == front_negative {
+                        f.backfacing += 1;
+                        continue;
+                    }
+                }
+                if hooks.depth_only {
+                    for k in 1..verts.len() - 1 {
+                        if let Some((r, _)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
+                            f.raster.push(r);
+                        }
+                    }
+                    continue;
+                }
                 let mut surface = None;
                 for k in 1..verts.len() - 1 {
                     if let Some((r, weights)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
@@ -254,8 +310,10 @@ pub(crate) fn draw<P: Primitives>(
         })
         .collect();
     let mut stats = RasterStats::default();
+    let mut readback = Readback::default();
     for c in &chunks {
         stats += c.stats;
+        readback.backfacing += c.backfacing;
     }
     let excess = (prims.len() - n) as u64;
     stats.triangles_in += excess;
@@ -273,23 +331,52 @@ pub(crate) fn draw<P: Primitives>(
 
     // Every tile on its own.
     let t1 = Instant::now();
-    let done: Vec<(Vec<Rgb>, RasterStats)> = (0..tiles.count())
+    let done: Vec<TileOut> = (0..tiles.count())
         .into_par_iter()
-        .map(|t| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility))
+        .map(|t| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks))
         .collect();
-    let mut image = HdrImage::new(w as usize, h as usize);
-    for (t, (pixels, s)) in done.into_iter().enumerate() {
-        stats += s;
+    // A depth-only pass has no image (not even a black one to fill).
+    let mut image =
+        if hooks.depth_only { HdrImage::new(0, 0) } else { HdrImage::new(w as usize, h as usize) };
+    let frame = w as usize * h as usize;
+    if hooks.read_depth {
+        readback.depth = vec![f32::NEG_INFINITY; frame];
+    }
+    if hooks.read_ids {
+        readback.ids = vec![EMPTY; frame];
+    }
+    for (t, out) in done.into_iter().enumerate() {
+        stats += out.stats;
         let r = tiles.rect(t);
-        for (row, y) in (r.y0..r.y1).enumerate() {
-            let dst = y as usize * image.width + r.x0 as usize;
-            image.pixels[dst..dst + r.width()]
-                .copy_from_slice(&pixels[row * r.width()..(row + 1) * r.width()]);
+        if !hooks.depth_only {
+            blit(&mut image.pixels, w as usize, &r, &out.pixels);
+        }
+        if hooks.read_depth && !out.depth.is_empty() {
+            blit(&mut readback.depth, w as usize, &r, &out.depth);
+        }
+        if hooks.read_ids && !out.ids.is_empty() {
+            blit(&mut readback.ids, w as usize, &r, &out.ids);
         }
     }
     stats.tile_time = t1.elapsed();
     stats.time = t0.elapsed();
-    RasterOutput { image, stats }
+    (RasterOutput { image, stats }, readback)
+}
+
+/// Copy a tile's row-major values into the frame.
+fn blit<T: Copy>(dst: &mut [T], width: usize, r: &TileRect, src: &[T]) {
+    for (row, y) in (r.y0..r.y1).enumerate() {
+        let d = y as usize * width + r.x0 as usize;
+        dst[d..d + r.width()].copy_from_slice(&src[row * r.width()..(row + 1) * r.width()]);
+    }
+}
+
+/// A finished tile: its pixels and, when asked for, its depth and triangle ids.
+struct TileOut {
+    pixels: Vec<Rgb>,
+    stats: RasterStats,
+    depth: Vec<f32>,
+    ids: Vec<u32>,
 }
 
 /// Draw a tile's triangles in order; returns the fragments.
@@ -310,24 +397,49 @@ fn draw_tile(
     chunks: &[Front],
     t: usize,
     visibility: Visibility,
-) -> (Vec<Rgb>, RasterStats) {
+    hooks: &Hooks,
+) -> TileOut {
     let rect = tiles.rect(t);
     let n = rect.pixels();
     let mut stats = RasterStats::default();
     let list = bins.tile(t);
+    let masked =
+        |x: u32, y: u32| hooks.mask.is_none_or(|m| m[y as usize * tiles.width as usize + x as usize]);
+    let black = |stats| TileOut {
+        pixels: if hooks.depth_only { vec![] } else { vec![Rgb::ZERO; n] },
+        stats,
+        depth: vec![],
+        ids: vec![],
+    };
+    if hooks.mask.is_some() && !(rect.y0..rect.y1).any(|y| (rect.x0..rect.x1).any(|x| masked(x, y))) {
+        return black(stats);
+    }
     if shader.options.debug == Some(DebugView::Coverage) {
         let mut counts = vec![0u32; n];
         stats.fragments = draw_list(chunks, list, &rect, &mut Coverage { counts: &mut counts });
-        return (counts.iter().map(|&c| Rgb::splat(c as f32)).collect(), stats);
+        let pixels = counts.iter().map(|&c| Rgb::splat(c as f32)).collect();
+        return TileOut { pixels, stats, depth: vec![], ids: vec![] };
+    }
+    if hooks.depth_only && visibility == Visibility::ZBuffer {
+        let mut depth = vec![f32::NEG_INFINITY; n];
+        for &id in list {
+            let (c, i) = unpack(id);
+            stats.fragments += raster::draw_depth(&chunks[c].raster[i], &rect, &mut depth);
+        }
+        return TileOut { depth, ..black(stats) };
     }
     let mut ids = vec![EMPTY; n];
+    let mut depth = Vec::new();
     stats.fragments = match visibility {
         Visibility::ZBuffer => {
-            let mut depth = vec![f32::NEG_INFINITY; n];
+            depth = vec![f32::NEG_INFINITY; n];
             draw_list(chunks, list, &rect, &mut ZBuffer { depth: &mut depth, ids: &mut ids })
         }
         Visibility::Painter => draw_list(chunks, list, &rect, &mut Painter { ids: &mut ids }),
     };
+    if hooks.depth_only {
+        return TileOut { depth, ..black(stats) };
+    }
     const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
     let w = rect.width();
     let mut pixels = Vec::with_capacity(n);
@@ -335,6 +447,10 @@ fn draw_tile(
     let mut fetched: Option<(u32, Fetched)> = None;
     for (row, y) in (rect.y0..rect.y1).enumerate() {
         for (&id, x) in ids[row * w..(row + 1) * w].iter().zip(rect.x0..) {
+            if !masked(x, y) {
+                pixels.push(Rgb::ZERO);
+                continue;
+            }
             if id == EMPTY {
                 pixels.push(shader.background(x, y));
                 continue;
@@ -349,7 +465,17 @@ fn draw_tile(
             pixels.push(shader.pixel(x, y, st, f, front.lit.get(i).unwrap_or(&NO_LIGHT)));
         }
     }
-    (pixels, stats)
+    if hooks.read_ids {
+        for id in &mut ids {
+            if *id != EMPTY {
+                let (c, i) = unpack(*id);
+                *id = chunks[c].shade[i].surface.source;
+            }
+        }
+    } else {
+        ids = vec![];
+    }
+    TileOut { pixels, stats, depth, ids }
 }
 
 #[cfg(test)]

@@ -107,6 +107,18 @@ fn floor_div(a: i64) -> i64 {
     a.div_euclid(SUBPIXEL)
 }
 
+/// Twice the signed area of a convex screen polygon in fixed point (negative: clockwise
+/// with y up, i.e. counter-clockwise on the film), for winding tests; i128 so that no
+/// guard-band polygon overflows.
+pub fn polygon_area2(v: &[ScreenVertex]) -> i128 {
+    let mut a = 0i128;
+    for k in 1..v.len().saturating_sub(1) {
+        let (p, q, r) = (&v[0], &v[k], &v[k + 1]);
+        a += ((q.x - p.x) as i128) * ((r.y - p.y) as i128) - ((q.y - p.y) as i128) * ((r.x - p.x) as i128);
+    }
+    a
+}
+
 /// Set up the screen triangle (a, b, c) for an image of `width` x `height`; `None` if it has
 /// no area or covers no pixel centre's bounding box.
 pub fn setup(mut v: [ScreenVertex; 3], width: u32, height: u32) -> Option<(RasterTri, WeightPlanes)> {

@@ -1,0 +1,158 @@
+//! Greene's hierarchical z-buffer (1993, Appendix A.12): a pyramid over the z-buffer of an
+//! occluder pass, each texel holding the farthest depth of the pixels below it.
+//!
+//! Depth is reversed (larger is nearer, `-inf` where nothing was drawn), so "farthest" is
+//! the minimum. A box whose nearest point is farther than a texel's farthest depth is hidden
+//! at every pixel of the texel; a box hidden at every texel its film rectangle touches is
+//! hidden. The test starts at the level where the rectangle touches at most 2 x 2 texels
+//! and refines a texel that does not hide the box through its children, so one nearer pixel
+//! costs only its own branch. The occluder pass draws the real z-buffer's own rules (same
+//! camera, same pixel centres), and occluders always lie inside objects that are drawn, so
+//! the test is conservative; a relative margin covers depth rounding.
+
+use super::project::Footprint;
+
+/// How much farther than the occluders (relative, in reversed depth) a box must be.
+const DEPTH_MARGIN: f32 = 1e-3;
+/// Texels one test may read before it gives up (and says "visible").
+const BUDGET: u32 = 96;
+
+#[derive(Clone, Debug, Default)]
+pub struct ZPyramid {
+    /// Level k: (width, height, offset into `data`; level 0 is `base`).
+    levels: Vec<(u32, u32, usize)>,
+    base: Vec<f32>,
+    data: Vec<f32>,
+}
+
+impl ZPyramid {
+    /// Rebuild from a `width` x `height` z-buffer (taken as level 0), reusing the storage
+    /// of the coarser levels; hands back the previous level 0 for reuse.
+    pub fn build(&mut self, depth: Vec<f32>, width: u32, height: u32) -> Vec<f32> {
+        assert_eq!(depth.len(), width as usize * height as usize);
+        let old = std::mem::replace(&mut self.base, depth);
+        self.levels.clear();
+        self.data.clear();
+        let (mut w, mut h) = (width, height);
+        self.levels.push((w, h, 0));
+        while w > 1 || h > 1 {
+            let (nw, nh) = (w.div_ceil(2), h.div_ceil(2));
+            let next = self.data.len();
+            let (fine, at) = if self.levels.len() == 1 {
+                (&self.base[..], 0)
+            } else {
+                (&self.data[..], self.levels.last().unwrap().2)
+            };
+            let mut coarse = Vec::with_capacity(nw as usize * nh as usize);
+            for y in 0..nh {
+                let r0 = at + (2 * y * w) as usize;
+                let r1 = if 2 * y + 1 < h { r0 + w as usize } else { r0 };
+                for x in 0..nw {
+                    let (c0, c1) = (2 * x as usize, (2 * x as usize + 1).min(w as usize - 1));
+                    coarse.push(fine[r0 + c0].min(fine[r0 + c1]).min(fine[r1 + c0]).min(fine[r1 + c1]));
+                }
+            }
+            self.data.extend_from_slice(&coarse);
+            self.levels.push((nw, nh, next));
+            (w, h) = (nw, nh);
+        }
+        old
+    }
+
+    fn texel(&self, level: usize, x: u32, y: u32) -> f32 {
+        let (w, _, at) = self.levels[level];
+        let i = at + (y * w + x) as usize;
+        if level == 0 { self.base[i] } else { self.data[i] }
+    }
+
+    /// Whether the box of footprint `fp` is hidden behind the occluders; counts the texels
+    /// read into `reads`.
+    pub fn occluded(&self, fp: &Footprint, reads: &mut u64) -> bool {
+        let Some(&(width, height, _)) = self.levels.first() else { return false };
+        // Pixel centres (i + 0.5) the box's projection may cover.
+        let m = 0.01;
+        let x0 = (fp.rect.x0 - m - 0.5).ceil().max(0.0);
+        let y0 = (fp.rect.y0 - m - 0.5).ceil().max(0.0);
+        let x1 = (fp.rect.x1 + m - 0.5).floor().min(width as f32 - 1.0);
+        let y1 = (fp.rect.y1 + m - 0.5).floor().min(height as f32 - 1.0);
+        if x0 > x1 || y0 > y1 {
+            // Off the image: the frustum's business, not occlusion.
+            return false;
+        }
+        let (x0, y0, x1, y1) = (x0 as u32, y0 as u32, x1 as u32, y1 as u32);
+        let z = fp.z_near + DEPTH_MARGIN * fp.z_near.abs();
+        let mut level = 0;
+        while level + 1 < self.levels.len()
+            && ((x1 >> level) - (x0 >> level) > 1 || (y1 >> level) - (y0 >> level) > 1)
+        {
+            level += 1;
+        }
+        let mut budget = BUDGET;
+        let mut stack: [(u8, u32, u32); 64] = [(0, 0, 0); 64];
+        let mut sp = 0;
+        for ty in y0 >> level..=y1 >> level {
+            for tx in x0 >> level..=x1 >> level {
+                stack[sp] = (level as u8, tx, ty);
+                sp += 1;
+            }
+        }
+        while sp > 0 {
+            sp -= 1;
+            let (l, tx, ty) = stack[sp];
+            if budget == 0 {
+                return false;
+            }
+            budget -= 1;
+            *reads += 1;
+            if z < self.texel(l as usize, tx, ty) {
+                continue;
+            }
+            if l == 0 || sp + 4 > stack.len() {
+                return false;
+            }
+            // Refine: the children of this texel that the rectangle touches.
+            let l = l - 1;
+            let (cx0, cy0) = ((x0 >> l).max(2 * tx), (y0 >> l).max(2 * ty));
+            let (cx1, cy1) = ((x1 >> l).min(2 * tx + 1), (y1 >> l).min(2 * ty + 1));
+            for cy in cy0..=cy1 {
+                for cx in cx0..=cx1 {
+                    stack[sp] = (l, cx, cy);
+                    sp += 1;
+                }
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cull::project::Rect;
+
+    #[test]
+    fn pyramid_keeps_the_farthest_depth_and_refines() {
+        // 5 x 3 z-buffer: everything at depth 0.5 but one near-background pixel at (4, 2).
+        let mut d = vec![0.5f32; 15];
+        d[2 * 5 + 4] = f32::NEG_INFINITY;
+        let mut p = ZPyramid::default();
+        p.build(d, 5, 3);
+        assert_eq!(p.levels.len(), 4);
+        assert_eq!(p.texel(3, 0, 0), f32::NEG_INFINITY);
+        assert_eq!(p.texel(1, 0, 0), 0.5);
+        let fp = |x0: f32, x1: f32, z: f32| Footprint { rect: Rect { x0, y0: 0.0, x1, y1: 3.0 }, z_near: z };
+        let mut reads = 0;
+        assert!(p.occluded(&fp(0.0, 3.9, 0.3), &mut reads));
+        // The top two rows: the level-2 texel holds the hole, its level-1 child does not.
+        let top = Footprint { rect: Rect { x0: 0.0, y0: 0.0, x1: 4.9, y1: 2.0 }, z_near: 0.3 };
+        let before = reads;
+        assert!(p.occluded(&top, &mut reads));
+        assert_eq!(reads - before, 3);
+        // Over the hole, or nearer than the occluders: visible.
+        assert!(!p.occluded(&fp(0.0, 5.0, 0.3), &mut reads));
+        assert!(!p.occluded(&fp(0.0, 2.0, 0.6), &mut reads));
+        // Off the image: left to frustum culling.
+        assert!(!p.occluded(&fp(6.0, 9.0, 0.1), &mut reads));
+        assert!(reads > 0);
+    }
+}
