@@ -11,6 +11,7 @@ mod info;
 mod npy;
 mod progressive;
 mod radiosity_cmd;
+mod raster_cmd;
 mod render_cmd;
 mod report;
 mod scene_arg;
@@ -66,6 +67,8 @@ enum BenchCommand {
     Volume(bench_volume::BenchVolumeArgs),
     /// Radiosity on the Cornell box at 1,000 to 100,000 elements with each method, and the hemicube's aliasing.
     Radiosity(bench_radiosity::BenchRadiosityArgs),
+    /// The rasterizer along the camera paths of city and rooms with each culling stage alone and together.
+    Raster(raster_cmd::BenchRasterArgs),
 }
 
 fn main() -> ExitCode {
@@ -84,7 +87,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Radiosity(args) => radiosity_cmd::run(args),
         Command::Scenes => {
-            for (name, what) in prism_scene::builtin::BUILTINS {
+            for (name, what) in prism_scene::builtin::BUILTINS.iter().chain(prism_raster::worlds::WORLDS) {
                 println!("{name:<18} {what}");
             }
             Ok(ExitCode::SUCCESS)
@@ -97,6 +100,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Accel(a)) => bench_accel::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Volume(a)) => bench_volume::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Radiosity(a)) => bench_radiosity::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::Raster(a)) => raster_cmd::bench(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -29,6 +29,10 @@ pub enum Method {
     /// Radiosity (diffuse interreflection solved on patches), displayed from the camera with
     /// mirrors and glass ray traced on top; see `prism radiosity` for every option.
     Radiosity,
+    /// The software rasterizer (z-buffer) with the culling pipeline of `--cull`.
+    Raster,
+    /// Polygons drawn back to front in the order of a polygon-aligned BSP tree, no z-buffer.
+    Bsp,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -177,6 +181,8 @@ pub struct RenderArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub radiosity: crate::radiosity_cmd::SolveArgs,
+    #[command(flatten)]
+    pub raster: crate::raster_cmd::RasterArgs,
 }
 
 const MAX_SPP: u32 = 1 << 20;
@@ -211,6 +217,20 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let spp = args.spp.unwrap_or(scene.settings.spp);
     if spp == 0 || spp > MAX_SPP {
         bail!("--spp {spp}: must be between 1 and {MAX_SPP}");
+    }
+    if let Method::Raster | Method::Bsp = args.method {
+        let wopts = WriteOptions {
+            tone: ToneSettings { exposure: args.exposure, tonemap },
+            exr_precision: if args.half { ExrPrecision::Half } else { ExrPrecision::Float },
+        };
+        let painter = matches!(args.method, Method::Bsp);
+        let out = crate::raster_cmd::Output {
+            path: &args.output,
+            write: wopts,
+            stats: args.stats,
+            quiet: args.quiet,
+        };
+        return crate::raster_cmd::run(&args.scene, scene, painter, &args.raster, &out);
     }
     if let Method::Radiosity = args.method {
         let view = crate::radiosity_cmd::ViewArgs {
@@ -290,7 +310,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             Method::Raycast => prism_trace::Method::Raycast,
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
-            Method::Radiosity => unreachable!("handled above"),
+            Method::Radiosity | Method::Raster | Method::Bsp => unreachable!("handled above"),
         },
         render: RenderOptions {
             spp,

@@ -34,6 +34,10 @@ pub fn load(arg: &str) -> Result<Scene> {
     if prism_scene::builtin::is_builtin(arg) {
         return Ok(prism_scene::builtin::builtin(arg)?);
     }
+    // The rasterizer's test worlds are scenes too (any renderer can draw them).
+    if let Some(w) = prism_raster::worlds::world(arg) {
+        return Ok(w.scene);
+    }
     if path.extension().is_some() {
         bail!("{arg}: no such file");
     }
