@@ -4,7 +4,7 @@ mod common;
 
 use common::{prism, scratch_in};
 use prism_core::image_io::read_image;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
     scratch_in("raster", name)
@@ -17,7 +17,7 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned() + &err
 }
 
-fn pixels(path: &PathBuf) -> Vec<prism_core::Rgb> {
+fn pixels(path: &Path) -> Vec<prism_core::Rgb> {
     read_image(path).unwrap().pixels
 }
 
