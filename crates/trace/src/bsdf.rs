@@ -86,13 +86,31 @@ impl Bsdf {
         &self.lobes[..self.len]
     }
 
+    /// The albedo when the BSDF is a single Lambertian lobe, the common case that `eval`,
+    /// `pdf` and `sample` take a short way for (with the same arithmetic as the general one).
+    #[inline(always)]
+    fn lambertian(&self) -> Option<Rgb> {
+        match (self.len, &self.lobes[0]) {
+            (1, Lobe::Diffuse { albedo }) => Some(*albedo),
+            _ => None,
+        }
+    }
+
     /// f(wo, wi), summed over the non-delta lobes.
+    #[inline]
     pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Rgb {
+        if let Some(albedo) = self.lambertian() {
+            return if same_side(wo, wi) { albedo * FRAC_1_PI } else { Rgb::ZERO };
+        }
         self.lobes[..self.len].iter().map(|l| l.eval(wo, wi)).sum()
     }
 
     /// The pdf of `sample` producing `wi` (non-delta lobes).
+    #[inline]
     pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
+        if self.lambertian().is_some() {
+            return if same_side(wo, wi) { self.prob[0] * (wi.z * FRAC_1_PI) } else { 0.0 };
+        }
         self.lobes[..self.len].iter().zip(&self.prob).map(|(l, p)| p * l.pdf(wo, wi)).sum()
     }
 
@@ -101,6 +119,22 @@ impl Bsdf {
     pub fn sample(&self, wo: Vec3A, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if self.len == 0 {
             return None;
+        }
+        if let Some(albedo) = self.lambertian() {
+            // The general path below for one diffuse lobe (chosen whatever `u_lobe`).
+            if wo.z <= 0.0 {
+                return None;
+            }
+            let wi = cosine_hemisphere(u);
+            if wi.z <= 0.0 || wi.z.is_nan() {
+                return None;
+            }
+            let pdf = self.prob[0] * (wi.z * FRAC_1_PI);
+            if pdf.is_nan() || pdf <= 0.0 || !pdf.is_finite() {
+                return None;
+            }
+            let f = albedo * FRAC_1_PI;
+            return Some(BsdfSample { wi, weight: f * wi.z.abs() / pdf, pdf, delta: false });
         }
         let mut acc = 0.0;
         let mut k = self.len - 1;

@@ -10,9 +10,22 @@ use prism_core::shape::orthonormal_basis;
 
 #[derive(Clone, Copy, Debug)]
 enum Piece {
-    Triangle { p0: Vec3A, e1: Vec3A, e2: Vec3A },
-    Sphere { center: Vec3A, radius: f32 },
-    Disc { center: Vec3A, normal: Vec3A, radius: f32 },
+    /// `normal` is `e1.cross(e2).normalize()`, computed once.
+    Triangle {
+        p0: Vec3A,
+        e1: Vec3A,
+        e2: Vec3A,
+        normal: Vec3A,
+    },
+    Sphere {
+        center: Vec3A,
+        radius: f32,
+    },
+    Disc {
+        center: Vec3A,
+        normal: Vec3A,
+        radius: f32,
+    },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -21,6 +34,9 @@ struct Emitter {
     area: f32,
     radiance: Rgb,
     two_sided: bool,
+    /// Density per unit area of a point sampled on this emitter (its pick probability over
+    /// its area), computed once.
+    pdf_area: f32,
 }
 
 /// A sampled point on a light.
@@ -74,6 +90,10 @@ fn offset_toward(point: Vec3A, normal: Vec3A, wi: Vec3A) -> Vec3A {
     prism_core::ray::offset_origin(point, if normal.dot(wi) < 0.0 { normal } else { -normal })
 }
 
+fn triangle_piece(p0: Vec3A, e1: Vec3A, e2: Vec3A) -> Piece {
+    Piece::Triangle { p0, e1, e2, normal: e1.cross(e2).normalize() }
+}
+
 /// All emissive surfaces, chosen in proportion to their power (area times luminance).
 #[derive(Clone, Debug, Default)]
 pub struct Emitters {
@@ -91,8 +111,14 @@ impl Emitters {
             if m.is_emissive() {
                 let [a, b, c] = t.tri.v;
                 let area = 0.5 * (b - a).cross(c - a).length();
-                let piece = Piece::Triangle { p0: a, e1: b - a, e2: c - a };
-                list.push(Emitter { piece, area, radiance: m.emission, two_sided: m.two_sided });
+                let piece = triangle_piece(a, b - a, c - a);
+                list.push(Emitter {
+                    piece,
+                    area,
+                    radiance: m.emission,
+                    two_sided: m.two_sided,
+                    pdf_area: 0.0,
+                });
             }
         }
         for a in &world.analytic {
@@ -101,7 +127,13 @@ impl Emitters {
                 continue;
             }
             let push = |piece: Piece, area: f32, list: &mut Vec<Emitter>| {
-                list.push(Emitter { piece, area, radiance: m.emission, two_sided: m.two_sided })
+                list.push(Emitter {
+                    piece,
+                    area,
+                    radiance: m.emission,
+                    two_sided: m.two_sided,
+                    pdf_area: 0.0,
+                })
             };
             let x = |p: Vec3A| a.to_world.transform_point3a(p);
             match &a.geometry {
@@ -110,7 +142,7 @@ impl Emitters {
                     let v: Vec<Vec3A> = p.vertices.iter().map(|&v| x(v)).collect();
                     for k in 1..v.len() - 1 {
                         let (e1, e2) = (v[k] - v[0], v[k + 1] - v[0]);
-                        push(Piece::Triangle { p0: v[0], e1, e2 }, 0.5 * e1.cross(e2).length(), &mut list);
+                        push(triangle_piece(v[0], e1, e2), 0.5 * e1.cross(e2).length(), &mut list);
                     }
                 }
                 Geometry::Sphere(s) => {
@@ -135,6 +167,11 @@ impl Emitters {
         for e in &list {
             total += e.area * luminance(e.radiance).max(1e-6);
             cdf.push(total);
+        }
+        for (i, e) in list.iter_mut().enumerate() {
+            let prev = if i == 0 { 0.0 } else { cdf[i - 1] };
+            let p_pick = (cdf[i] - prev) / total;
+            e.pdf_area = p_pick / e.area;
         }
         Emitters { list, cdf, total }
     }
@@ -162,14 +199,19 @@ impl Emitters {
             return None;
         }
         let target = u_pick * self.total;
-        let i = self.cdf.partition_point(|&c| c <= target).min(self.list.len() - 1);
+        // The count of entries <= target is `partition_point` of the sorted cdf; for a few
+        // lights, counted without branches (the pick is random to the branch predictor).
+        let i = if self.cdf.len() <= 16 {
+            self.cdf.iter().map(|&c| (c <= target) as usize).sum::<usize>()
+        } else {
+            self.cdf.partition_point(|&c| c <= target)
+        }
+        .min(self.list.len() - 1);
         let e = &self.list[i];
-        let prev = if i == 0 { 0.0 } else { self.cdf[i - 1] };
-        let p_pick = (self.cdf[i] - prev) / self.total;
         let (point, normal) = match e.piece {
-            Piece::Triangle { p0, e1, e2 } => {
+            Piece::Triangle { p0, e1, e2, normal } => {
                 let b = uniform_triangle(u);
-                (p0 + e1 * b.x + e2 * b.y, e1.cross(e2).normalize())
+                (p0 + e1 * b.x + e2 * b.y, normal)
             }
             Piece::Sphere { center, radius } => {
                 let n = uniform_sphere(u);
@@ -186,7 +228,7 @@ impl Emitters {
             normal,
             radiance: e.radiance,
             two_sided: e.two_sided,
-            pdf_area: p_pick / e.area,
+            pdf_area: e.pdf_area,
         })
     }
 }

@@ -103,20 +103,34 @@ impl PathTracer<'_> {
             let (tx, ty) = orthonormal_basis(ns);
             let to_local = |v: Vec3A| Vec3A::new(v.dot(tx), v.dot(ty), v.dot(ns));
             let to_world = |v: Vec3A| tx * v.x + ty * v.y + ns * v.z;
-            let width = (self.footprint.0 + self.footprint.1 * travelled) / ns.dot(wo).abs().max(0.2);
-            let bsdf = bsdf_for(m, self.world.diffuse(&hit, width), self.opts.blinn);
+            let computed;
+            let bsdf = match self.world.constant_bsdf(&hit, self.opts.blinn) {
+                Some(b) => b,
+                None => {
+                    let width = (self.footprint.0 + self.footprint.1 * travelled) / ns.dot(wo).abs().max(0.2);
+                    computed = bsdf_for(m, self.world.diffuse(&hit, width), self.opts.blinn);
+                    &computed
+                }
+            };
             if bsdf.is_black() {
                 break;
             }
             let wo_l = to_local(wo);
             let side = if wo.dot(ng) >= 0.0 { ng } else { -ng };
             let p = offset_origin(hit.point, side);
+            // The numbers of next-event estimation (when it runs), then those of the BSDF
+            // sample. The BSDF sample is drawn first so that its long chain of dependent
+            // operations overlaps the light sample's work; the sums are those of doing them
+            // in order.
+            let nee = (!bsdf.is_delta()).then(|| (sampler.next_f32(), sampler.next_2d()));
+            let (u_lobe, u_dir) = (sampler.next_f32(), sampler.next_2d());
+            let sampled = bsdf.sample(wo_l, u_lobe, u_dir);
             // Next-event estimation.
-            if !bsdf.is_delta() {
-                l += beta * self.direct(p, side, wo_l, &to_local, &bsdf, hit.time, sampler, stats);
+            if let Some((u_pick, u)) = nee {
+                l += beta * self.direct(p, side, wo_l, &to_local, bsdf, hit.time, (u_pick, u), stats);
             }
             // Continue the path by sampling the BSDF.
-            let Some(s) = bsdf.sample(wo_l, sampler.next_f32(), sampler.next_2d()) else { break };
+            let Some(s) = sampled else { break };
             let wi = to_world(s.wi);
             // Reject directions that cross the geometric surface the wrong way.
             let transmits = s.wi.z * wo_l.z < 0.0;
@@ -157,6 +171,8 @@ impl PathTracer<'_> {
 
     /// Light arriving at `p` from one sampled point on the area lights (MIS-weighted against
     /// BSDF sampling) and from every point, spot and directional light, times the BSDF.
+    /// `u_pick` chooses between the environment and the area lights and then the light, `u`
+    /// the point on it.
     #[allow(clippy::too_many_arguments)]
     fn direct(
         &self,
@@ -166,11 +182,10 @@ impl PathTracer<'_> {
         to_local: &impl Fn(Vec3A) -> Vec3A,
         bsdf: &crate::bsdf::Bsdf,
         time: f32,
-        sampler: &mut Sampler,
+        (u_pick, u): (f32, glam::Vec2),
         stats: &mut RayStats,
     ) -> Rgb {
         let mut l = Rgb::ZERO;
-        let (u_pick, u) = (sampler.next_f32(), sampler.next_2d());
         // Split light samples between the environment and the area lights.
         let p_env = self.env_pick();
         if let Some(env) = self.env

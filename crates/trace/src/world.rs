@@ -4,10 +4,21 @@
 //! analytic shapes keep their local frame and are hit by transforming the ray, so a rotated
 //! box or a squashed sphere is exact. Closed sets are enums: no dynamic dispatch per ray.
 //! A BVH finds the candidates; brute force stays available as the reference.
+//!
+//! Convex planar polygons that neither move nor carry a transform (the quads of a Cornell
+//! box, a checkerboard floor) are fanned into triangles, so every structure tests them with
+//! the watertight triangle test; their hits still report the polygon's plane normal, its
+//! material and its projected uv. With the default [`AccelKind::Bvh`] all static triangles
+//! (mesh and polygon) go into an 8-wide BVH with packed triangles ([`WideTriangleBvh8`]),
+//! and what remains (moving triangles, other bounded shapes) into a binary BVH.
 
+use crate::bsdf::Bsdf;
+use crate::material_bsdf::bsdf_for;
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
-use prism_accel::{Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex};
-use prism_core::shape::{Cone, Cylinder, Disc, Plane, Polygon, Sphere, SurfaceHit, Triangle, WatertightRay};
+use prism_accel::{Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex, WideTriangleBvh8};
+use prism_core::shape::{
+    Cone, Cylinder, Disc, Plane, Polygon, Sphere, SurfaceHit, Triangle, TriangleHit, WatertightRay,
+};
 use prism_core::{Aabb, Mesh, Ray, Rgb};
 use prism_scene::{Material, Scene, Shape, Texture};
 use std::sync::Arc;
@@ -81,6 +92,17 @@ pub struct Tri {
     pub mesh: u32,
     pub index: u32,
     pub material: u32,
+}
+
+/// One triangle of the fan of a polygon that is tested as triangles (see the module docs).
+#[derive(Clone, Copy, Debug)]
+struct PolyTri {
+    tri: Triangle,
+    /// The polygon, in `World::analytic`.
+    analytic: u32,
+    /// The coordinates the polygon projects to for its uv (those its normal does not
+    /// dominate), as `Polygon` picks them.
+    axes: (u8, u8),
 }
 
 /// Where a ray met the world.
@@ -160,10 +182,25 @@ pub struct World {
     pub mesh_motion: Vec<Vec3A>,
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
+    /// Per material, its BSDF (with Phong and with Blinn-Phong glossy lobes) when its
+    /// reflectance is the same everywhere (no texture): built once, not at every hit.
+    constant_bsdfs: Vec<Option<[Bsdf; 2]>>,
     pub bounds: Aabb,
     pub accel: AccelKind,
-    /// Over primitive ids: `0..triangles.len()` are triangles, then `bounded` analytic shapes.
+    /// Primitive ids: `0..triangles.len()` are mesh triangles, then the `poly_tris`, then
+    /// the `bounded` analytic shapes.
+    ///
+    /// With [`AccelKind::Bvh`]: the static triangles (mesh triangles that do not move, and
+    /// polygon triangles), whose ids in this tree are their primitive ids.
+    wide: WideTriangleBvh8,
+    /// With [`AccelKind::Bvh`]: a binary BVH over the other bounded primitives (moving
+    /// triangles and analytic shapes); its id `i` is primitive `rest_ids[i]`.
     bvh: Bvh,
+    rest_ids: Vec<u32>,
+    /// Per mesh triangle: its unit normal and uv scale (see `Hit`), computed once.
+    tri_frames: Vec<(Vec3A, f32)>,
+    /// Polygons tested as fans of triangles (their analytic entries are in neither list below).
+    poly_tris: Vec<PolyTri>,
     /// Analytic shapes with finite bounds (in the BVH) and without (planes: always tested).
     bounded: Vec<u32>,
     prim_bounds: Vec<Aabb>,
@@ -212,9 +249,14 @@ impl World {
             mesh_motion: vec![],
             materials: scene.materials.clone(),
             textures: scene.textures.clone(),
+            constant_bsdfs: vec![],
             bounds: Aabb::EMPTY,
             accel,
+            wide: WideTriangleBvh8::default(),
             bvh: Bvh::default(),
+            rest_ids: vec![],
+            tri_frames: vec![],
+            poly_tris: vec![],
             bounded: vec![],
             prim_bounds: vec![],
             other: OtherIndex::None,
@@ -229,6 +271,7 @@ impl World {
                 .union(Aabb { min: b.min + m * t1, max: b.max + m * t1 })
         };
         let mut prim_bounds = Vec::new();
+        let mut poly_bounds = Vec::new();
         let mut analytic_bounds = Vec::new();
         for o in &scene.objects {
             let geometry = match &o.shape {
@@ -267,7 +310,20 @@ impl World {
             };
             let index = w.analytic.len() as u32;
             let uv_scale = uv_scale(&geometry) / o.transform.matrix3.determinant().abs().cbrt().max(1e-20);
+            let identity = o.transform == Affine3A::IDENTITY && o.motion == Vec3::ZERO;
+            let fan = match &geometry {
+                Geometry::Polygon(p) if identity => polygon_fan(p),
+                _ => None,
+            };
             match local_bounds(&geometry) {
+                Some(b) if fan.is_some() => {
+                    w.bounds = w.bounds.union(b);
+                    let (tris, axes) = fan.unwrap();
+                    for tri in tris {
+                        poly_bounds.push(Aabb::new(tri.v[0], tri.v[1]).union_point(tri.v[2]));
+                        w.poly_tris.push(PolyTri { tri, analytic: index, axes });
+                    }
+                }
                 Some(b) => {
                     let b = swept(b.transformed(&o.transform), o.motion);
                     w.bounds = w.bounds.union(b);
@@ -281,15 +337,32 @@ impl World {
                 to_world: o.transform,
                 to_local: o.transform.inverse(),
                 normal_matrix: o.transform.matrix3.inverse().transpose(),
-                identity: o.transform == Affine3A::IDENTITY && o.motion == Vec3::ZERO,
+                identity,
                 material: o.material,
                 motion: o.motion.into(),
                 uv_scale,
             });
         }
+        prim_bounds.extend(poly_bounds);
         prim_bounds.extend(analytic_bounds);
         if accel == AccelKind::Bvh {
-            w.bvh = Bvh::build(&prim_bounds);
+            // Static triangles by primitive id (moving ones as NaN: the wide tree leaves them
+            // out); everything else in the binary tree.
+            let nt = w.triangles.len();
+            let mut tris: Vec<Triangle> = Vec::with_capacity(nt + w.poly_tris.len());
+            for t in &w.triangles {
+                if w.mesh_motion[t.mesh as usize] == Vec3A::ZERO {
+                    tris.push(t.tri);
+                } else {
+                    tris.push(Triangle { v: [Vec3A::NAN; 3] });
+                    w.rest_ids.push(tris.len() as u32 - 1);
+                }
+            }
+            tris.extend(w.poly_tris.iter().map(|p| p.tri));
+            w.rest_ids.extend(tris.len() as u32..prim_bounds.len() as u32);
+            w.wide = WideTriangleBvh8::build(&tris);
+            let rest_bounds: Vec<Aabb> = w.rest_ids.iter().map(|&p| prim_bounds[p as usize]).collect();
+            w.bvh = Bvh::build(&rest_bounds);
         }
         w.prim_bounds = prim_bounds;
         let other = {
@@ -306,6 +379,15 @@ impl World {
             }
         };
         w.other = other;
+        w.tri_frames = w.triangles.iter().map(|t| w.triangle_frame(t)).collect();
+        w.constant_bsdfs = w
+            .materials
+            .iter()
+            .map(|m| {
+                let textured = m.diffuse.texture.and_then(|t| w.textures.get(t as usize)).is_some();
+                (!textured).then(|| [false, true].map(|blinn| bsdf_for(m, m.diffuse.value, blinn)))
+            })
+            .collect();
         w
     }
 
@@ -313,15 +395,28 @@ impl World {
         self.analytic.len() + self.triangles.len()
     }
 
-    /// The BVH, for statistics.
+    /// The binary BVH over the primitives that are not static triangles, for statistics
+    /// (with [`AccelKind::Bvh`]; empty otherwise).
     pub fn bvh(&self) -> &Bvh {
         &self.bvh
+    }
+
+    /// The 8-wide BVH over the static triangles, for statistics (with [`AccelKind::Bvh`]).
+    pub fn wide_bvh(&self) -> &WideTriangleBvh8 {
+        &self.wide
+    }
+
+    /// Number of primitives the structures index: triangles (including those that stand for
+    /// polygons) and bounded analytic shapes.
+    fn indexed_count(&self) -> u32 {
+        (self.triangles.len() + self.poly_tris.len() + self.bounded.len()) as u32
     }
 
     /// Distance to primitive `p` (see `bvh`) along `ray`, if it is hit in the ray's interval.
     #[inline]
     fn prim_t(&self, p: u32, ray: &Ray, wr: &WatertightRay) -> Option<f32> {
         let nt = self.triangles.len() as u32;
+        let np = self.poly_tris.len() as u32;
         if p < nt {
             let t = &self.triangles[p as usize];
             let mut wr = *wr;
@@ -331,8 +426,13 @@ impl World {
                 wr.origin = ray.origin - motion * ray.time;
             }
             t.tri.intersect_watertight(&wr).map(|h| h.t)
+        } else if p < nt + np {
+            let mut wr = *wr;
+            wr.t_max = ray.t_max;
+            self.poly_tris[(p - nt) as usize].tri.intersect_watertight(&wr).map(|h| h.t)
         } else {
-            intersect_analytic(&self.analytic[self.bounded[(p - nt) as usize] as usize], ray).map(|h| h.t)
+            intersect_analytic(&self.analytic[self.bounded[(p - nt - np) as usize] as usize], ray)
+                .map(|h| h.t)
         }
     }
 
@@ -344,25 +444,37 @@ impl World {
 
     fn intersect_untimed(&self, ray: &Ray) -> Option<Hit> {
         let mut ray = *ray;
-        let nt = self.triangles.len() as u32;
-        // Primitive id: triangles, then bounded analytic; unbounded ones as nt + bounded + k.
+        let n = self.indexed_count();
+        // Primitive id: indexed ones (see `wide`), then unbounded ones as n + k.
         let mut best: Option<u32> = None;
         for (k, &a) in self.unbounded.iter().enumerate() {
             if let Some(h) = intersect_analytic(&self.analytic[a as usize], &ray) {
                 ray.t_max = h.t;
-                best = Some(nt + self.bounded.len() as u32 + k as u32);
+                best = Some(n + k as u32);
             }
         }
-        let wr = WatertightRay::new(&ray);
         match self.accel {
             AccelKind::Bvh => {
-                if let Some((p, t)) = self.bvh.closest_hit(&ray, |p, r| self.prim_t(p, r, &wr)) {
+                if let Some((p, t)) = self.wide.closest_hit(&ray) {
                     ray.t_max = t;
                     best = Some(p);
                 }
+                if !self.rest_ids.is_empty() {
+                    let wr = WatertightRay::new(&ray);
+                    let hit =
+                        self.bvh.closest_hit(&ray, |i, r| self.prim_t(self.rest_ids[i as usize], r, &wr));
+                    // An exact tie stays with the static triangle (the lower id).
+                    if let Some((i, t)) = hit
+                        && (best.is_none() || t < ray.t_max)
+                    {
+                        ray.t_max = t;
+                        best = Some(self.rest_ids[i as usize]);
+                    }
+                }
             }
             AccelKind::BruteForce => {
-                for p in 0..nt + self.bounded.len() as u32 {
+                let wr = WatertightRay::new(&ray);
+                for p in 0..n {
                     if let Some(t) = self.prim_t(p, &ray, &wr) {
                         ray.t_max = t;
                         best = Some(p);
@@ -390,20 +502,26 @@ impl World {
     /// same arithmetic on the same ray gives the same `t`.
     fn finish_hit(&self, p: u32, ray: &Ray) -> Option<Hit> {
         let nt = self.triangles.len() as u32;
+        let np = self.poly_tris.len() as u32;
         let nb = self.bounded.len() as u32;
         if p < nt {
             let t = &self.triangles[p as usize];
             let motion = self.mesh_motion[t.mesh as usize];
             let shifted = Ray { origin: ray.origin - motion * ray.time, ..*ray };
-            let h = t.tri.intersect(&shifted)?;
-            let mut hit = self.triangle_hit(t, &shifted, h.t, h.b);
+            let h = watertight(&t.tri, &shifted)?;
+            let mut hit = self.triangle_hit(p as usize, &shifted, h.t, h.b);
             hit.point += motion * ray.time;
             return Some(hit);
         }
-        let a = if p < nt + nb {
-            self.bounded[(p - nt) as usize]
+        if p < nt + np {
+            // The traversal's distance is the watertight test's, which this ray (`t_max` at
+            // the hit) reproduces; the record is the polygon's.
+            return Some(self.poly_hit(&self.poly_tris[(p - nt) as usize], ray, ray.t_max));
+        }
+        let a = if p < nt + np + nb {
+            self.bounded[(p - nt - np) as usize]
         } else {
-            self.unbounded[(p - nt - nb) as usize]
+            self.unbounded[(p - nt - np - nb) as usize]
         };
         let h = intersect_analytic(&self.analytic[a as usize], ray)?;
         Some(self.analytic_hit(a as usize, h, ray))
@@ -420,11 +538,18 @@ impl World {
         if self.unbounded.iter().any(|&a| intersect_analytic(&self.analytic[a as usize], ray).is_some()) {
             return true;
         }
-        let wr = WatertightRay::new(ray);
         match self.accel {
-            AccelKind::Bvh => self.bvh.any_hit(ray, |p, r| self.prim_t(p, r, &wr).is_some()),
-            AccelKind::BruteForce => (0..(self.triangles.len() + self.bounded.len()) as u32)
-                .any(|p| self.prim_t(p, ray, &wr).is_some()),
+            AccelKind::Bvh => {
+                self.wide.any_hit(ray)
+                    || (!self.rest_ids.is_empty() && {
+                        let wr = WatertightRay::new(ray);
+                        self.bvh.any_hit(ray, |i, r| self.prim_t(self.rest_ids[i as usize], r, &wr).is_some())
+                    })
+            }
+            AccelKind::BruteForce => {
+                let wr = WatertightRay::new(ray);
+                (0..self.indexed_count()).any(|p| self.prim_t(p, ray, &wr).is_some())
+            }
             _ => {
                 let prims = WorldPrims { world: self };
                 match &self.other {
@@ -437,10 +562,24 @@ impl World {
         }
     }
 
-    fn triangle_hit(&self, t: &Tri, ray: &Ray, dist: f32, b: [f32; 3]) -> Hit {
+    /// The unit geometric normal of a mesh triangle and its uv units per world unit.
+    fn triangle_frame(&self, t: &Tri) -> (Vec3A, f32) {
         let mesh = &self.meshes[t.mesh as usize];
         let [i0, i1, i2] = mesh.indices[t.index as usize].map(|i| i as usize);
-        let ng = t.tri.normal();
+        let uv_scale = if mesh.uvs.is_empty() {
+            1.0 / (2.0 * t.tri.area()).sqrt().max(1e-12)
+        } else {
+            let (a, b, c) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
+            ((b - a).perp_dot(c - a).abs() / (2.0 * t.tri.area()).max(1e-20)).sqrt()
+        };
+        (t.tri.normal(), uv_scale)
+    }
+
+    fn triangle_hit(&self, p: usize, ray: &Ray, dist: f32, b: [f32; 3]) -> Hit {
+        let t = &self.triangles[p];
+        let mesh = &self.meshes[t.mesh as usize];
+        let [i0, i1, i2] = mesh.indices[t.index as usize].map(|i| i as usize);
+        let (ng, uv_scale) = self.tri_frames[p];
         let interp3 = |a: &[Vec3]| Vec3A::from(a[i0] * b[0] + a[i1] * b[1] + a[i2] * b[2]);
         let mut ns = if mesh.normals.is_empty() { ng } else { interp3(&mesh.normals).normalize_or(ng) };
         if ns.dot(ng) < 0.0 {
@@ -452,12 +591,6 @@ impl World {
             mesh.uvs[i0] * b[0] + mesh.uvs[i1] * b[1] + mesh.uvs[i2] * b[2]
         };
         let color = if mesh.colors.is_empty() { Rgb::ONE } else { Vec3::from(interp3(&mesh.colors)) };
-        let uv_scale = if mesh.uvs.is_empty() {
-            1.0 / (2.0 * t.tri.area()).sqrt().max(1e-12)
-        } else {
-            let (a, b, c) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
-            ((b - a).perp_dot(c - a).abs() / (2.0 * t.tri.area()).max(1e-20)).sqrt()
-        };
         Hit {
             t: dist,
             point: ray.at(dist),
@@ -467,6 +600,29 @@ impl World {
             uv_scale,
             material: t.material,
             color,
+            time: ray.time,
+            samplable: true,
+        }
+    }
+
+    /// The hit record of a polygon met through one of its fan triangles at distance `t`: what
+    /// `Polygon::intersect` and `analytic_hit` give for a static polygon, at that distance.
+    fn poly_hit(&self, pt: &PolyTri, ray: &Ray, t: f32) -> Hit {
+        let a = &self.analytic[pt.analytic as usize];
+        let normal = match &a.geometry {
+            Geometry::Polygon(p) => p.normal(),
+            _ => pt.tri.normal(),
+        };
+        let point = ray.at(t);
+        Hit {
+            t,
+            point,
+            ng: normal,
+            ns: normal,
+            uv: Vec2::new(point[pt.axes.0 as usize], point[pt.axes.1 as usize]),
+            uv_scale: a.uv_scale,
+            material: a.material,
+            color: Rgb::ONE,
             time: ray.time,
             samplable: true,
         }
@@ -496,6 +652,17 @@ impl World {
         }
     }
 
+    /// The BSDF at `hit` when it does not depend on where the surface was hit (an
+    /// untextured material, no vertex colour): `bsdf_for(material, diffuse(hit, _), blinn)`,
+    /// built once per material.
+    #[inline]
+    pub fn constant_bsdf(&self, hit: &Hit, blinn: bool) -> Option<&Bsdf> {
+        if hit.color != Rgb::ONE {
+            return None;
+        }
+        self.constant_bsdfs.get(hit.material as usize)?.as_ref().map(|b| &b[blinn as usize])
+    }
+
     /// The diffuse reflectance at a hit: the material's constant times its texture and the
     /// vertex colour. `footprint` is the width in world units that the lookup stands for (the
     /// ray cone's width at the hit): textures are filtered over it (mip-mapping).
@@ -508,6 +675,61 @@ impl World {
             .map_or(Rgb::ONE, |t| t.eval_filtered(hit.uv, footprint * hit.uv_scale));
         m.diffuse.value * tex * hit.color
     }
+}
+
+/// `tri.intersect(ray)`: the watertight test (Woop, Benthin and Wald) with the same
+/// operations in the same order, so the same `t` and barycentrics to the bit, but with the
+/// axes picked by index arithmetic rather than `Vec3A` indexing, which compiles to branches
+/// that random ray directions mispredict.
+#[inline]
+fn watertight(tri: &Triangle, ray: &Ray) -> Option<TriangleHit> {
+    let d = ray.dir;
+    let a = d.abs();
+    let x_max = (a.x >= a.y) & (a.x >= a.z);
+    let y_max = a.y >= a.z;
+    let kz = (!x_max) as usize * (1 + (!y_max) as usize);
+    let da = [d.x, d.y, d.z, 0.0];
+    let dz = da[kz & 3];
+    let (next, prev) = ([1usize, 2, 0, 0][kz & 3], [2usize, 0, 1, 0][kz & 3]);
+    let neg = dz < 0.0;
+    let kx = if neg { prev } else { next };
+    let ky = if neg { next } else { prev };
+    let (sx, sy, sz) = (da[kx & 3] / dz, da[ky & 3] / dz, 1.0 / dz);
+    let rel = |v: Vec3A| {
+        let r = v - ray.origin;
+        let r = [r.x, r.y, r.z, 0.0];
+        (r[kx & 3], r[ky & 3], r[kz & 3])
+    };
+    let (a, b, c) = (rel(tri.v[0]), rel(tri.v[1]), rel(tri.v[2]));
+    let ax = a.0 - sx * a.2;
+    let ay = a.1 - sy * a.2;
+    let bx = b.0 - sx * b.2;
+    let by = b.1 - sy * b.2;
+    let cx = c.0 - sx * c.2;
+    let cy = c.1 - sy * c.2;
+    let mut u = cx * by - cy * bx;
+    let mut v = ax * cy - ay * cx;
+    let mut w = bx * ay - by * ax;
+    if u == 0.0 || v == 0.0 || w == 0.0 {
+        let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
+        u = (cx * by - cy * bx) as f32;
+        v = (ax * cy - ay * cx) as f32;
+        w = (bx * ay - by * ax) as f32;
+    }
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t_scaled = u * (sz * a.2) + v * (sz * b.2) + w * (sz * c.2);
+    let inv = 1.0 / det;
+    let t = t_scaled * inv;
+    if !(t >= ray.t_min && t <= ray.t_max) {
+        return None;
+    }
+    Some(TriangleHit { t, b: [u * inv, v * inv, w * inv] })
 }
 
 /// Intersect in the object's frame. The local direction is renormalised (shapes rely on unit
@@ -529,6 +751,46 @@ fn intersect_analytic(a: &Analytic, ray: &Ray) -> Option<SurfaceHit> {
     let mut h = a.geometry.intersect(&local)?;
     h.t /= len;
     Some(h)
+}
+
+/// A convex planar polygon as a fan of triangles `(v0, vk, vk+1)` (zero-area ones left out),
+/// with the axes of its uv projection; `None` for a polygon that must keep its own test
+/// (concave, or not flat to within a few ulps).
+fn polygon_fan(p: &Polygon) -> Option<(Vec<Triangle>, (u8, u8))> {
+    let v = &p.vertices;
+    if !p.is_convex() {
+        return None;
+    }
+    let scale = v.iter().fold(1.0f32, |m, v| m.max(v.abs().max_element()));
+    if v.iter().any(|&x| p.plane().signed_distance(x).abs() > 4.0 * f32::EPSILON * scale) {
+        return None;
+    }
+    let n = p.normal();
+    // Turning once around (not a star, whose turns also all go one way).
+    let m = v.len();
+    let turning: f32 = (0..m)
+        .map(|i| {
+            let (e1, e2) = (v[(i + 1) % m] - v[i], v[(i + 2) % m] - v[(i + 1) % m]);
+            n.dot(e1.cross(e2)).atan2(e1.dot(e2))
+        })
+        .sum();
+    if (turning - std::f32::consts::TAU).abs() > 1e-3 {
+        return None;
+    }
+    // `Polygon::new`'s choice: drop the normal's dominant axis.
+    let a = n.abs();
+    let axes = if a.x >= a.y && a.x >= a.z {
+        (1, 2)
+    } else if a.y >= a.z {
+        (2, 0)
+    } else {
+        (0, 1)
+    };
+    let tris: Vec<Triangle> = (1..v.len() - 1)
+        .map(|k| Triangle { v: [v[0], v[k], v[k + 1]] })
+        .filter(|t| (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]).dot(n) > 0.0)
+        .collect();
+    (!tris.is_empty()).then_some((tris, axes))
 }
 
 /// Rough uv units per local unit of each shape's parameterisation (isotropic: the geometric
@@ -564,4 +826,71 @@ fn local_bounds(g: &Geometry) -> Option<Aabb> {
             Aabb::new(Vec3A::new(-c.radius, 0.0, -c.radius), Vec3A::new(c.radius, c.height, c.radius))
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use prism_core::sampling::{Sampler, uniform_sphere};
+
+    /// The branch-free copy of the watertight test gives `Triangle::intersect`'s answers to
+    /// the bit, on random triangles and on integer grids (exact zeros in the edge functions,
+    /// the f64 path).
+    #[test]
+    fn watertight_copy_is_the_watertight_test() {
+        let mut s = Sampler::new(11, 0, 0);
+        let mut v = || Vec3A::new(s.next_f32(), s.next_f32(), s.next_f32()) * 2.0 - 1.0;
+        let mut tris: Vec<Triangle> = (0..64).map(|_| Triangle { v: [v(), v(), v()] }).collect();
+        for i in 0..16 {
+            let (x, y) = ((i % 4) as f32 - 2.0, (i / 4) as f32 - 2.0);
+            tris.push(Triangle::new([x, y, 0.0], [x + 1.0, y, 0.0], [x, y + 1.0, 0.0]));
+            tris.push(Triangle::new([0.0, x, y], [0.0, x + 1.0, y], [0.0, x, y + 1.0]));
+        }
+        let mut s = Sampler::new(12, 0, 0);
+        let mut hits = 0;
+        for i in 0..20_000 {
+            let ray = if i % 2 == 0 {
+                let o = Vec3A::new(s.next_f32(), s.next_f32(), s.next_f32()) * 6.0 - 3.0;
+                Ray::new(o, uniform_sphere(s.next_2d()))
+            } else {
+                let (x, y) =
+                    ((s.next_f32() * 8.0).floor() * 0.5 - 2.0, (s.next_f32() * 8.0).floor() * 0.5 - 2.0);
+                let d = [Vec3A::NEG_Z, Vec3A::Z, Vec3A::X, Vec3A::NEG_X][i % 4];
+                let o = if d.x != 0.0 { Vec3A::new(-d.x, x, y) } else { Vec3A::new(x, y, -d.z) };
+                Ray::new(o, d)
+            }
+            .with_t_max(if i % 3 == 0 { 2.0 } else { f32::INFINITY });
+            for t in &tris {
+                let (a, b) = (watertight(t, &ray), t.intersect(&ray));
+                assert_eq!(
+                    a.map(|h| (h.t.to_bits(), h.b.map(f32::to_bits))),
+                    b.map(|h| (h.t.to_bits(), h.b.map(f32::to_bits)))
+                );
+                hits += b.is_some() as usize;
+            }
+        }
+        assert!(hits > 1000, "{hits}");
+    }
+
+    /// A convex quad is tested as two triangles; a concave polygon and a star keep the
+    /// polygon's own test.
+    #[test]
+    fn which_polygons_become_triangles() {
+        use prism_core::shape::InsideTest;
+        let poly = |v: &[[f32; 2]]| {
+            Polygon::new(v.iter().map(|p| Vec3A::new(p[0], p[1], -1.0)).collect(), InsideTest::Crossing)
+                .unwrap()
+        };
+        let quad = polygon_fan(&poly(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])).unwrap();
+        assert_eq!(quad.0.len(), 2);
+        assert_eq!(quad.1, (0, 1));
+        assert!(polygon_fan(&poly(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.5], [2.0, 2.0], [0.0, 2.0]])).is_none());
+        let star: Vec<[f32; 2]> = (0..5)
+            .map(|k| {
+                let a = std::f32::consts::TAU * (2 * k) as f32 / 5.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert!(polygon_fan(&poly(&star)).is_none());
+    }
 }

@@ -48,39 +48,40 @@ pub(crate) struct TriRay<L> {
     pub(crate) k: [usize; 3],
     pub(crate) o: [L; 3],
     pub(crate) s: [L; 3],
-    /// The scalar form, for lanes that need the f64 recomputation.
-    pub(crate) wr: WatertightRay,
+    /// The ray, for lanes that need the scalar test's f64 recomputation (rare: its
+    /// [`WatertightRay`] is only made then).
+    pub(crate) ray: Ray,
 }
 
-/// The shear of [`WatertightRay::new`]: axes `kx, ky, kz` and `sx, sy, sz`.
+/// The shear of [`WatertightRay::new`]: axes `kx, ky, kz` and `sx, sy, sz`. The same
+/// choices, made without branches or indexed `Vec3A` reads (whose matches compile to
+/// branches): ray directions are random to the branch predictor.
 #[inline(always)]
 pub(crate) fn shear(d: glam::Vec3A) -> ([usize; 3], [f32; 3]) {
     let a = d.abs();
-    let kz = if a.x >= a.y && a.x >= a.z {
-        0
-    } else if a.y >= a.z {
-        1
-    } else {
-        2
-    };
-    let mut kx = (kz + 1) % 3;
-    let mut ky = (kx + 1) % 3;
-    if d[kz] < 0.0 {
-        std::mem::swap(&mut kx, &mut ky);
-    }
-    ([kx, ky, kz], [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]])
+    let x_max = (a.x >= a.y) & (a.x >= a.z);
+    let y_max = a.y >= a.z;
+    let kz = (!x_max) as usize * (1 + (!y_max) as usize);
+    let da = [d.x, d.y, d.z, 0.0];
+    let dz = da[kz & 3];
+    // (kz + 1) % 3 and (kz + 2) % 3, swapped when the dominant component is negative.
+    let (next, prev) = ([1usize, 2, 0, 0][kz & 3], [2usize, 0, 1, 0][kz & 3]);
+    let neg = dz < 0.0;
+    let kx = if neg { prev } else { next };
+    let ky = if neg { next } else { prev };
+    ([kx, ky, kz], [da[kx & 3] / dz, da[ky & 3] / dz, 1.0 / dz])
 }
 
 impl<L: Lanes> TriRay<L> {
     #[inline(always)]
     pub(crate) fn new(ray: &Ray) -> Self {
         let (k, s) = shear(ray.dir);
-        let o = ray.origin;
+        let o = [ray.origin.x, ray.origin.y, ray.origin.z, 0.0];
         TriRay {
             k,
-            o: [L::splat(o[k[0]]), L::splat(o[k[1]]), L::splat(o[k[2]])],
+            o: [L::splat(o[k[0] & 3]), L::splat(o[k[1] & 3]), L::splat(o[k[2] & 3])],
             s: s.map(L::splat),
-            wr: WatertightRay::new(ray),
+            ray: *ray,
         }
     }
 }
@@ -274,7 +275,7 @@ impl<const W: usize> WideTriangleBvhN<W> {
                 let ti = if zero >> i & 1 == 0 {
                     Some(t[i])
                 } else {
-                    let mut w = tr.wr;
+                    let mut w = WatertightRay::new(&tr.ray);
                     (w.t_min, w.t_max) = (st.ray.t_min, st.ray.t_max);
                     p.triangle(i).intersect_watertight(&w).map(|h| h.t)
                 };
@@ -302,7 +303,7 @@ impl<const W: usize> WideTriangleBvhN<W> {
     /// Whether any triangle of leaf `(first, count)` is hit within the ray's interval.
     #[inline(always)]
     pub(crate) fn leaf_any(&self, first: usize, count: usize, tr: &TriRay<F4>) -> bool {
-        let (t_min, t_max) = (F4::splat(tr.wr.t_min), F4::splat(tr.wr.t_max));
+        let (t_min, t_max) = (F4::splat(tr.ray.t_min), F4::splat(tr.ray.t_max));
         self.packets[first..first + count.div_ceil(4)].iter().any(|p| {
             let (ok, mut zero, _) = hit4(p, tr, t_min, t_max);
             if ok != 0 {
@@ -311,7 +312,7 @@ impl<const W: usize> WideTriangleBvhN<W> {
             while zero != 0 {
                 let i = zero.trailing_zeros() as usize;
                 zero &= zero - 1;
-                if p.triangle(i).intersect_watertight(&tr.wr).is_some() {
+                if p.triangle(i).intersect_watertight(&WatertightRay::new(&tr.ray)).is_some() {
                     return true;
                 }
             }
@@ -322,8 +323,11 @@ impl<const W: usize> WideTriangleBvhN<W> {
     /// Whether any triangle is hit within the ray's interval.
     #[inline]
     pub fn any_hit(&self, ray: &Ray) -> bool {
-        let tr = TriRay::<F4>::new(ray);
-        any_dispatch(&self.nodes, self.avx2, ray, |first, count| self.leaf_any(first, count, &tr))
+        // Made at the first leaf: many shadow rays enter none.
+        let mut tr = None;
+        any_dispatch(&self.nodes, self.avx2, ray, |first, count| {
+            self.leaf_any(first, count, tr.get_or_insert_with(|| TriRay::<F4>::new(ray)))
+        })
     }
 }
 
