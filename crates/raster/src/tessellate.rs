@@ -284,14 +284,7 @@ pub fn polygon(vertices: &[Vec3]) -> Option<Mesh> {
     let poly =
         prism_core::shape::Polygon::new(vertices.iter().map(|&v| v.into()).collect(), Default::default())?;
     let n = Vec3::from(poly.normal());
-    let a = n.abs();
-    let axes = if a.x >= a.y && a.x >= a.z {
-        (1, 2)
-    } else if a.y >= a.z {
-        (2, 0)
-    } else {
-        (0, 1)
-    };
+    let axes = poly.axes();
     let mut b = Builder::default();
     for &p in vertices {
         b.vertex(p, n, Vec2::new(p[axes.0], p[axes.1]));

@@ -778,14 +778,7 @@ fn polygon_fan(p: &Polygon) -> Option<(Vec<Triangle>, (u8, u8))> {
         return None;
     }
     // `Polygon::new`'s choice: drop the normal's dominant axis.
-    let a = n.abs();
-    let axes = if a.x >= a.y && a.x >= a.z {
-        (1, 2)
-    } else if a.y >= a.z {
-        (2, 0)
-    } else {
-        (0, 1)
-    };
+    let axes = (p.axes().0 as u8, p.axes().1 as u8);
     let tris: Vec<Triangle> = (1..v.len() - 1)
         .map(|k| Triangle { v: [v[0], v[k], v[k + 1]] })
         .filter(|t| (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]).dot(n) > 0.0)
