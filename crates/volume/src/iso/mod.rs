@@ -59,15 +59,21 @@
 //!
 //! **Speed.** [`extract`] runs three passes, each parallel over the z-planes of rows with
 //! rayon and without locks, reading samples of any type in place: (1) sign bits of every
-//! sample, 64 to a word; (2) per row, the crossed x-, y- and z-edges it owns (popcounts of
-//! XORs of bit rows) and the triangles of the cube row (empty cubes skipped 64 at a time);
-//! a prefix sum then gives every row its range of vertices and triangles; (3) each row
-//! writes its vertices and, with running counters over the eight edge rows its cubes touch,
-//! its triangles with shared vertex ids. Only cubes with an ambiguous face or an interior
-//! test read their eight samples again.
+//! sample, 64 to a word (SSE2 compares and `movmsk` on x86-64; integer samples are compared
+//! as integers with `ceil(level)`); (2) per row, the crossed x-, y- and z-edges it owns
+//! (popcounts of XORs of bit rows) and the triangles of the cube row (empty cubes skipped 64
+//! at a time), with each row's offsets within its plane; a prefix sum over the planes then
+//! places every row's vertices and triangles; (3) each row writes its vertices and, with
+//! running ids over the eight edge rows its cubes touch (advanced by a per-mask table, four
+//! lanes at a time), its triangles with shared vertex ids, straight into the output arrays,
+//! which are not zeroed first. Almost every active cube is *plain* (no ambiguous face, no
+//! interior test, at most four triangles) and takes a short path without loops through one
+//! cache line of table; only cubes with an ambiguous face or an interior test read their
+//! eight samples again.
 
 pub mod cube;
 pub mod lines;
+mod signs;
 pub mod surface;
 pub mod tables;
 

@@ -2,12 +2,14 @@
 //! parallel passes over the rows of the volume, flying-edges style (see the
 //! [module documentation](super)).
 
-use glam::{Mat3, Vec3};
+use glam::{Mat3, Vec3, Vec3A};
 use prism_core::{Mesh, Rgb};
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 
 use super::cube::{corner_coords, edge_corners};
-use super::tables::{Entry, Tables, tables};
+use super::signs::sign_bits;
+use super::tables::{Entry, NOT_PLAIN, STEP_ODD, Tables, tables};
 use crate::error::{Result, VolumeError};
 use crate::sample::Sample;
 use crate::volume::{AnyVolume, Volume};
@@ -150,6 +152,9 @@ struct RowCounts {
     /// Interior vertices of the cube row.
     vc: u32,
     tris: u32,
+    /// The row's first vertex and first triangle, counted from the start of its z-plane.
+    v0: u32,
+    t0: u32,
 }
 
 impl RowCounts {
@@ -180,14 +185,6 @@ struct Ctx<'v, T: Sample> {
     xmask: Vec<u64>,
     t: &'static Tables,
     xf: Xform,
-}
-
-/// Bits `x` and `x + 1` of a row of sign bits.
-#[inline(always)]
-fn pair(r: &[u64], x: usize) -> usize {
-    let i = x >> 6;
-    let s = x & 63;
-    (((r[i] >> s) | ((r[i + 1] << 1) << (63 - s))) & 3) as usize
 }
 
 /// Word `i` of a row shifted down by one bit (bit `x` = row bit `x + 1`).
@@ -242,19 +239,25 @@ impl<T: Sample> Ctx<'_, T> {
     /// in increasing x.
     #[inline(always)]
     fn for_active(&self, y: usize, z: usize, mut f: impl FnMut(usize, usize)) {
-        let (r0, r1, r2, r3) =
-            (self.row(y, z), self.row(y + 1, z), self.row(y, z + 1), self.row(y + 1, z + 1));
+        let rows = [self.row(y, z), self.row(y + 1, z), self.row(y, z + 1), self.row(y + 1, z + 1)];
         for i in 0..self.w - 1 {
-            let o = r0[i] | r1[i] | r2[i] | r3[i];
-            let a = r0[i] & r1[i] & r2[i] & r3[i];
-            let os = shifted(r0, i) | shifted(r1, i) | shifted(r2, i) | shifted(r3, i);
-            let as_ = shifted(r0, i) & shifted(r1, i) & shifted(r2, i) & shifted(r3, i);
-            let mut act = (o | os) & !(a & as_) & self.xmask[i];
+            // Corner bits of the 64 cubes of the word: bit b of lo[k] (hi[k]) is corner 2k
+            // (2k + 1) of the cube at x = 64 i + b.
+            let lo = rows.map(|r| r[i]);
+            let hi = rows.map(|r| shifted(r, i));
+            let any = lo[0] | lo[1] | lo[2] | lo[3] | hi[0] | hi[1] | hi[2] | hi[3];
+            let all = lo[0] & lo[1] & lo[2] & lo[3] & hi[0] & hi[1] & hi[2] & hi[3];
+            let mut act = any & !all & self.xmask[i];
             while act != 0 {
-                let x = i * 64 + act.trailing_zeros() as usize;
+                let b = act.trailing_zeros();
                 act &= act - 1;
-                let mask = pair(r0, x) | pair(r1, x) << 2 | pair(r2, x) << 4 | pair(r3, x) << 6;
-                f(x, mask);
+                // Corners 2k and 2k + 1 are bits b and b + 1 of row k, in the same word but
+                // for the last bit.
+                let pair = |k: usize| {
+                    if b < 63 { (lo[k] >> b) & 3 } else { (lo[k] >> 63) | (hi[k] >> 63) << 1 }
+                };
+                let mask = pair(0) | pair(1) << 2 | pair(2) << 4 | pair(3) << 6;
+                f(i * 64 + b as usize, mask as usize);
             }
         }
     }
@@ -276,12 +279,18 @@ impl<T: Sample> Ctx<'_, T> {
         }
         if y + 1 < self.ny && z + 1 < self.nz {
             let (mut tris, mut centers) = (0u32, 0u32);
+            let steps = &self.t.steps[0];
             self.for_active(y, z, |x, mask| {
                 st.active_cubes += 1;
-                let e = self.entry(mask, x, y, z, st);
-                tris += e.tri_len as u32;
-                centers += e.n_centers as u32;
-                st.tunnels += e.tunnels as u64;
+                let n = steps[mask].len;
+                if n != NOT_PLAIN {
+                    tris += n as u32;
+                } else {
+                    let e = self.entry(mask, x, y, z, st);
+                    tris += e.tri_len as u32;
+                    centers += e.n_centers as u32;
+                    st.tunnels += e.tunnels as u64;
+                }
             });
             c.tris = tris;
             c.vc = centers;
@@ -318,12 +327,14 @@ impl<T: Sample> Ctx<'_, T> {
     }
 }
 
-/// Mutable output for one plane of rows.
+/// Output for one plane of rows: the plane's part of each output array, not yet written.
+/// Each row writes exactly its own range of it (checked), so that the rows of all planes
+/// write every element once.
 struct PlaneOut<'a> {
-    pos: &'a mut [Vec3],
-    nrm: &'a mut [Vec3],
-    col: &'a mut [Rgb],
-    tri: &'a mut [[u32; 3]],
+    pos: &'a mut [MaybeUninit<Vec3>],
+    nrm: &'a mut [MaybeUninit<Vec3>],
+    col: &'a mut [MaybeUninit<Rgb>],
+    tri: &'a mut [MaybeUninit<[u32; 3]>],
 }
 
 fn split_planes<'a, U>(mut v: &'a mut [U], sizes: &[usize]) -> Vec<&'a mut [U]> {
@@ -348,15 +359,15 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
     let w = nx.div_ceil(64) + 1;
     let rows = ny * nz;
 
-    // Pass 1: sign bits of every sample, a row at a time.
-    let mut bits = vec![0u64; rows * w];
-    bits.par_chunks_mut(w * ny).enumerate().for_each(|(z, plane)| {
-        for y in 0..ny {
-            let src = &s[(y + ny * z) * nx..][..nx];
-            let dst = &mut plane[y * w..][..w];
-            sign_bits(src, level, dst);
-        }
+    // Pass 1: sign bits of every sample, a row at a time (every word written, the padding
+    // words 0).
+    let mut bits: Vec<u64> = Vec::with_capacity(rows * w);
+    bits.spare_capacity_mut()[..rows * w].par_chunks_mut(w * ny).enumerate().for_each(|(z, plane)| {
+        sign_bits(&s[z * nx * ny..][..nx * ny], nx, level, plane, w);
     });
+    // SAFETY: the planes' chunks cover the first `rows * w` words, and `sign_bits` writes
+    // every word of each plane.
+    unsafe { bits.set_len(rows * w) };
     let xmask: Vec<u64> = (0..w)
         .map(|i| {
             let lo = i * 64;
@@ -366,29 +377,45 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
         .collect();
     let ctx = Ctx { s, nx, ny, nz, level, w, bits, xmask, t: tables(), xf };
 
-    // Pass 2: per row, the vertices it owns and the triangles of its cube row.
-    let mut counts = vec![RowCounts::default(); rows];
-    let mut stats = counts
+    // Pass 2: per row, the vertices it owns and the triangles of its cube row, and where
+    // they start within the row's z-plane. Every row is written.
+    let mut counts: Vec<RowCounts> = Vec::with_capacity(rows);
+    let plane_totals: Vec<(IsoStats, usize, usize)> = counts.spare_capacity_mut()[..rows]
         .par_chunks_mut(ny)
         .enumerate()
         .map(|(z, plane)| {
             let mut st = IsoStats::default();
+            let (mut v, mut t) = (0usize, 0usize);
             for (y, c) in plane.iter_mut().enumerate() {
-                *c = ctx.count_row(y, z, &mut st);
+                let mut rc = ctx.count_row(y, z, &mut st);
+                // Plane totals above 2^32 - 1 are refused below, before these are used.
+                (rc.v0, rc.t0) = (v as u32, t as u32);
+                v += rc.vertices() as usize;
+                t += rc.tris as usize;
+                st.interior_vertices += rc.vc as usize;
+                c.write(rc);
             }
-            st
+            (st, v, t)
         })
-        .reduce(IsoStats::default, IsoStats::add);
+        .collect();
+    // SAFETY: the loop above wrote each of the first `rows` elements (the chunks of `ny`
+    // cover them, and each chunk's loop writes all of its elements).
+    unsafe { counts.set_len(rows) };
 
-    // Prefix sums: where each row's vertices and triangles go.
-    let mut vbase = Vec::with_capacity(rows + 1);
-    let mut tbase = Vec::with_capacity(rows + 1);
+    // Prefix sums over the planes: where each plane's vertices and triangles go.
+    let mut stats = IsoStats::default();
+    let mut vbase = Vec::with_capacity(nz + 1);
+    let mut tbase = Vec::with_capacity(nz + 1);
     let (mut v, mut t) = (0usize, 0usize);
-    for c in &counts {
+    for &(st, pv, pt) in &plane_totals {
+        stats = stats.add(st);
         vbase.push(v);
         tbase.push(t);
-        v += c.vertices() as usize;
-        t += c.tris as usize;
+        if pt > u32::MAX as usize {
+            return Err(VolumeError::Invalid(format!("a z-plane of the isosurface has {pt} triangles")));
+        }
+        v += pv;
+        t += pt;
     }
     vbase.push(v);
     tbase.push(t);
@@ -397,62 +424,104 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
     }
     stats.vertices = v;
     stats.triangles = t;
-    stats.interior_vertices = counts.iter().map(|c| c.vc as usize).sum();
 
-    // Pass 3: every row writes its own vertices and triangles.
-    let mut positions = vec![Vec3::ZERO; v];
-    let mut normals = if opts.normals { vec![Vec3::ZERO; v] } else { Vec::new() };
-    let mut colors = if opts.color.is_some() { vec![Rgb::ZERO; v] } else { Vec::new() };
-    let mut indices = vec![[0u32; 3]; t];
-    let vsizes: Vec<usize> = (0..nz).map(|z| vbase[(z + 1) * ny] - vbase[z * ny]).collect();
-    let tsizes: Vec<usize> = (0..nz).map(|z| tbase[(z + 1) * ny] - tbase[z * ny]).collect();
-    let planes: Vec<PlaneOut> = split_planes(&mut positions, &vsizes)
+    // Pass 3: every row writes its own vertices and triangles. The arrays are not zeroed
+    // first: the rows write every element (their ranges tile each plane's, checked as they
+    // go), so memory is touched once, by the thread that fills it.
+    let mut positions: Vec<Vec3> = Vec::with_capacity(v);
+    let mut normals: Vec<Vec3> = Vec::with_capacity(if opts.normals { v } else { 0 });
+    let mut colors: Vec<Rgb> = Vec::with_capacity(if opts.color.is_some() { v } else { 0 });
+    let mut indices: Vec<[u32; 3]> = Vec::with_capacity(t);
+    let vsizes: Vec<usize> = vbase.windows(2).map(|w| w[1] - w[0]).collect();
+    let tsizes: Vec<usize> = tbase.windows(2).map(|w| w[1] - w[0]).collect();
+    let planes: Vec<PlaneOut> = split_planes(&mut positions.spare_capacity_mut()[..v], &vsizes)
         .into_iter()
-        .zip(split_planes(&mut normals, &vsizes))
-        .zip(split_planes(&mut colors, &vsizes))
-        .zip(split_planes(&mut indices, &tsizes))
+        .zip(split_planes(&mut normals.spare_capacity_mut()[..if opts.normals { v } else { 0 }], &vsizes))
+        .zip(split_planes(
+            &mut colors.spare_capacity_mut()[..if opts.color.is_some() { v } else { 0 }],
+            &vsizes,
+        ))
+        .zip(split_planes(&mut indices.spare_capacity_mut()[..t], &tsizes))
         .map(|(((pos, nrm), col), tri)| PlaneOut { pos, nrm, col, tri })
         .collect();
     planes.into_par_iter().enumerate().for_each(|(z, mut out)| {
-        let v0 = vbase[z * ny];
-        let t0 = tbase[z * ny];
         for y in 0..ny {
-            let r = y + ny * z;
-            generate_row(&ctx, opts, y, z, &counts, &vbase, vbase[r] - v0, tbase[r] - t0, &mut out);
+            generate_row(&ctx, opts, y, z, &counts, &vbase, &mut out);
         }
     });
+    // SAFETY: `generate_row` checks that each row wrote exactly the vertices and triangles
+    // it counted in pass 2, at its own offsets; those ranges tile `0..v` and `0..t` (prefix
+    // sums of the same counts), so every element below the new lengths has been written.
+    // (Plain cubes also fill up to three slots past their own, inside their plane and before
+    // the cubes that own those slots write them. A failed check panics, and the vectors are
+    // dropped with length 0.)
+    unsafe {
+        positions.set_len(v);
+        if opts.normals {
+            normals.set_len(v);
+        }
+        if opts.color.is_some() {
+            colors.set_len(v);
+        }
+        indices.set_len(t);
+    }
     let mesh = Mesh { positions, normals, colors, indices, ..Mesh::default() };
     Ok(IsoSurface { mesh, stats })
 }
 
-/// Packs `v >= level` of each sample into bits, 64 to a word (eight at a time, which the
-/// compiler turns into vector compares).
-#[inline]
-fn sign_bits<T: Sample>(src: &[T], level: f32, dst: &mut [u64]) {
-    let mut chunks = src.chunks_exact(64);
-    for (word, chunk) in dst.iter_mut().zip(&mut chunks) {
-        let mut acc = 0u64;
-        for (k, c) in chunk.chunks_exact(8).enumerate() {
-            let mut b = 0u64;
-            for (i, v) in c.iter().enumerate() {
-                b |= ((v.to_f32() >= level) as u64) << i;
+/// Writes the vertices of the crossed edges along `AXIS` that start in sample row `(y, z)`,
+/// in increasing x, from `out` index `*k` on; `words` are the row's crossed-edge bits.
+///
+/// A vertex is `origin + m p` for `p` the voxel position on its edge, computed with the same
+/// operations in the same order as `Vec3 + Mat3 * Vec3` (products of the matrix's columns
+/// with `p`'s coordinates, summed x, y, z), four lanes at a time.
+#[inline(always)]
+fn edge_vertices<T: Sample, const AXIS: usize>(
+    ctx: &Ctx<T>,
+    opts: &IsoOptions,
+    out: &mut PlaneOut,
+    k: &mut usize,
+    y: usize,
+    z: usize,
+    words: impl Iterator<Item = u64>,
+) {
+    let (nx, ny) = (ctx.nx, ctx.ny);
+    let stride = [1, nx, nx * ny][AXIS];
+    let base = nx * (y + ny * z);
+    // The samples at the start and at the end of the edges, indexed by x (the last x-edge
+    // starts at nx - 2).
+    let n = if AXIS == 0 { nx - 1 } else { nx };
+    let (s0, s1) = (&ctx.s[base..][..n], &ctx.s[base + stride..][..n]);
+    let (yf, zf) = (y as u32 as f32, z as u32 as f32);
+    let m = &ctx.xf.m;
+    let (mx, my, mz) = (Vec3A::from(m.x_axis), Vec3A::from(m.y_axis), Vec3A::from(m.z_axis));
+    let origin = Vec3A::from(ctx.xf.origin);
+    let (py, pz) = (my * yf, mz * zf);
+    let normals = !out.nrm.is_empty();
+    for (i, mut w) in words.enumerate() {
+        while w != 0 {
+            let x = i * 64 + w.trailing_zeros() as usize;
+            w &= w - 1;
+            let t = edge_t(ctx.level, s0[x].to_f32(), s1[x].to_f32());
+            let xf = x as u32 as f32;
+            let q = match AXIS {
+                0 => (mx * (xf + t) + py) + pz,
+                1 => (mx * xf + my * (yf + t)) + pz,
+                _ => (mx * xf + py) + mz * (zf + t),
+            };
+            out.pos[*k].write(Vec3::from(origin + q));
+            if normals || opts.color.is_some() {
+                edge_vertex_extras::<T, AXIS>(ctx, opts, out, *k, x, y, z, t);
             }
-            acc |= b << (8 * k);
+            *k += 1;
         }
-        *word = acc;
-    }
-    let rest = chunks.remainder();
-    if !rest.is_empty() {
-        let word = &mut dst[src.len() / 64];
-        *word = rest.iter().enumerate().fold(0u64, |acc, (b, v)| acc | ((v.to_f32() >= level) as u64) << b);
     }
 }
 
-/// Writes one vertex at voxel position `p`, on the edge from sample `(x0, y0, z0)` along
-/// `axis` with parameter `t` and field value interpolation.
+/// The normal and colour of an edge vertex (see [`edge_vertices`]).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn write_edge_vertex<T: Sample>(
+#[inline]
+fn edge_vertex_extras<T: Sample, const AXIS: usize>(
     ctx: &Ctx<T>,
     opts: &IsoOptions,
     out: &mut PlaneOut,
@@ -460,24 +529,19 @@ fn write_edge_vertex<T: Sample>(
     x: usize,
     y: usize,
     z: usize,
-    axis: usize,
+    t: f32,
 ) {
-    let stride = [1, ctx.nx, ctx.nx * ctx.ny][axis];
-    let i0 = x + ctx.nx * (y + ctx.ny * z);
-    let (a, b) = (ctx.value(i0), ctx.value(i0 + stride));
-    let t = edge_t(ctx.level, a, b);
-    let mut p = Vec3::new(x as f32, y as f32, z as f32);
-    p[axis] += t;
-    out.pos[k] = ctx.xf.origin + ctx.xf.m * p;
     if !out.nrm.is_empty() {
         let g0 = ctx.grad(x, y, z);
         let mut q = [x, y, z];
-        q[axis] += 1;
+        q[AXIS] += 1;
         let g1 = ctx.grad(q[0], q[1], q[2]);
-        out.nrm[k] = ctx.normal_from(g0.lerp(g1, t));
+        out.nrm[k].write(ctx.normal_from(g0.lerp(g1, t)));
     }
     if let Some(c) = &opts.color {
-        out.col[k] = (c.map)(c.field.sample_trilinear(p));
+        let mut p = Vec3::new(x as f32, y as f32, z as f32);
+        p[AXIS] += t;
+        out.col[k].write((c.map)(c.field.sample_trilinear(p)));
     }
 }
 
@@ -489,17 +553,105 @@ fn edge_t(level: f32, a: f32, b: f32) -> f32 {
     if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.5 }
 }
 
-/// Iterates the set bits of `words` (bit `x` = word `x / 64`, bit `x % 64`).
+/// Room for the interior vertices of one cube's triangulation (the tables need at most six;
+/// a test checks).
+const MAX_CENTERS: usize = 8;
+
+/// How many rows ahead pass 3 asks for the samples of the plane above.
+const PREFETCH_ROWS: usize = 2;
+
+/// Asks the cache for the samples of row `(y, z + 1)` at the ends of the crossed z-edges of
+/// row `(y, z)`. Pass 3 reads the plane above the one it is in only there, too sparsely for
+/// the hardware prefetcher, and the plane left the caches after pass 1. Only on x86-64, with
+/// SSE's `prefetcht0` (part of its baseline); elsewhere this does nothing.
 #[inline(always)]
-fn for_bits(words: impl Iterator<Item = u64>, mut f: impl FnMut(usize)) {
-    for (i, mut w) in words.enumerate() {
-        while w != 0 {
-            f(i * 64 + w.trailing_zeros() as usize);
-            w &= w - 1;
+fn prefetch_row<T: Sample>(ctx: &Ctx<T>, y: usize, z: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if z + 1 < ctx.nz {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let (r, q) = (ctx.row(y, z), ctx.row(y, z + 1));
+        let above = ctx.s[ctx.nx * (y + ctx.ny * (z + 1))..][..ctx.nx].as_ptr();
+        for i in 0..ctx.w - 1 {
+            let mut m = r[i] ^ q[i];
+            while m != 0 {
+                let x = i * 64 + m.trailing_zeros() as usize;
+                m &= m - 1;
+                // SAFETY: a prefetch never faults; x < nx (the bits past the row's end are
+                // 0 in both rows), so the address is inside the row anyway.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(above.add(x) as *const i8) };
+            }
         }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (ctx, y, z);
+}
+
+/// The running vertex ids of the twelve edges of the current cube along a cube row (see
+/// [`Step`](super::tables::Step)), in three SSE2 registers on x86-64.
+struct EdgeIds {
+    #[cfg(target_arch = "x86_64")]
+    next: [std::arch::x86_64::__m128i; 3],
+    #[cfg(not(target_arch = "x86_64"))]
+    next: [u32; 12],
+}
+
+impl EdgeIds {
+    #[inline(always)]
+    fn new(next: [u32; 12]) -> EdgeIds {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: SSE2 is part of the x86-64 baseline; the loads read 12 u32s.
+            let next = unsafe {
+                let p = next.as_ptr() as *const __m128i;
+                [_mm_loadu_si128(p), _mm_loadu_si128(p.add(1)), _mm_loadu_si128(p.add(2))]
+            };
+            EdgeIds { next }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        EdgeIds { next }
+    }
+
+    /// The ids of the current cube's edges (`next + (inc & STEP_ODD)`, then four zeros), and
+    /// on to the next cube (`next += inc`).
+    #[inline(always)]
+    fn step(&mut self, inc: &[u32; 12]) -> [u32; 16] {
+        let mut ids = [0u32; 16];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: SSE2 is part of the x86-64 baseline; the loads read the 12 u32s of
+            // `inc` and `STEP_ODD`, the stores write the first 12 of `ids`.
+            unsafe {
+                let (pi, po) = (inc.as_ptr() as *const __m128i, STEP_ODD.as_ptr() as *const __m128i);
+                let pd = ids.as_mut_ptr() as *mut __m128i;
+                for l in 0..3 {
+                    let v = _mm_loadu_si128(pi.add(l));
+                    let own = _mm_add_epi32(self.next[l], _mm_and_si128(v, _mm_loadu_si128(po.add(l))));
+                    _mm_storeu_si128(pd.add(l), own);
+                    self.next[l] = _mm_add_epi32(self.next[l], v);
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        for e in 0..12 {
+            ids[e] = self.next[e] + (inc[e] & STEP_ODD[e]);
+            self.next[e] += inc[e];
+        }
+        ids
     }
 }
 
+/// Running state of pass 3 along a cube row, for the cubes that are not plain.
+struct RowCursor {
+    /// Next triangle, vertex id and plane-local vertex index of an interior vertex.
+    tk: usize,
+    center_id: u32,
+    center_k: usize,
+}
+
+/// Pass 3 for sample row `(y, z)`: its edge vertices, then the triangles (and interior
+/// vertices) of its cube row.
 #[allow(clippy::too_many_arguments)]
 fn generate_row<T: Sample>(
     ctx: &Ctx<T>,
@@ -508,92 +660,111 @@ fn generate_row<T: Sample>(
     z: usize,
     counts: &[RowCounts],
     vbase: &[usize],
-    vlocal: usize,
-    tlocal: usize,
     out: &mut PlaneOut,
 ) {
     let (ny, nz, w) = (ctx.ny, ctx.nz, ctx.w);
     let ri = y + ny * z;
     let rc = counts[ri];
     let r = ctx.row(y, z);
+    if y == 0 {
+        for yy in 0..PREFETCH_ROWS.min(ny) {
+            prefetch_row(ctx, yy, z);
+        }
+    }
+    if y + PREFETCH_ROWS < ny {
+        prefetch_row(ctx, y + PREFETCH_ROWS, z);
+    }
     // The row's own edge vertices: x-edges, then y-edges, then z-edges.
-    let mut k = vlocal;
-    for_bits((0..w - 1).map(|i| (r[i] ^ shifted(r, i)) & ctx.xmask[i]), |x| {
-        write_edge_vertex(ctx, opts, out, k, x, y, z, 0);
-        k += 1;
-    });
+    let mut k = rc.v0 as usize;
+    let xw = (0..w - 1).map(|i| (r[i] ^ shifted(r, i)) & ctx.xmask[i]);
+    edge_vertices::<T, 0>(ctx, opts, out, &mut k, y, z, xw);
     if y + 1 < ny {
         let q = ctx.row(y + 1, z);
-        for_bits((0..w - 1).map(|i| r[i] ^ q[i]), |x| {
-            write_edge_vertex(ctx, opts, out, k, x, y, z, 1);
-            k += 1;
-        });
+        edge_vertices::<T, 1>(ctx, opts, out, &mut k, y, z, (0..w - 1).map(|i| r[i] ^ q[i]));
     }
     if z + 1 < nz {
         let q = ctx.row(y, z + 1);
-        for_bits((0..w - 1).map(|i| r[i] ^ q[i]), |x| {
-            write_edge_vertex(ctx, opts, out, k, x, y, z, 2);
-            k += 1;
-        });
+        edge_vertices::<T, 2>(ctx, opts, out, &mut k, y, z, (0..w - 1).map(|i| r[i] ^ q[i]));
     }
+    assert_eq!(k, (rc.v0 + rc.vx + rc.vy + rc.vz) as usize, "edge vertices of row ({y}, {z})");
     if y + 1 >= ny || z + 1 >= nz {
         return;
     }
     // The cube row's triangles (and interior vertices), with running counters of the
     // crossed edges passed in each of the eight edge rows the cubes touch.
     let row_of = |dy: usize, dz: usize| (y + dy) + ny * (z + dz);
-    let vb = |ri: usize| vbase[ri] as u32;
+    let vb = |ri: usize| (vbase[ri / ny] + counts[ri].v0 as usize) as u32;
     let bx = [row_of(0, 0), row_of(1, 0), row_of(0, 1), row_of(1, 1)].map(vb);
     let (ra, rb) = (row_of(0, 0), row_of(0, 1));
     let by = [vb(ra) + counts[ra].vx, vb(rb) + counts[rb].vx];
     let (ra, rb) = (row_of(0, 0), row_of(1, 0));
     let bz = [vb(ra) + counts[ra].vx + counts[ra].vy, vb(rb) + counts[rb].vx + counts[rb].vy];
-    let mut center_id = vb(ri) + rc.vx + rc.vy + rc.vz;
-    let mut center_k = k;
-    let (mut cx, mut cy, mut cz) = ([0u32; 4], [0u32; 2], [0u32; 2]);
-    let mut tk = tlocal;
-    let t = ctx.t;
-    let mut st = IsoStats::default();
+    let mut cur = RowCursor { tk: rc.t0 as usize, center_id: vb(ri) + rc.vx + rc.vy + rc.vz, center_k: k };
+    // The running ids of the current cube's edges (see `Step`).
+    let mut next =
+        EdgeIds::new([bx[0], bx[1], bx[2], bx[3], by[0], by[0], by[1], by[1], bz[0], bz[0], bz[1], bz[1]]);
+    let steps = &ctx.t.steps[ctx.xf.flip as usize];
+    // With room for four triangles past the next one, a plain cube writes its triangles
+    // without a loop, into at least three slots; the ones past its own are overwritten by the
+    // cubes that follow in this plane (pass 3 writes a plane's triangles in order).
+    let room = out.tri.len();
     ctx.for_active(y, z, |x, mask| {
-        let c = t.masks[mask].crossed as u32;
-        let bit = |e: u32| (c >> e) & 1;
-        let mut ids = [0u32; 16];
-        ids[0] = bx[0] + cx[0];
-        ids[1] = bx[1] + cx[1];
-        ids[2] = bx[2] + cx[2];
-        ids[3] = bx[3] + cx[3];
-        ids[4] = by[0] + cy[0];
-        ids[5] = ids[4] + bit(4);
-        ids[6] = by[1] + cy[1];
-        ids[7] = ids[6] + bit(6);
-        ids[8] = bz[0] + cz[0];
-        ids[9] = ids[8] + bit(8);
-        ids[10] = bz[1] + cz[1];
-        ids[11] = ids[10] + bit(10);
-        cx[0] += bit(0);
-        cx[1] += bit(1);
-        cx[2] += bit(2);
-        cx[3] += bit(3);
-        cy[0] += bit(4);
-        cy[1] += bit(6);
-        cz[0] += bit(8);
-        cz[1] += bit(10);
-        let e = ctx.entry(mask, x, y, z, &mut st);
-        for j in 0..e.n_centers as usize {
-            ids[12 + j] = center_id;
-            center_id += 1;
-            write_center(ctx, opts, out, center_k, x, y, z, t.centers[e.center_start as usize + j]);
-            center_k += 1;
-        }
-        for tri in &t.tris[e.tri_start as usize..][..e.tri_len as usize] {
-            let mut g = tri.map(|l| ids[l as usize]);
-            if ctx.xf.flip {
-                g.swap(1, 2);
+        let step = &steps[mask];
+        let ids = next.step(&step.inc);
+        if step.len != NOT_PLAIN && cur.tk + 4 <= room {
+            let dst: &mut [MaybeUninit<[u32; 3]>; 4] =
+                (&mut out.tri[cur.tk..cur.tk + 4]).try_into().expect("four slots");
+            // Local ids of plain triangles are edges, below 12. Three slots cover all but
+            // about 2 % of the cubes; the fourth is written when needed.
+            let tri = |j: usize| step.tris[j].map(|l| ids[l as usize & 15]);
+            dst[0].write(tri(0));
+            dst[1].write(tri(1));
+            dst[2].write(tri(2));
+            if step.len > 3 {
+                dst[3].write(tri(3));
             }
-            out.tri[tk] = g;
-            tk += 1;
+            cur.tk += step.len as usize;
+        } else {
+            general_cube(ctx, opts, out, &mut cur, &ids, mask, x, y, z);
         }
     });
+    assert_eq!(cur.center_k, k + rc.vc as usize, "interior vertices of cube row ({y}, {z})");
+    assert_eq!(cur.tk, (rc.t0 + rc.tris) as usize, "triangles of cube row ({y}, {z})");
+}
+
+/// Pass 3 for a cube that is not plain, or plain near the end of its plane: the resolved
+/// triangulation, with its interior vertices.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn general_cube<T: Sample>(
+    ctx: &Ctx<T>,
+    opts: &IsoOptions,
+    out: &mut PlaneOut,
+    cur: &mut RowCursor,
+    edge_ids: &[u32; 16],
+    mask: usize,
+    x: usize,
+    y: usize,
+    z: usize,
+) {
+    let t = ctx.t;
+    let e = ctx.entry(mask, x, y, z, &mut IsoStats::default());
+    let mut ids = [0u32; 12 + MAX_CENTERS];
+    ids[..12].copy_from_slice(&edge_ids[..12]);
+    for j in 0..e.n_centers as usize {
+        ids[12 + j] = cur.center_id;
+        cur.center_id += 1;
+        write_center(ctx, opts, out, cur.center_k, x, y, z, t.centers[e.center_start as usize + j]);
+        cur.center_k += 1;
+    }
+    for tri in &t.tris[e.tri_start as usize..][..e.tri_len as usize] {
+        let mut g = tri.map(|l| ids[l as usize]);
+        if ctx.xf.flip {
+            g.swap(1, 2);
+        }
+        out.tri[cur.tk].write(g);
+        cur.tk += 1;
+    }
 }
 
 /// Writes an interior vertex: the mean of the edge vertices in `edges` of cube `(x, y, z)`.
@@ -635,11 +806,15 @@ fn write_center<T: Sample>(
         n += 1.0;
     }
     let p = sum / n;
-    out.pos[k] = ctx.xf.origin + ctx.xf.m * p;
+    out.pos[k].write(ctx.xf.origin + ctx.xf.m * p);
     if !out.nrm.is_empty() {
-        out.nrm[k] = ctx.normal_from(gsum / n);
+        out.nrm[k].write(ctx.normal_from(gsum / n));
     }
     if let Some(c) = &opts.color {
-        out.col[k] = (c.map)(c.field.sample_trilinear(p));
+        out.col[k].write((c.map)(c.field.sample_trilinear(p)));
     }
 }
+
+#[cfg(test)]
+#[path = "surface_tests.rs"]
+mod tests;

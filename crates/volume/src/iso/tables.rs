@@ -46,6 +46,34 @@ pub(crate) struct MaskInfo {
     pub direct: Entry,
 }
 
+/// [`Step::len`] of a mask that is not plain.
+pub(crate) const NOT_PLAIN: u8 = u8::MAX;
+
+/// What the extractor does at a cube of one sign mask, in one cache line: how the mask
+/// advances the running vertex ids of the cube's edges, and, for a *plain* mask (no
+/// ambiguous face, no interior test, no interior vertex, at most four triangles: the case
+/// of almost every cube), its triangles.
+///
+/// The extractor keeps, for the twelve edges of the current cube, the id that each would
+/// have if crossed, `next`; edges `4 + 2i` and `5 + 2i` (the y- and z-edges at `x` and at
+/// `x + 1`) are in the same row of edges, so they share one running count. The cube's ids are
+/// `next + (inc & ODD)` (an edge at `x + 1` comes after its partner at `x` when that one is
+/// crossed) and the next cube's running ids are `next + inc`, with `inc` below.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub(crate) struct Step {
+    /// For edges 0 to 3, 1 when crossed; for edges `4 + 2i` and `5 + 2i`, both 1 when edge
+    /// `4 + 2i` is crossed.
+    pub inc: [u32; 12],
+    /// A plain mask's triangles in local edge ids, padded to four with `[0, 0, 0]`.
+    pub tris: [[u8; 3]; 4],
+    /// A plain mask's number of triangles, or [`NOT_PLAIN`].
+    pub len: u8,
+}
+
+/// Which of [`Step::inc`] the cube's own ids add: the edges at `x + 1`.
+pub(crate) const STEP_ODD: [u32; 12] = [0, 0, 0, 0, 0, !0, 0, !0, 0, !0, 0, !0];
+
 /// An interior test: are the corners of sign `positive` on slice edges `j` and `k`
 /// (diagonal in every z-slice) joined inside some slice of the cube?
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,6 +133,9 @@ pub struct Tables {
     pub(crate) tris: Vec<[u8; 3]>,
     pub(crate) centers: Vec<u16>,
     pub(crate) face_c: [[u8; 4]; 6],
+    /// [`Step`]s by mask, with the triangles as in `tris` (index 0) and with their last two
+    /// vertices swapped (index 1, for transforms that flip orientation).
+    pub(crate) steps: Box<[[Step; 256]; 2]>,
     info: Vec<Configuration>,
 }
 
@@ -149,14 +180,31 @@ pub fn build_tables() -> Tables {
         let direct = configs[base as usize].outcomes[0];
         masks[mask as usize] = MaskInfo { amb, crossed, simple, config_base: base, direct };
     }
+    let steps = Box::new([false, true].map(|flip| std::array::from_fn(|m| step(&masks[m], &b.tris, flip))));
     Tables {
         masks,
         configs,
         tris: b.tris,
         centers: b.centers,
         face_c: face_c.map(|f| f.map(|c| c as u8)),
+        steps,
         info,
     }
+}
+
+fn step(mi: &MaskInfo, tris: &[[u8; 3]], flip: bool) -> Step {
+    let bit = |e: usize| (mi.crossed >> e & 1) as u32;
+    let inc = std::array::from_fn(|e| if e < 4 { bit(e) } else { bit(e & !1) });
+    let d = mi.direct;
+    let plain = mi.simple && d.n_centers == 0 && d.tunnels == 0 && d.tri_len <= 4;
+    let mut s = Step { inc, tris: [[0; 3]; 4], len: NOT_PLAIN };
+    if plain {
+        for (dst, t) in s.tris.iter_mut().zip(&tris[d.tri_start as usize..][..d.tri_len as usize]) {
+            *dst = if flip { [t[0], t[2], t[1]] } else { *t };
+        }
+        s.len = d.tri_len as u8;
+    }
+    s
 }
 
 impl Tables {
