@@ -142,7 +142,9 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
             prev = Some((n, t));
         }
     }
-    let aliasing: Vec<_> = aliasing_report()
+    // Rendered once: the JSON and the table show the same rows.
+    let report = aliasing_report();
+    let aliasing: Vec<_> = report
         .iter()
         .map(|r| json!({"case": r.case, "resolution": r.resolution, "exact": r.exact, "hemicube": r.hemicube, "relative_error": r.relative_error}))
         .collect();
@@ -207,7 +209,7 @@ pub fn run(a: BenchRadiosityArgs) -> Result<()> {
     t.print();
     println!("\nhemicube aliasing (Figure 18): relative error against the exact form factor");
     let mut t = Table::new(&["case", "resolution", "exact", "hemicube", "error"]);
-    for r in aliasing_report() {
+    for r in &report {
         t.row(vec![
             r.case.to_string(),
             r.resolution.to_string(),

@@ -95,6 +95,8 @@ pub fn solve(
         stats.form_factor_ms += tr.elapsed().as_secs_f64() * 1e3;
         links = keep;
         links.extend(new);
+        // The gather walks links grouped by receiver.
+        links.sort_unstable_by_key(|l| (l.receiver, l.source));
         state.grow(h, t, lights, far);
     }
     stats.links = links.len();
@@ -341,14 +343,13 @@ impl State {
         for i in 0..h.nodes.len() {
             starts[i + 1] += starts[i];
         }
-        let mut sorted = links.to_vec();
-        sorted.sort_unstable_by_key(|l| (l.receiver, l.source));
+        debug_assert!(links.is_sorted_by_key(|l| (l.receiver, l.source)), "links grouped by receiver");
         let mut leaves_old = Vec::new();
         for it in 1..=settings.max_iterations.max(1) {
             let b = &self.b;
             self.gathered.par_iter_mut().enumerate().for_each(|(n, g)| {
                 let r = starts[n] as usize..starts[n + 1] as usize;
-                *g = sorted[r].iter().map(|l| b[l.source as usize] * l.f).sum();
+                *g = links[r].iter().map(|l| b[l.source as usize] * l.f).sum();
             });
             for r in 0..self.roots.len() {
                 let root = self.roots[r];
