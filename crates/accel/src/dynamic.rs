@@ -153,7 +153,7 @@ mod tests {
             always.update(&b);
             let fresh = always.bvh().stats().sah_cost;
             let kept = policy.bvh().stats().sah_cost;
-            assert!(kept <= 1.5 * policy_built_cost(&policy) + 1e-3, "frame {k}: {kept}");
+            assert!(kept <= 1.5 * policy.built_cost + 1e-3, "frame {k}: {kept}");
             assert!(kept <= 1.5 * fresh * 1.05, "frame {k}: policy {kept} vs fresh {fresh}");
             // Every tree still answers exactly (refit keeps queries correct).
             for j in 0..50 {
@@ -178,9 +178,5 @@ mod tests {
         assert!(mean(&refit) > 2.0 * mean(&always), "scattering must degrade a refit-only tree");
         assert!(policy.stats().rebuilds > 0 && policy.stats().rebuilds < 20);
         assert!(mean(&policy) < 0.75 * mean(&refit));
-    }
-
-    fn policy_built_cost(d: &DynamicBvh) -> f32 {
-        d.built_cost
     }
 }
