@@ -7,6 +7,7 @@ mod common;
 use common::prism;
 use prism_core::image_io::read_image;
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 const N: usize = 40;
 
@@ -14,8 +15,14 @@ fn scratch(name: &str) -> PathBuf {
     common::scratch_in("volume-iso", name)
 }
 
-/// A torus (major radius 10, minor 4 voxels) as a distance field in f32, centred.
+/// A torus (major radius 10, minor 4 voxels) as a distance field in f32, centred. Written
+/// once per run: the tests run in parallel, and rewriting the file under a reader truncates it.
 fn torus() -> PathBuf {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(write_torus).clone()
+}
+
+fn write_torus() -> PathBuf {
     let mut bytes = Vec::with_capacity(N * N * N * 4);
     for z in 0..N {
         for y in 0..N {
