@@ -107,14 +107,28 @@ impl Extent {
     }
 }
 
-/// Half the surface area, in f64 so huge boxes neither overflow nor give `inf * 0`.
-#[inline(always)]
-fn half_area(lo: Vec3A, hi: Vec3A) -> f64 {
-    if lo.x > hi.x {
-        return 0.0;
+/// Half surface areas measured in units of a node's half extent, so they stay in `0..=3`
+/// in `f32`: the SAH only compares areas within one node, and a node near `f32::MAX` in
+/// size neither overflows nor gives `inf * 0`.
+#[derive(Clone, Copy)]
+struct AreaUnit(f32);
+
+impl AreaUnit {
+    fn of(e: &Extent) -> AreaUnit {
+        let half = (e.hi * 0.5 - e.lo * 0.5).max_element();
+        let s = 1.0 / half;
+        AreaUnit(if half > 0.0 && s.is_finite() { s } else { 1.0 })
     }
-    let e = hi.as_dvec3() - lo.as_dvec3();
-    e.x * e.y + e.y * e.z + e.z * e.x
+
+    /// Half the area of the box `lo..hi` (zero if empty), for boxes inside the node.
+    #[inline(always)]
+    fn half_area(self, lo: Vec3A, hi: Vec3A) -> f32 {
+        if lo.x > hi.x {
+            return 0.0;
+        }
+        let d = (hi * 0.5 - lo * 0.5) * self.0;
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
 }
 
 /// Per-axis bins: box, centroid bounds and count. Only the first `n` of the `BINS` slots
@@ -191,14 +205,30 @@ impl BinMap {
     #[inline(always)]
     fn bins(&self, c: Vec3A) -> [usize; 3] {
         let t = ((c - self.lo) * self.scale).max(Vec3A::ZERO).min(Vec3A::splat(self.last));
+        let i = truncate(t);
         // (`min` proves the indices in range to the compiler.)
-        [(t.x as usize).min(BINS - 1), (t.y as usize).min(BINS - 1), (t.z as usize).min(BINS - 1)]
+        [(i[0] as usize).min(BINS - 1), (i[1] as usize).min(BINS - 1), (i[2] as usize).min(BINS - 1)]
     }
 
     #[inline(always)]
     fn bin(&self, c: Vec3A, axis: usize) -> usize {
-        let t = ((c[axis] - self.lo[axis]) * self.scale[axis]).clamp(0.0, self.last);
-        t as usize
+        self.bins(c)[axis]
+    }
+}
+
+/// The lanes of `t` (each in `0..BINS`) truncated to integers, all at once: Rust's
+/// saturating scalar casts cost more than the rest of a binning step.
+#[inline(always)]
+fn truncate(t: Vec3A) -> [u32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{__m128, __m128i, _mm_cvttps_epi32};
+        // SAFETY: SSE2 is part of x86_64; `__m128i` is 16 plain bytes, as is `[u32; 4]`.
+        unsafe { std::mem::transmute::<__m128i, [u32; 4]>(_mm_cvttps_epi32(__m128::from(t))) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        [t.x as u32, t.y as u32, t.z as u32, 0]
     }
 }
 
@@ -295,7 +325,9 @@ fn split(
     scratch: &mut Bins,
 ) -> Option<(usize, u32, Extent, Extent)> {
     let n = prims.len();
-    if n <= 1 {
+    // Small nodes are leaves outright: the collapse prices leaves by packets of four
+    // triangles, so it would merge a split of four or fewer back into one packet anyway.
+    if n <= MAX_LEAF {
         return None;
     }
     // Small nodes use fewer bins: about one per primitive.
@@ -324,18 +356,19 @@ fn split(
         scratch
     };
     // Sweep: the cheapest boundary over the three axes.
-    let mut best: Option<(f64, usize, usize)> = None;
+    let unit = AreaUnit::of(e);
+    let mut best: Option<(f32, usize, usize)> = None;
     for a in 0..3 {
         if map.scale[a] == 0.0 {
             continue;
         }
-        let mut right = [0.0f64; BINS];
+        let mut right = [0.0f32; BINS];
         let (mut lo, mut hi, mut cnt) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY, 0u32);
         for i in (1..nb).rev() {
             lo = lo.min(bins.e[a][i].lo);
             hi = hi.max(bins.e[a][i].hi);
             cnt += bins.count[a][i];
-            right[i] = half_area(lo, hi) * cnt as f64;
+            right[i] = unit.half_area(lo, hi) * cnt as f32;
         }
         let (mut lo, mut hi, mut cnt) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY, 0u32);
         for (i, &right_cost) in right.iter().enumerate().take(nb).skip(1) {
@@ -345,17 +378,17 @@ fn split(
             if cnt == 0 || cnt as usize == n {
                 continue;
             }
-            let cost = half_area(lo, hi) * cnt as f64 + right_cost;
+            let cost = unit.half_area(lo, hi) * cnt as f32 + right_cost;
             if best.is_none_or(|b| cost < b.0) {
                 best = Some((cost, a, i));
             }
         }
     }
-    let area = half_area(e.lo, e.hi);
+    let area = unit.half_area(e.lo, e.hi);
     let Some((cost, axis, bin)) = best else {
         return (n > MAX_LEAF).then(|| median(prims, e));
     };
-    if n <= MAX_LEAF && area > 0.0 && n as f64 <= TRAVERSAL as f64 + cost / area {
+    if n <= MAX_LEAF && area > 0.0 && n as f32 <= TRAVERSAL + cost / area {
         return None;
     }
     let left = bins.count[axis][..bin].iter().sum::<u32>() as usize;

@@ -43,16 +43,10 @@ pub(crate) fn collapse<const W: usize>(bin: &[BvhNode], prims: usize, plan: Plan
     assert!(prims <= MAX_ITEMS, "too many primitives for a wide BVH");
     // First primitive and primitive count of every binary subtree: children follow their
     // parent and leaves cover the index array in order, so a subtree is one range.
-    let mut ranges = vec![(0u32, 0u32); bin.len()];
-    for i in (0..bin.len()).rev() {
-        let n = &bin[i];
-        ranges[i] = if n.is_leaf() {
-            (n.prim_range().start as u32, n.prim_count())
-        } else {
-            let (l, r) = (ranges[i + 1], ranges[i + n.right_offset() as usize]);
-            (l.0, l.1 + r.1)
-        };
-    }
+    let ranges = bottom_up(bin, (0u32, 0u32), &|i, kids| match kids {
+        None => (bin[i].prim_range().start as u32, bin[i].prim_count()),
+        Some((l, r)) => (l.0, l.1 + r.1),
+    });
     let (leafy, cost) = match plan {
         Plan::Greedy { merge } => {
             let merge = merge.min(MAX_WIDE_LEAF) as u32;
@@ -76,9 +70,7 @@ pub(crate) fn collapse<const W: usize>(bin: &[BvhNode], prims: usize, plan: Plan
 fn sah<const W: usize>(bin: &[BvhNode], ranges: &[(u32, u32)], c: &Costs) -> (Vec<bool>, Vec<[f32; W]>) {
     let root_area = area64(&bin[0].bounds()).max(f64::MIN_POSITIVE);
     let max_leaf = c.max_leaf.min(MAX_WIDE_LEAF as u32);
-    let mut cost = vec![[0f32; W]; bin.len()];
-    let mut leafy = vec![false; bin.len()];
-    for i in (0..bin.len()).rev() {
+    let both = bottom_up(bin, (false, [0f32; W]), &|i, kids| {
         let n = &bin[i];
         let a = (area64(&n.bounds()) / root_area) as f32;
         let p = ranges[i].1;
@@ -88,12 +80,9 @@ fn sah<const W: usize>(bin: &[BvhNode], ranges: &[(u32, u32)], c: &Costs) -> (Ve
         } else {
             f32::INFINITY
         };
-        if n.is_leaf() {
-            cost[i] = [leaf; W];
-            leafy[i] = true;
-            continue;
-        }
-        let (l, r) = (&cost[i + 1], &cost[i + n.right_offset() as usize]);
+        let Some(((_, l), (_, r))) = kids else {
+            return (true, [leaf; W]);
+        };
         // split[j - 1]: the children share j slots.
         let mut split = [f32::INFINITY; W];
         for j in 2..=W {
@@ -103,13 +92,54 @@ fn sah<const W: usize>(bin: &[BvhNode], ranges: &[(u32, u32)], c: &Costs) -> (Ve
         }
         let node = a + split[W - 1];
         let one = leaf.min(node);
-        leafy[i] = leaf <= node;
-        cost[i][0] = one;
+        let mut cost = [one; W];
         for j in 2..=W {
-            cost[i][j - 1] = one.min(split[j - 1]);
+            cost[j - 1] = one.min(split[j - 1]);
         }
+        (leaf <= node, cost)
+    });
+    both.into_iter().unzip()
+}
+
+/// Binary subtrees of at least this many nodes run the bottom-up passes as parallel tasks.
+const PAR_NODES: usize = 1 << 14;
+
+/// `f(i, children's values)` for every binary node `i`, children first (`None` for leaves).
+/// A subtree is a contiguous range of the depth-first array, so large ones are computed as
+/// parallel tasks on disjoint slices.
+fn bottom_up<T, F>(bin: &[BvhNode], fill: T, f: &F) -> Vec<T>
+where
+    T: Copy + Send,
+    F: Fn(usize, Option<(&T, &T)>) -> T + Sync,
+{
+    fn subtree<T: Copy + Send, F: Fn(usize, Option<(&T, &T)>) -> T + Sync>(
+        bin: &[BvhNode],
+        base: usize,
+        out: &mut [T],
+        f: &F,
+    ) {
+        if out.len() < PAR_NODES {
+            for j in (0..out.len()).rev() {
+                let n = &bin[base + j];
+                out[j] = if n.is_leaf() {
+                    f(base + j, None)
+                } else {
+                    let (l, r) = (out[j + 1], out[j + n.right_offset() as usize]);
+                    f(base + j, Some((&l, &r)))
+                };
+            }
+            return;
+        }
+        // More than one node, so `base` is interior.
+        let ro = bin[base].right_offset() as usize;
+        let (head, rest) = out.split_at_mut(1);
+        let (left, right) = rest.split_at_mut(ro - 1);
+        rayon::join(|| subtree(bin, base + 1, left, f), || subtree(bin, base + ro, right, f));
+        head[0] = f(base, Some((&left[0], &right[0])));
     }
-    (leafy, cost)
+    let mut out = vec![fill; bin.len()];
+    subtree(bin, 0, &mut out, f);
+    out
 }
 
 struct Collapser<'a, const W: usize> {
