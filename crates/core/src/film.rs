@@ -35,8 +35,24 @@ impl Filter {
         }
     }
 
+    /// What the windowed Gaussian subtracts so it reaches zero at its radius (0 for the
+    /// others): computed once per sample, not once per tap.
+    #[inline]
+    fn cutoff(&self) -> f32 {
+        match *self {
+            Filter::Gaussian { sigma, radius } => (-radius * radius / (2.0 * sigma * sigma)).exp(),
+            _ => 0.0,
+        }
+    }
+
     #[inline]
     fn eval_1d(&self, x: f32) -> f32 {
+        self.eval_1d_cut(x, self.cutoff())
+    }
+
+    /// [`Filter::eval_1d`] with its [`Filter::cutoff`] given.
+    #[inline]
+    fn eval_1d_cut(&self, x: f32, cutoff: f32) -> f32 {
         match *self {
             Filter::Box => {
                 if (-0.5..0.5).contains(&x) {
@@ -46,10 +62,7 @@ impl Filter {
                 }
             }
             Filter::Tent { radius } => (1.0 - x.abs() / radius).max(0.0),
-            Filter::Gaussian { sigma, radius } => {
-                let g = |v: f32| (-v * v / (2.0 * sigma * sigma)).exp();
-                (g(x) - g(radius)).max(0.0)
-            }
+            Filter::Gaussian { sigma, .. } => ((-x * x / (2.0 * sigma * sigma)).exp() - cutoff).max(0.0),
         }
     }
 
@@ -135,11 +148,12 @@ impl Film {
         }
         let mut wx = [0f32; TAPS];
         let mut wy = [0f32; TAPS];
+        let cut = self.filter.cutoff();
         for (k, w) in wx[..nx].iter_mut().enumerate() {
-            *w = self.filter.eval_1d(p.x - ((lo_x + k as i64) as f32 + 0.5));
+            *w = self.filter.eval_1d_cut(p.x - ((lo_x + k as i64) as f32 + 0.5), cut);
         }
         for (k, w) in wy[..ny].iter_mut().enumerate() {
-            *w = weight * self.filter.eval_1d(p.y - ((lo_y + k as i64) as f32 + 0.5));
+            *w = weight * self.filter.eval_1d_cut(p.y - ((lo_y + k as i64) as f32 + 0.5), cut);
         }
         for (ky, &fy) in wy[..ny].iter().enumerate() {
             if fy <= 0.0 {

@@ -5,7 +5,7 @@
 //! rendered it or in what order, so images are identical at any thread count.
 
 use glam::{Vec2, Vec3A};
-use std::f32::consts::{FRAC_PI_4, PI, TAU};
+use std::f32::consts::{FRAC_PI_4, TAU};
 
 /// A strong 64-bit mix (the SplitMix64 finaliser).
 #[inline]
@@ -196,12 +196,26 @@ pub fn concentric_disc(u: Vec2) -> Vec2 {
     if o == Vec2::ZERO {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, FRAC_PI_4 * (o.y / o.x))
+    // The angle is pi/4 times a ratio in [-1, 1] (or pi/2 minus that), so a short series
+    // for |x| <= pi/4 replaces the library's general sin and cos (a hot path: every
+    // diffuse bounce samples here).
+    if o.x.abs() > o.y.abs() {
+        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.y / o.x));
+        Vec2::new(c, s) * o.x
     } else {
-        (o.y, PI / 2.0 - FRAC_PI_4 * (o.x / o.y))
-    };
-    Vec2::new(theta.cos(), theta.sin()) * r
+        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.x / o.y));
+        Vec2::new(s, c) * o.y
+    }
+}
+
+/// `(sin x, cos x)` for `|x| <= pi/4`, by Taylor series to x^7 and x^8: the first omitted
+/// terms are below 3.2e-7 and 2.5e-8 there.
+#[inline]
+fn sin_cos_quarter(x: f32) -> (f32, f32) {
+    let x2 = x * x;
+    let s = x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0))));
+    let c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0))));
+    (s, c)
 }
 
 /// Uniform point in a regular polygon with `n` vertices inscribed in the unit circle, the first
@@ -244,6 +258,21 @@ pub fn uniform_sphere(u: Vec2) -> Vec3A {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quarter_sin_cos_matches_the_library() {
+        for i in -1000..=1000 {
+            let x = FRAC_PI_4 * i as f32 / 1000.0;
+            let (s, c) = sin_cos_quarter(x);
+            assert!((s - x.sin()).abs() < 4e-7 && (c - x.cos()).abs() < 2e-7, "{x}: {s} {c}");
+        }
+        // The disc map still lands on the circle of radius max(|o.x|, |o.y|).
+        for u in [Vec2::new(0.9, 0.3), Vec2::new(0.2, 0.95), Vec2::new(0.0, 0.5), Vec2::new(1.0, 1.0)] {
+            let o = u * 2.0 - Vec2::ONE;
+            let d = concentric_disc(u);
+            assert!((d.length() - o.x.abs().max(o.y.abs())).abs() < 1e-6, "{u}: {d}");
+        }
+    }
 
     #[test]
     fn sampler_is_deterministic_and_uniform() {

@@ -26,6 +26,7 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ),
     ("soft-shadows", "objects under a large area light (try --light-samples 16 --adaptive-shadows)"),
     ("fog", "a spot light's beam through fog between pillars (try --method whitted)"),
+    ("smoke", "the Cornell box with a cloud of smoke in a closed mesh and a ball of tinted glass (path)"),
     ("motion-blur", "spheres moving during the shutter interval"),
     ("bunny", "the Stanford bunny on a floor (needs ../shared/data)"),
 ];
@@ -45,6 +46,7 @@ pub fn builtin(name: &str) -> Result<Scene> {
         "dof" => Ok(dof()),
         "soft-shadows" => Ok(soft_shadows()),
         "fog" => Ok(fog()),
+        "smoke" => Ok(smoke()),
         "motion-blur" => Ok(motion_blur()),
         "bunny" => bunny(),
         _ => Err(SceneError::NotFound(format!(
@@ -128,6 +130,57 @@ pub fn cornell() -> Scene {
         c.material_ids = vec![white; c.indices.len()];
         s.add_object(name, Shape::Mesh(Arc::new(c)), white, id);
     }
+    s
+}
+
+/// Media inside closed surfaces, for the path tracer: Mitsuba's Cornell box without its
+/// boxes, holding a cloud of smoke whose boundary is a closed icosphere mesh of an interface
+/// material (clear, index 1: light crosses it unchanged), and a glass ball (index 1.5) filled
+/// with an absorbing medium, so its colour deepens with the length of glass crossed.
+pub fn smoke() -> Scene {
+    let mut s = cornell();
+    s.name = "smoke".into();
+    s.objects.retain(|o| !o.name.ends_with("-box"));
+    let clear = |name: &str, ior: f32| Material {
+        name: name.into(),
+        diffuse: ColorSource::constant(Rgb::ZERO),
+        transparency: 1.0,
+        ior,
+        ..Default::default()
+    };
+    let cloud = s.add_material(clear("cloud", 1.0));
+    let glass = s.add_material(clear("tinted-glass", 1.5));
+    let mut ball = prism_core::mesh::icosphere(3);
+    ball.transform(&Affine3A::from_scale_rotation_translation(
+        Vec3::new(0.42, 0.55, 0.42),
+        glam::Quat::from_rotation_y(0.4),
+        Vec3::new(-0.38, -0.42, -0.25),
+    ));
+    ball.material_ids = vec![cloud; ball.indices.len()];
+    s.add_object("cloud", Shape::Mesh(Arc::new(ball)), cloud, Affine3A::IDENTITY);
+    s.add_object(
+        "glass-ball",
+        Shape::Sphere { center: Vec3::new(0.42, -0.62, 0.3), radius: 0.38 },
+        glass,
+        Affine3A::IDENTITY,
+    );
+    s.media.push(crate::scene::Medium {
+        min: Vec3::ZERO,
+        max: Vec3::ZERO,
+        inside: Some(cloud),
+        sigma_a: Rgb::splat(0.4),
+        sigma_s: Rgb::new(5.0, 5.5, 6.0),
+        g: 0.3,
+    });
+    s.media.push(crate::scene::Medium {
+        min: Vec3::ZERO,
+        max: Vec3::ZERO,
+        inside: Some(glass),
+        sigma_a: Rgb::new(0.2, 1.4, 2.6),
+        sigma_s: Rgb::ZERO,
+        g: 0.0,
+    });
+    s.settings.max_depth = 64;
     s
 }
 
@@ -456,6 +509,7 @@ pub fn fog() -> Scene {
     s.media.push(crate::scene::Medium {
         min: Vec3::new(-6.0, 0.0, -6.0),
         max: Vec3::new(6.0, 5.5, 6.0),
+        inside: None,
         sigma_a: Rgb::splat(0.01),
         sigma_s: Rgb::splat(0.06),
         g: 0.3,

@@ -33,8 +33,13 @@ struct FileScene {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileMedium {
-    min: [f32; 3],
-    max: [f32; 3],
+    #[serde(default)]
+    min: Option<[f32; 3]>,
+    #[serde(default)]
+    max: Option<[f32; 3]>,
+    /// Fill the inside of the closed surfaces of this material instead of a box.
+    #[serde(default)]
+    material: Option<String>,
     #[serde(default)]
     sigma_a: [f32; 3],
     #[serde(default)]
@@ -133,6 +138,7 @@ struct FileMaterial {
     absorption: Option<[f32; 3]>,
     emission: Option<[f32; 3]>,
     roughness: Option<f32>,
+    transmission_roughness: Option<f32>,
     metallic: Option<f32>,
     two_sided: Option<bool>,
 }
@@ -376,27 +382,41 @@ impl Builder<'_> {
             lights: vec![],
             media: vec![],
         };
-        for (i, m) in f.media.iter().enumerate() {
-            let what = format!("media[{i}]");
-            self.finite(&what, &[m.min, m.max, m.sigma_a, m.sigma_s, [m.g, 0.0, 0.0]].concat())?;
-            if (0..3).any(|k| m.min[k] >= m.max[k]) {
-                return Err(self.err(format!("{what}: min must be below max on every axis")));
-            }
-            if m.sigma_a.iter().chain(&m.sigma_s).any(|&c| c < 0.0) || !(m.g > -1.0 && m.g < 1.0) {
-                return Err(self.err(format!("{what}: need sigma_a, sigma_s >= 0 and -1 < g < 1")));
-            }
-            scene.media.push(crate::scene::Medium {
-                min: v3(m.min),
-                max: v3(m.max),
-                sigma_a: v3(m.sigma_a),
-                sigma_s: v3(m.sigma_s),
-                g: m.g,
-            });
-        }
         let mut by_name = BTreeMap::new();
         for (name, m) in &f.materials {
             let mat = self.material(name, m, &mut scene.textures)?;
             by_name.insert(name.clone(), scene.add_material(mat));
+        }
+        for (i, m) in f.media.iter().enumerate() {
+            let what = format!("media[{i}]");
+            self.finite(&what, &[m.sigma_a, m.sigma_s, [m.g, 0.0, 0.0]].concat())?;
+            if m.sigma_a.iter().chain(&m.sigma_s).any(|&c| c < 0.0) || !(m.g > -1.0 && m.g < 1.0) {
+                return Err(self.err(format!("{what}: need sigma_a, sigma_s >= 0 and -1 < g < 1")));
+            }
+            let (min, max, inside) = match (m.min, m.max, &m.material) {
+                (Some(lo), Some(hi), None) => {
+                    self.finite(&what, &[lo, hi].concat())?;
+                    if (0..3).any(|k| lo[k] >= hi[k]) {
+                        return Err(self.err(format!("{what}: min must be below max on every axis")));
+                    }
+                    (v3(lo), v3(hi), None)
+                }
+                (None, None, Some(n)) => {
+                    let id = *by_name.get(n).ok_or_else(|| {
+                        self.err(format!("{what}: unknown material '{n}' (defined: {:?})", by_name.keys()))
+                    })?;
+                    (Vec3::ZERO, Vec3::ZERO, Some(id))
+                }
+                _ => return Err(self.err(format!("{what}: give either min and max (a box) or material"))),
+            };
+            scene.media.push(crate::scene::Medium {
+                min,
+                max,
+                inside,
+                sigma_a: v3(m.sigma_a),
+                sigma_s: v3(m.sigma_s),
+                g: m.g,
+            });
         }
         let default_material = scene.add_material(Material { name: "default".into(), ..Default::default() });
         for (i, l) in f.lights.iter().enumerate() {
@@ -501,6 +521,7 @@ impl Builder<'_> {
             absorption: m.absorption.map(v3).unwrap_or(d.absorption),
             emission: m.emission.map(v3).unwrap_or(d.emission),
             roughness: m.roughness.unwrap_or(d.roughness),
+            transmission_roughness: m.transmission_roughness.unwrap_or(d.transmission_roughness),
             metallic: m.metallic.unwrap_or(d.metallic),
             two_sided: m.two_sided.unwrap_or(d.two_sided),
         };
@@ -511,7 +532,17 @@ impl Builder<'_> {
                 .map(|c| c.to_array())
                 .concat(),
         )?;
-        self.finite(&what, &[mat.shininess, mat.transparency, mat.ior, mat.roughness, mat.metallic])?;
+        self.finite(
+            &what,
+            &[
+                mat.shininess,
+                mat.transparency,
+                mat.ior,
+                mat.roughness,
+                mat.transmission_roughness,
+                mat.metallic,
+            ],
+        )?;
         if mat.ior <= 0.0
             || mat.shininess < 0.0
             || !(0.0..=1.0).contains(&mat.transparency)
@@ -520,6 +551,9 @@ impl Builder<'_> {
             return Err(self.err(format!(
                 "{what}: need ior > 0, shininess >= 0, transparency in [0, 1], absorption >= 0"
             )));
+        }
+        if !(0.0..=1.0).contains(&mat.transmission_roughness) {
+            return Err(self.err(format!("{what}: need transmission_roughness in [0, 1]")));
         }
         if let Some(t) = &m.diffuse_texture {
             let tex = match t {
@@ -749,5 +783,65 @@ impl Builder<'_> {
                 Shape::Mesh(Arc::new(mesh))
             }
         })
+    }
+}
+
+#[cfg(test)]
+mod transmission_roughness_tests {
+    use super::*;
+
+    fn scene(material: &str) -> Result<Scene> {
+        let text = format!(
+            "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[materials.glass]\n{material}\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"glass\"\n"
+        );
+        parse_scene(&text, Path::new("x.toml"))
+    }
+
+    #[test]
+    fn transmission_roughness_key() {
+        let s = scene("transparency = 1\ntransmission_roughness = 0.3").unwrap();
+        let m = s.materials.iter().find(|m| m.name == "glass").unwrap();
+        assert_eq!((m.transparency, m.transmission_roughness), (1.0, 0.3));
+        let s = scene("transparency = 1").unwrap();
+        assert_eq!(s.materials.iter().find(|m| m.name == "glass").unwrap().transmission_roughness, 0.0);
+        for bad in
+            ["transmission_roughness = 1.5", "transmission_roughness = -0.1", "transmission_roughness = nan"]
+        {
+            let e = scene(bad).unwrap_err().to_string();
+            assert!(e.contains("transmission_roughness") || e.contains("finite"), "{bad}: {e}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod media_tests {
+    use super::*;
+
+    fn scene(media: &str) -> Result<Scene> {
+        let text = format!(
+            "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[materials.cloud]\ntransparency = 1\nior = 1\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"cloud\"\n\
+             [[media]]\nsigma_s = [1, 1, 1]\n{media}\n"
+        );
+        parse_scene(&text, Path::new("x.toml"))
+    }
+
+    #[test]
+    fn media_fill_a_box_or_a_material() {
+        let s = scene("min = [-1, -1, -1]\nmax = [1, 1, 1]").unwrap();
+        assert_eq!(s.media[0].inside, None);
+        let s = scene("material = \"cloud\"").unwrap();
+        let cloud = s.materials.iter().position(|m| m.name == "cloud").unwrap() as u32;
+        assert_eq!(s.media[0].inside, Some(cloud));
+        for (bad, says) in [
+            ("material = \"smoke\"", "unknown material 'smoke'"),
+            ("min = [0, 0, 0]\nmax = [1, 1, 1]\nmaterial = \"cloud\"", "either min and max"),
+            ("min = [0, 0, 0]", "either min and max"),
+            ("", "either min and max"),
+        ] {
+            let e = scene(bad).unwrap_err().to_string();
+            assert!(e.contains(says) && e.contains("media[0]"), "{bad}: {e}");
+        }
     }
 }

@@ -41,6 +41,10 @@ pub struct Material {
     pub emission: Rgb,
     /// Microfacet roughness in [0, 1] (glTF), for glossy BRDFs.
     pub roughness: f32,
+    /// Microfacet roughness of the transmitting boundary in [0, 1], on the same scale as
+    /// `roughness` (GGX alpha = roughness^2): 0 is smooth glass, more is frosted glass (a GGX
+    /// rough dielectric). Only matters when `transparency > 0`.
+    pub transmission_roughness: f32,
     /// Metalness in [0, 1] (glTF).
     pub metallic: f32,
     /// Whether the back side is shaded like the front (false: the back is black, as Mitsuba).
@@ -60,6 +64,7 @@ impl Default for Material {
             absorption: Rgb::ZERO,
             emission: Rgb::ZERO,
             roughness: 1.0,
+            transmission_roughness: 0.0,
             metallic: 0.0,
             two_sided: true,
         }

@@ -866,7 +866,32 @@ impl Loader {
                     ..base
                 }
             }
-            "dielectric" => {
+            "dielectric" | "roughdielectric" => {
+                let alpha = if p.ty == "roughdielectric" {
+                    // Mitsuba's default distribution is Beckmann; Prism's rough dielectric is GGX.
+                    match p.get("distribution") {
+                        None => {
+                            return Err(d.err(
+                                n,
+                                "roughdielectric: distribution beckmann (Mitsuba's default) is not supported; give <string name=\"distribution\" value=\"ggx\"/>",
+                            ));
+                        }
+                        Some(Prop { val: Val::Str(s), .. }) if s == "ggx" => {}
+                        Some(q) => {
+                            let what = match &q.val {
+                                Val::Str(s) => format!("\"{s}\""),
+                                v => v.kind().to_string(),
+                            };
+                            return Err(d.err(
+                                q.node,
+                                format!("roughdielectric: distribution {what} is not supported (ggx)"),
+                            ));
+                        }
+                    }
+                    self.alpha(d, &p)?
+                } else {
+                    0.0
+                };
                 let int = self.ior(d, &p, "int_ior", 1.5046)?;
                 let ext = self.ior(d, &p, "ext_ior", 1.000277)?;
                 for k in ["specular_reflectance", "specular_transmittance"] {
@@ -878,6 +903,7 @@ impl Loader {
                     diffuse: ColorSource::constant(Rgb::ZERO),
                     transparency: 1.0,
                     ior: (int / ext) as f32,
+                    transmission_roughness: alpha.sqrt().min(1.0) as f32,
                     two_sided: true,
                     ..base
                 }
@@ -910,7 +936,7 @@ impl Loader {
             other => {
                 return Err(d.err(
                     n,
-                    format!("bsdf \"{other}\" is not supported (diffuse, twosided, conductor, roughconductor, dielectric, plastic, roughplastic)"),
+                    format!("bsdf \"{other}\" is not supported (diffuse, twosided, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
                 ));
             }
         };
@@ -1386,6 +1412,68 @@ impl Plugin<'_, '_> {
             None => Ok(DMat4::IDENTITY),
             Some(Prop { val: Val::Transform(m), .. }) => Ok(*m),
             Some(q) => Err(d.err(q.node, format!("expected a transform, not {}", q.val.kind()))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod rough_dielectric_tests {
+    use super::*;
+
+    fn material(bsdf: &str) -> Result<Material> {
+        let text = format!("<scene version=\"3.0.0\"><shape type=\"sphere\">{bsdf}</shape></scene>");
+        let s = parse_mitsuba_xml(&text, Path::new("test.xml"))?;
+        Ok(s.materials[s.objects[0].material as usize].clone())
+    }
+
+    /// `roughdielectric` with the GGX distribution: `transmission_roughness` = sqrt(alpha),
+    /// the index int_ior / ext_ior; Beckmann (also the default) and unknown parameters fail.
+    #[test]
+    fn roughdielectric() {
+        let m = material(
+            r#"<bsdf type="roughdielectric"><string name="distribution" value="ggx"/>
+               <float name="alpha" value="0.09"/><float name="int_ior" value="1.5"/>
+               <float name="ext_ior" value="1.25"/></bsdf>"#,
+        )
+        .unwrap();
+        assert_eq!((m.transparency, m.ior, m.two_sided), (1.0, 1.2, true));
+        assert!((m.transmission_roughness - 0.3).abs() < 1e-6, "{}", m.transmission_roughness);
+        // Mitsuba's default alpha is 0.1; the anisotropic pair is averaged.
+        let m = material(r#"<bsdf type="roughdielectric"><string name="distribution" value="ggx"/></bsdf>"#)
+            .unwrap();
+        assert!((m.transmission_roughness - 0.1f32.sqrt()).abs() < 1e-6);
+        let m = material(
+            r#"<bsdf type="roughdielectric"><string name="distribution" value="ggx"/>
+               <float name="alpha_u" value="0.02"/><float name="alpha_v" value="0.06"/></bsdf>"#,
+        )
+        .unwrap();
+        assert!((m.transmission_roughness - 0.2).abs() < 1e-6);
+        assert_eq!(material(r#"<bsdf type="dielectric"/>"#).unwrap().transmission_roughness, 0.0);
+        for (bsdf, want) in [
+            (r#"<bsdf type="roughdielectric"/>"#, "beckmann"),
+            (
+                r#"<bsdf type="roughdielectric"><string name="distribution" value="beckmann"/></bsdf>"#,
+                "\"beckmann\" is not supported",
+            ),
+            (
+                r#"<bsdf type="roughdielectric"><float name="distribution" value="1"/></bsdf>"#,
+                "not supported",
+            ),
+            (
+                r#"<bsdf type="roughdielectric"><string name="distribution" value="ggx"/><float name="alpha" value="-1"/></bsdf>"#,
+                "alpha must be >= 0",
+            ),
+            (
+                r#"<bsdf type="roughdielectric"><string name="distribution" value="ggx"/><float name="sigma" value="1"/></bsdf>"#,
+                "sigma",
+            ),
+            (
+                r#"<bsdf type="roughdielectric"><string name="distribution" value="ggx"/><rgb name="specular_transmittance" value="0.5"/></bsdf>"#,
+                "specular_transmittance",
+            ),
+        ] {
+            let e = material(bsdf).unwrap_err().to_string();
+            assert!(e.contains(want), "{bsdf}: {e}");
         }
     }
 }

@@ -1066,17 +1066,15 @@ impl Loader {
                 Material { diffuse, metallic: 1.0, roughness: alpha.sqrt() as f32, ..base }
             }
             "dielectric" => {
+                // pbrt-v4 treats alpha below 1e-3 as smooth (EffectivelySmooth); above, a GGX
+                // (Trowbridge-Reitz) rough dielectric, Prism's `transmission_roughness` = sqrt(alpha).
                 let alpha = self.alpha(p)?;
-                if alpha > 0.0 {
-                    return Err(
-                        self.fail("dielectric: rough dielectrics are not supported (roughness must be 0)")
-                    );
-                }
                 let ior = self.dielectric_eta(p)?;
                 Material {
                     diffuse: ColorSource::constant(Rgb::ZERO),
                     transparency: 1.0,
                     ior: ior as f32,
+                    transmission_roughness: if alpha < 1e-3 { 0.0 } else { alpha.sqrt().min(1.0) as f32 },
                     ..base
                 }
             }
@@ -1714,5 +1712,40 @@ fn orient(m: &mut Mesh, reverse: bool) {
         for t in &mut m.indices {
             t.swap(1, 2);
         }
+    }
+}
+
+#[cfg(test)]
+mod rough_dielectric_tests {
+    use super::*;
+
+    fn material(decl: &str) -> Result<Material> {
+        let s = parse_pbrt(&format!("WorldBegin\n{decl}\nShape \"sphere\""), Path::new("test.pbrt"))?;
+        Ok(s.materials[s.objects[0].material as usize].clone())
+    }
+
+    /// pbrt-v4's rough `dielectric`: alpha = sqrt(roughness) with `remaproughness` (the
+    /// default), the roughness itself without; the anisotropic pair is averaged; alpha below
+    /// 1e-3 is smooth. Prism keeps sqrt(alpha) as `transmission_roughness`.
+    #[test]
+    fn rough_dielectric_roughness() {
+        let close = |m: Material, r: f32| (m.transmission_roughness - r).abs() < 1e-6;
+        let m = material("Material \"dielectric\" \"float eta\" 1.33 \"float roughness\" 0.01").unwrap();
+        assert_eq!((m.transparency, m.ior), (1.0, 1.33));
+        assert!(close(m, 0.1f32.sqrt()));
+        let m = material("Material \"dielectric\" \"float roughness\" 0.04 \"bool remaproughness\" false")
+            .unwrap();
+        assert!(close(m, 0.2));
+        let m = material(
+            "Material \"dielectric\" \"float uroughness\" 0.02 \"float vroughness\" 0.06 \"bool remaproughness\" false",
+        )
+        .unwrap();
+        assert!(close(m, 0.2));
+        assert!(close(material("Material \"dielectric\"").unwrap(), 0.0));
+        assert!(close(material("Material \"dielectric\" \"float roughness\" 1e-7").unwrap(), 0.0));
+        let e = material("Material \"dielectric\" \"float roughness\" -0.5").unwrap_err().to_string();
+        assert!(e.contains("roughness must be >= 0"), "{e}");
+        let e = material("Material \"dielectric\" \"string roughness\" \"x\"").unwrap_err().to_string();
+        assert!(e.contains("roughness"), "{e}");
     }
 }

@@ -67,11 +67,17 @@ pub struct Object {
     pub motion: Vec3,
 }
 
-/// A homogeneous participating medium (fog, smoke) filling an axis-aligned box.
+/// A homogeneous participating medium (fog, smoke) filling an axis-aligned box, or the
+/// inside of every closed surface of one material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Medium {
+    /// The box it fills (ignored when `inside` is set).
     pub min: Vec3,
     pub max: Vec3,
+    /// A material index: the medium fills the inside of the closed surfaces made of it
+    /// (glass for a smoke-filled ball, or an index-matched boundary, `transparency = 1`,
+    /// `ior = 1`, for a bare cloud). Closed surfaces of it must not nest or overlap.
+    pub inside: Option<u32>,
     /// Absorption and scattering coefficients per unit length.
     pub sigma_a: Rgb,
     pub sigma_s: Rgb,

@@ -441,7 +441,7 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
         ("WorldBegin\nInclude \"missing.pbrt\"", 2, "missing.pbrt"),
         ("WorldBegin\nShape \"sphere\" \"float radius\" [ 1", 2, "never closed"),
         ("WorldBegin\nShape \"sphere\" \"float radius\" [ 1..2 ]", 2, "'1..2' is not a number"),
-        ("WorldBegin\nMaterial \"dielectric\" \"float roughness\" 0.1", 2, "rough dielectrics"),
+        ("WorldBegin\nMaterial \"dielectric\" \"float roughness\" -0.1", 2, "roughness must be >= 0"),
         ("PixelFilter \"mitchell\"", 1, "mitchell"),
         ("Film \"rgb\"\n \"float cropwindow\" [ 0 1 0 0.5 ]", 2, "cropwindow"),
         ("Film \"rgb\" \"integer xresolution\" 0", 1, "resolution"),

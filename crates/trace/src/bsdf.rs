@@ -29,6 +29,13 @@ pub enum Lobe {
     /// A smooth dielectric boundary (glass): Fresnel-weighted reflection and refraction,
     /// `eta` = inside / outside index.
     Dielectric { eta: f32, tint: Rgb },
+    /// A rough dielectric boundary (frosted glass): GGX microfacet reflection and refraction
+    /// (Walter et al. 2007) with the exact Fresnel equations, Smith masking G1(wo) G1(wi),
+    /// sampled by visible normals (Heitz 2018). `eta` = inside / outside index as for
+    /// `Dielectric`; `wo` may be on either side. Transmission carries the same radiance
+    /// scaling as the smooth lobe, (n_o / n_i)^2 with n_o the index on `wo`'s side and n_i on
+    /// `wi`'s, so `alpha -> 0` gives `Dielectric` back.
+    RoughDielectric { eta: f32, alpha: f32, tint: Rgb },
 }
 
 /// A direction sampled from a BSDF.
@@ -80,6 +87,13 @@ impl Bsdf {
     /// Whether every lobe is a delta (no point in light sampling).
     pub fn is_delta(&self) -> bool {
         self.lobes[..self.len].iter().all(|l| l.is_delta())
+    }
+
+    /// Whether some non-delta lobe scatters through the surface (a rough dielectric), so that
+    /// light sampling must look at both sides: `eval` and `pdf` are non-zero for `wi` on
+    /// the other side of `wo`.
+    pub fn transmits_non_delta(&self) -> bool {
+        self.lobes[..self.len].iter().any(|l| matches!(l, Lobe::RoughDielectric { .. }))
     }
 
     pub fn lobes(&self) -> &[Lobe] {
@@ -138,10 +152,15 @@ impl Bsdf {
         }
         let mut acc = 0.0;
         let mut k = self.len - 1;
+        // Where lobe k's share of [0, 1) starts, so that `u_lobe` rescaled to it is a fresh
+        // uniform number (the rough dielectric's choice between reflection and refraction).
+        let mut start = 1.0 - self.prob[k];
         for i in 0..self.len {
+            let before = acc;
             acc += self.prob[i];
             if u_lobe < acc {
                 k = i;
+                start = before;
                 break;
             }
         }
@@ -150,7 +169,8 @@ impl Bsdf {
             let (wi, f_cos_over_pdf) = lobe.sample_delta(wo, u.x)?;
             return Some(BsdfSample { wi, weight: f_cos_over_pdf / self.prob[k], pdf: 0.0, delta: true });
         }
-        let wi = lobe.sample_dir(wo, u)?;
+        let u_choice = ((u_lobe - start) / self.prob[k]).clamp(0.0, 1.0 - f32::EPSILON);
+        let wi = lobe.sample_dir(wo, u, u_choice)?;
         let pdf = self.pdf(wo, wi);
         if pdf.is_nan() || pdf <= 0.0 || !pdf.is_finite() {
             return None;
@@ -179,9 +199,10 @@ fn schlick(f0: Rgb, cos: f32) -> Rgb {
 /// The GGX normal distribution D(h).
 #[inline]
 pub fn ggx_d(h: Vec3A, alpha: f32) -> f32 {
+    // cos^2 (a^2 - 1) + 1 written as a^2 cos^2 + sin^2 (h is a unit vector), which keeps its
+    // precision near the normal when alpha is small.
     let a2 = alpha * alpha;
-    let c2 = h.z * h.z;
-    let d = c2 * (a2 - 1.0) + 1.0;
+    let d = a2 * (h.z * h.z) + (h.x * h.x + h.y * h.y);
     a2 / (PI * d * d)
 }
 
@@ -212,6 +233,101 @@ fn ggx_sample_vndf(v: Vec3A, alpha: f32, u: Vec2) -> Vec3A {
     Vec3A::new(alpha * nh.x, alpha * nh.y, nh.z.max(1e-6)).normalize()
 }
 
+/// The generalized half vector of a rough dielectric (Walter et al. 2007), with `etap`
+/// = n_i / n_o (the index on `wi`'s side over the one on `wo`'s; 1 for reflection):
+/// wm = normalize(etap wi + wo), turned to +z. `None` for grazing directions, a degenerate
+/// half vector, or a microfacet that either direction sees from behind.
+#[inline]
+fn rough_dielectric_half(wo: Vec3A, wi: Vec3A, eta: f32) -> Option<(Vec3A, f32, bool)> {
+    if wo.z == 0.0 || wi.z == 0.0 {
+        return None;
+    }
+    let reflect = wo.z * wi.z > 0.0;
+    let etap = if reflect {
+        1.0
+    } else if wo.z > 0.0 {
+        eta
+    } else {
+        1.0 / eta
+    };
+    let wm = wi * etap + wo;
+    let l2 = wm.length_squared();
+    if l2.is_nan() || l2 <= 1e-12 {
+        return None;
+    }
+    let wm = wm * (l2.sqrt().recip() * if wm.z < 0.0 { -1.0 } else { 1.0 });
+    if wm.dot(wi) * wi.z <= 0.0 || wm.dot(wo) * wo.z <= 0.0 {
+        return None;
+    }
+    Some((wm, etap, reflect))
+}
+
+/// Fresnel reflectance at the microfacet `wm` for light leaving along `wo`: n_o / n_t is
+/// 1 / eta from outside (wo.z > 0), eta from inside.
+#[inline]
+fn rough_dielectric_fresnel(wo: Vec3A, wm: Vec3A, eta: f32) -> f32 {
+    let eta_rel = if wo.z > 0.0 { 1.0 / eta } else { eta };
+    crate::optics::fresnel_dielectric(wo.dot(wm).abs(), eta_rel, crate::optics::FresnelMode::Exact)
+}
+
+/// f(wo, wi) of the rough dielectric without its tint: Walter's BRDF D G F / (4 |cos_o cos_i|)
+/// on the same side, and across the boundary his BTDF
+/// (1 - F) D G |wi.wm wo.wm| / (|cos_i cos_o| (wi.wm + wo.wm / etap)^2) / etap^2,
+/// whose last factor is the (n_o / n_i)^2 radiance scaling of `Dielectric`.
+#[inline]
+fn rough_dielectric_f(wo: Vec3A, wi: Vec3A, eta: f32, alpha: f32) -> f32 {
+    let Some((wm, etap, reflect)) = rough_dielectric_half(wo, wi, eta) else { return 0.0 };
+    let f = rough_dielectric_fresnel(wo, wm, eta);
+    let dg = ggx_d(wm, alpha) * ggx_g1(wo, alpha) * ggx_g1(wi, alpha);
+    if reflect {
+        f * dg / (4.0 * (wo.z * wi.z).abs())
+    } else {
+        let (ci, co) = (wi.dot(wm), wo.dot(wm));
+        let denom = ci + co / etap;
+        (1.0 - f) * dg * (ci * co / (wi.z * wo.z * denom * denom)).abs() / (etap * etap)
+    }
+}
+
+/// The pdf of the rough dielectric's sampling: a visible normal of `wo` (seen from its side),
+/// then reflection with probability F or refraction with 1 - F; the Jacobians are
+/// 1 / (4 |wo.wm|) for reflection and |wi.wm| / (wi.wm + wo.wm / etap)^2 for refraction.
+#[inline]
+fn rough_dielectric_pdf(wo: Vec3A, wi: Vec3A, eta: f32, alpha: f32) -> f32 {
+    let Some((wm, etap, reflect)) = rough_dielectric_half(wo, wi, eta) else { return 0.0 };
+    let f = rough_dielectric_fresnel(wo, wm, eta);
+    let co = wo.dot(wm);
+    let visible = ggx_g1(wo, alpha) * co.abs() * ggx_d(wm, alpha) / wo.z.abs();
+    if reflect {
+        f * visible / (4.0 * co.abs())
+    } else {
+        let ci = wi.dot(wm);
+        let denom = ci + co / etap;
+        (1.0 - f) * visible * ci.abs() / (denom * denom)
+    }
+}
+
+/// A direction from the rough dielectric's sampling routine; `uc` picks reflection (below F)
+/// or refraction.
+#[inline]
+fn rough_dielectric_sample(wo: Vec3A, eta: f32, alpha: f32, u: Vec2, uc: f32) -> Option<Vec3A> {
+    if wo.z == 0.0 || wo.z.is_nan() {
+        return None;
+    }
+    let up = wo.z > 0.0;
+    // Visible normals as seen from wo's side (the distribution is symmetric about the plane).
+    let wm = ggx_sample_vndf(if up { wo } else { -wo }, alpha, u);
+    let n = if up { wm } else { -wm }; // the microfacet normal on wo's side
+    let eta_rel = if up { 1.0 / eta } else { eta };
+    let f = crate::optics::fresnel_dielectric(wo.dot(n), eta_rel, crate::optics::FresnelMode::Exact);
+    if uc < f {
+        let wi = 2.0 * wo.dot(wm) * wm - wo;
+        (wi.z * wo.z > 0.0).then_some(wi)
+    } else {
+        let wi = crate::optics::refract(-wo, n, eta_rel)?;
+        (wi.z * wo.z < 0.0).then_some(wi)
+    }
+}
+
 impl Lobe {
     pub fn is_delta(&self) -> bool {
         matches!(self, Lobe::Mirror { .. } | Lobe::Dielectric { .. })
@@ -224,11 +340,14 @@ impl Lobe {
             Lobe::Phong { ks, .. } | Lobe::BlinnPhong { ks, .. } => luminance(ks),
             Lobe::Ggx { f0, .. } => luminance(f0).max(0.04),
             Lobe::Mirror { r } => luminance(r),
-            Lobe::Dielectric { tint, .. } => luminance(tint).max(1e-3),
+            Lobe::Dielectric { tint, .. } | Lobe::RoughDielectric { tint, .. } => luminance(tint).max(1e-3),
         }
     }
 
     pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Rgb {
+        if let Lobe::RoughDielectric { eta, alpha, tint } = *self {
+            return tint * rough_dielectric_f(wo, wi, eta, alpha);
+        }
         if !same_side(wo, wi) {
             return Rgb::ZERO;
         }
@@ -248,11 +367,14 @@ impl Lobe {
                 let g = ggx_g1(wo, alpha) * ggx_g1(wi, alpha);
                 schlick(f0, wo.dot(h)) * (d * g / (4.0 * wo.z * wi.z))
             }
-            Lobe::Mirror { .. } | Lobe::Dielectric { .. } => Rgb::ZERO,
+            Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::RoughDielectric { .. } => Rgb::ZERO,
         }
     }
 
     pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
+        if let Lobe::RoughDielectric { eta, alpha, .. } = *self {
+            return rough_dielectric_pdf(wo, wi, eta, alpha);
+        }
         if !same_side(wo, wi) {
             return 0.0;
         }
@@ -271,12 +393,16 @@ impl Lobe {
                 let dv = ggx_g1(wo, alpha) * wo.dot(h).max(0.0) * ggx_d(h, alpha) / wo.z;
                 dv / (4.0 * wo.dot(h).abs())
             }
-            Lobe::Mirror { .. } | Lobe::Dielectric { .. } => 0.0,
+            Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::RoughDielectric { .. } => 0.0,
         }
     }
 
-    /// A direction from this lobe's own distribution (non-delta lobes).
-    fn sample_dir(&self, wo: Vec3A, u: Vec2) -> Option<Vec3A> {
+    /// A direction from this lobe's own distribution (non-delta lobes). `uc` is a third
+    /// uniform number for lobes that choose between reflection and refraction.
+    fn sample_dir(&self, wo: Vec3A, u: Vec2, uc: f32) -> Option<Vec3A> {
+        if let Lobe::RoughDielectric { eta, alpha, .. } = *self {
+            return rough_dielectric_sample(wo, eta, alpha, u, uc);
+        }
         if wo.z <= 0.0 {
             return None;
         }
@@ -302,7 +428,7 @@ impl Lobe {
                 let h = ggx_sample_vndf(wo, alpha, u);
                 2.0 * wo.dot(h) * h - wo
             }
-            Lobe::Mirror { .. } | Lobe::Dielectric { .. } => return None,
+            Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::RoughDielectric { .. } => return None,
         };
         (wi.z > 0.0).then_some(wi)
     }
@@ -389,60 +515,274 @@ mod tests {
         }
     }
 
+    /// Chi-square statistic of `bsdf`'s samples from `wo` against its pdf over a grid of
+    /// `nt` x `np` (cos theta, phi) cells, cos theta from `cos_min` (0: the upper hemisphere,
+    /// -1: the whole sphere) to 1, expected counts from the pdf at `sub` x `sub` midpoints per
+    /// cell; cells expecting fewer than 5 are pooled. Returns (chi2, cells, limit): the limit
+    /// is the mean (the degrees of freedom) plus 5 sd, sqrt(2 dof), plus a little for the
+    /// midpoint integration.
+    fn chi_square(
+        bsdf: &Bsdf,
+        wo: Vec3A,
+        cos_min: f32,
+        (nt, np, n, sub): (usize, usize, usize, usize),
+        seed: u64,
+    ) -> (f64, usize, f64) {
+        let span = 1.0 - cos_min;
+        let mut hist = vec![0f64; nt * np];
+        let mut s = Sampler::new(seed, 0, 0);
+        for _ in 0..n {
+            if let Some(x) = bsdf.sample(wo, s.next_f32(), s.next_2d()) {
+                if x.wi.z < cos_min {
+                    continue;
+                }
+                let ct = ((x.wi.z - cos_min) / span).clamp(0.0, 0.999_999);
+                let phi = x.wi.y.atan2(x.wi.x).rem_euclid(2.0 * PI);
+                hist[(ct * nt as f32) as usize * np + ((phi / (2.0 * PI)) * np as f32) as usize % np] += 1.0;
+            }
+        }
+        let mut chi2 = 0.0;
+        let mut dof = 0;
+        let mut pooled = (0.0, 0.0);
+        for it in 0..nt {
+            for ip in 0..np {
+                let mut e = 0.0f64;
+                for a in 0..sub {
+                    for b in 0..sub {
+                        let ct = cos_min + span * (it as f32 + (a as f32 + 0.5) / sub as f32) / nt as f32;
+                        let phi = (ip as f32 + (b as f32 + 0.5) / sub as f32) / np as f32 * 2.0 * PI;
+                        let st = (1.0 - ct * ct).max(0.0).sqrt();
+                        let wi = Vec3A::new(st * phi.cos(), st * phi.sin(), ct);
+                        e += bsdf.pdf(wo, wi) as f64;
+                    }
+                }
+                // Cell solid angle = d(cos) d(phi) = (span / nt)(2 pi / np).
+                let e = e / (sub * sub) as f64
+                    * (span as f64 / nt as f64)
+                    * (2.0 * std::f64::consts::PI / np as f64)
+                    * n as f64;
+                let o = hist[it * np + ip];
+                if e < 5.0 {
+                    pooled.0 += e;
+                    pooled.1 += o;
+                } else {
+                    chi2 += (o - e) * (o - e) / e;
+                    dof += 1;
+                }
+            }
+        }
+        if pooled.0 > 0.0 {
+            chi2 += (pooled.1 - pooled.0) * (pooled.1 - pooled.0) / pooled.0.max(1.0);
+            dof += 1;
+        }
+        let limit = dof as f64 + 5.0 * (2.0 * dof as f64).sqrt() + 0.002 * n as f64 / 10.0;
+        (chi2, dof, limit)
+    }
+
     /// The sampling routine's histogram matches its pdf: a chi-square test over a grid of
     /// (cos theta, phi) cells, as pbrt and Mitsuba do.
     #[test]
     fn sampling_matches_pdf_chi_square() {
-        let (nt, np, n) = (16usize, 32usize, 400_000usize);
         for l in lobes() {
             let wo = Vec3A::new(0.5, 0.2, 0.84).normalize();
+            let (chi2, dof, limit) = chi_square(&Bsdf::new(&[l]), wo, 0.0, (16, 32, 400_000, 4), 3);
+            assert!(chi2 < limit, "{l:?}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})");
+        }
+    }
+
+    // ---- the rough dielectric -------------------------------------------------------------
+
+    fn rough_dielectrics() -> Vec<Lobe> {
+        vec![
+            Lobe::RoughDielectric { eta: 1.5, alpha: 0.3, tint: Rgb::ONE },
+            Lobe::RoughDielectric { eta: 1.5, alpha: 0.1, tint: Rgb::ONE },
+            Lobe::RoughDielectric { eta: 1.33, alpha: 0.6, tint: Rgb::new(1.0, 0.9, 0.8) },
+            // Less dense inside (an air bubble in glass).
+            Lobe::RoughDielectric { eta: 1.0 / 1.5, alpha: 0.3, tint: Rgb::ONE },
+        ]
+    }
+
+    /// Index of refraction on the side of `w` for a lobe of inside / outside index `eta`.
+    fn index(w: Vec3A, eta: f32) -> f32 {
+        if w.z > 0.0 { 1.0 } else { eta }
+    }
+
+    /// Directions from `wo` at polar angle `theta`, above and below the surface.
+    fn both_sides(theta: f32) -> [Vec3A; 2] {
+        let w = Vec3A::new(theta.sin(), 0.0, theta.cos());
+        [w, Vec3A::new(-w.x, 0.3 * w.x, -w.z).normalize()]
+    }
+
+    /// Stratified (jittered) integration of `g(wi)` over the whole sphere: `nt` x `np` cells
+    /// in (theta, phi), one random direction in each, weighted by its solid angle. Cells in
+    /// theta (not cos theta) stay small at the poles, where narrow lobes sit at normal incidence.
+    fn integrate_sphere(mut g: impl FnMut(Vec3A) -> f64, seed: u64) -> f64 {
+        let (nt, np) = (1024usize, 512usize);
+        let mut s = Sampler::new(seed, 0, 0);
+        let mut sum = 0.0;
+        for it in 0..nt {
+            for ip in 0..np {
+                let u = s.next_2d();
+                let theta = PI * (it as f32 + u.x) / nt as f32;
+                let phi = 2.0 * PI * (ip as f32 + u.y) / np as f32;
+                let (st, ct) = theta.sin_cos();
+                sum += g(Vec3A::new(st * phi.cos(), st * phi.sin(), ct)) * st as f64;
+            }
+        }
+        sum * (PI as f64 / nt as f64) * (2.0 * std::f64::consts::PI / np as f64)
+    }
+
+    /// Generalized reciprocity of a radiance BSDF with refraction (Veach 1997, eq. 5.14):
+    /// f(wo, wi) / n_o^2 = f(wi, wo) / n_i^2, n_o and n_i the indices on the sides of wo and
+    /// wi (so plain reciprocity for reflection). The code's transmission carries the radiance
+    /// scaling (n_o / n_i)^2, as `Dielectric`'s weight does. The pdf is finite and >= 0.
+    #[test]
+    fn rough_dielectric_generalized_reciprocity() {
+        let mut s = Sampler::new(11, 0, 0);
+        for l in rough_dielectrics() {
+            let Lobe::RoughDielectric { eta, .. } = l else { unreachable!() };
             let bsdf = Bsdf::new(&[l]);
-            let mut hist = vec![0f64; nt * np];
-            let mut s = Sampler::new(3, 0, 0);
-            for _ in 0..n {
-                if let Some(x) = bsdf.sample(wo, s.next_f32(), s.next_2d()) {
-                    let ct = x.wi.z.clamp(0.0, 0.999_999);
-                    let phi = x.wi.y.atan2(x.wi.x).rem_euclid(2.0 * PI);
-                    hist[(ct * nt as f32) as usize * np + ((phi / (2.0 * PI)) * np as f32) as usize % np] +=
-                        1.0;
+            let (mut transmitted, mut reflected) = (0, 0);
+            for i in 0..4000 {
+                let a = uniform_sphere(s.next_2d());
+                // Half the pairs at random, half from sampling (where f is large).
+                let b = if i % 2 == 0 {
+                    uniform_sphere(s.next_2d())
+                } else {
+                    match bsdf.sample(a, s.next_f32(), s.next_2d()) {
+                        Some(x) => x.wi,
+                        None => continue,
+                    }
+                };
+                let (f, g) = (l.eval(a, b), l.eval(b, a));
+                let (na, nb) = (index(a, eta), index(b, eta));
+                let (lhs, rhs) = (f / (na * na), g / (nb * nb));
+                assert!(
+                    (lhs - rhs).abs().max_element() <= 2e-3 * lhs.max_element().max(rhs.max_element()) + 1e-6,
+                    "{l:?} {a} {b}: f(wo, wi) / n_o^2 = {lhs} vs f(wi, wo) / n_i^2 = {rhs}"
+                );
+                let p = l.pdf(a, b);
+                assert!(p.is_finite() && p >= 0.0, "{l:?}: pdf {p}");
+                if f.max_element() > 0.0 {
+                    if a.z * b.z < 0.0 { transmitted += 1 } else { reflected += 1 }
                 }
             }
-            // Expected counts by integrating the pdf over each cell (midpoint rule, 4x4 per cell).
-            let mut chi2 = 0.0;
-            let mut dof = 0;
-            let mut pooled = (0.0, 0.0);
-            for it in 0..nt {
-                for ip in 0..np {
-                    let mut e = 0.0f64;
-                    for a in 0..4 {
-                        for b in 0..4 {
-                            let ct = (it as f32 + (a as f32 + 0.5) / 4.0) / nt as f32;
-                            let phi = (ip as f32 + (b as f32 + 0.5) / 4.0) / np as f32 * 2.0 * PI;
-                            let st = (1.0 - ct * ct).sqrt();
-                            let wi = Vec3A::new(st * phi.cos(), st * phi.sin(), ct);
-                            e += bsdf.pdf(wo, wi) as f64;
+            assert!(transmitted > 500 && reflected > 200, "{l:?}: {transmitted} / {reflected} pairs tested");
+        }
+    }
+
+    /// Energy: for light arriving along wo, the power scattered into the whole sphere,
+    /// R + T = the integral of f(wo, wi) (n_i / n_o)^2 |cos wi| (f with its radiance scaling
+    /// undone: by the reciprocity above, the integral of f(wi, wo) |cos wi| over outgoing
+    /// directions), is at most 1 from both sides. Single-scattering microfacets lose some
+    /// (light sent to the wrong side, masking G1(wi)), little from the less dense side at
+    /// moderate angles, more from the denser side (microfacet total internal reflection), so
+    /// the exact balance checked is R + T = E[G1(wi)] over sampled directions (the sample
+    /// weight times (n_i / n_o)^2 is G1(wi) for visible-normal sampling). The pdf integrates
+    /// to the share of samples that return a direction.
+    #[test]
+    fn rough_dielectric_energy_and_pdf_over_the_sphere() {
+        for l in rough_dielectrics() {
+            let Lobe::RoughDielectric { eta, alpha, tint } = l else { unreachable!() };
+            for theta in [0.1f32, 0.7, 1.2, 1.5] {
+                for wo in both_sides(theta) {
+                    let undo = |wi: Vec3A| {
+                        let (no, ni) = (index(wo, eta), index(wi, eta));
+                        (ni * ni) / (no * no)
+                    };
+                    let albedo =
+                        integrate_sphere(|wi| (l.eval(wo, wi).x / tint.x * undo(wi) * wi.z.abs()) as f64, 5);
+                    let pdf = integrate_sphere(|wi| l.pdf(wo, wi) as f64, 6);
+                    let mut s = Sampler::new(7, 0, 0);
+                    let n = 200_000;
+                    let (mut valid, mut g1) = (0.0f64, 0.0f64);
+                    for _ in 0..n {
+                        if let Some(wi) = l.sample_dir(wo, s.next_2d(), s.next_f32()) {
+                            valid += 1.0 / n as f64;
+                            g1 += ggx_g1(wi, alpha) as f64 / n as f64;
                         }
                     }
-                    // Cell solid angle = d(cos) d(phi) = (1/nt)(2 pi / np).
-                    let e =
-                        e / 16.0 * (1.0 / nt as f64) * (2.0 * std::f64::consts::PI / np as f64) * n as f64;
-                    let o = hist[it * np + ip];
-                    if e < 5.0 {
-                        pooled.0 += e;
-                        pooled.1 += o;
-                    } else {
-                        chi2 += (o - e) * (o - e) / e;
-                        dof += 1;
+                    let what = format!("{l:?} from {wo}");
+                    assert!(albedo <= 1.005, "{what}: R + T = {albedo}");
+                    assert!((albedo - g1).abs() < 0.01, "{what}: R + T = {albedo}, E[G1(wi)] = {g1}");
+                    assert!(pdf <= 1.005, "{what}: pdf integrates to {pdf}");
+                    assert!(
+                        (pdf - valid).abs() < 0.01,
+                        "{what}: pdf integrates to {pdf}, {valid} of samples valid"
+                    );
+                    if theta <= 0.7 && (wo.z > 0.0) == (eta > 1.0) {
+                        let floor = if alpha <= 0.3 { 0.97 } else { 0.9 };
+                        assert!(albedo > floor, "{what}: R + T = {albedo}");
                     }
                 }
             }
-            if pooled.0 > 0.0 {
-                chi2 += (pooled.1 - pooled.0) * (pooled.1 - pooled.0) / pooled.0.max(1.0);
-                dof += 1;
+        }
+    }
+
+    /// Sampling against the pdf over the whole sphere (reflection and refraction, from
+    /// outside and from inside, below and beyond the critical angle).
+    #[test]
+    fn rough_dielectric_sampling_matches_pdf_chi_square() {
+        for l in rough_dielectrics() {
+            for theta in [0.3f32, 1.0] {
+                for wo in both_sides(theta) {
+                    let (chi2, dof, limit) = chi_square(&Bsdf::new(&[l]), wo, -1.0, (32, 32, 400_000, 24), 8);
+                    assert!(
+                        chi2 < limit,
+                        "{l:?} from {wo}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})"
+                    );
+                }
             }
-            // Mean dof, sd sqrt(2 dof): allow 5 sd (the midpoint integration adds a little).
-            let limit = dof as f64 + 5.0 * (2.0 * dof as f64).sqrt() + 0.002 * n as f64 / 10.0;
-            assert!(chi2 < limit, "{l:?}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})");
+        }
+    }
+
+    /// With alpha = 1e-3 the rough dielectric is the smooth one: the same split of the sample
+    /// weights between reflection and refraction (including the (n_o / n_i)^2 scaling and
+    /// total internal reflection), the same refracted direction. Both choose reflection by
+    /// the same uniform number (the smooth lobe reads it from u.x, the rough one from the
+    /// rescaled lobe choice), so the comparison is free of sampling noise but for the
+    /// microfacets.
+    #[test]
+    fn nearly_smooth_rough_dielectric_is_the_smooth_one() {
+        let n = 100_000;
+        for eta in [1.5f32, 1.0 / 1.33] {
+            let rough = Bsdf::new(&[Lobe::RoughDielectric { eta, alpha: 1e-3, tint: Rgb::ONE }]);
+            let smooth = Bsdf::new(&[Lobe::Dielectric { eta, tint: Rgb::ONE }]);
+            for theta in [0.05f32, 0.5, 0.8, 1.0, 1.4] {
+                for wo in both_sides(theta) {
+                    let split = |smooth_lobe: bool| {
+                        let mut s = Sampler::new(9, 0, 0);
+                        let (mut r, mut t, mut dir) = (0.0f64, 0.0f64, Vec3A::ZERO);
+                        for _ in 0..n {
+                            let (v, u) = (s.next_f32(), s.next_2d());
+                            let x = if smooth_lobe {
+                                smooth.sample(wo, 0.5, Vec2::new(v, u.y))
+                            } else {
+                                rough.sample(wo, v, u)
+                            };
+                            if let Some(x) = x {
+                                if x.wi.z * wo.z > 0.0 {
+                                    r += x.weight.x as f64 / n as f64;
+                                } else {
+                                    t += x.weight.x as f64 / n as f64;
+                                    dir += x.wi;
+                                }
+                            }
+                        }
+                        (r, t, dir.normalize_or_zero())
+                    };
+                    let ((r1, t1, d1), (r0, t0, d0)) = (split(false), split(true));
+                    let what = format!("eta {eta} from {wo}");
+                    assert!((r1 - r0).abs() < 0.01 * r0.max(0.05), "{what}: R {r1} vs smooth {r0}");
+                    assert!((t1 - t0).abs() < 0.01 * t0.max(0.05), "{what}: T {t1} vs smooth {t0}");
+                    if t0 > 0.0 {
+                        assert!(d1.dot(d0) > 0.9999, "{what}: refracted {d1} vs smooth {d0}");
+                    } else {
+                        // Only the GGX tail's steepest microfacets escape.
+                        assert!(t1 < 1e-3, "{what}: total internal reflection, T {t1}");
+                    }
+                }
+            }
         }
     }
 

@@ -5,7 +5,8 @@ use prism_core::Rgb;
 use prism_scene::Material;
 
 /// The lobes of `m` with diffuse reflectance `kd` (textured already): diffuse, a glossy lobe
-/// (normalised Phong, or GGX for metallic glTF materials), a mirror, a smooth dielectric.
+/// (normalised Phong, or GGX for metallic glTF materials), a mirror, a dielectric (smooth, or a
+/// GGX rough dielectric when `transmission_roughness > 0`).
 /// If their weights add up past one they are scaled down together, so the material never
 /// reflects more than it receives (the notes' Figure 3 in proportions that conserve energy).
 pub fn bsdf_for(m: &Material, kd: Rgb, blinn: bool) -> Bsdf {
@@ -46,7 +47,41 @@ pub fn bsdf_for(m: &Material, kd: Rgb, blinn: bool) -> Bsdf {
         push(Lobe::Mirror { r: mirror });
     }
     if t > 0.0 {
-        push(Lobe::Dielectric { eta: m.ior, tint: Rgb::splat(t) });
+        let r = m.transmission_roughness;
+        // An index-matched boundary (eta = 1) has no half vector for refraction: it lets light
+        // straight through, which the smooth lobe does.
+        if r > 0.0 && (m.ior - 1.0).abs() > 1e-4 {
+            let alpha = (r * r).clamp(1e-3, 1.0);
+            push(Lobe::RoughDielectric { eta: m.ior, alpha, tint: Rgb::splat(t) });
+        } else {
+            push(Lobe::Dielectric { eta: m.ior, tint: Rgb::splat(t) });
+        }
     }
     Bsdf::new(&lobes[..n])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transmission_roughness_picks_the_rough_dielectric() {
+        let glass = Material { transparency: 1.0, ior: 1.5, ..Material::diffuse("g", Rgb::ZERO) };
+        assert!(matches!(bsdf_for(&glass, Rgb::ZERO, false).lobes(), [Lobe::Dielectric { .. }]));
+        let frosted = Material { transmission_roughness: 0.5, ..glass.clone() };
+        assert!(!bsdf_for(&glass, Rgb::ZERO, false).transmits_non_delta());
+        assert!(bsdf_for(&frosted, Rgb::ZERO, false).transmits_non_delta());
+        match bsdf_for(&frosted, Rgb::ZERO, false).lobes() {
+            [Lobe::RoughDielectric { eta, alpha, tint }] => {
+                assert_eq!((*eta, *alpha, *tint), (1.5, 0.25, Rgb::ONE));
+            }
+            l => panic!("{l:?}"),
+        }
+        // Without transparency the roughness of transmission does nothing.
+        let opaque = Material { transmission_roughness: 0.5, ..Material::diffuse("d", Rgb::ONE) };
+        assert!(matches!(bsdf_for(&opaque, Rgb::ONE, false).lobes(), [Lobe::Diffuse { .. }]));
+        // An index-matched boundary stays the smooth pass-through.
+        let matched = Material { ior: 1.0, ..frosted };
+        assert!(matches!(bsdf_for(&matched, Rgb::ZERO, false).lobes(), [Lobe::Dielectric { .. }]));
+    }
 }

@@ -7,7 +7,7 @@
 use crate::emitters::{Emitters, Incoming};
 use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
-use crate::media::Media;
+use crate::media::{Flight, Media, henyey_greenstein, sample_henyey_greenstein};
 use crate::stats::RayStats;
 use crate::world::World;
 use glam::Vec3A;
@@ -45,6 +45,31 @@ pub struct PathTracer<'a> {
     pub opts: PathOptions,
 }
 
+/// Most interfaces one path or feeler crosses (a guard against rays caught between
+/// coincident surfaces).
+const MAX_CROSSINGS: u32 = 256;
+
+/// The path's throughput: `beta` over the mean of the channels' pdf ratios (exactly `beta`
+/// without media, where the ratios stay 1).
+#[inline]
+fn weighted(beta: Rgb, ratios: Rgb) -> Rgb {
+    beta / (ratios.element_sum() / 3.0)
+}
+
+/// Russian roulette past depth `rr_depth`: whether the path goes on (its throughput then
+/// divided by the survival probability).
+#[inline]
+fn roulette(beta: &mut Rgb, ratios: Rgb, depth: u32, rr_depth: u32, sampler: &mut Sampler) -> bool {
+    if depth > rr_depth {
+        let q = weighted(*beta, ratios).max_element().min(0.95);
+        if sampler.next_f32() >= q {
+            return false;
+        }
+        *beta /= q;
+    }
+    true
+}
+
 #[inline]
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let (a2, b2) = (a * a, b * b);
@@ -60,10 +85,61 @@ impl PathTracer<'_> {
         let (mut specular, mut prev_pdf) = (true, 0.0f32);
         let mut travelled = 0.0;
         let mut depth = 1;
+        // The interior medium the path is in (the camera is outside every closed surface).
+        let mut interior: Option<u32> = None;
+        // Distance along the current segment skipped through interfaces (for the MIS weight
+        // of an emitter hit beyond them), and interfaces crossed in all.
+        let (mut skipped, mut crossings) = (0.0f32, 0u32);
+        // With media: the colour channel whose distances the path samples, and each
+        // channel's path pdf relative to it (the path's weight divides by their mean).
+        let hero = if self.media.is_vacuum() { 0 } else { ((sampler.next_f32() * 3.0) as usize).min(2) };
+        let mut ratios = Rgb::ONE;
         loop {
             stats.max_depth = stats.max_depth.max(depth);
-            let Some(hit) = self.world.intersect(&ray) else {
-                l += beta
+            let hit = self.world.intersect(&ray);
+            if !self.media.is_vacuum() {
+                let t_end = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
+                let flight = self.media.sample_flight(&ray, t_end, interior, hero, sampler.next_f32());
+                // Throughput over the hero channel's pdf; `ratios` carries each channel's
+                // path pdf over the hero's.
+                let (value, pdf) = match flight {
+                    Flight::Pass { tr } => (tr, tr),
+                    Flight::Scatter { tr, sigma_t, sigma_s, .. } => (sigma_s * tr, sigma_t * tr),
+                };
+                if pdf[hero] <= 0.0 {
+                    break;
+                }
+                beta *= value / pdf[hero];
+                ratios *= pdf / pdf[hero];
+                if let Flight::Scatter { t, g, .. } = flight {
+                    travelled += t;
+                    if depth >= self.opts.max_depth {
+                        break;
+                    }
+                    let (x, d) = (ray.at(t), ray.dir);
+                    let u_nee = (sampler.next_f32(), sampler.next_2d());
+                    let u_dir = sampler.next_2d();
+                    let phase = |wi: Vec3A| {
+                        let p = henyey_greenstein(wi.dot(d), g);
+                        Some((Rgb::splat(p), p))
+                    };
+                    let origin = |_| (x, interior);
+                    l += weighted(beta, ratios) * self.direct(x, origin, phase, ray.time, u_nee, stats);
+                    let wi = sample_henyey_greenstein(d, g, u_dir);
+                    specular = false;
+                    prev_pdf = henyey_greenstein(wi.dot(d), g);
+                    stats.reflection += 1; // (scattered rays count with the reflected)
+                    ray = Ray { origin: x, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time: ray.time };
+                    skipped = 0.0;
+                    depth += 1;
+                    if !roulette(&mut beta, ratios, depth, self.opts.rr_depth, sampler) {
+                        break;
+                    }
+                    continue;
+                }
+            }
+            let Some(hit) = hit else {
+                l += weighted(beta, ratios)
                     * match self.env {
                         None => self.background,
                         Some(env) => {
@@ -78,6 +154,21 @@ impl PathTracer<'_> {
                 break;
             };
             travelled += hit.t;
+            if self.media.is_interface(hit.material) {
+                // An interface is no scattering vertex: go straight through, into or out of
+                // the medium it encloses, keeping the last vertex's MIS state.
+                if let Some(m) = self.media.interior_of(hit.material) {
+                    interior = (ray.dir.dot(hit.ng) < 0.0).then_some(m);
+                }
+                skipped += hit.t;
+                crossings += 1;
+                if crossings > MAX_CROSSINGS {
+                    break;
+                }
+                let side = if ray.dir.dot(hit.ng) > 0.0 { hit.ng } else { -hit.ng };
+                ray = Ray { origin: offset_origin(hit.point, side), t_min: 0.0, t_max: f32::INFINITY, ..ray };
+                continue;
+            }
             let wo = -ray.dir;
             let m = &self.world.materials[hit.material as usize];
             let front = hit.ng.dot(wo) > 0.0;
@@ -87,12 +178,13 @@ impl PathTracer<'_> {
                     1.0
                 } else {
                     let cos_l = hit.ng.dot(wo).abs();
+                    let dist = hit.t + skipped;
                     let light_pdf =
-                        (1.0 - self.env_pick()) * self.emitters.pdf_area(m.emission) * hit.t * hit.t
+                        (1.0 - self.env_pick()) * self.emitters.pdf_area(m.emission) * dist * dist
                             / cos_l.max(1e-12);
                     power_heuristic(prev_pdf, light_pdf)
                 };
-                l += beta * m.emission * w;
+                l += weighted(beta, ratios) * m.emission * w;
             }
             if depth >= self.opts.max_depth || (!front && !m.two_sided && m.transparency == 0.0) {
                 break;
@@ -127,7 +219,26 @@ impl PathTracer<'_> {
             let sampled = bsdf.sample(wo_l, u_lobe, u_dir);
             // Next-event estimation.
             if let Some((u_pick, u)) = nee {
-                l += beta * self.direct(p, side, wo_l, &to_local, bsdf, hit.time, (u_pick, u), stats);
+                // Lights are sampled on the viewer's side, and behind the surface too when a
+                // lobe transmits diffusely (rough glass): otherwise the MIS weights of
+                // transmitted BSDF samples that find a light would not add up to one.
+                let both_sides = bsdf.transmits_non_delta();
+                let scatter = |wi: Vec3A| {
+                    (both_sides || wi.dot(side) > 0.0).then(|| {
+                        let wi_l = to_local(wi);
+                        (bsdf.eval(wo_l, wi_l) * wi_l.z.abs(), bsdf.pdf(wo_l, wi_l))
+                    })
+                };
+                // A feeler behind the surface starts there, in the medium on that side.
+                let behind = || {
+                    let inside = match self.media.interior_of(hit.material) {
+                        Some(m) => (side.dot(hit.ng) > 0.0).then_some(m),
+                        None => interior,
+                    };
+                    (offset_origin(hit.point, -side), inside)
+                };
+                let origin = |wi: Vec3A| if wi.dot(side) >= 0.0 { (p, interior) } else { behind() };
+                l += weighted(beta, ratios) * self.direct(p, origin, scatter, hit.time, (u_pick, u), stats);
             }
             // Continue the path by sampling the BSDF.
             let Some(s) = sampled else { break };
@@ -143,17 +254,19 @@ impl PathTracer<'_> {
             let origin = offset_origin(hit.point, if wi.dot(ng) > 0.0 { ng } else { -ng });
             if transmits {
                 stats.refraction += 1;
+                // Crossing a closed surface that encloses a medium: in going against its
+                // outward normal, out otherwise.
+                if let Some(m) = self.media.interior_of(hit.material) {
+                    interior = (wi.dot(hit.ng) < 0.0).then_some(m);
+                }
             } else {
                 stats.reflection += 1;
             }
             ray = Ray { origin, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time: ray.time };
+            skipped = 0.0;
             depth += 1;
-            if depth > self.opts.rr_depth {
-                let q = beta.max_element().min(0.95);
-                if sampler.next_f32() >= q {
-                    break;
-                }
-                beta /= q;
+            if !roulette(&mut beta, ratios, depth, self.opts.rr_depth, sampler) {
+                break;
             }
         }
         l
@@ -170,17 +283,18 @@ impl PathTracer<'_> {
     }
 
     /// Light arriving at `p` from one sampled point on the area lights (MIS-weighted against
-    /// BSDF sampling) and from every point, spot and directional light, times the BSDF.
+    /// BSDF or phase sampling) and from every point, spot and directional light, times the
+    /// scattering. `scatter(wi)` gives f |cos| (a phase function's value in a medium) and the
+    /// pdf of sampling `wi`, or `None` where it cannot scatter (below the surface).
     /// `u_pick` chooses between the environment and the area lights and then the light, `u`
-    /// the point on it.
+    /// the point on it. `origin(wi)` is where a feeler toward `wi` starts and the medium
+    /// there, which attenuates it.
     #[allow(clippy::too_many_arguments)]
     fn direct(
         &self,
         p: Vec3A,
-        n: Vec3A,
-        wo_l: Vec3A,
-        to_local: &impl Fn(Vec3A) -> Vec3A,
-        bsdf: &crate::bsdf::Bsdf,
+        origin: impl Fn(Vec3A) -> (Vec3A, Option<u32>),
+        scatter: impl Fn(Vec3A) -> Option<(Rgb, f32)>,
         time: f32,
         (u_pick, u): (f32, glam::Vec2),
         stats: &mut RayStats,
@@ -192,56 +306,86 @@ impl PathTracer<'_> {
             && u_pick < p_env
         {
             if let Some((wi, le, pdf)) = env.sample(u_pick / p_env, u)
-                && wi.dot(n) > 0.0
+                && let Some((f, scatter_pdf)) = scatter(wi)
+                && f.max_element() > 0.0
             {
-                let wi_l = to_local(wi);
-                let f = bsdf.eval(wo_l, wi_l);
-                if f.max_element() > 0.0 {
-                    stats.shadow += 1;
-                    let feeler = Ray { origin: p, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time };
-                    if !self.world.occluded(&feeler) {
-                        let light_pdf = p_env * pdf;
-                        let w = power_heuristic(light_pdf, bsdf.pdf(wo_l, wi_l));
-                        l += f * le * (wi_l.z.abs() * w / light_pdf);
-                    }
+                stats.shadow += 1;
+                let (o, interior) = origin(wi);
+                let feeler = Ray { origin: o, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time };
+                if let Some(tr) = self.feeler(&feeler, interior) {
+                    let light_pdf = p_env * pdf;
+                    let w = power_heuristic(light_pdf, scatter_pdf);
+                    l += f * le * (w / light_pdf) * tr;
                 }
             }
         } else if let Some(ls) = self.emitters.sample((u_pick - p_env) / (1.0 - p_env), u)
             && let Some(Incoming { wi, r2, cos_l, target }) = ls.toward(p)
+            && let Some((f, scatter_pdf)) = scatter(wi)
+            && f.max_element() > 0.0
         {
-            let wi_l = to_local(wi);
-            if wi.dot(n) > 0.0 {
-                let f = bsdf.eval(wo_l, wi_l);
-                if f.max_element() > 0.0 {
-                    stats.shadow += 1;
-                    let feeler = Ray::between(p, target).with_time(time);
-                    if !self.world.occluded(&feeler) {
-                        let light_pdf = (1.0 - p_env) * ls.pdf_area * r2 / cos_l;
-                        let w = power_heuristic(light_pdf, bsdf.pdf(wo_l, wi_l));
-                        l += f
-                            * ls.radiance
-                            * (wi_l.z.abs() * w / light_pdf)
-                            * self.media.transmittance(&feeler);
-                    }
-                }
+            stats.shadow += 1;
+            let (o, interior) = origin(wi);
+            let feeler = Ray::between(o, target).with_time(time);
+            if let Some(tr) = self.feeler(&feeler, interior) {
+                let light_pdf = (1.0 - p_env) * ls.pdf_area * r2 / cos_l;
+                let w = power_heuristic(light_pdf, scatter_pdf);
+                l += f * ls.radiance * (w / light_pdf) * tr;
             }
         }
         for light in self.lights {
             let (wi, dist, e) = light.incident(p);
-            if wi.dot(n) <= 0.0 || e.max_element() <= 0.0 {
+            if e.max_element() <= 0.0 {
                 continue;
             }
-            let wi_l = to_local(wi);
-            let f = bsdf.eval(wo_l, wi_l);
+            let Some((f, _)) = scatter(wi) else { continue };
             if f.max_element() <= 0.0 {
                 continue;
             }
             stats.shadow += 1;
-            let feeler = Ray { origin: p, dir: wi, t_min: 0.0, t_max: dist * (1.0 - 1e-4), time };
-            if !self.world.occluded(&feeler) {
-                l += f * e * wi_l.z.abs() * self.media.transmittance(&feeler);
+            let (o, interior) = origin(wi);
+            let feeler = Ray { origin: o, dir: wi, t_min: 0.0, t_max: dist * (1.0 - 1e-4), time };
+            if let Some(tr) = self.feeler(&feeler, interior) {
+                l += f * e * tr;
             }
         }
         l
+    }
+
+    /// What of the light along a shadow feeler from a point in medium `interior` arrives:
+    /// `None` if a surface blocks it, else the media's transmittance, through any interfaces
+    /// on the way (which switch the medium).
+    #[inline]
+    fn feeler(&self, feeler: &Ray, interior: Option<u32>) -> Option<Rgb> {
+        if !self.media.has_interfaces() {
+            if self.world.occluded(feeler) {
+                return None;
+            }
+            return Some(if self.media.is_vacuum() {
+                Rgb::ONE
+            } else {
+                self.media.transmittance_in(feeler, interior)
+            });
+        }
+        let (mut seg, mut inside, mut tr) = (*feeler, interior, Rgb::ONE);
+        for _ in 0..MAX_CROSSINGS {
+            let Some(h) = self.world.intersect(&seg) else {
+                return Some(tr * self.media.transmittance_in(&seg, inside));
+            };
+            if !self.media.is_interface(h.material) {
+                return None;
+            }
+            tr *= self.media.transmittance_in(&Ray { t_max: h.t, ..seg }, inside);
+            let entering = seg.dir.dot(h.ng) < 0.0;
+            if let Some(m) = self.media.interior_of(h.material) {
+                inside = entering.then_some(m);
+            }
+            let origin = offset_origin(h.point, if entering { -h.ng } else { h.ng });
+            let t_max = seg.t_max - (origin - seg.origin).dot(seg.dir);
+            if t_max <= 0.0 {
+                return Some(tr);
+            }
+            seg = Ray { origin, t_min: 0.0, t_max, ..seg };
+        }
+        None
     }
 }

@@ -57,7 +57,8 @@ impl<'a> Renderer<'a> {
         cancel: &AtomicBool,
         progress: &(dyn Fn(usize) + Sync),
     ) -> RenderOutput {
-        let media = Media::new(&self.scene.media, if opts.media_steps == 0 { 32 } else { opts.media_steps });
+        let media = Media::new(&self.scene.media, if opts.media_steps == 0 { 32 } else { opts.media_steps })
+            .with_interfaces(&self.scene.materials);
         let local = Local {
             world: &self.world,
             emitters: &self.emitters,

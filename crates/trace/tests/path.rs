@@ -166,6 +166,41 @@ fn white_furnace_under_an_environment_map() {
     assert!(m.max_element() < 1.01 && m.min_element() > 0.85, "conductor furnace {m}");
 }
 
+/// A rough dielectric ball (frosted glass) in the white furnace: no gain, and only the loss
+/// of single-scattering microfacets, which grows with roughness (every internal bounce loses
+/// some, most from the denser side: measured 0.95 at roughness 0.3, 0.73 at 0.6; the energy
+/// that scattering between microfacets would give back, Heitz et al. 2016); nearly smooth,
+/// it is the smooth glass's exact 1.
+#[test]
+fn white_furnace_rough_dielectric() {
+    let white = |m: Material| Material { diffuse: prism_scene::ColorSource::constant(Rgb::ZERO), ..m };
+    for (r, floor) in [(0.03f32, 0.99f32), (0.3, 0.93), (0.6, 0.7)] {
+        let m =
+            white(Material { transparency: 1.0, ior: 1.5, transmission_roughness: r, ..Default::default() });
+        let img = render(&furnace(m), &path_opts(256, 2, Filter::Box, 200));
+        let mean = img.mean();
+        eprintln!("rough glass furnace, roughness {r}: mean {mean}");
+        assert!(mean.max_element() < 1.01 && mean.min_element() > floor, "roughness {r}: mean {mean}");
+    }
+}
+
+/// Rough glass seen against a plain white background (found only by BSDF sampling) and
+/// under a white environment map (sampled as a light too, and weighted by MIS) is the same:
+/// light sampling must reach the far side of a diffusely transmitting surface, or the MIS
+/// weights of transmitted samples fall short of one (the image came out 2.4% dark).
+#[test]
+fn rough_glass_is_the_same_with_and_without_light_sampling() {
+    let white = |m: Material| Material { diffuse: prism_scene::ColorSource::constant(Rgb::ZERO), ..m };
+    let m =
+        white(Material { transparency: 1.0, ior: 1.5, transmission_roughness: 0.3, ..Default::default() });
+    let plain = render(&furnace(m.clone()), &path_opts(512, 2, Filter::Box, 100)).mean();
+    let mut s = furnace(m);
+    s.settings.environment = Some((std::sync::Arc::new(HdrImage::from_fn(16, 8, |_, _| Rgb::ONE)), 1.0));
+    s.settings.background = Rgb::ZERO;
+    let lit = render(&s, &path_opts(512, 3, Filter::Box, 100)).mean();
+    assert!((plain - lit).abs().max_element() < 0.006, "background {plain} vs environment {lit}");
+}
+
 /// Block means of an image, `n` x `n` blocks.
 fn blocks(img: &HdrImage, n: usize) -> Vec<Rgb> {
     let (bw, bh) = (img.width / n, img.height / n);

@@ -1,0 +1,153 @@
+//! Participating media in the path tracer: free flights, media inside closed surfaces,
+//! interfaces, against known answers and against each other.
+
+use glam::{Affine3A, Vec3};
+use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
+use prism_scene::{ColorSource, Material, Medium, RenderSettings, Scene, Shape};
+use prism_trace::path::PathOptions;
+use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions};
+use std::sync::atomic::AtomicBool;
+
+fn opts(spp: u32, seed: u64, max_depth: u32) -> RendererOptions {
+    RendererOptions {
+        method: Method::Path,
+        render: RenderOptions {
+            spp,
+            seed,
+            filter: Filter::Box,
+            sampling: PixelSampling::Jittered,
+            tile: 16,
+            ..Default::default()
+        },
+        path: PathOptions { max_depth, ..Default::default() },
+        ..Default::default()
+    }
+}
+
+fn render(scene: &Scene, o: &RendererOptions) -> HdrImage {
+    let out = Renderer::new(scene, AccelKind::Bvh).render(o, &AtomicBool::new(false), &|_| {});
+    assert!(out.complete);
+    out.film.resolve()
+}
+
+/// A scene seen from +z with a white background, `fov` radians wide.
+fn empty(fov: f32, size: usize) -> Scene {
+    let cam = Camera::look_at(
+        CameraKind::Pinhole { fov },
+        Vec3::new(0.0, 0.0, 4.0),
+        Vec3::ZERO,
+        Vec3::Y,
+        size as u32,
+        size as u32,
+    )
+    .unwrap();
+    Scene {
+        name: "media".into(),
+        camera: cam,
+        settings: RenderSettings { background: Rgb::ONE, ..Default::default() },
+        materials: vec![],
+        textures: vec![],
+        objects: vec![],
+        lights: vec![],
+        media: vec![],
+    }
+}
+
+/// A clear boundary: glass of index `ior` (1: an interface light crosses unchanged).
+fn clear(ior: f32) -> Material {
+    Material { diffuse: ColorSource::constant(Rgb::ZERO), transparency: 1.0, ior, ..Default::default() }
+}
+
+fn medium_inside(material: u32, sigma_a: Rgb, sigma_s: Rgb, g: f32) -> Medium {
+    Medium { min: Vec3::ZERO, max: Vec3::ZERO, inside: Some(material), sigma_a, sigma_s, g }
+}
+
+/// A ball of medium that absorbs nothing, in a uniform white environment, is invisible:
+/// scattering only moves light around. Coefficients 8x apart across the channels exercise
+/// the path-space MIS over colour channels; a glass boundary the tracking through
+/// refraction and total internal reflection.
+#[test]
+fn scattering_ball_in_a_white_furnace_is_invisible() {
+    for (name, ior, g) in [("interface", 1.0, 0.6), ("glass", 1.5, -0.3)] {
+        let mut s = empty(0.5, 12);
+        let m = s.add_material(clear(ior));
+        s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, m, Affine3A::IDENTITY);
+        s.media.push(medium_inside(m, Rgb::ZERO, Rgb::new(0.5, 2.0, 4.0), g));
+        let img = render(&s, &opts(1024, 3, 1000));
+        let mean = img.mean();
+        assert!((mean - Rgb::ONE).abs().max_element() < 0.015, "{name}: mean {mean}");
+        // Blocks of 4x4 pixels too: no part of the ball shows.
+        for b in 0..9 {
+            let (bx, by) = (b % 3 * 4, b / 3 * 4);
+            let block = (0..16).map(|k| img.pixels[(by + k / 4) * 12 + bx + k % 4]).sum::<Rgb>() / 16.0;
+            assert!((block - Rgb::ONE).abs().max_element() < 0.06, "{name}: block {b}: {block}");
+        }
+    }
+}
+
+/// Through an absorbing ball behind an interface, a narrow view down the diameter sees
+/// the background times exp(-sigma_a * 2).
+#[test]
+fn absorbing_ball_follows_beer_lambert() {
+    let mut s = empty(0.01, 8);
+    let m = s.add_material(clear(1.0));
+    s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, m, Affine3A::IDENTITY);
+    let sigma_a = Rgb::new(0.2, 0.6, 1.5);
+    s.media.push(medium_inside(m, sigma_a, Rgb::ZERO, 0.0));
+    let mean = render(&s, &opts(128, 4, 8)).mean();
+    let want = (-sigma_a * 2.0).exp();
+    assert!(((mean - want) / want).abs().max_element() < 0.03, "{mean} vs {want}");
+}
+
+/// The same cube of fog given two ways, as a box of medium and as the inside of a closed
+/// box surface of an interface material, lit by a point light and the white background,
+/// renders the same image (two code paths: slab intervals against tracking by crossings).
+#[test]
+fn box_medium_and_the_same_cube_as_an_interior_agree() {
+    let (sigma_a, sigma_s, g) = (Rgb::new(0.1, 0.2, 0.05), Rgb::new(0.8, 0.5, 1.2), 0.4);
+    let light = prism_scene::Light::Point { position: Vec3::new(2.0, 2.5, 1.0), intensity: Rgb::splat(6.0) };
+    let mut a = empty(0.7, 16);
+    a.lights.push(light.clone());
+    a.media.push(Medium { min: Vec3::splat(-1.0), max: Vec3::splat(1.0), inside: None, sigma_a, sigma_s, g });
+    let mut b = empty(0.7, 16);
+    b.lights.push(light);
+    let m = b.add_material(clear(1.0));
+    b.add_object("cube", Shape::Box { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) }, m, Affine3A::IDENTITY);
+    b.media.push(medium_inside(m, sigma_a, sigma_s, g));
+    let (ia, ib) = (render(&a, &opts(128, 5, 64)), render(&b, &opts(128, 6, 64)));
+    let (ma, mb) = (ia.mean(), ib.mean());
+    assert!(((ma - mb) / ma).abs().max_element() < 0.02, "box {ma} vs interior {mb}");
+    // Blocks of 4x4 pixels agree too (the fog's shape, not only its total).
+    for by in 0..4 {
+        for bx in 0..4 {
+            let block = |img: &HdrImage| {
+                let mut s = Rgb::ZERO;
+                for y in by * 4..by * 4 + 4 {
+                    for x in bx * 4..bx * 4 + 4 {
+                        s += img.pixels[y * 16 + x];
+                    }
+                }
+                s / 16.0
+            };
+            let (pa, pb) = (block(&ia), block(&ib));
+            assert!(((pa - pb) / pa).abs().max_element() < 0.08, "block {bx},{by}: {pa} vs {pb}");
+        }
+    }
+}
+
+/// Media do not change with the thread count either.
+#[test]
+fn media_renders_are_deterministic_across_threads() {
+    let mut s = empty(0.6, 16);
+    let m = s.add_material(clear(1.0));
+    s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, m, Affine3A::IDENTITY);
+    s.media.push(medium_inside(m, Rgb::splat(0.1), Rgb::new(1.0, 2.0, 0.5), 0.2));
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render(&s, &opts(8, 9, 32)))
+    };
+    assert_eq!(run(1).pixels, run(2).pixels);
+}
