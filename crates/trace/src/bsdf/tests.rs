@@ -270,10 +270,7 @@ fn rough_dielectric_sampling_matches_pdf_chi_square() {
         for theta in [0.3f32, 1.0] {
             for wo in both_sides(theta) {
                 let (chi2, dof, limit) = chi_square(&Bsdf::new(&[l]), wo, -1.0, (32, 32, 400_000, 24), 8);
-                assert!(
-                    chi2 < limit,
-                    "{l:?} from {wo}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})"
-                );
+                assert!(chi2 < limit, "{l:?} from {wo}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})");
             }
         }
     }
