@@ -15,7 +15,7 @@ use crate::options::{DebugView, RasterOptions, Shading};
 use crate::raster::{self, Coverage, Fragments, Painter, ZBuffer};
 use crate::scene::RasterScene;
 use crate::setup::{self, GUARD_PIXELS, RasterTri, ScreenVertex};
-use crate::shade::{CornerLight, Fetched, Lit, ShadeTri, Shader};
+use crate::shade::{CornerLight, Fetched, Lit, ShadeTri, Shader, lights_uniform};
 use crate::stats::RasterStats;
 use crate::tiles::{Bins, TileRect, Tiles};
 use glam::{Vec3, Vec4};
@@ -81,6 +81,8 @@ pub(crate) struct Readback {
 const CHUNK: usize = 2048;
 /// A pixel no triangle covers.
 const EMPTY: u32 = u32::MAX;
+/// Scene triangles whose shading data a tile keeps at hand.
+const FETCH_CACHE: usize = 16;
 
 /// Draw every triangle of `scene` as seen by `camera`, with a z-buffer.
 pub fn render(scene: &RasterScene, camera: &Camera, options: &RasterOptions) -> Result<RasterOutput> {
@@ -190,6 +192,8 @@ impl Primitives for SceneTriangles<'_> {
 #[derive(Default)]
 pub(crate) struct Front {
     pub raster: Vec<RasterTri>,
+    /// Each `raster` triangle's pixel bounds, packed apart for binning.
+    pub boxes: Vec<[i32; 4]>,
     pub shade: Vec<ShadeTri>,
     /// Flat and Gouraud shading only.
     pub lit: Vec<CornerLight>,
@@ -255,6 +259,7 @@ pub(crate) fn draw_with<P: Primitives>(
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
             let mut f = Front {
                 raster: Vec::with_capacity(range.len()),
+                boxes: Vec::with_capacity(range.len()),
                 shade: Vec::with_capacity(range.len()),
                 ..Default::default()
             };
@@ -288,6 +293,7 @@ pub(crate) fn draw_with<P: Primitives>(
                 if hooks.depth_only {
                     for k in 1..verts.len() - 1 {
                         if let Some((r, _)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
+                            f.boxes.push(r.bbox);
                             f.raster.push(r);
                         }
                     }
@@ -297,6 +303,7 @@ pub(crate) fn draw_with<P: Primitives>(
                 for k in 1..verts.len() - 1 {
                     if let Some((r, weights)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
                         let (surface, lit) = *surface.get_or_insert_with(|| shader.surface(source));
+                        f.boxes.push(r.bbox);
                         f.raster.push(r);
                         f.shade.push(ShadeTri { weights, surface });
                         if corner_light {
@@ -319,12 +326,12 @@ pub(crate) fn draw_with<P: Primitives>(
     stats.triangles_in += excess;
     stats.triangles_culled += excess;
     let tiles = Tiles::new(w, h, options.tile_size);
-    let bins = Bins::build(
+    let bins = Bins::build_boxes(
         &tiles,
         chunks
             .iter()
             .enumerate()
-            .flat_map(|(c, f)| f.raster.iter().enumerate().map(move |(i, r)| (pack(c, i), r))),
+            .flat_map(|(c, f)| f.boxes.iter().enumerate().map(move |(i, b)| (pack(c, i), b))),
     );
     stats.bin_references = bins.references() as u64;
     stats.setup_time = t0.elapsed();
@@ -336,39 +343,67 @@ pub(crate) fn draw_with<P: Primitives>(
         .map(|t| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks))
         .collect();
     // A depth-only pass has no image (not even a black one to fill).
-    let mut image =
-        if hooks.depth_only { HdrImage::new(0, 0) } else { HdrImage::new(w as usize, h as usize) };
     let frame = w as usize * h as usize;
+    let mut image = HdrImage { width: w as usize, height: h as usize, pixels: Vec::new() };
+    if hooks.depth_only {
+        (image.width, image.height) = (0, 0);
+    } else {
+        image.pixels = filled(Rgb::ZERO, frame);
+    }
     if hooks.read_depth {
-        readback.depth = vec![f32::NEG_INFINITY; frame];
+        readback.depth = filled(f32::NEG_INFINITY, frame);
     }
     if hooks.read_ids {
-        readback.ids = vec![EMPTY; frame];
+        readback.ids = filled(EMPTY, frame);
     }
-    for (t, out) in done.into_iter().enumerate() {
+    for out in &done {
         stats += out.stats;
-        let r = tiles.rect(t);
-        if !hooks.depth_only {
-            blit(&mut image.pixels, w as usize, &r, &out.pixels);
-        }
-        if hooks.read_depth && !out.depth.is_empty() {
-            blit(&mut readback.depth, w as usize, &r, &out.depth);
-        }
-        if hooks.read_ids && !out.ids.is_empty() {
-            blit(&mut readback.ids, w as usize, &r, &out.ids);
-        }
+    }
+    // Copy the tiles into the frame in parallel, one band of tile rows each.
+    if !hooks.depth_only {
+        blit_bands(&mut image.pixels, &tiles, &done, |o| &o.pixels);
+    }
+    if hooks.read_depth {
+        blit_bands(&mut readback.depth, &tiles, &done, |o| &o.depth);
+    }
+    if hooks.read_ids {
+        blit_bands(&mut readback.ids, &tiles, &done, |o| &o.ids);
     }
     stats.tile_time = t1.elapsed();
     stats.time = t0.elapsed();
     (RasterOutput { image, stats }, readback)
 }
 
-/// Copy a tile's row-major values into the frame.
-fn blit<T: Copy>(dst: &mut [T], width: usize, r: &TileRect, src: &[T]) {
-    for (row, y) in (r.y0..r.y1).enumerate() {
-        let d = y as usize * width + r.x0 as usize;
-        dst[d..d + r.width()].copy_from_slice(&src[row * r.width()..(row + 1) * r.width()]);
-    }
+/// `n` copies of `v`, written in parallel (a frame-sized clear is a serial memset otherwise).
+fn filled<T: Copy + Send + Sync>(v: T, n: usize) -> Vec<T> {
+    let mut out = Vec::with_capacity(n);
+    out.par_extend(rayon::iter::repeat_n(v, n));
+    out
+}
+
+/// Copy every tile's row-major values (those `part` gives; none: leave the frame as it is)
+/// into the row-major frame `dst`, the bands of tile rows in parallel.
+fn blit_bands<T: Copy + Send + Sync>(
+    dst: &mut [T],
+    tiles: &Tiles,
+    done: &[TileOut],
+    part: impl Fn(&TileOut) -> &Vec<T> + Sync,
+) {
+    let width = tiles.width as usize;
+    let band = width * tiles.size as usize;
+    dst.par_chunks_mut(band).enumerate().for_each(|(ty, dst)| {
+        for tx in 0..tiles.nx as usize {
+            let t = ty * tiles.nx as usize + tx;
+            let (r, src) = (tiles.rect(t), part(&done[t]));
+            if src.is_empty() {
+                continue;
+            }
+            for (row, s) in src.chunks_exact(r.width()).enumerate() {
+                let d = row * width + r.x0 as usize;
+                dst[d..d + r.width()].copy_from_slice(s);
+            }
+        }
+    });
 }
 
 /// A finished tile: its pixels and, when asked for, its depth and triangle ids.
@@ -441,28 +476,47 @@ fn draw_tile(
         return TileOut { depth, ..black(stats) };
     }
     const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
+    let uniform = lights_uniform(shader.lights);
     let w = rect.width();
     let mut pixels = Vec::with_capacity(n);
-    // Neighbouring pixels mostly see the same triangle: fetch its data once per run.
-    let mut fetched: Option<(u32, Fetched)> = None;
-    for (row, y) in (rect.y0..rect.y1).enumerate() {
-        for (&id, x) in ids[row * w..(row + 1) * w].iter().zip(rect.x0..) {
-            if !masked(x, y) {
-                pixels.push(Rgb::ZERO);
-                continue;
-            }
+    // Pixels near each other mostly see the same few triangles: fetch a triangle's data once
+    // and keep it in a small cache (direct mapped by the scene triangle).
+    let mut fetched: [Option<(u32, Fetched)>; FETCH_CACHE] = std::array::from_fn(|_| None);
+    for (ids, y) in ids.chunks_exact(w).zip(rect.y0..) {
+        // Runs of pixels that see the same screen triangle: what a pixel's shading reads is
+        // looked up once per run, and the run's loop has no branch that changes within it.
+        let mut start = 0;
+        while start < w {
+            let id = ids[start];
+            let len = ids[start..].iter().take_while(|&&i| i == id).count();
+            let xs = rect.x0 + start as u32..rect.x0 + (start + len) as u32;
+            start += len;
             if id == EMPTY {
-                pixels.push(shader.background(x, y));
+                pixels.extend(xs.map(|x| if masked(x, y) { shader.background(x, y) } else { Rgb::ZERO }));
                 continue;
             }
-            stats.pixels_shaded += 1;
             let (c, i) = unpack(id);
             let (front, st) = (&chunks[c], &chunks[c].shade[i]);
-            let f = match &fetched {
-                Some((source, f)) if *source == st.surface.source => f,
-                _ => &fetched.insert((st.surface.source, shader.fetch(st.surface.source))).1,
+            let source = st.surface.source;
+            let slot = &mut fetched[source as usize % FETCH_CACHE];
+            let f = match slot {
+                Some((s, f)) if *s == source => f,
+                _ => &slot.insert((source, shader.fetch_for(&st.surface, uniform))).1,
             };
-            pixels.push(shader.pixel(x, y, st, f, front.lit.get(i).unwrap_or(&NO_LIGHT)));
+            let lit = front.lit.get(i).unwrap_or(&NO_LIGHT);
+            if hooks.mask.is_none() {
+                stats.pixels_shaded += len as u64;
+                shader.run(xs, y, st, f, lit, &mut pixels);
+            } else {
+                for x in xs {
+                    pixels.push(if masked(x, y) {
+                        stats.pixels_shaded += 1;
+                        shader.pixel(x, y, st, f, lit)
+                    } else {
+                        Rgb::ZERO
+                    });
+                }
+            }
         }
     }
     if hooks.read_ids {

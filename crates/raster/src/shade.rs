@@ -53,9 +53,25 @@ impl Lit {
 /// surface that test would cut the light off facet by facet along the terminator.
 #[inline]
 pub fn lighting(lights: &[RasterLight], ambient: Rgb, m: &Material, p: Vec3A, n: Vec3A, v: Vec3A) -> Lit {
+    lighting_with(lights, ambient, m, p, n, || v)
+}
+
+/// [`lighting`] with the view vector computed only if the material is glossy (the diffuse
+/// terms never read it): the same result, bit for bit, without a normalisation per pixel of
+/// a matte surface.
+#[inline(always)]
+pub(crate) fn lighting_with(
+    lights: &[RasterLight],
+    ambient: Rgb,
+    m: &Material,
+    p: Vec3A,
+    n: Vec3A,
+    v: impl FnOnce() -> Vec3A,
+) -> Lit {
     let mut diffuse = Rgb::ZERO;
     let mut specular = Rgb::ZERO;
     let glossy = m.specular.max_element() > 0.0;
+    let v = if glossy { v() } else { Vec3A::ZERO };
     for light in lights {
         // L first: the unit vector to the light, and what the light delivers.
         let (l, e) = light.incident(p);
@@ -71,6 +87,13 @@ pub fn lighting(lights: &[RasterLight], ambient: Rgb, m: &Material, p: Vec3A, n:
         }
     }
     Lit { diffuse: ambient + diffuse, specular: specular * m.specular * ((m.shininess + 8.0) / 8.0) }
+}
+
+/// Whether no light depends on the point it lights (directional lights only): then, with a
+/// constant normal and a matte material, Phong shading's light is the same at every pixel of
+/// a triangle.
+pub(crate) fn lights_uniform(lights: &[RasterLight]) -> bool {
+    lights.iter().all(|l| matches!(l, RasterLight::Scene(prism_scene::Light::Directional { .. })))
 }
 
 /// The weighted sum of three corner values.
@@ -89,6 +112,9 @@ pub struct Fetched<'a> {
     pub uv: [Vec2; 3],
     pub material: &'a Material,
     pub texture: Option<&'a Texture>,
+    /// Phong shading's light when it is the same at every pixel (face normal, matte
+    /// material, directional lights; see [`Shader::fetch_for`]).
+    pub uniform: Option<Lit>,
 }
 
 /// How a scene triangle is seen and lit, shared by the screen triangles it is clipped into.
@@ -185,7 +211,32 @@ impl Shader<'_> {
             },
             material: m,
             texture: m.diffuse.texture.and_then(|i| s.textures.get(i as usize)),
+            uniform: None,
         }
+    }
+
+    /// [`Shader::fetch`] for the pixels of surface `t`, with Phong shading's light evaluated
+    /// once when no pixel can change it: the face normal (no vertex normals), a material
+    /// without a highlight (the view vector is not read) and lights that do not depend on
+    /// the point (`uniform_lights`, from [`lights_uniform`]). [`Shader::pixel`] then uses
+    /// it: exactly the value the per-pixel evaluation would give, as its inputs are equal.
+    #[inline]
+    pub fn fetch_for(&self, t: &Surface, uniform_lights: bool) -> Fetched<'_> {
+        let mut f = self.fetch(t.source);
+        if uniform_lights
+            && f.n.is_none()
+            && !t.black
+            && self.options.debug.is_none()
+            && self.options.shading == Shading::Phong
+            && f.material.specular.max_element() <= 0.0
+        {
+            let p = f.p[0];
+            f.uniform =
+                Some(lighting_with(self.lights, self.scene.ambient, f.material, p, t.ng.into(), || {
+                    self.camera.toward_viewer(p)
+                }));
+        }
+        f
     }
 
     /// The colour of pixel (x, y), covered by `st` (`f`: its triangle's [`Shader::fetch`];
@@ -224,13 +275,48 @@ impl Shader<'_> {
         let lit = match self.options.shading {
             Shading::Flat => lit[0],
             Shading::Gouraud => Lit::weighted(lit, b),
-            Shading::Phong => {
-                let p = mix(&f.p, b);
-                let n = self.shading_normal(f, b, t);
-                lighting(self.lights, self.scene.ambient, m, p, n, self.camera.toward_viewer(p))
-            }
+            Shading::Phong => match f.uniform {
+                Some(lit) => lit,
+                None => {
+                    let p = mix(&f.p, b);
+                    let n = self.shading_normal(f, b, t);
+                    lighting_with(self.lights, self.scene.ambient, m, p, n, || self.camera.toward_viewer(p))
+                }
+            },
         };
         m.emission + Rgb::from(kd) * lit.diffuse + lit.specular
+    }
+
+    /// [`Shader::pixel`] for the pixels `xs` of row `y`, all covered by `st`, appended to
+    /// `out`. When the light is the same at every pixel (flat shading, or Phong shading's
+    /// [`Fetched::uniform`]) and there is no texture, the loop does only what varies (the
+    /// weights and the interpolated colour), with the very operations of `pixel`.
+    #[inline]
+    pub fn run(
+        &self,
+        xs: std::ops::Range<u32>,
+        y: u32,
+        st: &ShadeTri,
+        f: &Fetched,
+        lit: &CornerLight,
+        out: &mut Vec<Rgb>,
+    ) {
+        let constant = match self.options.shading {
+            Shading::Flat => Some(lit[0]),
+            Shading::Phong => f.uniform,
+            Shading::Gouraud => None,
+        };
+        match constant {
+            Some(lit) if self.options.debug.is_none() && !st.surface.black && f.texture.is_none() => {
+                let m = f.material;
+                out.extend(xs.map(|x| {
+                    let (b, _) = st.weights.weights(x as f64 + 0.5, y as f64 + 0.5);
+                    let kd = mix(&f.color, b);
+                    m.emission + Rgb::from(kd) * lit.diffuse + lit.specular
+                }));
+            }
+            _ => out.extend(xs.map(|x| self.pixel(x, y, st, f, lit))),
+        }
     }
 
     /// The interpolated unit shading normal, on the viewer's side of the surface.

@@ -83,10 +83,16 @@ impl Bins {
     /// Bin triangles given as (id, triangle) in submission order (ids increasing); the
     /// sequence is walked twice (count, then fill).
     pub fn build<'a>(tiles: &Tiles, tris: impl Iterator<Item = (u32, &'a RasterTri)> + Clone) -> Bins {
+        Bins::build_boxes(tiles, tris.map(|(i, t)| (i, &t.bbox)))
+    }
+
+    /// [`Bins::build`] from the triangles' pixel bounds alone (kept in an array of their own,
+    /// the two passes read 16 bytes a triangle).
+    pub fn build_boxes<'a>(tiles: &Tiles, tris: impl Iterator<Item = (u32, &'a [i32; 4])> + Clone) -> Bins {
         let n = tiles.count();
         let mut offsets = vec![0u32; n + 1];
-        for (_, t) in tris.clone() {
-            let (tx0, ty0, tx1, ty1) = tiles.span(&t.bbox);
+        for (_, bbox) in tris.clone() {
+            let (tx0, ty0, tx1, ty1) = tiles.span(bbox);
             for ty in ty0..=ty1 {
                 for tx in tx0..=tx1 {
                     offsets[(ty * tiles.nx + tx) as usize + 1] += 1;
@@ -98,8 +104,8 @@ impl Bins {
         }
         let mut cursor = offsets.clone();
         let mut items = vec![0u32; offsets[n] as usize];
-        for (i, t) in tris {
-            let (tx0, ty0, tx1, ty1) = tiles.span(&t.bbox);
+        for (i, bbox) in tris {
+            let (tx0, ty0, tx1, ty1) = tiles.span(bbox);
             for ty in ty0..=ty1 {
                 for tx in tx0..=tx1 {
                     let c = &mut cursor[(ty * tiles.nx + tx) as usize];

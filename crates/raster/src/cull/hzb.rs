@@ -11,6 +11,7 @@
 //! the test is conservative; a relative margin covers depth rounding.
 
 use super::project::Footprint;
+use rayon::prelude::*;
 
 /// How much farther than the occluders (relative, in reversed depth) a box must be.
 const DEPTH_MARGIN: f32 = 1e-3;
@@ -38,27 +39,18 @@ impl ZPyramid {
         while w > 1 || h > 1 {
             let (nw, nh) = (w.div_ceil(2), h.div_ceil(2));
             let next = self.data.len();
-            let (fine, at) = if self.levels.len() == 1 {
-                (&self.base[..], 0)
-            } else {
-                (&self.data[..], self.levels.last().unwrap().2)
-            };
-            let mut coarse = Vec::with_capacity(nw as usize * nh as usize);
-            for y in 0..nh {
-                let r0 = at + (2 * y * w) as usize;
-                let r1 = if 2 * y + 1 < h { r0 + w as usize } else { r0 };
-                for x in 0..nw {
-                    let (c0, c1) = (2 * x as usize, (2 * x as usize + 1).min(w as usize - 1));
-                    coarse.push(fine[r0 + c0].min(fine[r0 + c1]).min(fine[r1 + c0]).min(fine[r1 + c1]));
-                }
-            }
-            self.data.extend_from_slice(&coarse);
+            self.data.resize(next + nw as usize * nh as usize, 0.0);
+            let (done, coarse) = self.data.split_at_mut(next);
+            let fine =
+                if self.levels.len() == 1 { &self.base[..] } else { &done[self.levels.last().unwrap().2..] };
+            reduce(fine, w as usize, h as usize, coarse);
             self.levels.push((nw, nh, next));
             (w, h) = (nw, nh);
         }
         old
     }
 
+    #[inline]
     fn texel(&self, level: usize, x: u32, y: u32) -> f32 {
         let (w, _, at) = self.levels[level];
         let i = at + (y * w + x) as usize;
@@ -122,6 +114,43 @@ impl ZPyramid {
             }
         }
         true
+    }
+}
+
+/// One level up: each texel of `coarse` (`w` and `h` halved, rounded up) the minimum of the
+/// 2 x 2 texels of `fine` below it (`w` x `h`; an odd last column or row counts twice), in
+/// the order `(a.min(b)).min(c).min(d)` for a = (2x, 2y), b = (2x + 1, 2y), c = (2x, 2y + 1),
+/// d = (2x + 1, 2y + 1).
+fn reduce(fine: &[f32], w: usize, h: usize, coarse: &mut [f32]) {
+    let nw = w.div_ceil(2);
+    // Bands of rows in parallel for the big levels.
+    const BAND: usize = 1 << 15;
+    if coarse.len() > BAND {
+        let rows = (BAND / nw).max(1);
+        coarse.par_chunks_mut(rows * nw).enumerate().for_each(|(k, band)| {
+            let y0 = k * rows;
+            let (a, b) = (2 * y0 * w, ((2 * (y0 + rows)).min(h)) * w);
+            reduce_rows(&fine[a..b], w, h - 2 * y0, band);
+        });
+    } else {
+        reduce_rows(fine, w, h, coarse);
+    }
+}
+
+/// [`reduce`] of the rows of `fine` from its first (an even row of the level).
+fn reduce_rows(fine: &[f32], w: usize, h: usize, coarse: &mut [f32]) {
+    let nw = w.div_ceil(2);
+    for (y, out) in coarse.chunks_exact_mut(nw).enumerate() {
+        let r0 = &fine[2 * y * w..][..w];
+        let r1 = if 2 * y + 1 < h { &fine[(2 * y + 1) * w..][..w] } else { r0 };
+        let pairs = w / 2;
+        for ((o, a), b) in out[..pairs].iter_mut().zip(r0.chunks_exact(2)).zip(r1.chunks_exact(2)) {
+            *o = a[0].min(a[1]).min(b[0]).min(b[1]);
+        }
+        if w % 2 == 1 {
+            let (a, b) = (r0[w - 1], r1[w - 1]);
+            out[nw - 1] = a.min(a).min(b).min(b);
+        }
     }
 }
 
