@@ -4,30 +4,13 @@
 use glam::{Affine3A, Vec3};
 use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
 use prism_scene::{ColorSource, Material, Medium, RenderSettings, Scene, Shape};
-use prism_trace::path::PathOptions;
-use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions};
-use std::sync::atomic::AtomicBool;
+use prism_trace::RendererOptions;
+
+mod common;
+use common::{path_opts, render};
 
 fn opts(spp: u32, seed: u64, max_depth: u32) -> RendererOptions {
-    RendererOptions {
-        method: Method::Path,
-        render: RenderOptions {
-            spp,
-            seed,
-            filter: Filter::Box,
-            sampling: PixelSampling::Jittered,
-            tile: 16,
-            ..Default::default()
-        },
-        path: PathOptions { max_depth, ..Default::default() },
-        ..Default::default()
-    }
-}
-
-fn render(scene: &Scene, o: &RendererOptions) -> HdrImage {
-    let out = Renderer::new(scene, AccelKind::Bvh).render(o, &AtomicBool::new(false), &|_| {});
-    assert!(out.complete);
-    out.film.resolve()
+    path_opts(spp, seed, Filter::Box, max_depth)
 }
 
 /// A scene seen from +z with a white background, `fov` radians wide.

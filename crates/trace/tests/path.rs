@@ -3,31 +3,10 @@
 use glam::{Affine3A, Vec3};
 use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
 use prism_scene::{Material, RenderSettings, Scene, Shape};
-use prism_trace::path::PathOptions;
-use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions};
-use std::sync::atomic::AtomicBool;
+use prism_trace::Method;
 
-fn path_opts(spp: u32, seed: u64, filter: Filter, max_depth: u32) -> RendererOptions {
-    RendererOptions {
-        method: Method::Path,
-        render: RenderOptions {
-            spp,
-            seed,
-            filter,
-            sampling: PixelSampling::Jittered,
-            tile: 16,
-            ..Default::default()
-        },
-        path: PathOptions { max_depth, ..Default::default() },
-        ..Default::default()
-    }
-}
-
-fn render(scene: &Scene, opts: &RendererOptions) -> HdrImage {
-    let out = Renderer::new(scene, AccelKind::Bvh).render(opts, &AtomicBool::new(false), &|_| {});
-    assert!(out.complete);
-    out.film.resolve()
-}
+mod common;
+use common::{path_opts, render};
 
 /// relMSE as `../shared/peers/image_diff.py` computes it.
 fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
