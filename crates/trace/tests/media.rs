@@ -2,38 +2,15 @@
 //! interfaces, against known answers and against each other.
 
 use glam::{Affine3A, Vec3};
-use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
-use prism_scene::{ColorSource, Material, Medium, RenderSettings, Scene, Shape};
+use prism_core::{Filter, HdrImage, Rgb};
+use prism_scene::{ColorSource, Material, Medium, Shape};
 use prism_trace::RendererOptions;
 
 mod common;
-use common::{path_opts, render};
+use common::{empty, path_opts, render};
 
 fn opts(spp: u32, seed: u64, max_depth: u32) -> RendererOptions {
     path_opts(spp, seed, Filter::Box, max_depth)
-}
-
-/// A scene seen from +z with a white background, `fov` radians wide.
-fn empty(fov: f32, size: usize) -> Scene {
-    let cam = Camera::look_at(
-        CameraKind::Pinhole { fov },
-        Vec3::new(0.0, 0.0, 4.0),
-        Vec3::ZERO,
-        Vec3::Y,
-        size as u32,
-        size as u32,
-    )
-    .unwrap();
-    Scene {
-        name: "media".into(),
-        camera: cam,
-        settings: RenderSettings { background: Rgb::ONE, ..Default::default() },
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
-    }
 }
 
 /// A clear boundary: glass of index `ior` (1: an interface light crosses unchanged).

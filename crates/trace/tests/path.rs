@@ -1,12 +1,12 @@
 //! The path tracer: the rendering equation's known answers, and Mitsuba 3's Cornell box.
 
 use glam::{Affine3A, Vec3};
-use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
-use prism_scene::{Material, RenderSettings, Scene, Shape};
+use prism_core::{Filter, HdrImage, Rgb};
+use prism_scene::{Material, Scene, Shape};
 use prism_trace::Method;
 
 mod common;
-use common::{path_opts, render};
+use common::{empty, path_opts, render};
 
 /// relMSE as `../shared/peers/image_diff.py` computes it.
 fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
@@ -43,25 +43,7 @@ fn cornell_matches_mitsuba_3() {
 }
 
 fn furnace(material: Material) -> Scene {
-    let cam = Camera::look_at(
-        CameraKind::Pinhole { fov: 0.5 },
-        Vec3::new(0.0, 0.0, 4.0),
-        Vec3::ZERO,
-        Vec3::Y,
-        12,
-        12,
-    )
-    .unwrap();
-    let mut s = Scene {
-        name: "furnace".into(),
-        camera: cam,
-        settings: RenderSettings { background: Rgb::ONE, ..Default::default() },
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
-    };
+    let mut s = empty(0.5, 12);
     let m = s.add_material(material);
     s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, m, Affine3A::IDENTITY);
     s

@@ -1,7 +1,8 @@
 //! Helpers shared by the path tracer's integration tests.
 
-use prism_core::{Filter, HdrImage};
-use prism_scene::Scene;
+use glam::Vec3;
+use prism_core::{Camera, CameraKind, Filter, HdrImage, Rgb};
+use prism_scene::{RenderSettings, Scene};
 use prism_trace::path::PathOptions;
 use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions};
 use std::sync::atomic::AtomicBool;
@@ -28,4 +29,27 @@ pub fn render(scene: &Scene, opts: &RendererOptions) -> HdrImage {
     let out = Renderer::new(scene, AccelKind::Bvh).render(opts, &AtomicBool::new(false), &|_| {});
     assert!(out.complete);
     out.film.resolve()
+}
+
+/// A scene seen from +z with a white background, `fov` radians wide.
+pub fn empty(fov: f32, size: usize) -> Scene {
+    let cam = Camera::look_at(
+        CameraKind::Pinhole { fov },
+        Vec3::new(0.0, 0.0, 4.0),
+        Vec3::ZERO,
+        Vec3::Y,
+        size as u32,
+        size as u32,
+    )
+    .unwrap();
+    Scene {
+        name: "white-sky".into(),
+        camera: cam,
+        settings: RenderSettings { background: Rgb::ONE, ..Default::default() },
+        materials: vec![],
+        textures: vec![],
+        objects: vec![],
+        lights: vec![],
+        media: vec![],
+    }
 }
