@@ -240,6 +240,33 @@ pub(crate) fn draw_with<P: Primitives>(
     visibility: Visibility,
     hooks: &Hooks,
 ) -> (RasterOutput, Readback) {
+    draw_into(scene, camera, options, prims, visibility, hooks, None)
+}
+
+/// [`draw_with`] for a depth-only z-buffer pass that writes the frame's z-buffer straight
+/// into `depth` (resized to the frame; its storage reused), tile by tile, instead of handing
+/// a new one back: the same values [`Hooks::read_depth`] would give.
+pub(crate) fn draw_depth_into<P: Primitives>(
+    scene: &RasterScene,
+    camera: &RasterCamera,
+    options: &RasterOptions,
+    prims: &P,
+    hooks: &Hooks,
+    depth: &mut Vec<f32>,
+) -> RasterStats {
+    let hooks = Hooks { depth_only: true, read_depth: false, read_ids: false, ..*hooks };
+    draw_into(scene, camera, options, prims, Visibility::ZBuffer, &hooks, Some(depth)).0.stats
+}
+
+fn draw_into<P: Primitives>(
+    scene: &RasterScene,
+    camera: &RasterCamera,
+    options: &RasterOptions,
+    prims: &P,
+    visibility: Visibility,
+    hooks: &Hooks,
+    depth_target: Option<&mut Vec<f32>>,
+) -> (RasterOutput, Readback) {
     let t0 = Instant::now();
     let mut lights: Vec<RasterLight> = scene.lights.iter().map(|l| RasterLight::Scene(l.clone())).collect();
     if options.emitters_as_lights {
@@ -253,8 +280,12 @@ pub(crate) fn draw_with<P: Primitives>(
 
     // Clip and set up, in chunks gathered in order.
     let n = prims.len().min(MAX_TRIANGLES);
+    // One job per chunk (and below, per tile or band of tiles): rayon's default pieces of
+    // several would leave a thread idle while the other finishes the piece holding the
+    // busiest part of the frame.
     let chunks: Vec<Front> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
+        .with_max_len(1)
         .map(|c| {
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
             let mut f = Front {
@@ -338,8 +369,19 @@ pub(crate) fn draw_with<P: Primitives>(
 
     // Every tile on its own.
     let t1 = Instant::now();
+    if let Some(target) = depth_target {
+        let frame = w as usize * h as usize;
+        target.resize(frame, f32::NEG_INFINITY);
+        let fragments = depth_bands(target, &tiles, &bins, &chunks, hooks);
+        stats.fragments += fragments;
+        stats.tile_time = t1.elapsed();
+        stats.time = t0.elapsed();
+        let image = HdrImage { width: 0, height: 0, pixels: Vec::new() };
+        return (RasterOutput { image, stats }, readback);
+    }
     let done: Vec<TileOut> = (0..tiles.count())
         .into_par_iter()
+        .with_max_len(1)
         .map(|t| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks))
         .collect();
     // A depth-only pass has no image (not even a black one to fill).
@@ -391,7 +433,7 @@ fn blit_bands<T: Copy + Send + Sync>(
 ) {
     let width = tiles.width as usize;
     let band = width * tiles.size as usize;
-    dst.par_chunks_mut(band).enumerate().for_each(|(ty, dst)| {
+    dst.par_chunks_mut(band).with_max_len(1).enumerate().for_each(|(ty, dst)| {
         for tx in 0..tiles.nx as usize {
             let t = ty * tiles.nx as usize + tx;
             let (r, src) = (tiles.rect(t), part(&done[t]));
@@ -404,6 +446,48 @@ fn blit_bands<T: Copy + Send + Sync>(
             }
         }
     });
+}
+
+/// The depth-only z-buffer pass of [`draw_depth_into`]: each band of tile rows in parallel
+/// draws its tiles into one reused tile buffer and copies it into the frame `dst` (every
+/// pixel written, `-inf` where nothing was drawn). Returns the fragments.
+fn depth_bands(dst: &mut [f32], tiles: &Tiles, bins: &Bins, chunks: &[Front], hooks: &Hooks) -> u64 {
+    let width = tiles.width as usize;
+    let band = width * tiles.size as usize;
+    let masked = |x: u32, y: u32| hooks.mask.is_none_or(|m| m[y as usize * width + x as usize]);
+    dst.par_chunks_mut(band)
+        .with_max_len(1)
+        .enumerate()
+        .map(|(ty, dst)| {
+            let mut fragments = 0;
+            let mut tile: Vec<f32> = Vec::new();
+            for tx in 0..tiles.nx as usize {
+                let t = ty * tiles.nx as usize + tx;
+                let r = tiles.rect(t);
+                let list = bins.tile(t);
+                let skip = list.is_empty()
+                    || (hooks.mask.is_some() && !(r.y0..r.y1).any(|y| (r.x0..r.x1).any(|x| masked(x, y))));
+                if skip {
+                    for row in 0..(r.y1 - r.y0) as usize {
+                        let d = row * width + r.x0 as usize;
+                        dst[d..d + r.width()].fill(f32::NEG_INFINITY);
+                    }
+                    continue;
+                }
+                tile.clear();
+                tile.resize(r.pixels(), f32::NEG_INFINITY);
+                for &id in list {
+                    let (c, i) = unpack(id);
+                    fragments += raster::draw_depth(&chunks[c].raster[i], &r, &mut tile);
+                }
+                for (row, s) in tile.chunks_exact(r.width()).enumerate() {
+                    let d = row * width + r.x0 as usize;
+                    dst[d..d + r.width()].copy_from_slice(s);
+                }
+            }
+            fragments
+        })
+        .sum()
 }
 
 /// A finished tile: its pixels and, when asked for, its depth and triangle ids.
@@ -477,6 +561,7 @@ fn draw_tile(
     }
     const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
     let uniform = lights_uniform(shader.lights);
+    let sky = shader.uniform_background();
     let w = rect.width();
     let mut pixels = Vec::with_capacity(n);
     // Pixels near each other mostly see the same few triangles: fetch a triangle's data once
@@ -492,6 +577,10 @@ fn draw_tile(
             let xs = rect.x0 + start as u32..rect.x0 + (start + len) as u32;
             start += len;
             if id == EMPTY {
+                if let (None, Some(bg)) = (hooks.mask, sky) {
+                    pixels.resize(pixels.len() + len, bg);
+                    continue;
+                }
                 pixels.extend(xs.map(|x| if masked(x, y) { shader.background(x, y) } else { Rgb::ZERO }));
                 continue;
             }

@@ -330,6 +330,18 @@ impl Shader<'_> {
         if n.dot(ng) < 0.0 { -n } else { n }
     }
 
+    /// What [`Shader::background`] gives at every pixel when it does not depend on the
+    /// pixel (no environment map): a run of empty pixels is then one fill.
+    pub fn uniform_background(&self) -> Option<Rgb> {
+        if self.options.debug.is_some() {
+            return Some(Rgb::ZERO);
+        }
+        match &self.scene.environment {
+            Some((img, _)) if img.width > 0 && img.height > 0 => None,
+            _ => Some(self.scene.background),
+        }
+    }
+
     /// Radiance of an empty pixel: the environment seen through it, or the background colour.
     pub fn background(&self, x: u32, y: u32) -> Rgb {
         if self.options.debug.is_some() {

@@ -62,6 +62,8 @@ pub(super) struct Buffers {
     pub(super) occluders: Vec<u32>,
     pub(super) boxes: Vec<[Vec4; 8]>,
     pub(super) pyramid: ZPyramid,
+    /// The occluder pass's z-buffer, kept for its storage (the pyramid's last level 0).
+    pub(super) depth: Vec<f32>,
     pub(super) walk: Walk,
     /// Objects drawn in any view of the last frame.
     pub(super) frame_drawn: Vec<bool>,

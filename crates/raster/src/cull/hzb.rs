@@ -33,18 +33,27 @@ impl ZPyramid {
         assert_eq!(depth.len(), width as usize * height as usize);
         let old = std::mem::replace(&mut self.base, depth);
         self.levels.clear();
-        self.data.clear();
+        // Every texel of the coarser levels is written below: size the storage (kept from
+        // the last build when the frame size is the same) without clearing it.
         let (mut w, mut h) = (width, height);
+        let mut total = 0;
+        while w > 1 || h > 1 {
+            (w, h) = (w.div_ceil(2), h.div_ceil(2));
+            total += w as usize * h as usize;
+        }
+        self.data.resize(total, 0.0);
+        let (mut w, mut h) = (width, height);
+        let mut next = 0;
         self.levels.push((w, h, 0));
         while w > 1 || h > 1 {
             let (nw, nh) = (w.div_ceil(2), h.div_ceil(2));
-            let next = self.data.len();
-            self.data.resize(next + nw as usize * nh as usize, 0.0);
-            let (done, coarse) = self.data.split_at_mut(next);
+            let (done, rest) = self.data.split_at_mut(next);
+            let coarse = &mut rest[..nw as usize * nh as usize];
             let fine =
                 if self.levels.len() == 1 { &self.base[..] } else { &done[self.levels.last().unwrap().2..] };
             reduce(fine, w as usize, h as usize, coarse);
             self.levels.push((nw, nh, next));
+            next += nw as usize * nh as usize;
             (w, h) = (nw, nh);
         }
         old

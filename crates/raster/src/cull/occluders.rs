@@ -10,7 +10,7 @@ use super::project::{Footprint, Rect, footprint};
 use super::stats::CullStats;
 use super::view::split;
 use crate::options::RasterOptions;
-use crate::pipeline::{self, Hooks, Visibility};
+use crate::pipeline::{self, Hooks};
 use prism_accel::Frustum;
 use prism_core::Aabb;
 use rayon::prelude::*;
@@ -129,16 +129,11 @@ pub(super) fn occluder_pass(
     s.occluder_triangles += (12 * b.boxes.len() + *b.starts.last().unwrap_or(&0)) as u64;
     // Only front faces: the nearest surface of a closed occluder faces the eye.
     let front_negative = v.camera.to_world.matrix3.determinant() > 0.0;
-    let hooks = Hooks {
-        depth_only: true,
-        read_depth: true,
-        mask: v.mask,
-        cull_winding: Some(front_negative),
-        ..Default::default()
-    };
+    let hooks = Hooks { mask: v.mask, cull_winding: Some(front_negative), ..Default::default() };
     let options = RasterOptions::default();
-    let (_, depth) = pipeline::draw_with(scene, rc, &options, &prims, Visibility::ZBuffer, &hooks);
-    b.pyramid.build(depth.depth, rc.width, rc.height);
+    let mut depth = std::mem::take(&mut b.depth);
+    pipeline::draw_depth_into(scene, rc, &options, &prims, &hooks, &mut depth);
+    b.depth = b.pyramid.build(depth, rc.width, rc.height);
     s.hzb_build_time += start.elapsed();
     s.hzb.time += start.elapsed();
     true
