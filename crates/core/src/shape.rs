@@ -19,7 +19,7 @@ pub use disc::Disc;
 pub use plane::Plane;
 pub use polygon::{InsideTest, Polygon};
 pub use sphere::{Sphere, sphere_uv};
-pub use triangle::{Triangle, TriangleHit, WatertightRay};
+pub use triangle::{Triangle, TriangleHit, WatertightRay, watertight_shear};
 
 use glam::{Vec2, Vec3A};
 

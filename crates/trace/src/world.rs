@@ -16,9 +16,7 @@ use crate::bsdf::Bsdf;
 use crate::material_bsdf::bsdf_for;
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
 use prism_accel::{Bvh, Grid, KdTree, Octree, Primitives, SpatialIndex, WideTriangleBvh8};
-use prism_core::shape::{
-    Cone, Cylinder, Disc, Plane, Polygon, Sphere, SurfaceHit, Triangle, TriangleHit, WatertightRay,
-};
+use prism_core::shape::{Cone, Cylinder, Disc, Plane, Polygon, Sphere, SurfaceHit, Triangle, WatertightRay};
 use prism_core::{Aabb, Mesh, Ray, Rgb};
 use prism_scene::{Material, Scene, Shape, Texture};
 use std::sync::Arc;
@@ -508,7 +506,7 @@ impl World {
             let t = &self.triangles[p as usize];
             let motion = self.mesh_motion[t.mesh as usize];
             let shifted = Ray { origin: ray.origin - motion * ray.time, ..*ray };
-            let h = watertight(&t.tri, &shifted)?;
+            let h = t.tri.intersect(&shifted)?;
             let mut hit = self.triangle_hit(p as usize, &shifted, h.t, h.b);
             hit.point += motion * ray.time;
             return Some(hit);
@@ -677,61 +675,6 @@ impl World {
     }
 }
 
-/// `tri.intersect(ray)`: the watertight test (Woop, Benthin and Wald) with the same
-/// operations in the same order, so the same `t` and barycentrics to the bit, but with the
-/// axes picked by index arithmetic rather than `Vec3A` indexing, which compiles to branches
-/// that random ray directions mispredict.
-#[inline]
-fn watertight(tri: &Triangle, ray: &Ray) -> Option<TriangleHit> {
-    let d = ray.dir;
-    let a = d.abs();
-    let x_max = (a.x >= a.y) & (a.x >= a.z);
-    let y_max = a.y >= a.z;
-    let kz = (!x_max) as usize * (1 + (!y_max) as usize);
-    let da = [d.x, d.y, d.z, 0.0];
-    let dz = da[kz & 3];
-    let (next, prev) = ([1usize, 2, 0, 0][kz & 3], [2usize, 0, 1, 0][kz & 3]);
-    let neg = dz < 0.0;
-    let kx = if neg { prev } else { next };
-    let ky = if neg { next } else { prev };
-    let (sx, sy, sz) = (da[kx & 3] / dz, da[ky & 3] / dz, 1.0 / dz);
-    let rel = |v: Vec3A| {
-        let r = v - ray.origin;
-        let r = [r.x, r.y, r.z, 0.0];
-        (r[kx & 3], r[ky & 3], r[kz & 3])
-    };
-    let (a, b, c) = (rel(tri.v[0]), rel(tri.v[1]), rel(tri.v[2]));
-    let ax = a.0 - sx * a.2;
-    let ay = a.1 - sy * a.2;
-    let bx = b.0 - sx * b.2;
-    let by = b.1 - sy * b.2;
-    let cx = c.0 - sx * c.2;
-    let cy = c.1 - sy * c.2;
-    let mut u = cx * by - cy * bx;
-    let mut v = ax * cy - ay * cx;
-    let mut w = bx * ay - by * ax;
-    if u == 0.0 || v == 0.0 || w == 0.0 {
-        let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
-        u = (cx * by - cy * bx) as f32;
-        v = (ax * cy - ay * cx) as f32;
-        w = (bx * ay - by * ax) as f32;
-    }
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-        return None;
-    }
-    let det = u + v + w;
-    if det == 0.0 {
-        return None;
-    }
-    let t_scaled = u * (sz * a.2) + v * (sz * b.2) + w * (sz * c.2);
-    let inv = 1.0 / det;
-    let t = t_scaled * inv;
-    if !(t >= ray.t_min && t <= ray.t_max) {
-        return None;
-    }
-    Some(TriangleHit { t, b: [u * inv, v * inv, w * inv] })
-}
-
 /// Intersect in the object's frame. The local direction is renormalised (shapes rely on unit
 /// directions) and distances are scaled back, so non-uniform scales are exact.
 #[inline]
@@ -824,46 +767,6 @@ fn local_bounds(g: &Geometry) -> Option<Aabb> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use prism_core::sampling::{Sampler, uniform_sphere};
-
-    /// The branch-free copy of the watertight test gives `Triangle::intersect`'s answers to
-    /// the bit, on random triangles and on integer grids (exact zeros in the edge functions,
-    /// the f64 path).
-    #[test]
-    fn watertight_copy_is_the_watertight_test() {
-        let mut s = Sampler::new(11, 0, 0);
-        let mut v = || Vec3A::new(s.next_f32(), s.next_f32(), s.next_f32()) * 2.0 - 1.0;
-        let mut tris: Vec<Triangle> = (0..64).map(|_| Triangle { v: [v(), v(), v()] }).collect();
-        for i in 0..16 {
-            let (x, y) = ((i % 4) as f32 - 2.0, (i / 4) as f32 - 2.0);
-            tris.push(Triangle::new([x, y, 0.0], [x + 1.0, y, 0.0], [x, y + 1.0, 0.0]));
-            tris.push(Triangle::new([0.0, x, y], [0.0, x + 1.0, y], [0.0, x, y + 1.0]));
-        }
-        let mut s = Sampler::new(12, 0, 0);
-        let mut hits = 0;
-        for i in 0..20_000 {
-            let ray = if i % 2 == 0 {
-                let o = Vec3A::new(s.next_f32(), s.next_f32(), s.next_f32()) * 6.0 - 3.0;
-                Ray::new(o, uniform_sphere(s.next_2d()))
-            } else {
-                let (x, y) =
-                    ((s.next_f32() * 8.0).floor() * 0.5 - 2.0, (s.next_f32() * 8.0).floor() * 0.5 - 2.0);
-                let d = [Vec3A::NEG_Z, Vec3A::Z, Vec3A::X, Vec3A::NEG_X][i % 4];
-                let o = if d.x != 0.0 { Vec3A::new(-d.x, x, y) } else { Vec3A::new(x, y, -d.z) };
-                Ray::new(o, d)
-            }
-            .with_t_max(if i % 3 == 0 { 2.0 } else { f32::INFINITY });
-            for t in &tris {
-                let (a, b) = (watertight(t, &ray), t.intersect(&ray));
-                assert_eq!(
-                    a.map(|h| (h.t.to_bits(), h.b.map(f32::to_bits))),
-                    b.map(|h| (h.t.to_bits(), h.b.map(f32::to_bits)))
-                );
-                hits += b.is_some() as usize;
-            }
-        }
-        assert!(hits > 1000, "{hits}");
-    }
 
     /// A convex quad is tested as two triangles; a concave polygon and a star keep the
     /// polygon's own test.

@@ -53,29 +53,10 @@ pub(crate) struct TriRay<L> {
     pub(crate) ray: Ray,
 }
 
-/// The shear of [`WatertightRay::new`]: axes `kx, ky, kz` and `sx, sy, sz`. The same
-/// choices, made without branches or indexed `Vec3A` reads (whose matches compile to
-/// branches): ray directions are random to the branch predictor.
-#[inline(always)]
-pub(crate) fn shear(d: glam::Vec3A) -> ([usize; 3], [f32; 3]) {
-    let a = d.abs();
-    let x_max = (a.x >= a.y) & (a.x >= a.z);
-    let y_max = a.y >= a.z;
-    let kz = (!x_max) as usize * (1 + (!y_max) as usize);
-    let da = [d.x, d.y, d.z, 0.0];
-    let dz = da[kz & 3];
-    // (kz + 1) % 3 and (kz + 2) % 3, swapped when the dominant component is negative.
-    let (next, prev) = ([1usize, 2, 0, 0][kz & 3], [2usize, 0, 1, 0][kz & 3]);
-    let neg = dz < 0.0;
-    let kx = if neg { prev } else { next };
-    let ky = if neg { next } else { prev };
-    ([kx, ky, kz], [da[kx & 3] / dz, da[ky & 3] / dz, 1.0 / dz])
-}
-
 impl<L: Lanes> TriRay<L> {
     #[inline(always)]
     pub(crate) fn new(ray: &Ray) -> Self {
-        let (k, s) = shear(ray.dir);
+        let (k, s) = prism_core::shape::watertight_shear(ray.dir);
         let o = [ray.origin.x, ray.origin.y, ray.origin.z, 0.0];
         TriRay {
             k,

@@ -38,33 +38,30 @@ pub struct WatertightRay {
 
 impl WatertightRay {
     pub fn new(ray: &Ray) -> Self {
-        let d = ray.dir;
-        let a = d.abs();
-        let kz = if a.x >= a.y && a.x >= a.z {
-            0
-        } else if a.y >= a.z {
-            1
-        } else {
-            2
-        };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        // Keep the winding: swap when the dominant component is negative.
-        if d[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        WatertightRay {
-            origin: ray.origin,
-            kx,
-            ky,
-            kz,
-            sx: d[kx] / d[kz],
-            sy: d[ky] / d[kz],
-            sz: 1.0 / d[kz],
-            t_min: ray.t_min,
-            t_max: ray.t_max,
-        }
+        let ([kx, ky, kz], [sx, sy, sz]) = watertight_shear(ray.dir);
+        WatertightRay { origin: ray.origin, kx, ky, kz, sx, sy, sz, t_min: ray.t_min, t_max: ray.t_max }
     }
+}
+
+/// The watertight test's shear for direction `d`: the axes `[kx, ky, kz]` (kz the dominant
+/// one; kx, ky the next two, swapped when `d[kz] < 0` to keep the winding) and
+/// `[sx, sy, sz] = [d[kx] / d[kz], d[ky] / d[kz], 1 / d[kz]]`. Chosen without branches or
+/// indexed `Vec3A` reads (whose matches compile to branches): ray directions are random to
+/// the branch predictor. The SIMD triangle packets of `prism-accel` share it.
+#[inline(always)]
+pub fn watertight_shear(d: Vec3A) -> ([usize; 3], [f32; 3]) {
+    let a = d.abs();
+    let x_max = (a.x >= a.y) & (a.x >= a.z);
+    let y_max = a.y >= a.z;
+    let kz = (!x_max) as usize * (1 + (!y_max) as usize);
+    let da = [d.x, d.y, d.z, 0.0];
+    let dz = da[kz & 3];
+    // (kz + 1) % 3 and (kz + 2) % 3, swapped when the dominant component is negative.
+    let (next, prev) = ([1usize, 2, 0, 0][kz & 3], [2usize, 0, 1, 0][kz & 3]);
+    let neg = dz < 0.0;
+    let kx = if neg { prev } else { next };
+    let ky = if neg { next } else { prev };
+    ([kx, ky, kz], [da[kx & 3] / dz, da[ky & 3] / dz, 1.0 / dz])
 }
 
 impl Triangle {
@@ -93,10 +90,14 @@ impl Triangle {
     /// Both faces are hit (culling is the caller's choice, from the normal).
     #[inline]
     pub fn intersect_watertight(&self, r: &WatertightRay) -> Option<TriangleHit> {
-        let (kx, ky, kz) = (r.kx, r.ky, r.kz);
-        let a = self.v[0] - r.origin;
-        let b = self.v[1] - r.origin;
-        let c = self.v[2] - r.origin;
+        // The axes are picked by array index, not `Vec3A` indexing, which compiles to branches
+        // that random ray directions mispredict (`& 3` keeps the index provably in bounds).
+        let (kx, ky, kz) = (r.kx & 3, r.ky & 3, r.kz & 3);
+        let rel = |v: Vec3A| {
+            let d = v - r.origin;
+            [d.x, d.y, d.z, 0.0]
+        };
+        let (a, b, c) = (rel(self.v[0]), rel(self.v[1]), rel(self.v[2]));
         let ax = a[kx] - r.sx * a[kz];
         let ay = a[ky] - r.sy * a[kz];
         let bx = b[kx] - r.sx * b[kz];
