@@ -170,8 +170,7 @@ impl Media {
         let interior = interior.map(|i| self.interiors[i as usize]);
         let (mut t, mut tau) = (0.0f32, Rgb::ZERO);
         while t < t_end {
-            let next = self.next_break(ray, inv, t, t_end);
-            let (sigma_t, sigma_s, g) = self.coefficients_at(ray, inv, t, next, interior);
+            let (next, sigma_t, sigma_s, g) = self.stretch(ray, inv, t, t_end, interior);
             let depth = optical_depth(sigma_t, next - t);
             if sigma_t[c] > 0.0 && tau[c] + depth[c] >= target {
                 let ts = (t + (target - tau[c]) / sigma_t[c]).min(next);
@@ -184,33 +183,18 @@ impl Media {
         Flight::Pass { tr: tau.neg_exp() }
     }
 
-    /// The next distance after `t` (up to `t_end`) where a box begins or ends along the ray.
-    fn next_break(&self, ray: &Ray, inv: Vec3A, t: f32, t_end: f32) -> f32 {
-        let whole = Ray { t_min: 0.0, t_max: f32::INFINITY, ..*ray };
-        let mut next = t_end;
-        for r in &self.regions {
-            if let Some((t0, t1)) = r.bounds.intersect(&whole, inv) {
-                if t0 > t {
-                    next = next.min(t0);
-                } else if t1 > t {
-                    next = next.min(t1);
-                }
-            }
-        }
-        next
-    }
-
-    /// Summed coefficients on the stretch `t..next` of the ray (no box begins or ends
-    /// inside it). Where media of different asymmetry overlap, `g` is their average weighted
+    /// The stretch of the ray from `t` on: where it ends (the next distance up to `t_end`
+    /// where a box begins or ends) and the summed coefficients over it, from one slab test
+    /// per box. Where media of different asymmetry overlap, `g` is their average weighted
     /// by scattering: an approximation of their mixture, exact when they agree.
-    fn coefficients_at(
+    fn stretch(
         &self,
         ray: &Ray,
         inv: Vec3A,
         t: f32,
-        next: f32,
+        t_end: f32,
         interior: Option<Interior>,
-    ) -> (Rgb, Rgb, f32) {
+    ) -> (f32, Rgb, Rgb, f32) {
         let (mut sigma_t, mut sigma_s, mut gw, mut w) = (Rgb::ZERO, Rgb::ZERO, 0.0, 0.0);
         let mut add = |st: Rgb, ss: Rgb, g: f32| {
             sigma_t += st;
@@ -223,17 +207,19 @@ impl Media {
             add(m.sigma_t, m.sigma_s, m.g);
         }
         let whole = Ray { t_min: 0.0, t_max: f32::INFINITY, ..*ray };
-        let mid = if next.is_finite() { 0.5 * (t + next) } else { t + 1.0 };
+        let mut next = t_end;
         for r in &self.regions {
-            if let Some((t0, t1)) = r.bounds.intersect(&whole, inv)
-                && t0 <= mid
-                && mid <= t1
-                && t1 > t
-            {
+            let Some((t0, t1)) = r.bounds.intersect(&whole, inv) else { continue };
+            if t0 > t {
+                next = next.min(t0);
+            } else if t1 > t {
+                // Inside this box from `t` until its exit (no box boundary comes sooner
+                // than `next`, so it covers the whole stretch).
+                next = next.min(t1);
                 add(r.sigma_t, r.sigma_s, r.g);
             }
         }
-        (sigma_t, sigma_s, if w > 0.0 { gw / w } else { 0.0 })
+        (next, sigma_t, sigma_s, if w > 0.0 { gw / w } else { 0.0 })
     }
 
     /// Fraction of light surviving along the ray from `t_min` to `t_max`: exp(-sigma_t * d)
