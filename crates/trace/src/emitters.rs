@@ -106,19 +106,18 @@ impl Emitters {
     pub fn new(world: &World) -> Self {
         let mut list = Vec::new();
         let material = |m: u32| &world.materials[m as usize];
+        let emitter = |piece: Piece, area: f32, m: &prism_scene::Material| Emitter {
+            piece,
+            area,
+            radiance: m.emission,
+            two_sided: m.two_sided,
+            pdf_area: 0.0,
+        };
         for t in &world.triangles {
             let m = material(t.material);
             if m.is_emissive() {
                 let [a, b, c] = t.tri.v;
-                let area = 0.5 * (b - a).cross(c - a).length();
-                let piece = triangle_piece(a, b - a, c - a);
-                list.push(Emitter {
-                    piece,
-                    area,
-                    radiance: m.emission,
-                    two_sided: m.two_sided,
-                    pdf_area: 0.0,
-                });
+                list.push(emitter(triangle_piece(a, b - a, c - a), t.tri.area(), m));
             }
         }
         for a in &world.analytic {
@@ -126,15 +125,7 @@ impl Emitters {
             if !m.is_emissive() {
                 continue;
             }
-            let push = |piece: Piece, area: f32, list: &mut Vec<Emitter>| {
-                list.push(Emitter {
-                    piece,
-                    area,
-                    radiance: m.emission,
-                    two_sided: m.two_sided,
-                    pdf_area: 0.0,
-                })
-            };
+            let push = |piece: Piece, area: f32, list: &mut Vec<Emitter>| list.push(emitter(piece, area, m));
             let x = |p: Vec3A| a.to_world.transform_point3a(p);
             match &a.geometry {
                 Geometry::Polygon(p) => {
