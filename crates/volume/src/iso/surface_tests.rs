@@ -159,22 +159,6 @@ fn reference<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> Mesh 
     mesh
 }
 
-/// SplitMix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
-
 fn same_bits(a: &[Vec3], b: &[Vec3]) -> bool {
     a.len() == b.len()
         && a.iter().zip(b).all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits))
@@ -200,8 +184,8 @@ fn check<T: Sample>(what: &str, vol: &Volume<T>, levels: &[f32], opts: &IsoOptio
 /// 127 straddle words) and short enough in z that planes end often; in world space with a
 /// rotation, unequal spacing and optionally a reflection.
 fn noise_volume(dims: [usize; 3], seed: u64, mirrored: bool) -> Volume<f32> {
-    let mut rng = Rng(seed);
-    let v = Volume::from_fn(dims, |_, _, _| rng.unit());
+    let mut rng = prism_core::sampling::Sampler::new(seed, 0, 0);
+    let v = Volume::from_fn(dims, |_, _, _| rng.next_f32());
     let rot = Mat3::from_rotation_z(0.3) * Mat3::from_rotation_x(-0.7);
     let dir = if mirrored { rot * Mat3::from_diagonal(Vec3::new(1.0, -1.0, 1.0)) } else { rot };
     v.with_spacing(Vec3::new(0.7, 1.3, 2.1)).with_origin(Vec3::new(-3.0, 5.5, 0.25)).with_direction(dir)
@@ -224,9 +208,11 @@ fn matches_the_reference_on_float_noise_in_world_space() {
     let map = |v: f32| Rgb::new(v, 1.0 - v, 0.5 * v);
     let opts = IsoOptions { normals: true, color: Some(ColorBy { field: &field, map: &map }) };
     check("f32 noise with colours", &vol, &[0.5], &opts);
-    let mut rng = Rng(5);
-    let holes =
-        Volume::from_fn([97, 6, 6], |_, _, _| if rng.next() % 9 == 0 { f32::NAN } else { rng.unit() });
+    let mut rng = prism_core::sampling::Sampler::new(5, 0, 0);
+    let holes = Volume::from_fn(
+        [97, 6, 6],
+        |_, _, _| if rng.next_u64() % 9 == 0 { f32::NAN } else { rng.next_f32() },
+    );
     check("f32 noise with NaNs", &holes, &[0.1, 0.5], &IsoOptions::default());
 }
 
@@ -242,11 +228,11 @@ fn triangulations_fit_the_extractor_buffers() {
 #[test]
 fn matches_the_reference_on_integer_samples() {
     // Levels at, between and beyond the integer values, ties included.
-    let mut rng = Rng(11);
-    let u8v = Volume::from_fn([150, 5, 5], |_, _, _| (rng.next() % 7) as u8 * 40);
+    let mut rng = prism_core::sampling::Sampler::new(11, 0, 0);
+    let u8v = Volume::from_fn([150, 5, 5], |_, _, _| (rng.next_u64() % 7) as u8 * 40);
     check("u8", &u8v, &[120.0, 119.5, 120.5, 0.0, -3.0, 240.0, 255.0, 255.5, 1e9], &IsoOptions::default());
-    let u16v = Volume::from_fn([70, 6, 5], |_, _, _| (rng.next() % 5) as u16 * 16000);
+    let u16v = Volume::from_fn([70, 6, 5], |_, _, _| (rng.next_u64() % 5) as u16 * 16000);
     check("u16", &u16v, &[32000.0, 31999.5, 40000.0, 64000.0, 65535.5, -1.0], &IsoOptions::default());
-    let i16v = Volume::from_fn([130, 5, 4], |_, _, _| ((rng.next() % 5) as i32 * 16000 - 32000) as i16);
+    let i16v = Volume::from_fn([130, 5, 4], |_, _, _| ((rng.next_u64() % 5) as i32 * 16000 - 32000) as i16);
     check("i16", &i16v, &[0.0, -0.5, -32000.0, -32768.0, 32000.0, 32767.5], &IsoOptions::default());
 }
