@@ -5,7 +5,7 @@
 #![allow(clippy::excessive_precision)]
 
 use crate::error::{Result, SceneError};
-use crate::scene::{RenderSettings, Scene, Shape};
+use crate::scene::{Scene, Shape};
 use crate::{ColorSource, Light, Material, Texture};
 use glam::{Affine3A, Mat4, Vec3};
 use prism_core::mesh::cube;
@@ -57,16 +57,7 @@ pub fn builtin(name: &str) -> Result<Scene> {
 }
 
 fn empty(name: &str, camera: Camera) -> Scene {
-    Scene {
-        name: name.into(),
-        camera,
-        settings: RenderSettings::default(),
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
-    }
+    Scene::new(name, camera)
 }
 
 fn pinhole(fov_deg: f32, eye: Vec3, target: Vec3, w: u32, h: u32) -> Camera {

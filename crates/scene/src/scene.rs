@@ -126,6 +126,21 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// A scene with nothing in it yet: default settings, no materials, objects, lights or
+    /// media.
+    pub fn new(name: impl Into<String>, camera: Camera) -> Scene {
+        Scene {
+            name: name.into(),
+            camera,
+            settings: RenderSettings::default(),
+            materials: vec![],
+            textures: vec![],
+            objects: vec![],
+            lights: vec![],
+            media: vec![],
+        }
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum()
     }

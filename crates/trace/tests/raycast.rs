@@ -2,7 +2,7 @@
 
 use glam::{Affine3A, Vec3};
 use prism_core::{Camera, CameraKind, Filter, Rgb};
-use prism_scene::{Light, Material, RenderSettings, Scene, Shape};
+use prism_scene::{Light, Material, Scene, Shape};
 use prism_trace::{AccelKind, PixelSampling, RenderOptions, Renderer, RendererOptions};
 use std::f32::consts::PI;
 use std::sync::atomic::AtomicBool;
@@ -52,16 +52,7 @@ fn lit_floor(light: Light, albedo: f32) -> Scene {
         16,
     )
     .unwrap();
-    let mut s = Scene {
-        name: "floor".into(),
-        camera: cam,
-        settings: RenderSettings::default(),
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![light],
-        media: vec![],
-    };
+    let mut s = Scene { lights: vec![light], ..Scene::new("floor", cam) };
     let m = s.add_material(Material::diffuse("grey", Rgb::splat(albedo)));
     s.add_object("floor", Shape::Plane { normal: Vec3::Y, d: 0.0 }, m, Affine3A::IDENTITY);
     s

@@ -85,7 +85,7 @@ mod tests {
     use super::*;
     use glam::{Affine3A, Vec3};
     use prism_core::{Camera, CameraKind};
-    use prism_scene::{Material, RenderSettings, Scene, Shape};
+    use prism_scene::{Material, Scene, Shape};
 
     #[test]
     fn from_outside_a_box_shows_at_most_three_faces() {
@@ -98,16 +98,7 @@ mod tests {
             8,
         )
         .unwrap();
-        let mut s = Scene {
-            name: "box".into(),
-            camera: camera.clone(),
-            settings: RenderSettings::default(),
-            materials: vec![Material::default()],
-            textures: vec![],
-            objects: vec![],
-            lights: vec![],
-            media: vec![],
-        };
+        let mut s = Scene { materials: vec![Material::default()], ..Scene::new("box", camera.clone()) };
         s.add_object("b", Shape::Box { min: Vec3::splat(-1.0), max: Vec3::ONE }, 0, Affine3A::IDENTITY);
         let rs = RasterScene::new(&s);
         let planes = FacePlanes::new(&rs);

@@ -117,19 +117,13 @@ pub fn box_corners(rc: &RasterCamera, b: &prism_core::Aabb) -> [Vec4; 8] {
 mod tests {
     use super::*;
     use glam::Affine3A;
-    use prism_scene::{Material, RenderSettings, Scene, Shape};
+    use prism_scene::{Material, Scene, Shape};
 
     #[test]
     fn a_cursor_anywhere_continues_the_sequence() {
         let mut s = Scene {
-            name: "boxes".into(),
-            camera: prism_scene::builtin::cornell().camera,
-            settings: RenderSettings::default(),
             materials: vec![Material::default()],
-            textures: vec![],
-            objects: vec![],
-            lights: vec![],
-            media: vec![],
+            ..Scene::new("boxes", prism_scene::builtin::cornell().camera)
         };
         for k in 0..2 {
             let min = Vec3::splat(k as f32 * 3.0);

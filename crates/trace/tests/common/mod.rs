@@ -43,13 +43,7 @@ pub fn empty(fov: f32, size: usize) -> Scene {
     )
     .unwrap();
     Scene {
-        name: "white-sky".into(),
-        camera: cam,
         settings: RenderSettings { background: Rgb::ONE, ..Default::default() },
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
+        ..Scene::new("white-sky", cam)
     }
 }
