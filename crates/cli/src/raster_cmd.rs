@@ -161,6 +161,7 @@ pub fn run(name: &str, scene: Scene, painter: bool, args: &RasterArgs, o: &Outpu
             for &f in &frames {
                 let (out, s) = culler.render(&path[f], &options, &cull)?;
                 write_image(&dir.join(format!("frame_{f:04}.{ext}")), &out.image, wopts)?;
+                culler.recycle(out.image);
                 writeln!(csv, "{f},{}", s.csv_row())?;
                 total += s.time.as_secs_f64();
                 bar.inc(1);
@@ -198,6 +199,11 @@ pub struct BenchRasterArgs {
     pub shading: ShadingArg,
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
+    /// Only these culling configurations, in this order (repeat the option; each takes
+    /// `prism render --cull`'s syntax); speedups are against the first. Default: none, each
+    /// stage alone, frustum,hzb, conservative, all.
+    #[arg(long = "cull")]
+    pub cull: Vec<String>,
     #[arg(long)]
     pub json: bool,
 }
@@ -225,7 +231,16 @@ pub fn bench(a: BenchRasterArgs) -> Result<()> {
         let t = std::time::Instant::now();
         pool.install(|| culler.precompute_pvs(&path));
         let pvs_s = t.elapsed().as_secs_f64();
-        let configs = cull::bench_configs(&culler);
+        let configs = if a.cull.is_empty() {
+            cull::bench_configs(&culler)
+        } else {
+            let mut v = Vec::new();
+            for c in &a.cull {
+                let o = CullOptions::parse(c).map_err(|e| anyhow::anyhow!("--cull {c}: {e}"))?;
+                v.push((c.clone(), o));
+            }
+            v
+        };
         let rows =
             pool.install(|| cull::bench(&mut culler, a.width, a.height, &options, &configs, Some(&frames)))?;
         let triangles = culler.scene().triangle_count();
@@ -243,9 +258,13 @@ pub fn bench(a: BenchRasterArgs) -> Result<()> {
                 "mean ms",
                 "median ms",
                 "cull ms",
+                "occluders",
+                "setup",
+                "tiles",
                 "objects",
                 "submitted",
                 "set up",
+                "fragments",
                 "speedup",
                 "fewer tris",
             ]);
@@ -255,9 +274,13 @@ pub fn bench(a: BenchRasterArgs) -> Result<()> {
                     format!("{:.1}", r.mean_ms),
                     format!("{:.1}", r.median_ms),
                     format!("{:.2}", r.cull_ms),
+                    format!("{:.2}", r.occluder_ms),
+                    format!("{:.2}", r.setup_ms),
+                    format!("{:.2}", r.tiles_ms),
                     format!("{:.0}", r.objects_drawn),
                     format!("{:.0}", r.triangles_submitted),
                     format!("{:.0}", r.triangles_drawn),
+                    format!("{:.2}M", r.fragments / 1e6),
                     format!("{:.2}x", r.speedup),
                     format!("{:.1}x", r.triangle_ratio),
                 ]);
@@ -269,8 +292,10 @@ pub fn bench(a: BenchRasterArgs) -> Result<()> {
             "world": name, "triangles": triangles, "frames": frames.len(), "build_s": built_s, "pvs_s": pvs_s,
             "rows": rows.iter().map(|r| json!({
                 "culling": r.label, "mean_ms": r.mean_ms, "median_ms": r.median_ms, "cull_ms": r.cull_ms,
+                "occluder_ms": r.occluder_ms, "setup_ms": r.setup_ms, "tiles_ms": r.tiles_ms,
                 "objects": r.objects_drawn, "triangles_submitted": r.triangles_submitted,
-                "triangles_set_up": r.triangles_drawn, "speedup": r.speedup, "triangle_ratio": r.triangle_ratio,
+                "triangles_set_up": r.triangles_drawn,
+                "fragments": r.fragments, "pixels_shaded": r.pixels_shaded, "speedup": r.speedup, "triangle_ratio": r.triangle_ratio,
             })).collect::<Vec<_>>(),
         }));
     }
@@ -281,7 +306,7 @@ pub fn bench(a: BenchRasterArgs) -> Result<()> {
         );
     } else {
         println!(
-            "submitted: triangles culling hands the rasterizer; set up: those left after its clipping and setup; speedup and fewer tris against the first row"
+            "ms per frame; occluders: the z-pyramid's occluder pass and build (part of cull); setup: vertex transform, clipping, setup, binning; tiles: rasterizing, shading, copying\nsubmitted: triangles culling hands the rasterizer; set up: those left after its clipping and setup; speedup and fewer tris against the first row"
         );
     }
     Ok(())

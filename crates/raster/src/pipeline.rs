@@ -9,6 +9,8 @@
 
 use crate::camera::RasterCamera;
 use crate::clip::{ClipPolygon, ClipVertex, Clipped, Clipper, MAX_VERTICES};
+use crate::cull::hzb::ZPyramid;
+use crate::cull::project::{Footprint, Rect};
 use crate::error::Result;
 use crate::lights::RasterLight;
 use crate::options::{DebugView, RasterOptions, Shading};
@@ -66,6 +68,8 @@ pub(crate) struct Hooks<'a> {
     /// Shade only the pixels marked here (row-major, one per pixel); others stay black and
     /// tiles with none are not rasterized (a stencil, for mirrors).
     pub mask: Option<&'a [bool]>,
+    /// Drop each triangle the z-pyramid of this view's occluder pass hides, before setup.
+    pub pyramid: Option<&'a ZPyramid>,
 }
 
 /// What [`Hooks`] asked for.
@@ -75,6 +79,8 @@ pub(crate) struct Readback {
     pub ids: Vec<u32>,
     /// Triangles dropped by the winding test.
     pub backfacing: u64,
+    /// Z-pyramid texels [`Hooks::pyramid`]'s tests read.
+    pub hzb_reads: u64,
 }
 
 /// Triangles per unit of front-end work (fixed, so chunking never depends on threads).
@@ -199,6 +205,7 @@ pub(crate) struct Front {
     pub lit: Vec<CornerLight>,
     stats: RasterStats,
     backfacing: u64,
+    hzb_reads: u64,
 }
 
 /// Bits of a screen triangle id for its index in its chunk: a chunk of `CHUNK` triangles
@@ -240,7 +247,21 @@ pub(crate) fn draw_with<P: Primitives>(
     visibility: Visibility,
     hooks: &Hooks,
 ) -> (RasterOutput, Readback) {
-    draw_into(scene, camera, options, prims, visibility, hooks, None)
+    draw_into(scene, camera, options, prims, visibility, hooks, None, Vec::new())
+}
+
+/// [`draw_with`] into the storage of `frame` (a previous frame's pixels): a frame-sized
+/// buffer is then neither allocated (and page-faulted in) nor cleared; the tiles overwrite
+/// every pixel.
+pub(crate) fn draw_reusing<P: Primitives>(
+    scene: &RasterScene,
+    camera: &RasterCamera,
+    options: &RasterOptions,
+    prims: &P,
+    hooks: &Hooks,
+    frame: Vec<Rgb>,
+) -> (RasterOutput, Readback) {
+    draw_into(scene, camera, options, prims, Visibility::ZBuffer, hooks, None, frame)
 }
 
 /// [`draw_with`] for a depth-only z-buffer pass that writes the frame's z-buffer straight
@@ -255,9 +276,10 @@ pub(crate) fn draw_depth_into<P: Primitives>(
     depth: &mut Vec<f32>,
 ) -> RasterStats {
     let hooks = Hooks { depth_only: true, read_depth: false, read_ids: false, ..*hooks };
-    draw_into(scene, camera, options, prims, Visibility::ZBuffer, &hooks, Some(depth)).0.stats
+    draw_into(scene, camera, options, prims, Visibility::ZBuffer, &hooks, Some(depth), Vec::new()).0.stats
 }
 
+#[allow(clippy::too_many_arguments)]
 fn draw_into<P: Primitives>(
     scene: &RasterScene,
     camera: &RasterCamera,
@@ -266,6 +288,7 @@ fn draw_into<P: Primitives>(
     visibility: Visibility,
     hooks: &Hooks,
     depth_target: Option<&mut Vec<f32>>,
+    frame_pixels: Vec<Rgb>,
 ) -> (RasterOutput, Readback) {
     let t0 = Instant::now();
     let mut lights: Vec<RasterLight> = scene.lights.iter().map(|l| RasterLight::Scene(l.clone())).collect();
@@ -321,6 +344,12 @@ fn draw_into<P: Primitives>(
                         continue;
                     }
                 }
+                if let Some(p) = hooks.pyramid
+                    && p.occluded_coarse(&screen_footprint(&sv[..verts.len()]), &mut f.hzb_reads)
+                {
+                    f.stats.triangles_hidden += 1;
+                    continue;
+                }
                 if hooks.depth_only {
                     for k in 1..verts.len() - 1 {
                         if let Some((r, _)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
@@ -352,6 +381,7 @@ fn draw_into<P: Primitives>(
     for c in &chunks {
         stats += c.stats;
         readback.backfacing += c.backfacing;
+        readback.hzb_reads += c.hzb_reads;
     }
     let excess = (prims.len() - n) as u64;
     stats.triangles_in += excess;
@@ -379,19 +409,24 @@ fn draw_into<P: Primitives>(
         let image = HdrImage { width: 0, height: 0, pixels: Vec::new() };
         return (RasterOutput { image, stats }, readback);
     }
-    let done: Vec<TileOut> = (0..tiles.count())
-        .into_par_iter()
-        .with_max_len(1)
-        .map(|t| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks))
-        .collect();
-    // A depth-only pass has no image (not even a black one to fill).
+    // A depth-only pass has no image (not even a black one to fill); otherwise each tile
+    // writes its pixels straight into its rows of the frame.
     let frame = w as usize * h as usize;
     let mut image = HdrImage { width: w as usize, height: h as usize, pixels: Vec::new() };
     if hooks.depth_only {
         (image.width, image.height) = (0, 0);
+    } else if frame_pixels.len() == frame {
+        image.pixels = frame_pixels;
     } else {
         image.pixels = filled(Rgb::ZERO, frame);
     }
+    let rows = tile_rows(&mut image.pixels, &tiles);
+    let done: Vec<TileOut> = rows
+        .into_par_iter()
+        .enumerate()
+        .with_max_len(1)
+        .map(|(t, mut rows)| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks, &mut rows))
+        .collect();
     if hooks.read_depth {
         readback.depth = filled(f32::NEG_INFINITY, frame);
     }
@@ -401,10 +436,7 @@ fn draw_into<P: Primitives>(
     for out in &done {
         stats += out.stats;
     }
-    // Copy the tiles into the frame in parallel, one band of tile rows each.
-    if !hooks.depth_only {
-        blit_bands(&mut image.pixels, &tiles, &done, |o| &o.pixels);
-    }
+    // Copy the tiles' depths and ids into the frame in parallel, one band of tile rows each.
     if hooks.read_depth {
         blit_bands(&mut readback.depth, &tiles, &done, |o| &o.depth);
     }
@@ -414,6 +446,20 @@ fn draw_into<P: Primitives>(
     stats.tile_time = t1.elapsed();
     stats.time = t0.elapsed();
     (RasterOutput { image, stats }, readback)
+}
+
+/// The film rectangle and nearest depth of a clipped polygon on the screen: what the
+/// z-pyramid tests. Its pixels lie in the rectangle and, depth being affine on the screen,
+/// none is nearer than its nearest corner (the pyramid's margin covers rounding).
+fn screen_footprint(v: &[ScreenVertex]) -> Footprint {
+    let s = 1.0 / setup::SUBPIXEL as f32;
+    let mut rect = Rect::EMPTY;
+    let mut z_near = f32::NEG_INFINITY;
+    for p in v {
+        rect.add(p.x as f32 * s, p.y as f32 * s);
+        z_near = z_near.max(p.z);
+    }
+    Footprint { rect, z_near }
 }
 
 /// `n` copies of `v`, written in parallel (a frame-sized clear is a serial memset otherwise).
@@ -446,6 +492,26 @@ fn blit_bands<T: Copy + Send + Sync>(
             }
         }
     });
+}
+
+/// Each tile's rows of the row-major frame `pixels` (none if it is empty), as disjoint
+/// slices, so tiles can write their pixels in place in parallel.
+fn tile_rows<'a, T>(pixels: &'a mut [T], tiles: &Tiles) -> Vec<Vec<&'a mut [T]>> {
+    let mut out: Vec<Vec<&mut [T]>> =
+        (0..tiles.count()).map(|_| Vec::with_capacity(tiles.size as usize)).collect();
+    let (width, size) = (tiles.width as usize, tiles.size as usize);
+    if pixels.is_empty() {
+        return out;
+    }
+    for (y, mut row) in pixels.chunks_exact_mut(width).enumerate() {
+        let first = (y / size) * tiles.nx as usize;
+        for list in &mut out[first..first + tiles.nx as usize] {
+            let (mine, rest) = row.split_at_mut(size.min(row.len()));
+            list.push(mine);
+            row = rest;
+        }
+    }
+    out
 }
 
 /// The depth-only z-buffer pass of [`draw_depth_into`]: each band of tile rows in parallel
@@ -490,9 +556,9 @@ fn depth_bands(dst: &mut [f32], tiles: &Tiles, bins: &Bins, chunks: &[Front], ho
         .sum()
 }
 
-/// A finished tile: its pixels and, when asked for, its depth and triangle ids.
+/// A finished tile (its pixels are in the frame already): when asked for, its depth and
+/// triangle ids.
 struct TileOut {
-    pixels: Vec<Rgb>,
     stats: RasterStats,
     depth: Vec<f32>,
     ids: Vec<u32>,
@@ -508,7 +574,9 @@ fn draw_list<F: Fragments>(chunks: &[Front], list: &[u32], rect: &TileRect, sink
     fragments
 }
 
-/// Rasterize tile `t`'s triangles, resolve visibility, shade.
+/// Rasterize tile `t`'s triangles, resolve visibility, shade into `rows` (the tile's rows of
+/// the frame; empty for a depth-only pass).
+#[allow(clippy::too_many_arguments)]
 fn draw_tile(
     shader: &Shader,
     tiles: &Tiles,
@@ -517,6 +585,7 @@ fn draw_tile(
     t: usize,
     visibility: Visibility,
     hooks: &Hooks,
+    rows: &mut [&mut [Rgb]],
 ) -> TileOut {
     let rect = tiles.rect(t);
     let n = rect.pixels();
@@ -524,20 +593,18 @@ fn draw_tile(
     let list = bins.tile(t);
     let masked =
         |x: u32, y: u32| hooks.mask.is_none_or(|m| m[y as usize * tiles.width as usize + x as usize]);
-    let black = |stats| TileOut {
-        pixels: if hooks.depth_only { vec![] } else { vec![Rgb::ZERO; n] },
-        stats,
-        depth: vec![],
-        ids: vec![],
-    };
+    let done = |stats| TileOut { stats, depth: vec![], ids: vec![] };
     if hooks.mask.is_some() && !(rect.y0..rect.y1).any(|y| (rect.x0..rect.x1).any(|x| masked(x, y))) {
-        return black(stats);
+        rows.iter_mut().for_each(|r| r.fill(Rgb::ZERO));
+        return done(stats);
     }
     if shader.options.debug == Some(DebugView::Coverage) {
         let mut counts = vec![0u32; n];
         stats.fragments = draw_list(chunks, list, &rect, &mut Coverage { counts: &mut counts });
-        let pixels = counts.iter().map(|&c| Rgb::splat(c as f32)).collect();
-        return TileOut { pixels, stats, depth: vec![], ids: vec![] };
+        for (row, c) in rows.iter_mut().zip(counts.chunks_exact(rect.width())) {
+            row.iter_mut().zip(c).for_each(|(p, &c)| *p = Rgb::splat(c as f32));
+        }
+        return done(stats);
     }
     if hooks.depth_only && visibility == Visibility::ZBuffer {
         let mut depth = vec![f32::NEG_INFINITY; n];
@@ -545,7 +612,7 @@ fn draw_tile(
             let (c, i) = unpack(id);
             stats.fragments += raster::draw_depth(&chunks[c].raster[i], &rect, &mut depth);
         }
-        return TileOut { depth, ..black(stats) };
+        return TileOut { depth, ..done(stats) };
     }
     let mut ids = vec![EMPTY; n];
     let mut depth = Vec::new();
@@ -557,17 +624,16 @@ fn draw_tile(
         Visibility::Painter => draw_list(chunks, list, &rect, &mut Painter { ids: &mut ids }),
     };
     if hooks.depth_only {
-        return TileOut { depth, ..black(stats) };
+        return TileOut { depth, ..done(stats) };
     }
     const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
     let uniform = lights_uniform(shader.lights);
     let sky = shader.uniform_background();
     let w = rect.width();
-    let mut pixels = Vec::with_capacity(n);
     // Pixels near each other mostly see the same few triangles: fetch a triangle's data once
     // and keep it in a small cache (direct mapped by the scene triangle).
     let mut fetched: [Option<(u32, Fetched)>; FETCH_CACHE] = std::array::from_fn(|_| None);
-    for (ids, y) in ids.chunks_exact(w).zip(rect.y0..) {
+    for ((ids, y), out) in ids.chunks_exact(w).zip(rect.y0..).zip(rows.iter_mut()) {
         // Runs of pixels that see the same screen triangle: what a pixel's shading reads is
         // looked up once per run, and the run's loop has no branch that changes within it.
         let mut start = 0;
@@ -575,13 +641,16 @@ fn draw_tile(
             let id = ids[start];
             let len = ids[start..].iter().take_while(|&&i| i == id).count();
             let xs = rect.x0 + start as u32..rect.x0 + (start + len) as u32;
+            let out = &mut out[start..start + len];
             start += len;
             if id == EMPTY {
                 if let (None, Some(bg)) = (hooks.mask, sky) {
-                    pixels.resize(pixels.len() + len, bg);
+                    out.fill(bg);
                     continue;
                 }
-                pixels.extend(xs.map(|x| if masked(x, y) { shader.background(x, y) } else { Rgb::ZERO }));
+                for (p, x) in out.iter_mut().zip(xs) {
+                    *p = if masked(x, y) { shader.background(x, y) } else { Rgb::ZERO };
+                }
                 continue;
             }
             let (c, i) = unpack(id);
@@ -595,15 +664,15 @@ fn draw_tile(
             let lit = front.lit.get(i).unwrap_or(&NO_LIGHT);
             if hooks.mask.is_none() {
                 stats.pixels_shaded += len as u64;
-                shader.run(xs, y, st, f, lit, &mut pixels);
+                shader.run(xs, y, st, f, lit, out);
             } else {
-                for x in xs {
-                    pixels.push(if masked(x, y) {
+                for (p, x) in out.iter_mut().zip(xs) {
+                    *p = if masked(x, y) {
                         stats.pixels_shaded += 1;
                         shader.pixel(x, y, st, f, lit)
                     } else {
                         Rgb::ZERO
-                    });
+                    };
                 }
             }
         }
@@ -618,7 +687,7 @@ fn draw_tile(
     } else {
         ids = vec![];
     }
-    TileOut { pixels, stats, depth, ids }
+    TileOut { stats, depth, ids }
 }
 
 #[cfg(test)]

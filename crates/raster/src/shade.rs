@@ -287,10 +287,11 @@ impl Shader<'_> {
         m.emission + Rgb::from(kd) * lit.diffuse + lit.specular
     }
 
-    /// [`Shader::pixel`] for the pixels `xs` of row `y`, all covered by `st`, appended to
-    /// `out`. When the light is the same at every pixel (flat shading, or Phong shading's
-    /// [`Fetched::uniform`]) and there is no texture, the loop does only what varies (the
-    /// weights and the interpolated colour), with the very operations of `pixel`.
+    /// [`Shader::pixel`] for the pixels `xs` of row `y`, all covered by `st`, written to
+    /// `out` (one per pixel). When the light is the same at every pixel (flat shading, or
+    /// Phong shading's [`Fetched::uniform`]) and there is no texture, the loop does only what
+    /// varies (the weights and the interpolated colour), with the very operations of `pixel`;
+    /// with one colour at every corner too, it is a fill.
     #[inline]
     pub fn run(
         &self,
@@ -299,7 +300,7 @@ impl Shader<'_> {
         st: &ShadeTri,
         f: &Fetched,
         lit: &CornerLight,
-        out: &mut Vec<Rgb>,
+        out: &mut [Rgb],
     ) {
         let constant = match self.options.shading {
             Shading::Flat => Some(lit[0]),
@@ -309,13 +310,22 @@ impl Shader<'_> {
         match constant {
             Some(lit) if self.options.debug.is_none() && !st.surface.black && f.texture.is_none() => {
                 let m = f.material;
-                out.extend(xs.map(|x| {
+                if f.color[0] == f.color[1] && f.color[1] == f.color[2] {
+                    // Not re-weighting equal corners also spares their rounding.
+                    out.fill(m.emission + Rgb::from(f.color[0]) * lit.diffuse + lit.specular);
+                    return;
+                }
+                for (p, x) in out.iter_mut().zip(xs) {
                     let (b, _) = st.weights.weights(x as f64 + 0.5, y as f64 + 0.5);
                     let kd = mix(&f.color, b);
-                    m.emission + Rgb::from(kd) * lit.diffuse + lit.specular
-                }));
+                    *p = m.emission + Rgb::from(kd) * lit.diffuse + lit.specular;
+                }
             }
-            _ => out.extend(xs.map(|x| self.pixel(x, y, st, f, lit))),
+            _ => {
+                for (p, x) in out.iter_mut().zip(xs) {
+                    *p = self.pixel(x, y, st, f, lit);
+                }
+            }
         }
     }
 

@@ -13,6 +13,9 @@ pub struct RasterStats {
     pub triangles_culled: u64,
     /// Cut by the near or far plane or the guard band.
     pub triangles_clipped: u64,
+    /// Dropped before setup as hidden behind the z-pyramid's occluders (Greene's test of
+    /// each polygon, after the hierarchy's; only with the `hzb` stage).
+    pub triangles_hidden: u64,
     /// Screen triangles set up and binned (after clipping; zero-area ones and those between
     /// pixel centres are not counted).
     pub triangles_drawn: u64,
@@ -35,6 +38,7 @@ impl AddAssign for RasterStats {
         self.triangles_in += o.triangles_in;
         self.triangles_culled += o.triangles_culled;
         self.triangles_clipped += o.triangles_clipped;
+        self.triangles_hidden += o.triangles_hidden;
         self.triangles_drawn += o.triangles_drawn;
         self.bin_references += o.bin_references;
         self.fragments += o.fragments;
@@ -56,10 +60,11 @@ impl fmt::Display for RasterStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "triangles: {} in, {} culled, {} clipped, {} drawn; {} fragments, {} pixels shaded; {:.2} ms (setup {:.2}, tiles {:.2})",
+            "triangles: {} in, {} culled, {} clipped, {} hidden, {} drawn; {} fragments, {} pixels shaded; {:.2} ms (setup {:.2}, tiles {:.2})",
             self.triangles_in,
             self.triangles_culled,
             self.triangles_clipped,
+            self.triangles_hidden,
             self.triangles_drawn,
             self.fragments,
             self.pixels_shaded,

@@ -89,6 +89,7 @@ fn conservative_culling_draws_the_same_image_as_no_culling() {
         let name = world.name.clone();
         let mut c = Culler::new(world);
         let mut culled = [0u64; 8];
+        let mut hidden = 0;
         let (mut ties, mut compared) = (0, 0);
         for (f, cam) in cameras(&c, 6) {
             let (none, base) = draw(&mut c, &cam, &CullOptions::NONE);
@@ -107,9 +108,14 @@ fn conservative_culling_draws_the_same_image_as_no_culling() {
                     ties += 1;
                 }
                 culled[k] += base.triangles_submitted - s.triangles_submitted + s.backface.triangles_culled;
+                hidden += s.raster.triangles_hidden;
             }
         }
-        println!("{name}: {ties} silhouette ties of {compared} pixels compared");
+        println!("{name}: {ties} silhouette ties of {compared} pixels compared; {hidden} triangles hidden");
+        // The z-pyramid also tests each triangle of what it lets through.
+        if name == "city" {
+            assert!(hidden > 0, "{name}: the z-pyramid hid no triangle");
+        }
         assert!(ties * 20_000 <= compared, "{name}: {ties} pixels changed at silhouettes");
         // Each stage did something somewhere (portals only where there are portals; detail
         // at 0 px never culls).

@@ -9,7 +9,9 @@ use std::fmt::Write;
 
 /// Render `frames` of the world's path (all when `None`) at `width` x `height`; one
 /// [`CullStats`] per frame. PVS sets for the path's cells are built first, and one frame is
-/// drawn untimed to warm up, so frame times are the steady state.
+/// drawn untimed to warm up, so frame times are the steady state; each frame is drawn into
+/// the last one's storage ([`Culler::recycle`]), as a realtime renderer reuses its
+/// framebuffer.
 pub fn run_path(
     culler: &mut Culler,
     width: u32,
@@ -25,12 +27,15 @@ pub fn run_path(
         culler.precompute_pvs(frames.iter().filter_map(|&f| path.get(f)));
     }
     if let Some(first) = frames.first().and_then(|&f| path.get(f)) {
-        culler.render(first, options, cull)?;
+        let (frame, _) = culler.render(first, options, cull)?;
+        culler.recycle(frame.image);
     }
     let mut out = Vec::with_capacity(frames.len());
     for &f in frames {
         if let Some(camera) = path.get(f) {
-            out.push(culler.render(camera, options, cull)?.1);
+            let (frame, stats) = culler.render(camera, options, cull)?;
+            culler.recycle(frame.image);
+            out.push(stats);
         }
     }
     Ok(out)
@@ -72,7 +77,16 @@ pub struct BenchRow {
     /// Time in the culling stages themselves (PVS lookup, portal walk, hierarchy tests,
     /// occluder pass and pyramid, object-space backface test).
     pub cull_ms: f64,
+    /// Where the frame's time went besides: the occluder pass and z-pyramid build (part of
+    /// `cull_ms`), the rasterizer's vertex transform, clipping, setup and binning, and its
+    /// tiles (rasterization, shading, copying into the frame).
+    pub occluder_ms: f64,
+    pub setup_ms: f64,
+    pub tiles_ms: f64,
     pub objects_drawn: f64,
+    /// Pixel centres covered (overdraw included), and pixels shaded.
+    pub fragments: f64,
+    pub pixels_shaded: f64,
     /// Handed to the rasterizer, and set up by it (after clipping and screen-space culling).
     pub triangles_submitted: f64,
     pub triangles_drawn: f64,
@@ -104,7 +118,12 @@ pub fn bench(
             mean_ms: mean(&|s| s.time.as_secs_f64() * 1e3),
             median_ms: times.get(times.len() / 2).copied().unwrap_or(0.0),
             cull_ms: mean(&|s| s.stages().iter().map(|(_, st)| st.time.as_secs_f64() * 1e3).sum()),
+            occluder_ms: mean(&|s| s.hzb_build_time.as_secs_f64() * 1e3),
+            setup_ms: mean(&|s| (s.transform_time + s.raster.setup_time).as_secs_f64() * 1e3),
+            tiles_ms: mean(&|s| s.raster.tile_time.as_secs_f64() * 1e3),
             objects_drawn: mean(&|s| s.objects_drawn as f64),
+            fragments: mean(&|s| s.raster.fragments as f64),
+            pixels_shaded: mean(&|s| s.raster.pixels_shaded as f64),
             triangles_submitted: mean(&|s| s.triangles_submitted as f64),
             triangles_drawn: mean(&|s| s.raster.triangles_drawn as f64),
             speedup: 1.0,

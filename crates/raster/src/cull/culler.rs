@@ -18,7 +18,7 @@ use crate::pipeline::RasterOutput;
 use crate::scene::RasterScene;
 use crate::worlds::World;
 use glam::{Vec3, Vec3A, Vec4};
-use prism_core::{Aabb, Camera};
+use prism_core::{Aabb, Camera, HdrImage, Rgb};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::ops::Range;
@@ -68,6 +68,8 @@ pub(super) struct Buffers {
     /// Objects drawn in any view of the last frame.
     pub(super) frame_drawn: Vec<bool>,
     pub(super) union: Vec<u64>,
+    /// A frame handed back by [`Culler::recycle`], drawn into next.
+    pub(super) spare: Vec<Rgb>,
 }
 
 /// One view of a frame: the camera's, or a mirror's.
@@ -174,6 +176,12 @@ impl Culler {
     /// culled, so that culling never changes depth precision or clipping.
     pub fn raster_camera(&self, camera: &Camera, options: &RasterOptions) -> Result<RasterCamera> {
         RasterCamera::fitted(camera, &self.c.scene.bounds, options.near, options.far)
+    }
+
+    /// Hand back a frame's image once done with it: the next frame is drawn into its storage
+    /// (as a realtime renderer reuses its framebuffer) instead of a new one.
+    pub fn recycle(&mut self, image: HdrImage) {
+        self.b.spare = image.pixels;
     }
 
     /// Draw the world as `camera` sees it, culling with `cull`.

@@ -69,16 +69,42 @@ impl ZPyramid {
     /// Whether the box of footprint `fp` is hidden behind the occluders; counts the texels
     /// read into `reads`.
     pub fn occluded(&self, fp: &Footprint, reads: &mut u64) -> bool {
-        let Some(&(width, height, _)) = self.levels.first() else { return false };
-        // Pixel centres (i + 0.5) the box's projection may cover.
+        let Some((x0, y0, x1, y1, z, level)) = self.start(fp) else { return false };
+        self.refine(x0, y0, x1, y1, z, level, reads)
+    }
+
+    /// The cheap test for many small footprints (each triangle's): only the (at most 2 x 2)
+    /// texels of the first level, no refinement. Hidden here is hidden for [`occluded`].
+    ///
+    /// [`occluded`]: ZPyramid::occluded
+    pub fn occluded_coarse(&self, fp: &Footprint, reads: &mut u64) -> bool {
+        let Some((x0, y0, x1, y1, z, level)) = self.start(fp) else { return false };
+        for ty in y0 >> level..=y1 >> level {
+            for tx in x0 >> level..=x1 >> level {
+                *reads += 1;
+                // Farther than every occluder at this texel (never true of a NaN depth).
+                if z < self.texel(level, tx, ty) {
+                    continue;
+                }
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The pixel centres `x0..=x1` by `y0..=y1` the footprint may cover, the depth to beat
+    /// (margin included), and the level where they touch at most 2 x 2 texels; `None` when
+    /// off the image (the frustum's business, not occlusion) or with no pyramid.
+    #[inline]
+    fn start(&self, fp: &Footprint) -> Option<(u32, u32, u32, u32, f32, usize)> {
+        let &(width, height, _) = self.levels.first()?;
         let m = 0.01;
         let x0 = (fp.rect.x0 - m - 0.5).ceil().max(0.0);
         let y0 = (fp.rect.y0 - m - 0.5).ceil().max(0.0);
         let x1 = (fp.rect.x1 + m - 0.5).floor().min(width as f32 - 1.0);
         let y1 = (fp.rect.y1 + m - 0.5).floor().min(height as f32 - 1.0);
-        if x0 > x1 || y0 > y1 {
-            // Off the image: the frustum's business, not occlusion.
-            return false;
+        if !(x0 <= x1 && y0 <= y1) {
+            return None;
         }
         let (x0, y0, x1, y1) = (x0 as u32, y0 as u32, x1 as u32, y1 as u32);
         let z = fp.z_near + DEPTH_MARGIN * fp.z_near.abs();
@@ -88,6 +114,13 @@ impl ZPyramid {
         {
             level += 1;
         }
+        Some((x0, y0, x1, y1, z, level))
+    }
+
+    /// The test from `level` down, refining a texel that does not hide the box through its
+    /// children, within [`BUDGET`] reads.
+    #[allow(clippy::too_many_arguments)]
+    fn refine(&self, x0: u32, y0: u32, x1: u32, y1: u32, z: f32, level: usize, reads: &mut u64) -> bool {
         let mut budget = BUDGET;
         let mut stack: [(u8, u32, u32); 64] = [(0, 0, 0); 64];
         let mut sp = 0;
@@ -192,5 +225,16 @@ mod tests {
         // Off the image: left to frustum culling.
         assert!(!p.occluded(&fp(6.0, 9.0, 0.1), &mut reads));
         assert!(reads > 0);
+        // The coarse test reads one level only: it hides what that level hides...
+        let before = reads;
+        assert!(p.occluded_coarse(&fp(0.0, 3.9, 0.3), &mut reads));
+        assert!(!p.occluded_coarse(&fp(0.0, 5.0, 0.3), &mut reads));
+        assert!(!p.occluded_coarse(&fp(0.0, 2.0, 0.6), &mut reads));
+        // ...and gives up where refining would find the box hidden.
+        assert!(!p.occluded_coarse(&top, &mut reads));
+        assert!(reads > before);
+        // A NaN depth is never hidden.
+        assert!(!p.occluded_coarse(&fp(0.0, 3.9, f32::NAN), &mut reads));
+        assert!(!p.occluded(&fp(0.0, 3.9, f32::NAN), &mut reads));
     }
 }

@@ -15,7 +15,7 @@ use super::stats::{CullStats, StageStats};
 use super::{Backface, CullOptions};
 use crate::camera::{Projection, RasterCamera};
 use crate::options::RasterOptions;
-use crate::pipeline::{self, Hooks, RasterOutput, Readback, Visibility};
+use crate::pipeline::{self, Hooks, RasterOutput, Readback};
 use crate::scene::RasterScene;
 use glam::Vec4;
 use prism_accel::Frustum;
@@ -250,14 +250,17 @@ pub(super) fn view(
             .then(|| v.camera.to_world.matrix3.determinant() > 0.0),
         read_ids: v.read_ids,
         mask: v.mask,
+        pyramid: tests.hzb,
         ..Default::default()
     };
     let prims = Runs { scene, clip: &b.clip, runs: &b.runs, starts: &b.starts };
-    let (out, readback) = pipeline::draw_with(scene, rc, options, &prims, Visibility::ZBuffer, &hooks);
+    let frame = if v.mask.is_none() { std::mem::take(&mut b.spare) } else { Vec::new() };
+    let (out, readback) = pipeline::draw_reusing(scene, rc, options, &prims, &hooks, frame);
     if cull.backface == Some(Backface::ScreenSpace) {
         s.backface.triangles_culled = readback.backfacing;
         s.backface.time = Duration::ZERO;
     }
+    s.hzb_texels_read += readback.hzb_reads;
     s.raster = out.stats;
     total.add_view(&s);
     (out, readback)
