@@ -1,6 +1,7 @@
 //! `prism bench path`: path-tracing throughput on Mitsuba 3's Cornell box (samples per
 //! second), and the error against Mitsuba's 4096-spp reference at the same sample count.
 
+use crate::render_cmd::SamplerArg;
 use crate::report::Table;
 use anyhow::Result;
 use clap::Args;
@@ -21,6 +22,9 @@ pub struct BenchPathArgs {
     pub max_depth: u32,
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
+    /// How each pixel's random numbers are spread (Mitsuba's scene uses independent ones).
+    #[arg(long, value_enum, default_value_t = SamplerArg::Independent)]
+    pub sampler: SamplerArg,
     #[arg(long)]
     pub json: bool,
 }
@@ -56,6 +60,7 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
                 seed: 1000 + k as u64,
                 filter: Filter::default(),
                 sampling: PixelSampling::Jittered,
+                sampler: args.sampler.into(),
                 tile: 16,
                 ..Default::default()
             },
@@ -80,14 +85,14 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
         println!(
             "{}",
             json!({"bench": "path", "scene": "cornell", "size": args.size, "spp": args.spp, "max_depth": args.max_depth,
-                "threads": threads, "repeats": args.repeats, "seconds_median": median, "times_s": times,
+                "threads": threads, "repeats": args.repeats, "sampler": format!("{:?}", args.sampler).to_lowercase(), "seconds_median": median, "times_s": times,
                 "msamples_per_s": msps, "relmse_vs_mitsuba_4096spp": err})
         );
         return Ok(());
     }
     println!(
-        "path tracing, Mitsuba's Cornell box, {0}x{0}, {1} spp, depth {2}, {threads} threads",
-        args.size, args.spp, args.max_depth
+        "path tracing, Mitsuba's Cornell box, {0}x{0}, {1} spp, depth {2}, {threads} threads, {3:?} sampler",
+        args.size, args.spp, args.max_depth, args.sampler
     );
     let mut t = Table::new(&["seconds (median)", "Msamples/s", "relMSE vs Mitsuba 4096 spp"]);
     t.row(vec![

@@ -70,6 +70,18 @@ pub enum SamplerArg {
     Independent,
     Stratified,
     Halton,
+    Sobol,
+}
+
+impl From<SamplerArg> for SamplerKind {
+    fn from(s: SamplerArg) -> SamplerKind {
+        match s {
+            SamplerArg::Independent => SamplerKind::Independent,
+            SamplerArg::Stratified => SamplerKind::Stratified,
+            SamplerArg::Halton => SamplerKind::Halton,
+            SamplerArg::Sobol => SamplerKind::Sobol,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -319,11 +331,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             sampling,
             tile: 16,
             total_spp: spp,
-            sampler: match args.sampler {
-                SamplerArg::Independent => SamplerKind::Independent,
-                SamplerArg::Stratified => SamplerKind::Stratified,
-                SamplerArg::Halton => SamplerKind::Halton,
-            },
+            sampler: args.sampler.into(),
             ..Default::default()
         },
         lights: LightSampling { samples: args.light_samples, adaptive: args.adaptive_shadows },

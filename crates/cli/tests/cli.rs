@@ -203,7 +203,7 @@ fn a_resumed_render_equals_an_uninterrupted_one() {
 #[test]
 fn aux_buffers_and_samplers() {
     let out = scratch("aux.png");
-    for sampler in ["independent", "stratified", "halton"] {
+    for sampler in ["independent", "stratified", "halton", "sobol"] {
         let o = prism(&[
             "render",
             "cornell",

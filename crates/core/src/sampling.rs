@@ -28,6 +28,13 @@ pub enum SamplerKind {
     /// The Halton sequence (a prime base per dimension), randomised per pixel and dimension
     /// by a Cranley-Patterson rotation.
     Halton,
+    /// Padded Sobol: every 1D or 2D draw takes the first one or two dimensions of the
+    /// Sobol sequence (a (0, 2)-sequence: its first 2^m points are a net), Owen-scrambled
+    /// with its own seeds per pixel and draw (Burley 2020, "Practical Hash-based Owen
+    /// Scrambling"), the pixel's samples shuffled per draw so draws do not correlate (as
+    /// pbrt-v4's padded Sobol sampler). Unlike Halton's large bases, no draw is poorly spread
+    /// at small counts. Best with a power-of-two sample count.
+    Sobol,
 }
 
 const PRIMES: [u32; 32] = [
@@ -71,6 +78,28 @@ impl Sampler {
         mix64(self.key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
     }
 
+    /// This sample's place in a shuffle of the pixel's samples seeded by `seed`: for a
+    /// power-of-two count an Owen scramble of the index's bits (a short chain of
+    /// multiplies: draws wait on it), else a hashed permutation.
+    #[inline]
+    fn shuffled(&self, seed: u32) -> u32 {
+        if self.index >= self.count {
+            // Past the count (no caller does this): an Owen scramble of all 32 bits, a
+            // shuffle within each aligned block of every power-of-two size.
+            return nested_uniform_scramble(self.index, seed);
+        }
+        if self.count.is_power_of_two() {
+            let m = self.count.trailing_zeros();
+            if m == 0 {
+                return 0;
+            }
+            // The index's m digits, most significant first, become fraction bits.
+            nested_uniform_scramble(self.index << (32 - m), seed) >> (32 - m)
+        } else {
+            permute(self.index, self.count, seed)
+        }
+    }
+
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
         self.dim += 1;
@@ -92,6 +121,13 @@ impl Sampler {
                 let stratum = permute(self.index, self.count, self.hash(d, 1) as u32);
                 let jitter = to_unit(self.hash(d, mix64(self.index as u64 + 7)));
                 ((stratum as f32 + jitter) / self.count as f32).min(ONE_MINUS_EPS)
+            }
+            SamplerKind::Sobol => {
+                self.dim += 1;
+                let h = self.hash(self.dim, 9);
+                let i = self.shuffled(h as u32);
+                // The Owen scramble of the radical inverse of i: reversing twice cancels.
+                bits_to_unit(laine_karras(i, (h >> 32) as u32).reverse_bits())
             }
             SamplerKind::Halton => {
                 self.dim += 1;
@@ -125,8 +161,57 @@ impl Sampler {
             return ((Vec2::new(sx as f32, sy as f32) + j) / self.count as f32)
                 .min(Vec2::splat(ONE_MINUS_EPS));
         }
+        if self.kind == SamplerKind::Sobol {
+            self.dim += 1;
+            let h = self.hash(self.dim, 9);
+            let i = self.shuffled(h as u32);
+            let (sx, sy) = ((h >> 32) as u32, ((h >> 32) as u32 ^ h as u32).wrapping_mul(0x9e37_79b9));
+            return Vec2::new(
+                bits_to_unit(laine_karras(i, sx).reverse_bits()),
+                bits_to_unit(nested_uniform_scramble(sobol_second(i), sy)),
+            );
+        }
         Vec2::new(self.next_f32(), self.next_f32())
     }
+}
+
+/// The second dimension of the Sobol sequence at index `i`, as 32 fraction bits: its
+/// generator matrix is Pascal's triangle mod 2 (direction numbers v_k = v_(k-1) ^ v_(k-1) >> 1).
+#[inline]
+pub fn sobol_second(mut i: u32) -> u32 {
+    let (mut x, mut v) = (0u32, 1u32 << 31);
+    // Branch free: the index's bits are random, a branch on each would be mispredicted.
+    while i != 0 {
+        x ^= v & (i & 1).wrapping_neg();
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    x
+}
+
+/// An Owen scramble of the 32 fraction bits `x` (each digit flipped by a hash of the digits
+/// above it): [`laine_karras`] on the reversed bits (Burley 2020).
+#[inline]
+pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
+    laine_karras(x.reverse_bits(), seed).reverse_bits()
+}
+
+/// Laine and Karras's hash, in which each bit of the result depends only on the bits of
+/// `v` at and below it (additions, and xors with products by even constants).
+#[inline]
+fn laine_karras(mut v: u32, seed: u32) -> u32 {
+    v = v.wrapping_add(seed);
+    v ^= v.wrapping_mul(0x6c50_b47c);
+    v ^= v.wrapping_mul(0xb82f_1e52);
+    v ^= v.wrapping_mul(0xc7af_e638);
+    v ^= v.wrapping_mul(0x8d22_f6e6);
+    v
+}
+
+/// 32 fraction bits as a float in [0, 1) (the top 24: rounding could reach 1).
+#[inline]
+fn bits_to_unit(x: u32) -> f32 {
+    (x >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
 const ONE_MINUS_EPS: f32 = 1.0 - f32::EPSILON / 2.0;
@@ -336,10 +421,53 @@ mod tests {
         };
         let (ind, strat, halton) =
             (rms(SamplerKind::Independent), rms(SamplerKind::Stratified), rms(SamplerKind::Halton));
+        let sobol = rms(SamplerKind::Sobol);
         assert!(
-            strat < 0.5 * ind && halton < 0.5 * ind,
-            "independent {ind}, stratified {strat}, halton {halton}"
+            strat < 0.5 * ind && halton < 0.5 * ind && sobol < 0.25 * ind,
+            "independent {ind}, stratified {strat}, halton {halton}, sobol {sobol}"
         );
+    }
+
+    /// The Sobol draws of a pixel's 2^m samples form a (0, m, 2)-net: every
+    /// elementary interval of area 2^-m (any aspect) holds exactly one point, in every draw,
+    /// whatever the scrambling; and a pixel's second draw differs from its first.
+    #[test]
+    fn sobol_prefixes_are_nets() {
+        for m in [2u32, 4, 6] {
+            let n = 1u32 << m;
+            for pixel in 0..20u64 {
+                let points: Vec<[Vec2; 3]> = (0..n)
+                    .map(|i| {
+                        let mut s = Sampler::with_kind(SamplerKind::Sobol, 5, pixel, i, n);
+                        [s.next_2d(), s.next_2d(), Vec2::new(s.next_f32(), 0.5)]
+                    })
+                    .collect();
+                for draw in 0..2 {
+                    for kx in 0..=m {
+                        let (cx, cy) = (1u32 << kx, 1u32 << (m - kx));
+                        let mut hit = vec![0u32; n as usize];
+                        for p in &points {
+                            let u = p[draw];
+                            hit[((u.y * cy as f32) as u32 * cx + (u.x * cx as f32) as u32) as usize] += 1;
+                        }
+                        assert!(hit.iter().all(|&h| h == 1), "m {m} pixel {pixel} draw {draw} {cx}x{cy}");
+                    }
+                }
+                // A 1D draw is stratified into n intervals.
+                let mut hit = vec![0u32; n as usize];
+                for p in &points {
+                    hit[(p[2].x * n as f32) as usize] += 1;
+                }
+                assert!(hit.iter().all(|&h| h == 1), "m {m} pixel {pixel} 1D");
+                assert_ne!(points[0][0], points[0][1]);
+            }
+        }
+        // The scramble is a bijection on the bits, and Sobol's second dimension too.
+        let mut seen = std::collections::HashSet::new();
+        for i in 0..4096u32 {
+            assert!(seen.insert(nested_uniform_scramble(i << 20, 0xabcd_1234) >> 20));
+        }
+        assert_eq!((0..8).map(sobol_second).map(|x| x >> 29).collect::<Vec<_>>(), [0, 4, 6, 2, 5, 1, 3, 7]);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The path tracer: the rendering equation's known answers, and Mitsuba 3's Cornell box.
 
 use glam::{Affine3A, Vec3};
+use prism_core::sampling::SamplerKind;
 use prism_core::{Filter, HdrImage, Rgb};
 use prism_scene::{Material, Scene, Shape};
 use prism_trace::Method;
@@ -40,6 +41,38 @@ fn cornell_matches_mitsuba_3() {
     assert!(e < 0.0053 * 1.3, "relMSE {e}");
     let (m, r) = (img.mean(), reference.mean());
     assert!(((m - r) / r).abs().max_element() < 0.01, "mean {m} vs Mitsuba {r}");
+}
+
+/// The samplers at equal count on the same scene (the notes' question of what stratifying
+/// buys): at 16 spp against Mitsuba's converged image, stratified and Sobol samples give a
+/// lower error than independent ones (measured: independent 0.0052, stratified 0.0040, Sobol
+/// 0.0039), with the same mean. Halton's large bases do worse than independent samples on
+/// paths this deep at this count (0.012, from `prism bench path --spp 16 --sampler halton`):
+/// with a Cranley-Patterson rotation, the first 16 points in base 131 cover an eighth of
+/// the interval.
+#[test]
+fn structured_samplers_lower_the_error_at_equal_count() {
+    let reference =
+        prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
+    if !reference.exists() {
+        eprintln!("skipped: {} is missing", reference.display());
+        return;
+    }
+    let reference = prism_core::image_io::read_image(&reference).unwrap();
+    let scene = prism_scene::builtin::cornell();
+    let error = |kind: SamplerKind| {
+        let mut o = path_opts(16, 1, Filter::default(), 8);
+        o.render.sampler = kind;
+        let img = render(&scene, &o);
+        let (m, r) = (img.mean(), reference.mean());
+        assert!(((m - r) / r).abs().max_element() < 0.01, "{kind:?}: mean {m} vs Mitsuba {r}");
+        relmse(&img, &reference)
+    };
+    let ind = error(SamplerKind::Independent);
+    let strat = error(SamplerKind::Stratified);
+    let sobol = error(SamplerKind::Sobol);
+    eprintln!("relMSE at 16 spp: independent {ind:.5}, stratified {strat:.5}, sobol {sobol:.5}");
+    assert!(strat < 0.85 * ind && sobol < 0.85 * ind, "independent {ind}, stratified {strat}, sobol {sobol}");
 }
 
 fn furnace(material: Material) -> Scene {
