@@ -74,6 +74,53 @@ impl RasterLight {
     }
 }
 
+/// Lanes of point lights: the sum over them at a pixel is one loop of fixed length over
+/// arrays, which the compiler vectorises (rooms lit by several lamps spend most of their
+/// frame there).
+pub const LANES: usize = 8;
+
+/// A frame's lights for shading: the point lights (up to [`LANES`]) as lanes, the others
+/// as they are.
+#[derive(Clone, Debug, Default)]
+pub struct LightSet {
+    /// Position and intensity of each lane (unused lanes are dark and far: they add zero).
+    pub(crate) x: [f32; LANES],
+    pub(crate) y: [f32; LANES],
+    pub(crate) z: [f32; LANES],
+    pub(crate) r: [f32; LANES],
+    pub(crate) g: [f32; LANES],
+    pub(crate) b: [f32; LANES],
+    /// Point lights in lanes.
+    pub(crate) points: usize,
+    pub(crate) others: Vec<RasterLight>,
+}
+
+impl LightSet {
+    pub fn new(lights: &[RasterLight]) -> LightSet {
+        let mut s = LightSet { x: [1e30; LANES], ..Default::default() };
+        for l in lights {
+            match l {
+                RasterLight::Scene(Light::Point { position, intensity })
+                    if s.points < LANES && intensity.max_element() > 0.0 && position.is_finite() =>
+                {
+                    let k = s.points;
+                    (s.x[k], s.y[k], s.z[k]) = (position.x, position.y, position.z);
+                    (s.r[k], s.g[k], s.b[k]) = (intensity.x, intensity.y, intensity.z);
+                    s.points += 1;
+                }
+                _ => s.others.push(l.clone()),
+            }
+        }
+        s
+    }
+
+    /// Whether no light depends on the point it lights (directional lights only).
+    pub fn uniform(&self) -> bool {
+        self.points == 0
+            && self.others.iter().all(|l| matches!(l, RasterLight::Scene(Light::Directional { .. })))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,12 +12,12 @@ use crate::clip::{ClipPolygon, ClipVertex, Clipped, Clipper, MAX_VERTICES};
 use crate::cull::hzb::ZPyramid;
 use crate::cull::project::{Footprint, Rect};
 use crate::error::Result;
-use crate::lights::RasterLight;
+use crate::lights::{LightSet, RasterLight};
 use crate::options::{DebugView, RasterOptions, Shading};
 use crate::raster::{self, Coverage, Fragments, Painter, ZBuffer};
 use crate::scene::RasterScene;
 use crate::setup::{self, GUARD_PIXELS, RasterTri, ScreenVertex};
-use crate::shade::{CornerLight, Fetched, Lit, ShadeTri, Shader, lights_uniform};
+use crate::shade::{CornerLight, Fetched, Lit, ShadeTri, Shader};
 use crate::stats::RasterStats;
 use crate::tiles::{Bins, TileRect, Tiles};
 use glam::{Vec3, Vec4};
@@ -295,6 +295,7 @@ fn draw_into<P: Primitives>(
     if options.emitters_as_lights {
         lights.extend(scene.emitters.iter().map(|&e| RasterLight::Emitter(e)));
     }
+    let lights = LightSet::new(&lights);
     let shader = Shader { scene, camera, lights: &lights, options };
     let (w, h) = (camera.width, camera.height);
     let clipper =
@@ -627,7 +628,7 @@ fn draw_tile(
         return TileOut { depth, ..done(stats) };
     }
     const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
-    let uniform = lights_uniform(shader.lights);
+    let uniform = shader.lights.uniform();
     let sky = shader.uniform_background();
     let w = rect.width();
     // Pixels near each other mostly see the same few triangles: fetch a triangle's data once

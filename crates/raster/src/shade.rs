@@ -18,7 +18,7 @@
 //! ```
 
 use crate::camera::RasterCamera;
-use crate::lights::RasterLight;
+use crate::lights::{LANES, LightSet, RasterLight};
 use crate::options::{DebugView, RasterOptions, Shading};
 use crate::scene::{RasterScene, Triangle};
 use crate::setup::WeightPlanes;
@@ -51,17 +51,17 @@ impl Lit {
 /// unit `v` toward the viewer. Unlike the ray tracer, lights below the geometric surface are
 /// not skipped: without shadow rays there is no leak to prevent, and on a tessellated curved
 /// surface that test would cut the light off facet by facet along the terminator.
-#[inline]
 pub fn lighting(lights: &[RasterLight], ambient: Rgb, m: &Material, p: Vec3A, n: Vec3A, v: Vec3A) -> Lit {
-    lighting_with(lights, ambient, m, p, n, || v)
+    lighting_with(&LightSet::new(lights), ambient, m, p, n, || v)
 }
 
-/// [`lighting`] with the view vector computed only if the material is glossy (the diffuse
-/// terms never read it): the same result, bit for bit, without a normalisation per pixel of
+/// [`lighting`] with the lights prepared once a frame, and the view vector computed only if
+/// the material is glossy (the diffuse terms never read it): no normalisation per pixel of
 /// a matte surface.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // one index across the lanes' several arrays reads best
 pub(crate) fn lighting_with(
-    lights: &[RasterLight],
+    lights: &LightSet,
     ambient: Rgb,
     m: &Material,
     p: Vec3A,
@@ -72,7 +72,35 @@ pub(crate) fn lighting_with(
     let mut specular = Rgb::ZERO;
     let glossy = m.specular.max_element() > 0.0;
     let v = if glossy { v() } else { Vec3A::ZERO };
-    for light in lights {
+    if lights.points > 0 {
+        // Per lane: the cosine at p, and E cos / pi per unit intensity (zero when the light
+        // is below the surface, or the lane unused).
+        let mut w = [0f32; LANES];
+        let (mut lx, mut ly, mut lz) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+        for k in 0..LANES {
+            let (dx, dy, dz) = (lights.x[k] - p.x, lights.y[k] - p.y, lights.z[k] - p.z);
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let inv = 1.0 / r2.sqrt();
+            (lx[k], ly[k], lz[k]) = (dx * inv, dy * inv, dz * inv);
+            let cos = n.x * lx[k] + n.y * ly[k] + n.z * lz[k];
+            w[k] = if cos > 0.0 && r2 > 0.0 { cos * FRAC_1_PI / r2 } else { 0.0 };
+        }
+        let (mut dr, mut dg, mut db) = (0f32, 0f32, 0f32);
+        for k in 0..LANES {
+            dr += w[k] * lights.r[k];
+            dg += w[k] * lights.g[k];
+            db += w[k] * lights.b[k];
+        }
+        diffuse += Rgb::new(dr, dg, db);
+        if glossy {
+            for k in (0..lights.points).filter(|&k| w[k] > 0.0) {
+                let h = (Vec3A::new(lx[k], ly[k], lz[k]) + v).normalize_or_zero();
+                let s = w[k] * n.dot(h).max(0.0).powf(m.shininess);
+                specular += Rgb::new(lights.r[k], lights.g[k], lights.b[k]) * s;
+            }
+        }
+    }
+    for light in &lights.others {
         // L first: the unit vector to the light, and what the light delivers.
         let (l, e) = light.incident(p);
         let cos = n.dot(l);
@@ -87,13 +115,6 @@ pub(crate) fn lighting_with(
         }
     }
     Lit { diffuse: ambient + diffuse, specular: specular * m.specular * ((m.shininess + 8.0) / 8.0) }
-}
-
-/// Whether no light depends on the point it lights (directional lights only): then, with a
-/// constant normal and a matte material, Phong shading's light is the same at every pixel of
-/// a triangle.
-pub(crate) fn lights_uniform(lights: &[RasterLight]) -> bool {
-    lights.iter().all(|l| matches!(l, RasterLight::Scene(prism_scene::Light::Directional { .. })))
 }
 
 /// The weighted sum of three corner values.
@@ -146,7 +167,7 @@ pub struct ShadeTri {
 pub struct Shader<'a> {
     pub scene: &'a RasterScene,
     pub camera: &'a RasterCamera,
-    pub lights: &'a [RasterLight],
+    pub lights: &'a LightSet,
     pub options: &'a RasterOptions,
 }
 
@@ -166,13 +187,14 @@ impl Shader<'_> {
             match self.options.shading {
                 Shading::Flat => {
                     let c = (p[0] + p[1] + p[2]) / 3.0;
-                    lit[0] = lighting(self.lights, s.ambient, m, c, ng, self.camera.toward_viewer(c));
+                    lit[0] = lighting_with(self.lights, s.ambient, m, c, ng, || self.camera.toward_viewer(c));
                 }
                 Shading::Gouraud => {
                     for k in 0..3 {
                         let n = self.vertex_normal(tri, k, ng);
-                        lit[k] =
-                            lighting(self.lights, s.ambient, m, p[k], n, self.camera.toward_viewer(p[k]));
+                        lit[k] = lighting_with(self.lights, s.ambient, m, p[k], n, || {
+                            self.camera.toward_viewer(p[k])
+                        });
                     }
                 }
                 Shading::Phong => {}
@@ -218,7 +240,7 @@ impl Shader<'_> {
     /// [`Shader::fetch`] for the pixels of surface `t`, with Phong shading's light evaluated
     /// once when no pixel can change it: the face normal (no vertex normals), a material
     /// without a highlight (the view vector is not read) and lights that do not depend on
-    /// the point (`uniform_lights`, from [`lights_uniform`]). [`Shader::pixel`] then uses
+    /// the point (`uniform_lights`, from [`LightSet::uniform`]). [`Shader::pixel`] then uses
     /// it: exactly the value the per-pixel evaluation would give, as its inputs are equal.
     #[inline]
     pub fn fetch_for(&self, t: &Surface, uniform_lights: bool) -> Fetched<'_> {
@@ -375,6 +397,7 @@ impl Shader<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
     use prism_scene::Light;
 
     #[test]
@@ -405,5 +428,43 @@ mod tests {
         let below = [RasterLight::Scene(Light::Point { position: -lp, intensity: Rgb::splat(4.0) })];
         let lit3 = lighting(&below, Rgb::ZERO, &m, p, n, -v);
         assert_eq!(lit3, Lit::default());
+    }
+
+    /// Point lights go in lanes (at most `LANES`, the rest one by one): the light of a set
+    /// is the sum of each light's alone, however many and of whatever kinds.
+    #[test]
+    fn lanes_sum_like_lights_one_by_one() {
+        let m = Material { specular: Rgb::splat(0.5), shininess: 30.0, ..Material::diffuse("m", Rgb::ONE) };
+        let mut s = prism_core::sampling::Sampler::new(3, 0, 0);
+        let mut v3 = || Vec3::new(s.next_f32(), s.next_f32(), s.next_f32()) * 4.0 - Vec3::splat(2.0);
+        let mut lights = Vec::new();
+        for k in 0..12 {
+            let position = v3();
+            lights
+                .push(RasterLight::Scene(Light::Point { position, intensity: Rgb::new(1.0, 0.5, k as f32) }));
+        }
+        lights.push(RasterLight::Scene(Light::Directional {
+            direction: Vec3::new(0.2, -1.0, 0.1).normalize(),
+            irradiance: Rgb::splat(0.7),
+        }));
+        lights.push(RasterLight::Scene(Light::Point { position: Vec3::Y, intensity: Rgb::ZERO }));
+        let set = LightSet::new(&lights);
+        assert_eq!((set.points, set.others.len()), (LANES, 12 - LANES + 2));
+        assert!(!set.uniform() && LightSet::new(&lights[12..13]).uniform());
+        for _ in 0..50 {
+            let (p, n, v) = (Vec3A::from(v3()), Vec3A::from(v3()).normalize(), Vec3A::from(v3()).normalize());
+            let all = lighting(&lights, Rgb::ZERO, &m, p, n, v);
+            let mut sum = Lit::default();
+            for l in &lights {
+                let one = lighting(std::slice::from_ref(l), Rgb::ZERO, &m, p, n, v);
+                sum.diffuse += one.diffuse;
+                sum.specular += one.specular;
+            }
+            let close = |a: Rgb, b: Rgb| (a - b).abs().max_element() <= 1e-4 * (1.0 + b.max_element());
+            assert!(
+                close(all.diffuse, sum.diffuse) && close(all.specular, sum.specular),
+                "{all:?} vs {sum:?}"
+            );
+        }
     }
 }
