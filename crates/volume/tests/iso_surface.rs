@@ -2,6 +2,7 @@
 //! volumes, the right topology (Euler characteristic and genus), convergence of area and
 //! enclosed volume, world space, sample types, normals, colours and several levels.
 
+use prism_core::sampling::Sampler;
 use std::collections::{HashMap, HashSet};
 
 use glam::{Mat3, Vec3};
@@ -9,18 +10,17 @@ use prism_core::Mesh;
 use prism_volume::Volume;
 use prism_volume::iso::{ColorBy, IsoOptions, extract, isosurface};
 
-/// SplitMix64.
-struct Rng(u64);
+/// The workspace's random numbers (one stream per seed).
+struct Rng(Sampler);
 impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(Sampler::new(seed, 0, 0))
+    }
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     fn f32(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f32()
     }
 }
 
@@ -122,7 +122,7 @@ fn signed_volume(m: &Mesh) -> f64 {
 }
 
 fn noise(n: usize, seed: u64) -> Volume<f32> {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     Volume::from_fn([n, n, n], |x, y, z| {
         let v = rng.f32();
         if x == 0 || y == 0 || z == 0 || x == n - 1 || y == n - 1 || z == n - 1 { 0.0 } else { v }
@@ -161,7 +161,7 @@ fn random_noise_gives_closed_oriented_manifolds() {
 
 #[test]
 fn integer_noise_with_ties_at_the_level_is_still_a_closed_manifold() {
-    let mut rng = Rng(99);
+    let mut rng = Rng::new(99);
     let n = 18;
     let vol = Volume::from_fn([n, n, n], |x, y, z| {
         let v = (rng.next() % 5) as u8;

@@ -4,6 +4,7 @@
 //! that is consistent under the cube's 48 symmetries and complement, and that matches the
 //! trilinear interpolant's topology (checked by flood fill on a fine sampling).
 
+use prism_core::sampling::Sampler;
 use std::collections::{HashMap, HashSet};
 
 use prism_volume::iso::cube::{
@@ -11,18 +12,17 @@ use prism_volume::iso::cube::{
 };
 use prism_volume::iso::{Configuration, tables};
 
-/// SplitMix64.
-struct Rng(u64);
+/// The workspace's random numbers (one stream per seed).
+struct Rng(Sampler);
 impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(Sampler::new(seed, 0, 0))
+    }
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     fn f64(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
 
@@ -207,7 +207,7 @@ fn every_triangulation_separates_inside_from_outside_corners() {
     // number of times exactly when their signs differ (whatever the geometry: this is a
     // mod-2 intersection number).
     let t = tables();
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     for c in t.configurations() {
         for o in &c.outcomes {
             for _ in 0..3 {
@@ -283,7 +283,7 @@ fn random_cube(rng: &mut Rng) -> [f64; 8] {
 #[test]
 fn resolution_is_consistent_under_the_48_symmetries_and_complement() {
     let syms = Symmetry::all();
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for _ in 0..4000 {
         let d = random_cube(&mut rng);
         let (groups, ntri) = pieces(&d);
@@ -377,7 +377,7 @@ fn flood_regions(d: &[f64; 8], n: usize) -> [usize; 8] {
 #[test]
 fn interior_resolution_matches_the_trilinear_topology() {
     let t = tables();
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     let (mut checked, mut tunnels, mut with_tests) = (0, 0, 0);
     for _ in 0..6000 {
         let d = random_cube(&mut rng);
