@@ -436,6 +436,24 @@ fn stage_counts_chain_and_print() {
     assert!(text.contains("portals") && text.contains("raster:"), "{text}");
 }
 
+/// A frame drawn into the storage of a recycled one is the frame drawn afresh: every pixel
+/// is overwritten (the mirror's too).
+#[test]
+fn a_recycled_frame_leaves_no_trace() {
+    for world in [small_city(), worlds::rooms(60)] {
+        let mut c = Culler::new(world);
+        let path = c.world().path_at(W, H);
+        let (a, b) = (&path[10], &path[40]);
+        for cull in [CullOptions::NONE, CullOptions::all()] {
+            let fresh = draw(&mut c, b, &cull).0;
+            let (old, _) = c.render(a, &RasterOptions::default(), &cull).unwrap();
+            c.recycle(old.image);
+            let reused = draw(&mut c, b, &cull).0;
+            assert_eq!(differing(&fresh, &reused), 0, "{}: {cull}", c.world().name);
+        }
+    }
+}
+
 #[test]
 fn culled_frames_do_not_depend_on_thread_count() {
     let mut c = Culler::new(worlds::rooms(60));
