@@ -78,23 +78,20 @@ impl Sampler {
         mix64(self.key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
     }
 
-    /// This sample's place in a shuffle of the pixel's samples seeded by `seed`: for a
-    /// power-of-two count an Owen scramble of the index's bits (a short chain of
-    /// multiplies: draws wait on it), else a hashed permutation.
+    /// This sample's place in a pseudo-random permutation of the pixel's samples seeded by
+    /// `seed` (as pbrt-v4's padded Sobol sampler). Not an Owen scramble of the index: that
+    /// moves the samples whose indices differ in their last digit together in every draw,
+    /// and correlates draws (products of two draws got 2-3x the variance of independent
+    /// ones). Kensler's [`permute`] keeps some of that in its low bits at small counts
+    /// (1.7x at 16 samples); a keyed Feistel network on the index bits does not.
     #[inline]
     fn shuffled(&self, seed: u32) -> u32 {
         if self.index >= self.count {
-            // Past the count (no caller does this): an Owen scramble of all 32 bits, a
-            // shuffle within each aligned block of every power-of-two size.
-            return nested_uniform_scramble(self.index, seed);
+            // Past the count (no caller does this): a hash of the index.
+            return self.index ^ (mix64(seed as u64) as u32);
         }
         if self.count.is_power_of_two() {
-            let m = self.count.trailing_zeros();
-            if m == 0 {
-                return 0;
-            }
-            // The index's m digits, most significant first, become fraction bits.
-            nested_uniform_scramble(self.index << (32 - m), seed) >> (32 - m)
+            feistel_permute(self.index, self.count.trailing_zeros(), seed)
         } else {
             permute(self.index, self.count, seed)
         }
@@ -232,6 +229,44 @@ pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
         f *= inv;
     }
     r as f32
+}
+
+/// A pseudo-random permutation of `0..2^m` keyed by `seed`: a four-round Feistel network on
+/// the bits (a bijection whatever its round function), each round's half hashed with the
+/// key by a full avalanche hash (a multiply's high bits alone left the permutations of
+/// different keys nearly affine images of each other). An odd `m` walks the cycle of the
+/// permutation on `m + 1` bits back into range.
+#[inline]
+pub fn feistel_permute(i: u32, m: u32, seed: u32) -> u32 {
+    if m == 0 {
+        return 0;
+    }
+    let bits = m + (m & 1);
+    let half = bits / 2;
+    let mask = (1u32 << half) - 1;
+    let mut x = i;
+    loop {
+        let (mut l, mut r) = (x >> half, x & mask);
+        for round in 0..4 {
+            let f = avalanche32(((r << 8) | round) ^ seed) & mask;
+            (l, r) = (r, l ^ f);
+        }
+        x = (l << half) | r;
+        if x >> m == 0 {
+            return x;
+        }
+    }
+}
+
+/// A 32-bit hash in which every input bit affects every output bit (two multiply-xorshift
+/// rounds).
+#[inline]
+fn avalanche32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^ (x >> 16)
 }
 
 /// A pseudo-random permutation of `0..n` (Kensler 2013, "Correlated Multi-Jittered
@@ -384,6 +419,21 @@ mod tests {
     }
 
     #[test]
+    fn feistel_permutations_are_bijections() {
+        for m in 0..=9u32 {
+            for seed in [0u32, 1, 77, 0xdead_beef] {
+                let n = 1u32 << m;
+                let mut seen = vec![false; n as usize];
+                for i in 0..n {
+                    let j = feistel_permute(i, m, seed) as usize;
+                    assert!(!seen[j], "m {m} seed {seed}: {j} twice");
+                    seen[j] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
     fn permutations_are_bijections() {
         for n in [1u32, 2, 3, 7, 16, 100, 1000] {
             for p in [0u32, 1, 12345, 0xdead_beef] {
@@ -461,6 +511,24 @@ mod tests {
                 assert!(hit.iter().all(|&h| h == 1), "m {m} pixel {pixel} 1D");
                 assert_ne!(points[0][0], points[0][1]);
             }
+        }
+        // Draws do not correlate: the product of two draws' signs about 1/2 averages to zero
+        // with about the variance of independent samples, n / (n - 1) of it for a random
+        // pairing of two stratified sets (an Owen scramble of the index as the shuffle gave
+        // 3.4x at 64 samples, Kensler's permutation 1.7x at 16; this one 1.10x and 1.01x).
+        for n in [16u32, 64] {
+            let (pixels, mut var) = (3000u64, 0.0f64);
+            for pixel in 0..pixels {
+                let mut est = 0.0f64;
+                for i in 0..n {
+                    let mut s = Sampler::with_kind(SamplerKind::Sobol, 8, pixel, i, n);
+                    let (a, b) = (s.next_f32(), s.next_2d().x);
+                    est += if (a < 0.5) == (b < 0.5) { 1.0 } else { -1.0 };
+                }
+                var += (est / n as f64).powi(2);
+            }
+            let ratio = var / pixels as f64 * n as f64;
+            assert!(ratio < 1.2, "{n} samples: variance {ratio} x independent's");
         }
         // The scramble is a bijection on the bits, and Sobol's second dimension too.
         let mut seen = std::collections::HashSet::new();

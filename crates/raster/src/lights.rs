@@ -101,7 +101,10 @@ impl LightSet {
         for l in lights {
             match l {
                 RasterLight::Scene(Light::Point { position, intensity })
-                    if s.points < LANES && intensity.max_element() > 0.0 && position.is_finite() =>
+                    if s.points < LANES
+                        && intensity.max_element() > 0.0
+                        && intensity.is_finite()
+                        && position.is_finite() =>
                 {
                     let k = s.points;
                     (s.x[k], s.y[k], s.z[k]) = (position.x, position.y, position.z);
