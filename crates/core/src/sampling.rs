@@ -231,31 +231,24 @@ pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
     r as f32
 }
 
-/// A pseudo-random permutation of `0..2^m` keyed by `seed`: a four-round Feistel network on
-/// the bits (a bijection whatever its round function), each round's half hashed with the
-/// key by a full avalanche hash (a multiply's high bits alone left the permutations of
-/// different keys nearly affine images of each other). An odd `m` walks the cycle of the
-/// permutation on `m + 1` bits back into range.
+/// A pseudo-random permutation of `0..2^m` keyed by `seed`: a Feistel network on the index
+/// bits, split into a high and a low part (unequal when `m` is odd, so no cycle walking),
+/// each of four rounds xoring one part with a hash of the other and the key (a bijection
+/// whatever the hash). The hash avalanches fully: a multiply's high bits alone left the
+/// permutations of different keys nearly affine images of each other.
 #[inline]
 pub fn feistel_permute(i: u32, m: u32, seed: u32) -> u32 {
-    if m == 0 {
-        return 0;
-    }
-    let bits = m + (m & 1);
-    let half = bits / 2;
-    let mask = (1u32 << half) - 1;
-    let mut x = i;
-    loop {
-        let (mut l, mut r) = (x >> half, x & mask);
-        for round in 0..4 {
-            let f = avalanche32(((r << 8) | round) ^ seed) & mask;
-            (l, r) = (r, l ^ f);
-        }
-        x = (l << half) | r;
-        if x >> m == 0 {
-            return x;
+    let (a, b) = (m / 2, m - m / 2);
+    let (mask_a, mask_b) = ((1u32 << a) - 1, (1u32 << b) - 1);
+    let (mut l, mut r) = ((i >> b) & mask_a, i & mask_b);
+    for round in 0..4 {
+        if round % 2 == 0 {
+            l ^= avalanche32(((r << 8) | round) ^ seed) & mask_a;
+        } else {
+            r ^= avalanche32(((l << 8) | round) ^ seed) & mask_b;
         }
     }
+    (l << b) | r
 }
 
 /// A 32-bit hash in which every input bit affects every output bit (two multiply-xorshift
@@ -483,7 +476,7 @@ mod tests {
     /// whatever the scrambling; and a pixel's second draw differs from its first.
     #[test]
     fn sobol_prefixes_are_nets() {
-        for m in [2u32, 4, 6] {
+        for m in [2u32, 4, 5, 6] {
             let n = 1u32 << m;
             for pixel in 0..20u64 {
                 let points: Vec<[Vec2; 3]> = (0..n)
@@ -516,7 +509,7 @@ mod tests {
         // with about the variance of independent samples, n / (n - 1) of it for a random
         // pairing of two stratified sets (an Owen scramble of the index as the shuffle gave
         // 3.4x at 64 samples, Kensler's permutation 1.7x at 16; this one 1.10x and 1.01x).
-        for n in [16u32, 64] {
+        for n in [16u32, 32, 64] {
             let (pixels, mut var) = (3000u64, 0.0f64);
             for pixel in 0..pixels {
                 let mut est = 0.0f64;

@@ -46,7 +46,7 @@ fn cornell_matches_mitsuba_3() {
 /// The samplers at equal count on the same scene (the notes' question of what stratifying
 /// buys): at 16 spp against Mitsuba's converged image, stratified and Sobol samples give a
 /// lower error than independent ones (measured: independent 0.0052, stratified 0.0040, Sobol
-/// 0.0039), with the same mean. Halton's large bases do worse than independent samples on
+/// 0.0037), with the same mean. Halton's large bases do worse than independent samples on
 /// paths this deep at this count (0.012, from `prism bench path --spp 16 --sampler halton`):
 /// with a Cranley-Patterson rotation, the first 16 points in base 131 cover an eighth of
 /// the interval.
