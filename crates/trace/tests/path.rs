@@ -21,19 +21,25 @@ fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
     s / (3 * a.pixels.len()) as f64
 }
 
+/// Mitsuba's converged Cornell box (`../shared/peers/refs/cornell_mitsuba_4096spp.exr`), or
+/// `None` with the reason printed when it is missing.
+fn mitsuba_reference() -> Option<HdrImage> {
+    let path =
+        prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
+    if !path.exists() {
+        eprintln!("skipped: {} is missing", path.display());
+        return None;
+    }
+    Some(prism_core::image_io::read_image(&path).unwrap())
+}
+
 /// Against `../shared/peers/refs/cornell_mitsuba_4096spp.exr`. Convergence study (release
 /// build, seed 1, `prism render cornell --method path --spp N`, relMSE from image_diff.py):
 /// 16 spp 0.0052, 64 spp 0.0013, 256 spp 0.00035; Mitsuba's own: 0.0053, 0.0013, 0.00035.
 /// The threshold is Mitsuba's 16-spp error plus 30 %: a bias of a few percent fails it.
 #[test]
 fn cornell_matches_mitsuba_3() {
-    let reference =
-        prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
-    if !reference.exists() {
-        eprintln!("skipped: {} is missing", reference.display());
-        return;
-    }
-    let reference = prism_core::image_io::read_image(&reference).unwrap();
+    let Some(reference) = mitsuba_reference() else { return };
     let scene = prism_scene::builtin::cornell();
     let img = render(&scene, &path_opts(16, 1, Filter::default(), 8));
     let e = relmse(&img, &reference);
@@ -52,13 +58,7 @@ fn cornell_matches_mitsuba_3() {
 /// the interval.
 #[test]
 fn structured_samplers_lower_the_error_at_equal_count() {
-    let reference =
-        prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
-    if !reference.exists() {
-        eprintln!("skipped: {} is missing", reference.display());
-        return;
-    }
-    let reference = prism_core::image_io::read_image(&reference).unwrap();
+    let Some(reference) = mitsuba_reference() else { return };
     let scene = prism_scene::builtin::cornell();
     let error = |kind: SamplerKind| {
         let mut o = path_opts(16, 1, Filter::default(), 8);
