@@ -59,10 +59,6 @@ pub(crate) struct Hooks<'a> {
     /// projection. `Some(true)`: front faces wind negatively on the film (y down), as for a
     /// right-handed camera; `Some(false)`: a mirrored camera.
     pub cull_winding: Option<bool>,
-    /// Depth only: no shading (an occluder pass); the image stays black.
-    pub depth_only: bool,
-    /// Hand back the frame's z-buffer (reversed depth, `-inf` where nothing was drawn).
-    pub read_depth: bool,
     /// Hand back the scene triangle seen at each pixel (`u32::MAX` for none).
     pub read_ids: bool,
     /// Shade only the pixels marked here (row-major, one per pixel); others stay black and
@@ -75,7 +71,6 @@ pub(crate) struct Hooks<'a> {
 /// What [`Hooks`] asked for.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Readback {
-    pub depth: Vec<f32>,
     pub ids: Vec<u32>,
     /// Triangles dropped by the winding test.
     pub backfacing: u64,
@@ -235,25 +230,13 @@ pub(crate) fn draw<P: Primitives>(
     prims: &P,
     visibility: Visibility,
 ) -> RasterOutput {
-    draw_with(scene, camera, options, prims, visibility, &Hooks::default()).0
+    draw_into(scene, camera, options, prims, visibility, &Hooks::default(), Target::Image(Vec::new())).0
 }
 
-/// [`draw`] with the culling hooks.
+/// [`draw`] with a z-buffer and the culling hooks, into the storage of `frame` when it is a
+/// previous frame's pixels (a frame-sized buffer is then neither allocated, and page-faulted
+/// in, nor cleared: the tiles overwrite every pixel).
 pub(crate) fn draw_with<P: Primitives>(
-    scene: &RasterScene,
-    camera: &RasterCamera,
-    options: &RasterOptions,
-    prims: &P,
-    visibility: Visibility,
-    hooks: &Hooks,
-) -> (RasterOutput, Readback) {
-    draw_into(scene, camera, options, prims, visibility, hooks, None, Vec::new())
-}
-
-/// [`draw_with`] into the storage of `frame` (a previous frame's pixels): a frame-sized
-/// buffer is then neither allocated (and page-faulted in) nor cleared; the tiles overwrite
-/// every pixel.
-pub(crate) fn draw_reusing<P: Primitives>(
     scene: &RasterScene,
     camera: &RasterCamera,
     options: &RasterOptions,
@@ -261,12 +244,12 @@ pub(crate) fn draw_reusing<P: Primitives>(
     hooks: &Hooks,
     frame: Vec<Rgb>,
 ) -> (RasterOutput, Readback) {
-    draw_into(scene, camera, options, prims, Visibility::ZBuffer, hooks, None, frame)
+    draw_into(scene, camera, options, prims, Visibility::ZBuffer, hooks, Target::Image(frame))
 }
 
-/// [`draw_with`] for a depth-only z-buffer pass that writes the frame's z-buffer straight
-/// into `depth` (resized to the frame; its storage reused), tile by tile, instead of handing
-/// a new one back: the same values [`Hooks::read_depth`] would give.
+/// A depth-only z-buffer pass (an occluder pass: no shading, no image) that writes the
+/// frame's z-buffer (reversed depth, `-inf` where nothing was drawn) straight into `depth`,
+/// resized to the frame with its storage reused.
 pub(crate) fn draw_depth_into<P: Primitives>(
     scene: &RasterScene,
     camera: &RasterCamera,
@@ -275,11 +258,18 @@ pub(crate) fn draw_depth_into<P: Primitives>(
     hooks: &Hooks,
     depth: &mut Vec<f32>,
 ) -> RasterStats {
-    let hooks = Hooks { depth_only: true, read_depth: false, read_ids: false, ..*hooks };
-    draw_into(scene, camera, options, prims, Visibility::ZBuffer, &hooks, Some(depth), Vec::new()).0.stats
+    let hooks = Hooks { read_ids: false, ..*hooks };
+    draw_into(scene, camera, options, prims, Visibility::ZBuffer, &hooks, Target::Depth(depth)).0.stats
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What a frame is drawn into.
+enum Target<'a> {
+    /// A shaded image, in this storage if it has the frame's size.
+    Image(Vec<Rgb>),
+    /// Depth only.
+    Depth(&'a mut Vec<f32>),
+}
+
 fn draw_into<P: Primitives>(
     scene: &RasterScene,
     camera: &RasterCamera,
@@ -287,8 +277,7 @@ fn draw_into<P: Primitives>(
     prims: &P,
     visibility: Visibility,
     hooks: &Hooks,
-    depth_target: Option<&mut Vec<f32>>,
-    frame_pixels: Vec<Rgb>,
+    target: Target,
 ) -> (RasterOutput, Readback) {
     let t0 = Instant::now();
     let mut lights: Vec<RasterLight> = scene.lights.iter().map(|l| RasterLight::Scene(l.clone())).collect();
@@ -301,6 +290,7 @@ fn draw_into<P: Primitives>(
     let clipper =
         Clipper { guard: (1.0 + 2.0 * GUARD_PIXELS / w as f32, 1.0 + 2.0 * GUARD_PIXELS / h as f32) };
     let corner_light = options.debug.is_none() && options.shading != Shading::Phong;
+    let depth_only = matches!(target, Target::Depth(_));
 
     // Clip and set up, in chunks gathered in order.
     let n = prims.len().min(MAX_TRIANGLES);
@@ -351,7 +341,7 @@ fn draw_into<P: Primitives>(
                     f.stats.triangles_hidden += 1;
                     continue;
                 }
-                if hooks.depth_only {
+                if depth_only {
                     for k in 1..verts.len() - 1 {
                         if let Some((r, _)) = setup::setup([sv[0], sv[k], sv[k + 1]], w, h) {
                             f.boxes.push(r.bbox);
@@ -400,49 +390,36 @@ fn draw_into<P: Primitives>(
 
     // Every tile on its own.
     let t1 = Instant::now();
-    if let Some(target) = depth_target {
-        let frame = w as usize * h as usize;
-        target.resize(frame, f32::NEG_INFINITY);
-        let fragments = depth_bands(target, &tiles, &bins, &chunks, hooks);
-        stats.fragments += fragments;
-        stats.tile_time = t1.elapsed();
-        stats.time = t0.elapsed();
-        let image = HdrImage { width: 0, height: 0, pixels: Vec::new() };
-        return (RasterOutput { image, stats }, readback);
-    }
-    // A depth-only pass has no image (not even a black one to fill); otherwise each tile
-    // writes its pixels straight into its rows of the frame.
     let frame = w as usize * h as usize;
-    let mut image = HdrImage { width: w as usize, height: h as usize, pixels: Vec::new() };
-    if hooks.depth_only {
-        (image.width, image.height) = (0, 0);
-    } else if frame_pixels.len() == frame {
-        image.pixels = frame_pixels;
-    } else {
-        image.pixels = filled(Rgb::ZERO, frame);
-    }
-    let rows = tile_rows(&mut image.pixels, &tiles);
-    let done: Vec<TileOut> = rows
-        .into_par_iter()
-        .enumerate()
-        .with_max_len(1)
-        .map(|(t, mut rows)| draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks, &mut rows))
-        .collect();
-    if hooks.read_depth {
-        readback.depth = filled(f32::NEG_INFINITY, frame);
-    }
+    let pixels = match target {
+        Target::Depth(depth) => {
+            depth.resize(frame, f32::NEG_INFINITY);
+            stats.fragments += depth_bands(depth, &tiles, &bins, &chunks, hooks);
+            stats.tile_time = t1.elapsed();
+            stats.time = t0.elapsed();
+            return (RasterOutput { image: HdrImage::new(0, 0), stats }, readback);
+        }
+        Target::Image(p) if p.len() == frame => p,
+        Target::Image(_) => filled(Rgb::ZERO, frame),
+    };
+    // Each tile writes its pixels (and ids) straight into its rows of the frame.
+    let mut image = HdrImage { width: w as usize, height: h as usize, pixels };
     if hooks.read_ids {
         readback.ids = filled(EMPTY, frame);
     }
-    for out in &done {
-        stats += out.stats;
-    }
-    // Copy the tiles' depths and ids into the frame in parallel, one band of tile rows each.
-    if hooks.read_depth {
-        blit_bands(&mut readback.depth, &tiles, &done, |o| &o.depth);
-    }
-    if hooks.read_ids {
-        blit_bands(&mut readback.ids, &tiles, &done, |o| &o.ids);
+    let rows = tile_rows(&mut image.pixels, &tiles);
+    let id_rows = tile_rows(&mut readback.ids, &tiles);
+    let tile_stats: Vec<RasterStats> = rows
+        .into_par_iter()
+        .zip(id_rows)
+        .enumerate()
+        .with_max_len(1)
+        .map(|(t, (mut rows, mut ids))| {
+            draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks, &mut rows, &mut ids)
+        })
+        .collect();
+    for s in tile_stats {
+        stats += s;
     }
     stats.tile_time = t1.elapsed();
     stats.time = t0.elapsed();
@@ -468,31 +445,6 @@ fn filled<T: Copy + Send + Sync>(v: T, n: usize) -> Vec<T> {
     let mut out = Vec::with_capacity(n);
     out.par_extend(rayon::iter::repeat_n(v, n));
     out
-}
-
-/// Copy every tile's row-major values (those `part` gives; none: leave the frame as it is)
-/// into the row-major frame `dst`, the bands of tile rows in parallel.
-fn blit_bands<T: Copy + Send + Sync>(
-    dst: &mut [T],
-    tiles: &Tiles,
-    done: &[TileOut],
-    part: impl Fn(&TileOut) -> &Vec<T> + Sync,
-) {
-    let width = tiles.width as usize;
-    let band = width * tiles.size as usize;
-    dst.par_chunks_mut(band).with_max_len(1).enumerate().for_each(|(ty, dst)| {
-        for tx in 0..tiles.nx as usize {
-            let t = ty * tiles.nx as usize + tx;
-            let (r, src) = (tiles.rect(t), part(&done[t]));
-            if src.is_empty() {
-                continue;
-            }
-            for (row, s) in src.chunks_exact(r.width()).enumerate() {
-                let d = row * width + r.x0 as usize;
-                dst[d..d + r.width()].copy_from_slice(s);
-            }
-        }
-    });
 }
 
 /// Each tile's rows of the row-major frame `pixels` (none if it is empty), as disjoint
@@ -557,14 +509,6 @@ fn depth_bands(dst: &mut [f32], tiles: &Tiles, bins: &Bins, chunks: &[Front], ho
         .sum()
 }
 
-/// A finished tile (its pixels are in the frame already): when asked for, its depth and
-/// triangle ids.
-struct TileOut {
-    stats: RasterStats,
-    depth: Vec<f32>,
-    ids: Vec<u32>,
-}
-
 /// Draw a tile's triangles in order; returns the fragments.
 fn draw_list<F: Fragments>(chunks: &[Front], list: &[u32], rect: &TileRect, sink: &mut F) -> u64 {
     let mut fragments = 0;
@@ -576,7 +520,8 @@ fn draw_list<F: Fragments>(chunks: &[Front], list: &[u32], rect: &TileRect, sink
 }
 
 /// Rasterize tile `t`'s triangles, resolve visibility, shade into `rows` (the tile's rows of
-/// the frame; empty for a depth-only pass).
+/// the frame), and with [`Hooks::read_ids`] write the scene triangle seen at each pixel into
+/// `id_rows` (left as they are, `EMPTY`, where the tile draws nothing).
 #[allow(clippy::too_many_arguments)]
 fn draw_tile(
     shader: &Shader,
@@ -587,17 +532,17 @@ fn draw_tile(
     visibility: Visibility,
     hooks: &Hooks,
     rows: &mut [&mut [Rgb]],
-) -> TileOut {
+    id_rows: &mut [&mut [u32]],
+) -> RasterStats {
     let rect = tiles.rect(t);
     let n = rect.pixels();
     let mut stats = RasterStats::default();
     let list = bins.tile(t);
     let masked =
         |x: u32, y: u32| hooks.mask.is_none_or(|m| m[y as usize * tiles.width as usize + x as usize]);
-    let done = |stats| TileOut { stats, depth: vec![], ids: vec![] };
     if hooks.mask.is_some() && !(rect.y0..rect.y1).any(|y| (rect.x0..rect.x1).any(|x| masked(x, y))) {
         rows.iter_mut().for_each(|r| r.fill(Rgb::ZERO));
-        return done(stats);
+        return stats;
     }
     if shader.options.debug == Some(DebugView::Coverage) {
         let mut counts = vec![0u32; n];
@@ -605,28 +550,16 @@ fn draw_tile(
         for (row, c) in rows.iter_mut().zip(counts.chunks_exact(rect.width())) {
             row.iter_mut().zip(c).for_each(|(p, &c)| *p = Rgb::splat(c as f32));
         }
-        return done(stats);
-    }
-    if hooks.depth_only && visibility == Visibility::ZBuffer {
-        let mut depth = vec![f32::NEG_INFINITY; n];
-        for &id in list {
-            let (c, i) = unpack(id);
-            stats.fragments += raster::draw_depth(&chunks[c].raster[i], &rect, &mut depth);
-        }
-        return TileOut { depth, ..done(stats) };
+        return stats;
     }
     let mut ids = vec![EMPTY; n];
-    let mut depth = Vec::new();
     stats.fragments = match visibility {
         Visibility::ZBuffer => {
-            depth = vec![f32::NEG_INFINITY; n];
+            let mut depth = vec![f32::NEG_INFINITY; n];
             draw_list(chunks, list, &rect, &mut ZBuffer { depth: &mut depth, ids: &mut ids })
         }
         Visibility::Painter => draw_list(chunks, list, &rect, &mut Painter { ids: &mut ids }),
     };
-    if hooks.depth_only {
-        return TileOut { depth, ..done(stats) };
-    }
     const NO_LIGHT: CornerLight = [Lit { diffuse: Rgb::ZERO, specular: Rgb::ZERO }; 3];
     let uniform = shader.lights.uniform();
     let sky = shader.uniform_background();
@@ -678,17 +611,17 @@ fn draw_tile(
             }
         }
     }
-    if hooks.read_ids {
-        for id in &mut ids {
-            if *id != EMPTY {
-                let (c, i) = unpack(*id);
-                *id = chunks[c].shade[i].surface.source;
-            }
+    for (out, ids) in id_rows.iter_mut().zip(ids.chunks_exact(w)) {
+        for (o, &id) in out.iter_mut().zip(ids) {
+            *o = if id == EMPTY {
+                EMPTY
+            } else {
+                let (c, i) = unpack(id);
+                chunks[c].shade[i].surface.source
+            };
         }
-    } else {
-        ids = vec![];
     }
-    TileOut { stats, depth, ids }
+    stats
 }
 
 #[cfg(test)]
@@ -711,14 +644,9 @@ mod tests {
         )
         .unwrap();
         let mut s = Scene {
-            name: "t".into(),
-            camera,
             settings: RenderSettings { ambient: Rgb::ONE, ..Default::default() },
             materials: vec![Material::default()],
-            textures: vec![],
-            objects: vec![],
-            lights: vec![],
-            media: vec![],
+            ..Scene::new("t", camera)
         };
         for (k, q) in quads.iter().enumerate() {
             let mesh =

@@ -372,16 +372,7 @@ impl Builder<'_> {
         self.finite("render.background", &settings.background.to_array())?;
         self.finite("render.ambient", &settings.ambient.to_array())?;
         let name = self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let mut scene = Scene {
-            name,
-            camera,
-            settings,
-            materials: vec![],
-            textures: vec![],
-            objects: vec![],
-            lights: vec![],
-            media: vec![],
-        };
+        let mut scene = Scene { settings, ..Scene::new(name, camera) };
         let mut by_name = BTreeMap::new();
         for (name, m) in &f.materials {
             let mat = self.material(name, m, &mut scene.textures)?;

@@ -193,17 +193,10 @@ impl Loader {
             max_depth: UNLIMITED_DEPTH,
             ..RenderSettings::default()
         };
-        let scene = Scene {
-            name,
-            camera: Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 1, 1)
-                .expect("valid"),
-            settings,
-            materials: vec![],
-            textures: vec![],
-            objects: vec![],
-            lights: vec![],
-            media: vec![],
-        };
+        let camera =
+            Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 1, 1)
+                .expect("valid");
+        let scene = Scene { settings, ..Scene::new(name, camera) };
         Loader {
             dir: dir.clone(),
             search: vec![dir],

@@ -169,17 +169,9 @@ impl Loader {
             max_depth: 6,
             ..RenderSettings::default()
         };
-        let scene = Scene {
-            name,
-            camera: Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::ZERO, Vec3::Z, Vec3::Y, 1, 1)
-                .expect("valid"),
-            settings,
-            materials: vec![],
-            textures: vec![],
-            objects: vec![],
-            lights: vec![],
-            media: vec![],
-        };
+        let camera = Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::ZERO, Vec3::Z, Vec3::Y, 1, 1)
+            .expect("valid");
+        let scene = Scene { settings, ..Scene::new(name, camera) };
         let default = Material {
             name: "default".into(),
             diffuse: ColorSource::constant(Rgb::splat(0.5)),

@@ -3,7 +3,7 @@
 use glam::{Affine3A, Vec3, Vec3A};
 use prism_core::ray::offset_origin;
 use prism_core::{Camera, CameraKind, Filter, HdrImage, Ray, Rgb};
-use prism_scene::{Material, RenderSettings, Scene, Shape};
+use prism_scene::{Material, Scene, Shape};
 use prism_trace::local::LightSampling;
 use prism_trace::optics::refract;
 use prism_trace::{
@@ -33,16 +33,7 @@ fn whitted_opts(spp: u32, seed: u64) -> RendererOptions {
 }
 
 fn empty_scene(camera: Camera) -> Scene {
-    Scene {
-        name: "test".into(),
-        camera,
-        settings: RenderSettings::default(),
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
-    }
+    Scene::new("test", camera)
 }
 
 #[test]

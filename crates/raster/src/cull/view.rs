@@ -251,11 +251,10 @@ pub(super) fn view(
         read_ids: v.read_ids,
         mask: v.mask,
         pyramid: tests.hzb,
-        ..Default::default()
     };
     let prims = Runs { scene, clip: &b.clip, runs: &b.runs, starts: &b.starts };
     let frame = if v.mask.is_none() { std::mem::take(&mut b.spare) } else { Vec::new() };
-    let (out, readback) = pipeline::draw_reusing(scene, rc, options, &prims, &hooks, frame);
+    let (out, readback) = pipeline::draw_with(scene, rc, options, &prims, &hooks, frame);
     if cull.backface == Some(Backface::ScreenSpace) {
         s.backface.triangles_culled = readback.backfacing;
         s.backface.time = Duration::ZERO;

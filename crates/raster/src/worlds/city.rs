@@ -51,21 +51,16 @@ pub fn city(config: &CityConfig) -> World {
     let extent = n as f32 * PITCH + STREET;
     let camera = super::pinhole(50.0, Vec3::new(0.0, 1.7, 0.0), Vec3::new(1.0, 1.7, 0.0));
     let mut scene = Scene {
-        name: "city".into(),
-        camera,
         settings: RenderSettings {
             background: Rgb::new(0.55, 0.7, 0.95),
             ambient: Rgb::splat(0.2),
             ..Default::default()
         },
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
         lights: vec![Light::Directional {
             direction: Vec3::new(-0.35, -1.0, -0.55).normalize(),
             irradiance: Rgb::splat(2.2),
         }],
-        media: vec![],
+        ..Scene::new("city", camera)
     };
     let facade =
         |s: &mut Scene, name: &str, rgb: [f32; 3]| s.add_material(Material::diffuse(name, rgb.into()));

@@ -94,16 +94,11 @@ fn tube_piece(c: &ModelConfig, first: u32, last: u32, material: u32) -> Mesh {
 pub fn model(c: &ModelConfig) -> World {
     let camera = super::pinhole(45.0, Vec3::new(0.0, 5.0, 18.0), Vec3::ZERO);
     let mut scene = Scene {
-        name: "model".into(),
-        camera,
         settings: RenderSettings {
             background: Rgb::new(0.1, 0.1, 0.12),
             ambient: Rgb::splat(0.1),
             ..Default::default()
         },
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
         lights: vec![
             Light::Directional {
                 direction: Vec3::new(-0.5, -1.0, -0.3).normalize(),
@@ -111,7 +106,7 @@ pub fn model(c: &ModelConfig) -> World {
             },
             Light::Point { position: Vec3::new(6.0, 8.0, 10.0), intensity: Rgb::splat(60.0) },
         ],
-        media: vec![],
+        ..Scene::new("model", camera)
     };
     let gold = scene.add_material(Material {
         specular: Rgb::splat(0.5),

@@ -171,14 +171,8 @@ fn jamb(h: &Hole, material: u32) -> prism_core::Mesh {
 pub fn rooms(frames: u32) -> World {
     let camera = super::pinhole(70.0, Vec3::new(1.5, 1.6, 2.5), Vec3::new(10.0, 1.5, 2.5));
     let mut scene = Scene {
-        name: "rooms".into(),
-        camera,
         settings: RenderSettings { background: Rgb::ZERO, ambient: Rgb::splat(0.12), ..Default::default() },
-        materials: vec![],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
+        ..Scene::new("rooms", camera)
     };
     let wall_colours = [
         [0.8, 0.75, 0.6],

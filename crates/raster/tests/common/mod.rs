@@ -7,20 +7,11 @@ use glam::{Affine3A, Vec2, Vec3, Vec3A};
 use prism_core::shape::Triangle;
 use prism_core::{Camera, CameraKind, HdrImage, Mesh, Rgb};
 use prism_raster::{DebugView, RasterCamera, RasterOptions, RasterScene, render};
-use prism_scene::{Material, RenderSettings, Scene, Shape};
+use prism_scene::{Material, Scene, Shape};
 use std::sync::Arc;
 
 pub fn empty_scene(camera: Camera) -> Scene {
-    Scene {
-        name: "test".into(),
-        camera,
-        settings: RenderSettings::default(),
-        materials: vec![Material::diffuse("grey", Rgb::splat(0.5))],
-        textures: vec![],
-        objects: vec![],
-        lights: vec![],
-        media: vec![],
-    }
+    Scene { materials: vec![Material::diffuse("grey", Rgb::splat(0.5))], ..Scene::new("test", camera) }
 }
 
 pub fn pinhole(fov_deg: f32, eye: Vec3, target: Vec3, w: u32, h: u32) -> Camera {
