@@ -78,6 +78,15 @@ impl Sampler {
         mix64(self.key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
     }
 
+    /// The next Sobol draw: this sample's place in the draw's shuffle, and the draw's hash
+    /// (whose other bits seed the scrambles).
+    #[inline]
+    fn sobol_index(&mut self) -> (u32, u64) {
+        self.dim += 1;
+        let h = self.hash(self.dim, 9);
+        (self.shuffled(h as u32), h)
+    }
+
     /// This sample's place in a pseudo-random permutation of the pixel's samples seeded by
     /// `seed` (as pbrt-v4's padded Sobol sampler). Not an Owen scramble of the index: that
     /// moves the samples whose indices differ in their last digit together in every draw,
@@ -120,11 +129,8 @@ impl Sampler {
                 ((stratum as f32 + jitter) / self.count as f32).min(ONE_MINUS_EPS)
             }
             SamplerKind::Sobol => {
-                self.dim += 1;
-                let h = self.hash(self.dim, 9);
-                let i = self.shuffled(h as u32);
-                // The Owen scramble of the radical inverse of i: reversing twice cancels.
-                bits_to_unit(laine_karras(i, (h >> 32) as u32).reverse_bits())
+                let (i, h) = self.sobol_index();
+                bits_to_unit(sobol_first(i, (h >> 32) as u32))
             }
             SamplerKind::Halton => {
                 self.dim += 1;
@@ -159,17 +165,23 @@ impl Sampler {
                 .min(Vec2::splat(ONE_MINUS_EPS));
         }
         if self.kind == SamplerKind::Sobol {
-            self.dim += 1;
-            let h = self.hash(self.dim, 9);
-            let i = self.shuffled(h as u32);
+            let (i, h) = self.sobol_index();
             let (sx, sy) = ((h >> 32) as u32, ((h >> 32) as u32 ^ h as u32).wrapping_mul(0x9e37_79b9));
             return Vec2::new(
-                bits_to_unit(laine_karras(i, sx).reverse_bits()),
+                bits_to_unit(sobol_first(i, sx)),
                 bits_to_unit(nested_uniform_scramble(sobol_second(i), sy)),
             );
         }
         Vec2::new(self.next_f32(), self.next_f32())
     }
+}
+
+/// The first dimension of the Sobol sequence (the radical inverse of `i`), Owen-scrambled by
+/// `seed`, as 32 fraction bits: [`nested_uniform_scramble`] of the reversed bits, whose two
+/// reversals of `i` cancel.
+#[inline]
+pub fn sobol_first(i: u32, seed: u32) -> u32 {
+    laine_karras(i, seed).reverse_bits()
 }
 
 /// The second dimension of the Sobol sequence at index `i`, as 32 fraction bits: its
@@ -522,6 +534,9 @@ mod tests {
             }
             let ratio = var / pixels as f64 * n as f64;
             assert!(ratio < 1.2, "{n} samples: variance {ratio} x independent's");
+        }
+        for i in [0u32, 1, 5, 63, 12345] {
+            assert_eq!(sobol_first(i, 99), nested_uniform_scramble(i.reverse_bits(), 99));
         }
         // The scramble is a bijection on the bits, and Sobol's second dimension too.
         let mut seen = std::collections::HashSet::new();

@@ -258,8 +258,7 @@ pub(crate) fn draw_depth_into<P: Primitives>(
     hooks: &Hooks,
     depth: &mut Vec<f32>,
 ) -> RasterStats {
-    let hooks = Hooks { read_ids: false, ..*hooks };
-    draw_into(scene, camera, options, prims, Visibility::ZBuffer, &hooks, Target::Depth(depth)).0.stats
+    draw_into(scene, camera, options, prims, Visibility::ZBuffer, hooks, Target::Depth(depth)).0.stats
 }
 
 /// What a frame is drawn into.
