@@ -112,6 +112,19 @@ impl Camera {
         Some(Camera { kind, to_world, width, height, shutter: (0.0, 0.0) })
     }
 
+    /// Whether rays depend on a lens sample (a thin lens): otherwise renderers draw none,
+    /// so the sampler's dimensions go where they change the image.
+    #[inline]
+    pub fn uses_lens(&self) -> bool {
+        matches!(self.kind, CameraKind::ThinLens { .. })
+    }
+
+    /// Whether rays depend on a time sample (the shutter stays open for a while).
+    #[inline]
+    pub fn uses_time(&self) -> bool {
+        self.shutter.1 != self.shutter.0
+    }
+
     /// Half extents of the image plane at distance 1 (or of the orthographic window).
     fn half_extent(&self, smaller: f32) -> Vec2 {
         let (w, h) = (self.width.max(1) as f32, self.height.max(1) as f32);

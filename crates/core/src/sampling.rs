@@ -84,7 +84,7 @@ impl Sampler {
     fn sobol_index(&mut self) -> (u32, u64) {
         self.dim += 1;
         let h = self.hash(self.dim, 9);
-        (self.shuffled(h as u32), h)
+        (self.shuffled(h), h)
     }
 
     /// This sample's place in a pseudo-random permutation of the pixel's samples seeded by
@@ -94,15 +94,15 @@ impl Sampler {
     /// ones). Kensler's [`permute`] keeps some of that in its low bits at small counts
     /// (1.7x at 16 samples); a keyed Feistel network on the index bits does not.
     #[inline]
-    fn shuffled(&self, seed: u32) -> u32 {
+    fn shuffled(&self, key: u64) -> u32 {
         if self.index >= self.count {
             // Past the count (no caller does this): a hash of the index.
-            return self.index ^ (mix64(seed as u64) as u32);
+            return self.index ^ (mix64(key) as u32);
         }
         if self.count.is_power_of_two() {
-            feistel_permute(self.index, self.count.trailing_zeros(), seed)
+            feistel_permute(self.index, self.count.trailing_zeros(), key)
         } else {
-            permute(self.index, self.count, seed)
+            permute(self.index, self.count, key as u32)
         }
     }
 
@@ -243,16 +243,35 @@ pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
     r as f32
 }
 
-/// A pseudo-random permutation of `0..2^m` keyed by `seed`: a Feistel network on the index
+/// A pseudo-random permutation of `0..2^m` keyed by `key`: a Feistel network on the index
 /// bits, split into a high and a low part (unequal when `m` is odd, so no cycle walking),
-/// each of four rounds xoring one part with a hash of the other and the key (a bijection
-/// whatever the hash). The hash avalanches fully: a multiply's high bits alone left the
-/// permutations of different keys nearly affine images of each other.
+/// each round xoring one part with a function of the other (a bijection whatever the
+/// function). Up to `m = 8` (256 samples) each round's function is a random table, its
+/// entries packed in a 64-bit key of its own: a shift and a mask, where a hash that
+/// avalanches costs two multiplies per round. Six such rounds: with four, the low bits of
+/// two draws' permutations of 32 samples still correlated (1.2x the variance of
+/// independent draws, see the net test). Larger counts hash (see [`avalanche32`]), four
+/// rounds.
 #[inline]
-pub fn feistel_permute(i: u32, m: u32, seed: u32) -> u32 {
+pub fn feistel_permute(i: u32, m: u32, key: u64) -> u32 {
     let (a, b) = (m / 2, m - m / 2);
     let (mask_a, mask_b) = ((1u32 << a) - 1, (1u32 << b) - 1);
     let (mut l, mut r) = ((i >> b) & mask_a, i & mask_b);
+    if m <= 8 {
+        // A table of 2^b entries of a bits (or 2^a of b) fits in 64 bits when a, b <= 4.
+        // The round keys come from `key` by independent one-multiply mixes (no chain).
+        let k = |j: u64| {
+            let x = key.wrapping_add(j.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            let x = (x ^ (x >> 32)).wrapping_mul(0xd6e8_feb8_6659_fd93);
+            x ^ (x >> 32)
+        };
+        for j in 0..3 {
+            l ^= (k(2 * j + 1) >> (r * a)) as u32 & mask_a;
+            r ^= (k(2 * j + 2) >> (l * b)) as u32 & mask_b;
+        }
+        return (l << b) | r;
+    }
+    let seed = key as u32 ^ (key >> 32) as u32;
     for round in 0..4 {
         if round % 2 == 0 {
             l ^= avalanche32(((r << 8) | round) ^ seed) & mask_a;
@@ -425,8 +444,8 @@ mod tests {
 
     #[test]
     fn feistel_permutations_are_bijections() {
-        for m in 0..=9u32 {
-            for seed in [0u32, 1, 77, 0xdead_beef] {
+        for m in 0..=10u32 {
+            for seed in [0u64, 1, 77, 0xdead_beef, u64::MAX] {
                 let n = 1u32 << m;
                 let mut seen = vec![false; n as usize];
                 for i in 0..n {
@@ -520,8 +539,9 @@ mod tests {
         // Draws do not correlate: the product of two draws' signs about 1/2 averages to zero
         // with about the variance of independent samples, n / (n - 1) of it for a random
         // pairing of two stratified sets (an Owen scramble of the index as the shuffle gave
-        // 3.4x at 64 samples, Kensler's permutation 1.7x at 16; this one 1.10x and 1.01x).
-        for n in [16u32, 32, 64] {
+        // 3.4x at 64 samples, Kensler's permutation 1.7x at 16, a four-round Feistel network
+        // 1.2x at 32; six rounds give 1.08, 1.04, 1.01, 1.02 at 16, 32, 64, 256).
+        for n in [16u32, 32, 64, 256, 512] {
             let (pixels, mut var) = (3000u64, 0.0f64);
             for pixel in 0..pixels {
                 let mut est = 0.0f64;
@@ -533,7 +553,7 @@ mod tests {
                 var += (est / n as f64).powi(2);
             }
             let ratio = var / pixels as f64 * n as f64;
-            assert!(ratio < 1.2, "{n} samples: variance {ratio} x independent's");
+            assert!(ratio < 1.15, "{n} samples: variance {ratio} x independent's");
         }
         for i in [0u32, 1, 5, 63, 12345] {
             assert_eq!(sobol_first(i, 99), nested_uniform_scramble(i.reverse_bits(), 99));

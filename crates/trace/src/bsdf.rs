@@ -96,6 +96,13 @@ impl Bsdf {
         self.lobes[..self.len].iter().any(|l| matches!(l, Lobe::RoughDielectric { .. }))
     }
 
+    /// Whether `sample` reads its `u_lobe` (to pick a lobe, or a rough dielectric's choice
+    /// between reflection and refraction); callers draw none otherwise.
+    #[inline]
+    pub fn uses_lobe_sample(&self) -> bool {
+        self.len > 1 || matches!(self.lobes[0], Lobe::RoughDielectric { .. })
+    }
+
     pub fn lobes(&self) -> &[Lobe] {
         &self.lobes[..self.len]
     }

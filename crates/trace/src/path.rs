@@ -215,7 +215,8 @@ impl PathTracer<'_> {
             // operations overlaps the light sample's work; the sums are those of doing them
             // in order.
             let nee = (!bsdf.is_delta()).then(|| (sampler.next_f32(), sampler.next_2d()));
-            let (u_lobe, u_dir) = (sampler.next_f32(), sampler.next_2d());
+            let u_lobe = if bsdf.uses_lobe_sample() { sampler.next_f32() } else { 0.5 };
+            let u_dir = sampler.next_2d();
             let sampled = bsdf.sample(wo_l, u_lobe, u_dir);
             // Next-event estimation.
             if let Some((u_pick, u)) = nee {

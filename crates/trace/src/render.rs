@@ -86,6 +86,7 @@ where
     let tiles: Vec<(usize, usize)> =
         (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
     let done = AtomicUsize::new(0);
+    let (lens, time) = (camera.uses_lens(), camera.uses_time());
     let total = if opts.total_spp == 0 { opts.spp } else { opts.total_spp.max(opts.first_sample + opts.spp) };
     let results: Vec<Option<(Film, RayStats)>> = tiles
         .par_iter()
@@ -103,7 +104,8 @@ where
                     let new_sampler =
                         |index: u64| Sampler::with_kind(opts.sampler, opts.seed, pixel, index as u32, total);
                     let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {
-                        let (u_lens, u_time) = (sampler.next_2d(), sampler.next_f32());
+                        let u_lens = if lens { sampler.next_2d() } else { Vec2::splat(0.5) };
+                        let u_time = if time { sampler.next_f32() } else { 0.0 };
                         let ray = camera.generate_ray(p, u_lens, u_time);
                         stats.primary += 1;
                         radiance(&ray, &mut sampler, stats)

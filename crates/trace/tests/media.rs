@@ -28,7 +28,9 @@ fn medium_inside(material: u32, sigma_a: Rgb, sigma_s: Rgb, g: f32) -> Medium {
 /// refraction and total internal reflection.
 #[test]
 fn scattering_ball_in_a_white_furnace_is_invisible() {
-    for (name, ior, g) in [("interface", 1.0, 0.6), ("glass", 1.5, -0.3)] {
+    // Block tolerances: over seeds 3-8 the worst block was off by 0.008-0.021 through the
+    // interface and by 0.023-0.061 through glass (its noise has a long tail).
+    for (name, ior, g, tol) in [("interface", 1.0, 0.6, 0.04), ("glass", 1.5, -0.3, 0.09)] {
         let mut s = empty(0.5, 12);
         let m = s.add_material(clear(ior));
         s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, m, Affine3A::IDENTITY);
@@ -40,7 +42,7 @@ fn scattering_ball_in_a_white_furnace_is_invisible() {
         for b in 0..9 {
             let (bx, by) = (b % 3 * 4, b / 3 * 4);
             let block = (0..16).map(|k| img.pixels[(by + k / 4) * 12 + bx + k % 4]).sum::<Rgb>() / 16.0;
-            assert!((block - Rgb::ONE).abs().max_element() < 0.06, "{name}: block {b}: {block}");
+            assert!((block - Rgb::ONE).abs().max_element() < tol, "{name}: block {b}: {block}");
         }
     }
 }

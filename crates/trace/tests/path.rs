@@ -187,7 +187,10 @@ fn rough_glass_is_the_same_with_and_without_light_sampling() {
     let white = |m: Material| Material { diffuse: prism_scene::ColorSource::constant(Rgb::ZERO), ..m };
     let m =
         white(Material { transparency: 1.0, ior: 1.5, transmission_roughness: 0.3, ..Default::default() });
-    let plain = render(&furnace(m.clone()), &path_opts(512, 2, Filter::Box, 100)).mean();
+    // One seed for both: the paths share their numbers until light sampling sets them apart,
+    // so the difference shows bias, not noise (within 0.002 over seeds 10-17; two seeds
+    // drift apart by up to 0.012).
+    let plain = render(&furnace(m.clone()), &path_opts(512, 3, Filter::Box, 100)).mean();
     let mut s = furnace(m);
     s.settings.environment = Some((std::sync::Arc::new(HdrImage::from_fn(16, 8, |_, _| Rgb::ONE)), 1.0));
     s.settings.background = Rgb::ZERO;
