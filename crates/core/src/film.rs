@@ -50,6 +50,28 @@ impl Filter {
         self.eval_1d_cut(x, self.cutoff())
     }
 
+    /// `out[k]` = [`Filter::eval_1d_cut`] at `x0 - k`: a row of taps one pixel apart. The
+    /// Gaussian's come from two exponentials and a recurrence (successive taps' ratio
+    /// falls by a constant factor), not one exponential per tap.
+    #[inline]
+    fn taps(&self, x0: f32, cutoff: f32, out: &mut [f32]) {
+        if let Filter::Gaussian { sigma, .. } = *self {
+            // exp(-c (x0 - k)^2): the ratio of tap k + 1 to tap k is exp(c (2 x0 - 2k - 1)).
+            let c = 1.0 / (2.0 * sigma * sigma);
+            let step = (-2.0 * c).exp();
+            let (mut e, mut ratio) = ((-c * x0 * x0).exp(), (c * (2.0 * x0 - 1.0)).exp());
+            for w in out {
+                *w = (e - cutoff).max(0.0);
+                e *= ratio;
+                ratio *= step;
+            }
+            return;
+        }
+        for (k, w) in out.iter_mut().enumerate() {
+            *w = self.eval_1d_cut(x0 - k as f32, cutoff);
+        }
+    }
+
     /// [`Filter::eval_1d`] with its [`Filter::cutoff`] given.
     #[inline]
     fn eval_1d_cut(&self, x: f32, cutoff: f32) -> f32 {
@@ -84,6 +106,8 @@ pub struct Film {
     /// The full image size, so samples are never splatted outside it.
     pub full: (usize, usize),
     pub filter: Filter,
+    /// The filter's [`Filter::cutoff`], computed once.
+    cut: f32,
     sum: Vec<[f32; 3]>,
     weight: Vec<f32>,
 }
@@ -96,7 +120,8 @@ impl Film {
     /// A tile covering pixels `[x0, x0 + w) x [y0, y0 + h)` of a `full` image.
     pub fn tile(x0: i64, y0: i64, width: usize, height: usize, full: (usize, usize), filter: Filter) -> Self {
         let n = width * height;
-        Film { width, height, x0, y0, full, filter, sum: vec![[0.0; 3]; n], weight: vec![0.0; n] }
+        let cut = filter.cutoff();
+        Film { width, height, x0, y0, full, filter, cut, sum: vec![[0.0; 3]; n], weight: vec![0.0; n] }
     }
 
     /// A tile for rendering samples with film positions in `[x0, x1) x [y0, y1)`: it also
@@ -148,12 +173,10 @@ impl Film {
         }
         let mut wx = [0f32; TAPS];
         let mut wy = [0f32; TAPS];
-        let cut = self.filter.cutoff();
-        for (k, w) in wx[..nx].iter_mut().enumerate() {
-            *w = self.filter.eval_1d_cut(p.x - ((lo_x + k as i64) as f32 + 0.5), cut);
-        }
-        for (k, w) in wy[..ny].iter_mut().enumerate() {
-            *w = weight * self.filter.eval_1d_cut(p.y - ((lo_y + k as i64) as f32 + 0.5), cut);
+        self.filter.taps(p.x - (lo_x as f32 + 0.5), self.cut, &mut wx[..nx]);
+        self.filter.taps(p.y - (lo_y as f32 + 0.5), self.cut, &mut wy[..ny]);
+        for w in &mut wy[..ny] {
+            *w *= weight;
         }
         for (ky, &fy) in wy[..ny].iter().enumerate() {
             if fy <= 0.0 {
@@ -228,6 +251,7 @@ impl Film {
             y0: 0,
             full: (width, height),
             filter,
+            cut: filter.cutoff(),
             sum,
             weight,
         })
@@ -242,6 +266,31 @@ impl Film {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The recurrence gives the taps that evaluating the filter at each one gives.
+    #[test]
+    fn filter_taps_are_the_filter_at_each_tap() {
+        let filters = [
+            Filter::Box,
+            Filter::Tent { radius: 1.5 },
+            Filter::default(),
+            Filter::Gaussian { sigma: 2.0, radius: 6.0 },
+        ];
+        let mut s = crate::sampling::Sampler::new(2, 0, 0);
+        for f in filters {
+            let r = f.radius();
+            for _ in 0..1000 {
+                let x0 = r * s.next_f32();
+                let mut out = [0f32; 13];
+                let n = (2.0 * r).ceil() as usize + 1;
+                f.taps(x0, f.cutoff(), &mut out[..n]);
+                for (k, &w) in out[..n].iter().enumerate() {
+                    let want = f.eval_1d(x0 - k as f32);
+                    assert!((w - want).abs() <= 2e-6 * want.max(1.0), "{f:?} x0 {x0} tap {k}: {w} vs {want}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn constant_radiance_resolves_to_itself_with_every_filter() {
