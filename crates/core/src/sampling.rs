@@ -169,7 +169,7 @@ impl Sampler {
             let (sx, sy) = ((h >> 32) as u32, ((h >> 32) as u32 ^ h as u32).wrapping_mul(0x9e37_79b9));
             return Vec2::new(
                 bits_to_unit(sobol_first(i, sx)),
-                bits_to_unit(nested_uniform_scramble(sobol_second(i), sy)),
+                bits_to_unit(laine_karras(sobol_second_reversed(i), sy).reverse_bits()),
             );
         }
         Vec2::new(self.next_f32(), self.next_f32())
@@ -187,16 +187,55 @@ pub fn sobol_first(i: u32, seed: u32) -> u32 {
 /// The second dimension of the Sobol sequence at index `i`, as 32 fraction bits: its
 /// generator matrix is Pascal's triangle mod 2 (direction numbers v_k = v_(k-1) ^ v_(k-1) >> 1).
 #[inline]
-pub fn sobol_second(mut i: u32) -> u32 {
-    let (mut x, mut v) = (0u32, 1u32 << 31);
-    // Branch free: the index's bits are random, a branch on each would be mispredicted.
-    while i != 0 {
-        x ^= v & (i & 1).wrapping_neg();
-        i >>= 1;
-        v ^= v >> 1;
+pub fn sobol_second(i: u32) -> u32 {
+    sobol_second_reversed(i).reverse_bits()
+}
+
+/// [`sobol_second`] with its bits reversed (the order [`laine_karras`] scrambles in), from
+/// tables of the direction numbers' xors for each 4-bit digit of the index: two lookups for
+/// the first 256 samples, where a loop over the index bits took one step per bit.
+#[inline]
+fn sobol_second_reversed(i: u32) -> u32 {
+    let t = &SOBOL_SECOND_NIBBLES;
+    let mut x = t[0][(i & 15) as usize] ^ t[1][(i >> 4 & 15) as usize];
+    let (mut rest, mut n) = (i >> 8, 2);
+    while rest != 0 {
+        x ^= t[n][(rest & 15) as usize];
+        rest >>= 4;
+        n += 1;
     }
     x
 }
+
+/// `SOBOL_SECOND_NIBBLES[n][d]`: the xor of the bit-reversed direction numbers v_(4n + b)
+/// of [`sobol_second`] over the set bits b of digit `d`.
+const SOBOL_SECOND_NIBBLES: [[u32; 16]; 8] = {
+    let mut dirs = [0u32; 32];
+    let mut v = 1u32 << 31;
+    let mut k = 0;
+    while k < 32 {
+        dirs[k] = v.reverse_bits();
+        v ^= v >> 1;
+        k += 1;
+    }
+    let mut t = [[0u32; 16]; 8];
+    let mut n = 0;
+    while n < 8 {
+        let mut d = 0;
+        while d < 16 {
+            let mut b = 0;
+            while b < 4 {
+                if d >> b & 1 == 1 {
+                    t[n][d] ^= dirs[4 * n + b];
+                }
+                b += 1;
+            }
+            d += 1;
+        }
+        n += 1;
+    }
+    t
+};
 
 /// An Owen scramble of the 32 fraction bits `x` (each digit flipped by a hash of the digits
 /// above it): [`laine_karras`] on the reversed bits (Burley 2020).
@@ -564,6 +603,20 @@ mod tests {
             assert!(seen.insert(nested_uniform_scramble(i << 20, 0xabcd_1234) >> 20));
         }
         assert_eq!((0..8).map(sobol_second).map(|x| x >> 29).collect::<Vec<_>>(), [0, 4, 6, 2, 5, 1, 3, 7]);
+        // The tables give what the generator matrix gives, bit by bit of the index.
+        let by_bits = |mut i: u32| {
+            let (mut x, mut v) = (0u32, 1u32 << 31);
+            while i != 0 {
+                x ^= v & (i & 1).wrapping_neg();
+                i >>= 1;
+                v ^= v >> 1;
+            }
+            x
+        };
+        let mut s = Sampler::new(1, 2, 3);
+        for i in (0..5000u32).chain((0..5000).map(|_| s.next_u64() as u32)).chain([u32::MAX]) {
+            assert_eq!(sobol_second(i), by_bits(i), "index {i}");
+        }
     }
 
     #[test]
