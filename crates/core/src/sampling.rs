@@ -298,15 +298,15 @@ pub fn feistel_permute(i: u32, m: u32, key: u64) -> u32 {
     let (mut l, mut r) = ((i >> b) & mask_a, i & mask_b);
     if m <= 8 {
         // A table of 2^b entries of a bits (or 2^a of b) fits in 64 bits when a, b <= 4.
-        // The round keys come from `key` by independent one-multiply mixes (no chain).
-        let k = |j: u64| {
-            let x = key.wrapping_add(j.wrapping_mul(0x9e37_79b9_7f4a_7c15));
-            let x = (x ^ (x >> 32)).wrapping_mul(0xd6e8_feb8_6659_fd93);
+        // The round keys: one fold of `key`, then a multiply and a fold each (no chain).
+        let folded = key ^ (key >> 32);
+        let k = |j: usize| {
+            let x = folded.wrapping_mul(ROUND_KEYS[j]);
             x ^ (x >> 32)
         };
         for j in 0..3 {
-            l ^= (k(2 * j + 1) >> (r * a)) as u32 & mask_a;
-            r ^= (k(2 * j + 2) >> (l * b)) as u32 & mask_b;
+            l ^= (k(2 * j) >> (r * a)) as u32 & mask_a;
+            r ^= (k(2 * j + 1) >> (l * b)) as u32 & mask_b;
         }
         return (l << b) | r;
     }
@@ -320,6 +320,17 @@ pub fn feistel_permute(i: u32, m: u32, key: u64) -> u32 {
     }
     (l << b) | r
 }
+
+/// Odd multipliers that make [`feistel_permute`]'s round keys from one folded key (each
+/// round's product folded once more, so its low bits depend on all of the key's).
+const ROUND_KEYS: [u64; 6] = [
+    0xd6e8_feb8_6659_fd93,
+    0x9e37_79b9_7f4a_7c15,
+    0xbf58_476d_1ce4_e5b9,
+    0x94d0_49bb_1331_11eb,
+    0xff51_afd7_ed55_8ccd,
+    0xc4ce_b9fe_1a85_ec53,
+];
 
 /// A 32-bit hash in which every input bit affects every output bit (two multiply-xorshift
 /// rounds).

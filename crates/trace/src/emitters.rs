@@ -17,6 +17,15 @@ enum Piece {
         e2: Vec3A,
         normal: Vec3A,
     },
+    /// `p0 + u e1 + v e2` for `u, v` in [0, 1]: a quad light sampled as one piece, so a
+    /// stratified 2D sample stays stratified over the whole light (two fan triangles would
+    /// spend a separate number on the choice between them).
+    Parallelogram {
+        p0: Vec3A,
+        e1: Vec3A,
+        e2: Vec3A,
+        normal: Vec3A,
+    },
     Sphere {
         center: Vec3A,
         radius: f32,
@@ -90,6 +99,19 @@ fn offset_toward(point: Vec3A, normal: Vec3A, wi: Vec3A) -> Vec3A {
     prism_core::ray::offset_origin(point, if normal.dot(wi) < 0.0 { normal } else { -normal })
 }
 
+/// A quad whose opposite sides are equal (to a few ulps of its size) as one piece, with
+/// its area; `None` for other polygons.
+fn parallelogram(v: &[Vec3A]) -> Option<(Piece, f32)> {
+    let [a, b, c, d] = v else { return None };
+    let (e1, e2) = (*b - *a, *d - *a);
+    let scale = e1.length().max(e2.length());
+    let n = e1.cross(e2);
+    let area = n.length();
+    let flat = (*c - *a - e1 - e2).length() <= 1e-5 * scale;
+    (flat && area > 0.0 && area.is_finite())
+        .then(|| (Piece::Parallelogram { p0: *a, e1, e2, normal: n / area }, area))
+}
+
 fn triangle_piece(p0: Vec3A, e1: Vec3A, e2: Vec3A) -> Piece {
     Piece::Triangle { p0, e1, e2, normal: e1.cross(e2).normalize() }
 }
@@ -129,8 +151,12 @@ impl Emitters {
             let x = |p: Vec3A| a.to_world.transform_point3a(p);
             match &a.geometry {
                 Geometry::Polygon(p) => {
-                    // Fan triangulation: exact for the convex quads lights usually are.
                     let v: Vec<Vec3A> = p.vertices.iter().map(|&v| x(v)).collect();
+                    if let Some((piece, area)) = parallelogram(&v) {
+                        push(piece, area, &mut list);
+                        continue;
+                    }
+                    // Fan triangulation: exact for convex polygons.
                     for k in 1..v.len() - 1 {
                         let (e1, e2) = (v[k] - v[0], v[k + 1] - v[0]);
                         push(triangle_piece(v[0], e1, e2), 0.5 * e1.cross(e2).length(), &mut list);
@@ -204,6 +230,7 @@ impl Emitters {
                 let b = uniform_triangle(u);
                 (p0 + e1 * b.x + e2 * b.y, normal)
             }
+            Piece::Parallelogram { p0, e1, e2, normal } => (p0 + e1 * u.x + e2 * u.y, normal),
             Piece::Sphere { center, radius } => {
                 let n = uniform_sphere(u);
                 (center + n * radius, n)
@@ -221,5 +248,60 @@ impl Emitters {
             two_sided: e.two_sided,
             pdf_area: e.pdf_area,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Affine3A, Vec3};
+    use prism_core::Camera;
+    use prism_core::camera::CameraKind;
+    use prism_core::shape::InsideTest;
+    use prism_scene::{Material, Scene, Shape};
+
+    fn with_light(vertices: Vec<Vec3>) -> Emitters {
+        let camera =
+            Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::Z, Vec3::ZERO, Vec3::Y, 4, 4).unwrap();
+        let mut s = Scene::new("light", camera);
+        let m = s.add_material(Material { emission: Rgb::ONE, ..Material::diffuse("l", Rgb::ZERO) });
+        s.add_object("l", Shape::Polygon { vertices, test: InsideTest::default() }, m, Affine3A::IDENTITY);
+        Emitters::new(&World::new(&s))
+    }
+
+    /// A parallelogram light is one piece, sampled uniformly over its whole area, so a
+    /// sample's two numbers map straight to the light's two axes; a trapezoid is fanned.
+    #[test]
+    fn quad_lights_are_sampled_as_one_piece() {
+        let quad = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(3.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ];
+        let e = with_light(quad);
+        assert_eq!(e.len(), 1);
+        let at = |u: Vec2| e.sample(0.3, u).unwrap();
+        assert!((at(Vec2::new(0.5, 0.5)).point - Vec3A::new(1.5, 0.5, 0.0)).length() < 1e-6);
+        assert!((at(Vec2::new(0.25, 0.75)).point - Vec3A::new(1.25, 0.75, 0.0)).length() < 1e-6);
+        let s = at(Vec2::new(0.1, 0.9));
+        assert_eq!(s.normal, Vec3A::Z);
+        assert!((s.pdf_area * 2.0 - 1.0).abs() < 1e-6, "area 2: {}", s.pdf_area);
+        let trapezoid = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(3.0, 0.0, 0.0),
+            Vec3::new(2.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ];
+        let t = with_light(trapezoid);
+        assert_eq!(t.len(), 2);
+        // Uniform by area either way: the mean of many points is the centroid.
+        let mut sampler = prism_core::sampling::Sampler::new(1, 0, 0);
+        let n = 200_000;
+        let mean =
+            (0..n).map(|_| t.sample(sampler.next_f32(), sampler.next_2d()).unwrap().point).sum::<Vec3A>()
+                / n as f32;
+        // The trapezoid's centroid: x = 1.5, y = (b + 2a) h / (3 (a + b)) with a = 1, b = 3.
+        assert!((mean - Vec3A::new(1.5, 5.0 / 12.0, 0.0)).length() < 5e-3, "{mean}");
     }
 }
