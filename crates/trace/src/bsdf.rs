@@ -108,7 +108,7 @@ impl Bsdf {
     }
 
     /// The albedo when the BSDF is a single Lambertian lobe, the common case that `eval`,
-    /// `pdf` and `sample` take a short way for (with the same arithmetic as the general one).
+    /// `pdf` and `sample` take a short way for (the general one's values, to rounding).
     #[inline(always)]
     fn lambertian(&self) -> Option<Rgb> {
         match (self.len, &self.lobes[0]) {
@@ -150,12 +150,9 @@ impl Bsdf {
             if wi.z <= 0.0 || wi.z.is_nan() {
                 return None;
             }
-            let pdf = self.prob[0] * (wi.z * FRAC_1_PI);
-            if pdf.is_nan() || pdf <= 0.0 || !pdf.is_finite() {
-                return None;
-            }
-            let f = albedo * FRAC_1_PI;
-            return Some(BsdfSample { wi, weight: f * wi.z.abs() / pdf, pdf, delta: false });
+            // f |cos| / pdf is the albedo itself (prob[0] is 1 for a lone lobe).
+            let pdf = wi.z * FRAC_1_PI;
+            return Some(BsdfSample { wi, weight: albedo, pdf, delta: false });
         }
         let mut acc = 0.0;
         let mut k = self.len - 1;

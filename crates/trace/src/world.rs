@@ -92,6 +92,18 @@ pub struct Tri {
     pub material: u32,
 }
 
+/// What a mesh triangle's hits share, computed once.
+#[derive(Clone, Copy, Debug)]
+struct TriFrame {
+    /// Unit geometric normal.
+    ng: Vec3A,
+    /// See `Hit::uv_scale`.
+    uv_scale: f32,
+    /// No vertex normals, uvs or colours, no motion, an untextured material: a hit needs
+    /// no barycentric coordinates (its uv is never read), so none are computed.
+    plain: bool,
+}
+
 /// One triangle of the fan of a polygon that is tested as triangles (see the module docs).
 #[derive(Clone, Copy, Debug)]
 struct PolyTri {
@@ -112,6 +124,7 @@ pub struct Hit {
     pub ng: Vec3A,
     /// Unit shading normal (interpolated for meshes with normals), on the side of `ng`.
     pub ns: Vec3A,
+    /// Texture coordinates (zero on mesh triangles that nothing textures, see `TriFrame`).
     pub uv: Vec2,
     /// Texture-coordinate units per world unit at the hit, to turn a footprint in the world
     /// into one in uv for mip-mapping.
@@ -196,7 +209,7 @@ pub struct World {
     bvh: Bvh,
     rest_ids: Vec<u32>,
     /// Per mesh triangle: its unit normal and uv scale (see `Hit`), computed once.
-    tri_frames: Vec<(Vec3A, f32)>,
+    tri_frames: Vec<TriFrame>,
     /// Polygons tested as fans of triangles (their analytic entries are in neither list below).
     poly_tris: Vec<PolyTri>,
     /// Analytic shapes with finite bounds (in the BVH) and without (planes: always tested).
@@ -377,7 +390,6 @@ impl World {
             }
         };
         w.other = other;
-        w.tri_frames = w.triangles.iter().map(|t| w.triangle_frame(t)).collect();
         w.constant_bsdfs = w
             .materials
             .iter()
@@ -386,6 +398,7 @@ impl World {
                 (!textured).then(|| [false, true].map(|blinn| bsdf_for(m, m.diffuse.value, blinn)))
             })
             .collect();
+        w.tri_frames = w.triangles.iter().map(|t| w.triangle_frame(t)).collect();
         w
     }
 
@@ -504,6 +517,23 @@ impl World {
         let nb = self.bounded.len() as u32;
         if p < nt {
             let t = &self.triangles[p as usize];
+            let TriFrame { ng, uv_scale, plain } = self.tri_frames[p as usize];
+            if plain {
+                // Nothing to interpolate: the traversal's distance is all the hit needs.
+                let dist = ray.t_max;
+                return Some(Hit {
+                    t: dist,
+                    point: ray.at(dist),
+                    ng,
+                    ns: ng,
+                    uv: Vec2::ZERO,
+                    uv_scale,
+                    material: t.material,
+                    color: Rgb::ONE,
+                    time: ray.time,
+                    samplable: true,
+                });
+            }
             let motion = self.mesh_motion[t.mesh as usize];
             let shifted = Ray { origin: ray.origin - motion * ray.time, ..*ray };
             let h = t.tri.intersect(&shifted)?;
@@ -561,8 +591,13 @@ impl World {
     }
 
     /// The unit geometric normal of a mesh triangle and its uv units per world unit.
-    fn triangle_frame(&self, t: &Tri) -> (Vec3A, f32) {
+    fn triangle_frame(&self, t: &Tri) -> TriFrame {
         let mesh = &self.meshes[t.mesh as usize];
+        let plain = mesh.normals.is_empty()
+            && mesh.uvs.is_empty()
+            && mesh.colors.is_empty()
+            && self.mesh_motion[t.mesh as usize] == Vec3A::ZERO
+            && self.constant_bsdfs.get(t.material as usize).is_some_and(Option::is_some);
         let [i0, i1, i2] = mesh.indices[t.index as usize].map(|i| i as usize);
         let uv_scale = if mesh.uvs.is_empty() {
             1.0 / (2.0 * t.tri.area()).sqrt().max(1e-12)
@@ -570,14 +605,14 @@ impl World {
             let (a, b, c) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
             ((b - a).perp_dot(c - a).abs() / (2.0 * t.tri.area()).max(1e-20)).sqrt()
         };
-        (t.tri.normal(), uv_scale)
+        TriFrame { ng: t.tri.normal(), uv_scale, plain }
     }
 
     fn triangle_hit(&self, p: usize, ray: &Ray, dist: f32, b: [f32; 3]) -> Hit {
         let t = &self.triangles[p];
         let mesh = &self.meshes[t.mesh as usize];
         let [i0, i1, i2] = mesh.indices[t.index as usize].map(|i| i as usize);
-        let (ng, uv_scale) = self.tri_frames[p];
+        let TriFrame { ng, uv_scale, .. } = self.tri_frames[p];
         let interp3 = |a: &[Vec3]| Vec3A::from(a[i0] * b[0] + a[i1] * b[1] + a[i2] * b[2]);
         let mut ns = if mesh.normals.is_empty() { ng } else { interp3(&mesh.normals).normalize_or(ng) };
         if ns.dot(ng) < 0.0 {
