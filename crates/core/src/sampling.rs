@@ -92,18 +92,22 @@ impl Sampler {
     /// moves the samples whose indices differ in their last digit together in every draw,
     /// and correlates draws (products of two draws got 2-3x the variance of independent
     /// ones). Kensler's [`permute`] keeps some of that in its low bits at small counts
-    /// (1.7x at 16 samples); a keyed Feistel network on the index bits does not.
+    /// (1.7x at 16 samples); a keyed Feistel network on the index bits does not, at any count.
     #[inline]
     fn shuffled(&self, key: u64) -> u32 {
         if self.index >= self.count {
             // Past the count (no caller does this): a hash of the index.
             return self.index ^ (mix64(key) as u32);
         }
-        if self.count.is_power_of_two() {
-            feistel_permute(self.index, self.count.trailing_zeros(), key)
-        } else {
-            permute(self.index, self.count, key as u32)
+        // Other counts walk the cycle of the next power of two's permutation back into
+        // range: fewer than two steps on average, and no correlation between draws (Kensler's
+        // `permute` gave 1.2x the variance of independent draws at 12 samples).
+        let m = 32 - (self.count - 1).leading_zeros();
+        let mut i = feistel_permute(self.index, m, key);
+        while i >= self.count {
+            i = feistel_permute(i, m, key);
         }
+        i
     }
 
     #[inline]
@@ -591,7 +595,8 @@ mod tests {
         // pairing of two stratified sets (an Owen scramble of the index as the shuffle gave
         // 3.4x at 64 samples, Kensler's permutation 1.7x at 16, a four-round Feistel network
         // 1.2x at 32; six rounds give 1.08, 1.04, 1.01, 1.02 at 16, 32, 64, 256).
-        for n in [16u32, 32, 64, 256, 512] {
+        // Counts that are not powers of two too (12 came out 1.07, 100 1.01).
+        for n in [16u32, 32, 64, 256, 512, 12, 24, 36, 100] {
             let (pixels, mut var) = (3000u64, 0.0f64);
             for pixel in 0..pixels {
                 let mut est = 0.0f64;
