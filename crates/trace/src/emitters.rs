@@ -273,12 +273,8 @@ mod tests {
     /// sample's two numbers map straight to the light's two axes; a trapezoid is fanned.
     #[test]
     fn quad_lights_are_sampled_as_one_piece() {
-        let quad = vec![
-            Vec3::new(0.0, 0.0, 0.0),
-            Vec3::new(2.0, 0.0, 0.0),
-            Vec3::new(3.0, 1.0, 0.0),
-            Vec3::new(1.0, 1.0, 0.0),
-        ];
+        let flat = |xy: [(f32, f32); 4]| xy.iter().map(|&(x, y)| Vec3::new(x, y, 0.0)).collect::<Vec<_>>();
+        let quad = flat([(0.0, 0.0), (2.0, 0.0), (3.0, 1.0), (1.0, 1.0)]);
         let e = with_light(quad);
         assert_eq!(e.len(), 1);
         let at = |u: Vec2| e.sample(0.3, u).unwrap();
@@ -287,12 +283,7 @@ mod tests {
         let s = at(Vec2::new(0.1, 0.9));
         assert_eq!(s.normal, Vec3A::Z);
         assert!((s.pdf_area * 2.0 - 1.0).abs() < 1e-6, "area 2: {}", s.pdf_area);
-        let trapezoid = vec![
-            Vec3::new(0.0, 0.0, 0.0),
-            Vec3::new(3.0, 0.0, 0.0),
-            Vec3::new(2.0, 1.0, 0.0),
-            Vec3::new(1.0, 1.0, 0.0),
-        ];
+        let trapezoid = flat([(0.0, 0.0), (3.0, 0.0), (2.0, 1.0), (1.0, 1.0)]);
         let t = with_light(trapezoid);
         assert_eq!(t.len(), 2);
         // Uniform by area either way: the mean of many points is the centroid.
