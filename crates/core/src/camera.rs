@@ -62,6 +62,43 @@ impl ApertureMask {
     }
 }
 
+/// A camera's rays, with the image plane's extent worked out (see
+/// [`Camera::ray_generator`]).
+#[derive(Clone, Copy, Debug)]
+pub struct RayGenerator<'a> {
+    camera: &'a Camera,
+    /// Half extents of the image plane at distance 1 (or of the orthographic window).
+    extent: Vec2,
+    /// 2 / width, 2 / height: film pixels to normalised device coordinates.
+    scale: Vec2,
+}
+
+impl RayGenerator<'_> {
+    /// [`Camera::generate_ray`].
+    #[inline]
+    pub fn generate(&self, film: Vec2, u_lens: Vec2, u_time: f32) -> Ray {
+        let c = self.camera;
+        let ndc = Vec2::new(film.x * self.scale.x - 1.0, 1.0 - film.y * self.scale.y);
+        let e = self.extent;
+        let (o, d) = match &c.kind {
+            CameraKind::Pinhole { .. } => (Vec3A::ZERO, Vec3A::new(ndc.x * e.x, ndc.y * e.y, -1.0)),
+            CameraKind::Orthographic { .. } => (Vec3A::new(ndc.x * e.x, ndc.y * e.y, 0.0), Vec3A::NEG_Z),
+            CameraKind::ThinLens { lens_radius, focus_distance, aperture, .. } => {
+                let pinhole_dir = Vec3A::new(ndc.x * e.x, ndc.y * e.y, -1.0);
+                // Every ray through the pixel meets at the point of the plane of focus.
+                let focus = pinhole_dir * *focus_distance;
+                let lens = aperture.sample(u_lens) * *lens_radius;
+                let o = Vec3A::new(lens.x, lens.y, 0.0);
+                (o, focus - o)
+            }
+        };
+        let origin = c.to_world.transform_point3a(o);
+        let dir = c.to_world.transform_vector3a(d);
+        let time = c.shutter.0 + (c.shutter.1 - c.shutter.0) * u_time;
+        Ray::new(origin, dir).with_time(time)
+    }
+}
+
 impl Aperture {
     /// A point on the unit-radius aperture.
     #[inline]
@@ -136,32 +173,21 @@ impl Camera {
     /// time sample `u_time` in [0, 1).
     #[inline]
     pub fn generate_ray(&self, film: Vec2, u_lens: Vec2, u_time: f32) -> Ray {
-        let ndc = Vec2::new(2.0 * film.x / self.width as f32 - 1.0, 1.0 - 2.0 * film.y / self.height as f32);
-        let (o, d) = match &self.kind {
-            CameraKind::Pinhole { fov } => {
-                let e = self.half_extent((fov * 0.5).tan());
-                (Vec3A::ZERO, Vec3A::new(ndc.x * e.x, ndc.y * e.y, -1.0))
-            }
-            CameraKind::Orthographic { size } => {
-                let e = self.half_extent(size * 0.5);
-                (Vec3A::new(ndc.x * e.x, ndc.y * e.y, 0.0), Vec3A::NEG_Z)
-            }
-            CameraKind::ThinLens { fov, lens_radius, focus_distance, aperture } => {
-                let e = self.half_extent((fov * 0.5).tan());
-                let pinhole_dir = Vec3A::new(ndc.x * e.x, ndc.y * e.y, -1.0);
-                // Every ray through the pixel meets at the point of the plane of focus.
-                let focus = pinhole_dir * *focus_distance;
-                let lens = aperture.sample(u_lens) * *lens_radius;
-                let o = Vec3A::new(lens.x, lens.y, 0.0);
-                (o, focus - o)
-            }
-        };
-        let origin = self.to_world.transform_point3a(o);
-        let dir = self.to_world.transform_vector3a(d);
-        let time = self.shutter.0 + (self.shutter.1 - self.shutter.0) * u_time;
-        Ray::new(origin, dir).with_time(time)
+        self.ray_generator().generate(film, u_lens, u_time)
     }
 
+    /// What every ray of this camera shares, computed once (a renderer makes one per
+    /// render, not a tangent and two divisions per ray).
+    pub fn ray_generator(&self) -> RayGenerator<'_> {
+        let extent = match &self.kind {
+            CameraKind::Pinhole { fov } | CameraKind::ThinLens { fov, .. } => {
+                self.half_extent((fov * 0.5).tan())
+            }
+            CameraKind::Orthographic { size } => self.half_extent(size * 0.5),
+        };
+        let scale = Vec2::new(2.0 / self.width as f32, 2.0 / self.height as f32);
+        RayGenerator { camera: self, extent, scale }
+    }
     /// The width of one pixel's ray cone: `base + angle * distance` in world units, for
     /// texture filtering.
     pub fn pixel_footprint(&self) -> (f32, f32) {

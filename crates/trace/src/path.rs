@@ -53,7 +53,7 @@ const MAX_CROSSINGS: u32 = 256;
 /// without media, where the ratios stay 1).
 #[inline]
 fn weighted(beta: Rgb, ratios: Rgb) -> Rgb {
-    beta / (ratios.element_sum() / 3.0)
+    if ratios == Rgb::ONE { beta } else { beta / (ratios.element_sum() / 3.0) }
 }
 
 /// Russian roulette past depth `rr_depth`: whether the path goes on (its throughput then
