@@ -45,6 +45,16 @@ impl KdNode {
         KdNode { a: first as u32, b: ((count as u32) << 2) | LEAF_TAG }
     }
 
+    /// This node moved into a tree whose nodes and primitive indices start `nodes` and
+    /// `prims` further on.
+    fn shifted(self, nodes: usize, prims: usize) -> Self {
+        if self.is_leaf() {
+            KdNode::leaf(self.a as usize + prims, self.prim_count())
+        } else {
+            KdNode::interior(self.axis(), self.split(), self.above_child() + nodes)
+        }
+    }
+
     #[inline]
     pub fn is_leaf(&self) -> bool {
         self.b & 3 == LEAF_TAG
@@ -95,6 +105,9 @@ pub struct KdConfig {
     pub max_depth: Option<u32>,
     /// Nodes with at most this many primitives become leaves without pricing a split.
     pub leaf_size: usize,
+    /// Nodes with at least this many primitives build their two subtrees on two threads
+    /// (the tree is the same as a serial build's).
+    pub parallel_min: usize,
 }
 
 impl Default for KdConfig {
@@ -105,6 +118,7 @@ impl Default for KdConfig {
             empty_bonus: 0.2,
             max_depth: None,
             leaf_size: 1,
+            parallel_min: 16_384,
         }
     }
 }
@@ -358,9 +372,46 @@ impl Builder<'_> {
 
         let me = self.nodes.len();
         self.nodes.push(KdNode::leaf(0, 0)); // patched below
+        if n >= self.cfg.parallel_min && rayon::current_num_threads() > 1 {
+            // The above subtree in a builder of its own (its own scratch), appended after
+            // the below one: the depth-first order of a serial build.
+            let mut sub = self.fresh();
+            rayon::join(
+                || self.build(below_voxel, below, depth + 1),
+                || sub.build(above_voxel, above, depth + 1),
+            );
+            self.nodes[me] = KdNode::interior(k, pos, self.nodes.len());
+            self.append(sub);
+            return;
+        }
         self.build(below_voxel, below, depth + 1);
         self.nodes[me] = KdNode::interior(k, pos, self.nodes.len());
         self.build(above_voxel, above, depth + 1);
+    }
+
+    /// An empty builder over the same primitives and settings.
+    fn fresh(&self) -> Self {
+        Builder {
+            boxes: self.boxes,
+            cfg: self.cfg,
+            max_depth: self.max_depth,
+            side: vec![BOTH; self.boxes.len()],
+            nodes: Vec::new(),
+            prim_bounds: Vec::new(),
+            prim_indices: Vec::new(),
+            leaves: 0,
+            deepest: 0,
+        }
+    }
+
+    /// Append a subtree that `fresh` started (its indices made relative to this tree).
+    fn append(&mut self, sub: Builder<'_>) {
+        let (nodes, prims) = (self.nodes.len(), self.prim_indices.len());
+        self.nodes.extend(sub.nodes.into_iter().map(|n| n.shifted(nodes, prims)));
+        self.prim_bounds.extend(sub.prim_bounds);
+        self.prim_indices.extend(sub.prim_indices);
+        self.leaves += sub.leaves;
+        self.deepest = self.deepest.max(sub.deepest);
     }
 }
 

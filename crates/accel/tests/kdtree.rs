@@ -349,3 +349,22 @@ fn kdtree_stress_many_seeds() {
         check_all(&kd, &prims, &rays, 1.0);
     }
 }
+
+/// Building big nodes' subtrees on two threads gives the serial build's tree exactly (same
+/// nodes, primitive order and statistics), however many threads run it.
+#[test]
+fn parallel_build_is_the_serial_build() {
+    let prims = Tris::new(triangle_soup(5, 6000));
+    let serial = KdTree::build_with(&prims, KdConfig { parallel_min: usize::MAX, ..Default::default() });
+    for threads in [2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let parallel =
+            pool.install(|| KdTree::build_with(&prims, KdConfig { parallel_min: 200, ..Default::default() }));
+        assert_eq!(parallel.nodes(), serial.nodes(), "{threads} threads");
+        assert_eq!(parallel.prim_indices(), serial.prim_indices());
+        assert_eq!(format!("{:?}", parallel.index_stats()), format!("{:?}", serial.index_stats()));
+        // And it answers every query as brute force does (the node boxes too).
+        check_all(&parallel, &prims, &rays_for(1.0, 3000, 21), 1.0);
+    }
+    assert!(serial.nodes().len() > 1000, "{} nodes: too few to split in parallel", serial.nodes().len());
+}
