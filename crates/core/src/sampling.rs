@@ -47,18 +47,32 @@ const PRIMES: [u32; 32] = [
 /// of `count`. Each call to `next_*` uses the next dimension.
 #[derive(Clone, Debug)]
 pub struct Sampler {
+    /// This sample's key: independent numbers (every kind's integers and jitters).
     key: u64,
+    /// The pixel's key, shared by its samples: the structured kinds' shuffles, scrambles and
+    /// rotations (0 for independent samplers, which have none).
+    pixel_key: u64,
     dim: u64,
     kind: SamplerKind,
     index: u32,
     count: u32,
+    /// Bits of the indices below `count` (its base-2 logarithm, rounded up).
+    bits: u32,
 }
 
 impl Sampler {
     /// An independent sampler (every dimension its own hash).
     pub fn new(seed: u64, pixel: u64, index: u64) -> Self {
         let key = mix64(mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15).wrapping_add(pixel)).wrapping_add(index));
-        Sampler { key, dim: 0, kind: SamplerKind::Independent, index: index as u32, count: 1 }
+        Sampler {
+            key,
+            pixel_key: 0,
+            dim: 0,
+            kind: SamplerKind::Independent,
+            index: index as u32,
+            count: 1,
+            bits: 0,
+        }
     }
 
     /// Sample `index` of `count` of a pixel, spread by `kind`.
@@ -67,16 +81,23 @@ impl Sampler {
         s.kind = kind;
         s.index = index;
         s.count = count.max(1);
-        // Per-pixel (not per-sample) key for the structured kinds' shuffles and rotations.
+        s.bits = 32 - (s.count - 1).leading_zeros();
         if kind != SamplerKind::Independent {
-            s.key = mix64(mix64(seed ^ 0x5bd1_e995).wrapping_add(pixel));
+            s.pixel_key = mix64(mix64(seed ^ 0x5bd1_e995).wrapping_add(pixel));
         }
         s
     }
 
+    /// A hash of this sample's key, dimension `dim` and `salt`.
     #[inline]
     fn hash(&self, dim: u64, salt: u64) -> u64 {
-        mix64(self.key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
+        keyed(self.key, dim, salt)
+    }
+
+    /// A hash of the pixel's key (the same for all its samples), `dim` and `salt`.
+    #[inline]
+    fn pixel_hash(&self, dim: u64, salt: u64) -> u64 {
+        keyed(self.pixel_key, dim, salt)
     }
 
     /// The next Sobol draw: this sample's place in the draw's shuffle, and the draw's hash
@@ -84,7 +105,7 @@ impl Sampler {
     #[inline]
     fn sobol_index(&mut self) -> (u32, u64) {
         self.dim += 1;
-        let h = self.hash(self.dim, 9);
+        let h = self.pixel_hash(self.dim, 9);
         (self.shuffled(h), h)
     }
 
@@ -103,22 +124,18 @@ impl Sampler {
         // Other counts walk the cycle of the next power of two's permutation back into
         // range: fewer than two steps on average, and no correlation between draws (Kensler's
         // `permute` gave 1.2x the variance of independent draws at 12 samples).
-        let m = 32 - (self.count - 1).leading_zeros();
-        let mut i = feistel_permute(self.index, m, key);
+        let mut i = feistel_permute(self.index, self.bits, key);
         while i >= self.count {
-            i = feistel_permute(i, m, key);
+            i = feistel_permute(i, self.bits, key);
         }
         i
     }
 
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
+        // Integers are never stratified: the sample's own key, whatever the kind.
         self.dim += 1;
-        match self.kind {
-            SamplerKind::Independent => self.hash(self.dim, 0),
-            // Integers are never stratified: mix in the sample index.
-            _ => self.hash(self.dim, mix64(self.index as u64 + 1)),
-        }
+        self.hash(self.dim, 0)
     }
 
     /// Uniform in [0, 1).
@@ -129,8 +146,10 @@ impl Sampler {
             SamplerKind::Stratified => {
                 self.dim += 1;
                 let d = self.dim;
-                let stratum = permute(self.index, self.count, self.hash(d, 1) as u32);
-                let jitter = to_unit(self.hash(d, mix64(self.index as u64 + 7)));
+                let stratum = permute(self.index, self.count, self.pixel_hash(d, 1) as u32);
+                // (Jitters keyed by pixel and index, not by the sample's key: the radiosity
+                // shadow pass's tests pin element layouts that come from these streams.)
+                let jitter = to_unit(self.pixel_hash(d, mix64(self.index as u64 + 7)));
                 ((stratum as f32 + jitter) / self.count as f32).min(ONE_MINUS_EPS)
             }
             SamplerKind::Sobol => {
@@ -144,7 +163,7 @@ impl Sampler {
                 self.dim += 1;
                 let d = self.dim as usize;
                 let base = PRIMES[(d - 1) % PRIMES.len()];
-                let shift = to_unit(self.hash(d as u64, 2));
+                let shift = to_unit(self.pixel_hash(d as u64, 2));
                 let v = radical_inverse(base, self.index as u64 + (d / PRIMES.len()) as u64 * 7919) + shift;
                 (v - v.floor()).min(ONE_MINUS_EPS)
             }
@@ -159,23 +178,20 @@ impl Sampler {
             self.dim += 1;
             let d = self.dim;
             let j = Vec2::new(
-                to_unit(self.hash(d, 3 + self.index as u64 * 2)),
-                to_unit(self.hash(d, 4 + self.index as u64 * 2)),
+                to_unit(self.pixel_hash(d, 3 + self.index as u64 * 2)),
+                to_unit(self.pixel_hash(d, 4 + self.index as u64 * 2)),
             );
             if side * side == self.count {
-                let cell = permute(self.index, self.count, self.hash(d, 5) as u32);
+                let cell = permute(self.index, self.count, self.pixel_hash(d, 5) as u32);
                 let (cx, cy) = (cell % side, cell / side);
                 return ((Vec2::new(cx as f32, cy as f32) + j) / side as f32).min(Vec2::splat(ONE_MINUS_EPS));
             }
-            let sx = permute(self.index, self.count, self.hash(d, 6) as u32);
-            let sy = permute(self.index, self.count, self.hash(d, 7) as u32);
+            let sx = permute(self.index, self.count, self.pixel_hash(d, 6) as u32);
+            let sy = permute(self.index, self.count, self.pixel_hash(d, 7) as u32);
             return ((Vec2::new(sx as f32, sy as f32) + j) / self.count as f32)
                 .min(Vec2::splat(ONE_MINUS_EPS));
         }
-        if self.kind == SamplerKind::Sobol && self.dim >= SOBOL_DRAWS {
-            return Vec2::new(to_unit(self.next_u64()), to_unit(self.next_u64()));
-        }
-        if self.kind == SamplerKind::Sobol {
+        if self.kind == SamplerKind::Sobol && self.dim < SOBOL_DRAWS {
             let (i, h) = self.sobol_index();
             let (sx, sy) = ((h >> 32) as u32, ((h >> 32) as u32 ^ h as u32).wrapping_mul(0x9e37_79b9));
             return Vec2::new(
@@ -185,6 +201,11 @@ impl Sampler {
         }
         Vec2::new(self.next_f32(), self.next_f32())
     }
+}
+
+#[inline]
+fn keyed(key: u64, dim: u64, salt: u64) -> u64 {
+    mix64(key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
 }
 
 /// Draws of a sample that take Sobol points: the camera's and the first two bounces'
@@ -510,27 +531,31 @@ mod tests {
         }
     }
 
-    /// Past [`SOBOL_DRAWS`] a Sobol sample's draws are independent: uniform, and different
-    /// for each sample of a pixel (not the pixel's one key).
+    /// A pixel's Sobol samples are stratified in the last of their first [`SOBOL_DRAWS`]
+    /// draws and independent after it: 64 independent numbers fall one in each of 64
+    /// intervals with a probability of 1e-27, so a stratified draw past the limit fails.
     #[test]
     fn sobol_draws_past_the_first_are_independent() {
-        let (n, mut sum, mut count) = (64u32, 0.0f64, 0u32);
-        let mut firsts = std::collections::HashSet::new();
+        let n = 64u32;
+        let (mut sum, mut count) = (0.0f64, 0u32);
         for pixel in 0..50u64 {
+            let (mut last, mut past, mut past_2d) = (vec![0u32; 64], vec![0u32; 64], vec![0u32; 64]);
             for i in 0..n {
                 let mut s = Sampler::with_kind(SamplerKind::Sobol, 4, pixel, i, n);
-                for _ in 0..SOBOL_DRAWS {
+                for _ in 1..SOBOL_DRAWS {
                     s.next_f32();
                 }
-                let (a, b) = (s.next_f32(), s.next_2d());
-                assert!([a, b.x, b.y].iter().all(|x| (0.0..1.0).contains(x)));
-                firsts.insert(a.to_bits());
+                let (l, a, b) = (s.next_f32(), s.next_f32(), s.next_2d());
+                for (bins, x) in [(&mut last, l), (&mut past, a), (&mut past_2d, b.x)] {
+                    bins[(x * 64.0) as usize] += 1;
+                }
                 sum += (a + b.x + b.y) as f64;
                 count += 3;
             }
+            assert!(last.iter().all(|&h| h == 1), "pixel {pixel}: draw {SOBOL_DRAWS} not stratified");
+            assert!(past.iter().any(|&h| h != 1) && past_2d.iter().any(|&h| h != 1), "pixel {pixel}");
         }
         assert!((sum / count as f64 - 0.5).abs() < 0.01, "mean {}", sum / count as f64);
-        assert!(firsts.len() > 3150, "{} distinct of 3200", firsts.len());
     }
 
     #[test]
@@ -631,8 +656,9 @@ mod tests {
         // with about the variance of independent samples, n / (n - 1) of it for a random
         // pairing of two stratified sets (an Owen scramble of the index as the shuffle gave
         // 3.4x at 64 samples, Kensler's permutation 1.7x at 16, a four-round Feistel network
-        // 1.2x at 32; six rounds give 1.08, 1.04, 1.01, 1.02 at 16, 32, 64, 256).
-        // Counts that are not powers of two too (12 came out 1.07, 100 1.01).
+        // 1.2x at 32; six rounds give 1.03, 1.07, 1.03, 0.99 at 16, 32, 64, 256, over 3000
+        // pixels, whose own noise is about 0.03). Counts that are not powers of two too
+        // (12 came out 1.07, 100 1.01).
         for n in [16u32, 32, 64, 256, 512, 12, 24, 36, 100] {
             let (pixels, mut var) = (3000u64, 0.0f64);
             for pixel in 0..pixels {
