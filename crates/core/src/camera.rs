@@ -6,7 +6,7 @@
 
 use crate::hdr_image::HdrImage;
 use crate::ray::Ray;
-use crate::sampling::{concentric_disc, regular_polygon};
+use crate::sampling::{Sampler, concentric_disc, regular_polygon};
 use glam::{Affine3A, Vec2, Vec3, Vec3A};
 use std::sync::Arc;
 
@@ -74,6 +74,18 @@ pub struct RayGenerator<'a> {
 }
 
 impl RayGenerator<'_> {
+    /// The ray through film point `film` with the lens and time numbers drawn from
+    /// `sampler`, only those the camera uses (a pinhole draws no lens sample, an
+    /// instantaneous shutter no time), so the sampler's dimensions go where they change
+    /// the image.
+    #[inline]
+    pub fn sample(&self, film: Vec2, sampler: &mut Sampler) -> Ray {
+        let c = self.camera;
+        let u_lens = if c.uses_lens() { sampler.next_2d() } else { Vec2::splat(0.5) };
+        let u_time = if c.uses_time() { sampler.next_f32() } else { 0.0 };
+        self.generate(film, u_lens, u_time)
+    }
+
     /// [`Camera::generate_ray`].
     #[inline]
     pub fn generate(&self, film: Vec2, u_lens: Vec2, u_time: f32) -> Ray {
@@ -149,8 +161,7 @@ impl Camera {
         Some(Camera { kind, to_world, width, height, shutter: (0.0, 0.0) })
     }
 
-    /// Whether rays depend on a lens sample (a thin lens): otherwise renderers draw none,
-    /// so the sampler's dimensions go where they change the image.
+    /// Whether rays depend on a lens sample (a thin lens; see [`RayGenerator::sample`]).
     #[inline]
     pub fn uses_lens(&self) -> bool {
         matches!(self.kind, CameraKind::ThinLens { .. })
@@ -188,6 +199,7 @@ impl Camera {
         let scale = Vec2::new(2.0 / self.width as f32, 2.0 / self.height as f32);
         RayGenerator { camera: self, extent, scale }
     }
+
     /// The width of one pixel's ray cone: `base + angle * distance` in world units, for
     /// texture filtering.
     pub fn pixel_footprint(&self) -> (f32, f32) {

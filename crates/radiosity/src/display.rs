@@ -15,6 +15,7 @@
 
 use glam::{Vec2, Vec3A};
 use prism_accel::Bvh;
+use prism_core::camera::RayGenerator;
 use prism_core::ray::offset_origin;
 use prism_core::sampling::{Sampler, SamplerKind};
 use prism_core::shape::{Triangle, TriangleHit, WatertightRay};
@@ -163,27 +164,27 @@ impl<'a> Display<'a> {
     pub fn render(&self, camera: &Camera) -> HdrImage {
         let (w, h) = (camera.width as usize, camera.height as usize);
         let mut img = HdrImage::new(w, h);
+        let rays = camera.ray_generator();
         img.pixels.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
             for (x, px) in row.iter_mut().enumerate() {
-                *px = self.pixel(camera, x, y);
+                *px = self.pixel(&rays, w, x, y);
             }
         });
         img
     }
 
-    fn pixel(&self, camera: &Camera, x: usize, y: usize) -> Rgb {
+    fn pixel(&self, rays: &RayGenerator, width: usize, x: usize, y: usize) -> Rgb {
         let corner = Vec2::new(x as f32, y as f32);
         let n = self.opts.spp.max(1);
         if n == 1 {
-            return self.radiance(&camera.generate_ray(corner + 0.5, Vec2::splat(0.5), 0.5));
+            return self.radiance(&rays.generate(corner + 0.5, Vec2::splat(0.5), 0.5));
         }
-        let pixel = (y * camera.width as usize + x) as u64;
+        let pixel = (y * width + x) as u64;
         let mut sum = Rgb::ZERO;
         for i in 0..n {
             let mut s = Sampler::with_kind(SamplerKind::Stratified, self.opts.seed, pixel, i, n);
             let film = corner + s.next_2d();
-            let (lens, time) = (s.next_2d(), s.next_f32());
-            sum += self.radiance(&camera.generate_ray(film, lens, time));
+            sum += self.radiance(&rays.sample(film, &mut s));
         }
         sum / n as f32
     }

@@ -86,7 +86,6 @@ where
     let tiles: Vec<(usize, usize)> =
         (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
     let done = AtomicUsize::new(0);
-    let (lens, time) = (camera.uses_lens(), camera.uses_time());
     let rays = camera.ray_generator();
     let total = if opts.total_spp == 0 { opts.spp } else { opts.total_spp.max(opts.first_sample + opts.spp) };
     let results: Vec<Option<(Film, RayStats)>> = tiles
@@ -105,9 +104,7 @@ where
                     let new_sampler =
                         |index: u64| Sampler::with_kind(opts.sampler, opts.seed, pixel, index as u32, total);
                     let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {
-                        let u_lens = if lens { sampler.next_2d() } else { Vec2::splat(0.5) };
-                        let u_time = if time { sampler.next_f32() } else { 0.0 };
-                        let ray = rays.generate(p, u_lens, u_time);
+                        let ray = rays.sample(p, &mut sampler);
                         stats.primary += 1;
                         radiance(&ray, &mut sampler, stats)
                     };
