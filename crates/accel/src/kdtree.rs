@@ -238,7 +238,7 @@ struct Builder<'a> {
     deepest: u32,
 }
 
-impl Builder<'_> {
+impl<'a> Builder<'a> {
     /// The SAH cost of splitting `voxel` at `pos` on axis `k` with `counts` = (primitives
     /// only below, only above, flat in the plane), and where the flat ones go.
     fn price(
@@ -391,11 +391,15 @@ impl Builder<'_> {
 
     /// An empty builder over the same primitives and settings.
     fn fresh(&self) -> Self {
+        Builder::new(self.boxes, self.cfg, self.max_depth)
+    }
+
+    fn new(boxes: &'a [Aabb], cfg: KdConfig, max_depth: u32) -> Self {
         Builder {
-            boxes: self.boxes,
-            cfg: self.cfg,
-            max_depth: self.max_depth,
-            side: vec![BOTH; self.boxes.len()],
+            boxes,
+            cfg,
+            max_depth,
+            side: vec![BOTH; boxes.len()],
             nodes: Vec::new(),
             prim_bounds: Vec::new(),
             prim_indices: Vec::new(),
@@ -456,17 +460,7 @@ impl KdTree {
         }
         let auto_depth = (8.0 + 1.3 * (count as f32).log2()).round() as u32;
         let max_depth = cfg.max_depth.unwrap_or(auto_depth).min(KD_MAX_DEPTH);
-        let mut b = Builder {
-            boxes,
-            cfg,
-            max_depth,
-            side: vec![BOTH; boxes.len()],
-            nodes: Vec::new(),
-            prim_bounds: Vec::new(),
-            prim_indices: Vec::new(),
-            leaves: 0,
-            deepest: 0,
-        };
+        let mut b = Builder::new(boxes, cfg, max_depth);
         b.build(tree.bounds, events, 0);
         let scale = tree.bounds.min.abs().max(tree.bounds.max.abs()).max_element();
         tree.eps = 1e-5 * scale + f32::MIN_POSITIVE;

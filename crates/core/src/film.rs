@@ -105,7 +105,8 @@ pub struct Film {
     pub y0: i64,
     /// The full image size, so samples are never splatted outside it.
     pub full: (usize, usize),
-    pub filter: Filter,
+    /// Set once, with `cut` derived from it (see [`Film::filter`]).
+    filter: Filter,
     /// The filter's [`Filter::cutoff`], computed once.
     cut: f32,
     sum: Vec<[f32; 3]>,
@@ -140,6 +141,11 @@ impl Film {
         let tx1 = (x1 as i64 + r).min(full.0 as i64);
         let ty1 = (y1 as i64 + r).min(full.1 as i64);
         Film::tile(tx0, ty0, (tx1 - tx0) as usize, (ty1 - ty0) as usize, full, filter)
+    }
+
+    /// The reconstruction filter the samples are splatted with.
+    pub fn filter(&self) -> Filter {
+        self.filter
     }
 
     /// Add radiance `l` seen at continuous image position `p` (pixels, full-image frame).

@@ -75,8 +75,9 @@ impl RasterLight {
 }
 
 /// Lanes of point lights: the sum over them at a pixel is one loop of fixed length over
-/// arrays, which the compiler vectorises (rooms lit by several lamps spend most of their
-/// frame there).
+/// arrays, written for the compiler to vectorise (rooms lit by several lamps spend most of
+/// their frame there). All eight lanes are summed however few lights there are: four for
+/// the model world's one light measured no faster.
 pub const LANES: usize = 8;
 
 /// A frame's lights for shading: the point lights (up to [`LANES`]) as lanes, the others

@@ -449,12 +449,13 @@ fn filled<T: Copy + Send + Sync>(v: T, n: usize) -> Vec<T> {
 /// Each tile's rows of the row-major frame `pixels` (none if it is empty), as disjoint
 /// slices, so tiles can write their pixels in place in parallel.
 fn tile_rows<'a, T>(pixels: &'a mut [T], tiles: &Tiles) -> Vec<Vec<&'a mut [T]>> {
+    if pixels.is_empty() {
+        // (An unread id buffer, every frame: no per-tile allocation for it.)
+        return (0..tiles.count()).map(|_| Vec::new()).collect();
+    }
     let mut out: Vec<Vec<&mut [T]>> =
         (0..tiles.count()).map(|_| Vec::with_capacity(tiles.size as usize)).collect();
     let (width, size) = (tiles.width as usize, tiles.size as usize);
-    if pixels.is_empty() {
-        return out;
-    }
     for (y, mut row) in pixels.chunks_exact_mut(width).enumerate() {
         let first = (y / size) * tiles.nx as usize;
         for list in &mut out[first..first + tiles.nx as usize] {

@@ -208,7 +208,7 @@ pub struct World {
     /// triangles and analytic shapes); its id `i` is primitive `rest_ids[i]`.
     bvh: Bvh,
     rest_ids: Vec<u32>,
-    /// Per mesh triangle: its unit normal and uv scale (see `Hit`), computed once.
+    /// Per mesh triangle, computed once.
     tri_frames: Vec<TriFrame>,
     /// Polygons tested as fans of triangles (their analytic entries are in neither list below).
     poly_tris: Vec<PolyTri>,
@@ -517,22 +517,9 @@ impl World {
         let nb = self.bounded.len() as u32;
         if p < nt {
             let t = &self.triangles[p as usize];
-            let TriFrame { ng, uv_scale, plain } = self.tri_frames[p as usize];
-            if plain {
+            if self.tri_frames[p as usize].plain {
                 // Nothing to interpolate: the traversal's distance is all the hit needs.
-                let dist = ray.t_max;
-                return Some(Hit {
-                    t: dist,
-                    point: ray.at(dist),
-                    ng,
-                    ns: ng,
-                    uv: Vec2::ZERO,
-                    uv_scale,
-                    material: t.material,
-                    color: Rgb::ONE,
-                    time: ray.time,
-                    samplable: true,
-                });
+                return Some(self.triangle_hit(p as usize, ray, ray.t_max, [1.0, 0.0, 0.0]));
             }
             let motion = self.mesh_motion[t.mesh as usize];
             let shifted = Ray { origin: ray.origin - motion * ray.time, ..*ray };
@@ -590,7 +577,7 @@ impl World {
         }
     }
 
-    /// The unit geometric normal of a mesh triangle and its uv units per world unit.
+    /// What every hit on a mesh triangle shares (see `TriFrame`).
     fn triangle_frame(&self, t: &Tri) -> TriFrame {
         let mesh = &self.meshes[t.mesh as usize];
         let plain = mesh.normals.is_empty()

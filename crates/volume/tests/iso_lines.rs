@@ -5,19 +5,9 @@ use std::collections::HashSet;
 use std::path::PathBuf;
 
 use glam::{Vec2, Vec3};
+use prism_core::sampling::Sampler;
 use prism_volume::Volume;
 use prism_volume::iso::{Field2, PlotOptions, isolines, isosurface, write_png, write_svg};
-
-struct Rng(u64);
-impl Rng {
-    fn f32(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
 
 fn scratch(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("prism-volume-iso").join(name);
@@ -84,9 +74,9 @@ fn saddles_follow_the_asymptotic_decider() {
 
 #[test]
 fn lines_are_connected_polylines_using_every_crossing_once() {
-    let mut rng = Rng(5);
+    let mut rng = Sampler::new(5, 0, 0);
     let (w, h) = (47, 39);
-    let f = Field2::from_fn(w, h, |_, _| rng.f32());
+    let f = Field2::from_fn(w, h, |_, _| rng.next_f32());
     let values = [0.25f32, 0.5, 0.75];
     for iso in isolines(&f, &values) {
         let v = iso.value;
@@ -124,9 +114,9 @@ fn lines_are_connected_polylines_using_every_crossing_once() {
 fn isolines_of_a_slice_are_the_isosurface_cut_by_that_plane() {
     // Both use the asymptotic decider on the z = k faces, so the surface's edges in that
     // plane are exactly the isoline segments.
-    let mut rng = Rng(17);
+    let mut rng = Sampler::new(17, 0, 0);
     let n = 14;
-    let vol = Volume::from_fn([n, n, n], |_, _, _| rng.f32());
+    let vol = Volume::from_fn([n, n, n], |_, _, _| rng.next_f32());
     let mesh = isosurface(&vol, 0.5);
     for k in [3usize, 7, 10] {
         let key = |p: Vec2| ((p.x * 4096.0).round() as i64, (p.y * 4096.0).round() as i64);

@@ -5,36 +5,31 @@
 mod common;
 
 use glam::Vec3;
+use prism_core::sampling::Sampler;
 use prism_volume::{Classification, Histogram, PeakOptions, Sample, Scale, Volume};
 
-/// A small deterministic generator (xorshift), so the tests need no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    /// Roughly normal: the sum of four uniforms, scaled to unit variance.
-    fn normal(&mut self) -> f32 {
-        let s: f32 = (0..4).map(|_| self.next()).sum();
-        (s - 2.0) * 3.0f32.sqrt()
-    }
+/// Roughly normal: the sum of four uniforms, scaled to unit variance.
+fn normal(rng: &mut Sampler) -> f32 {
+    let s: f32 = (0..4).map(|_| rng.next_f32()).sum();
+    (s - 2.0) * 3.0f32.sqrt()
 }
 
 fn check_linear<T: Sample>(v: &Volume<T>, f: impl Fn(Vec3) -> f32, grad: Vec3) {
     let [nx, ny, nz] = v.dims();
     let max = Vec3::new(nx as f32 - 1.0, ny as f32 - 1.0, nz as f32 - 1.0);
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    // Interpolation rounds at the size of the voxel values, not of the result: where the
+    // terms of a field cancel to near zero, the error is the values' rounding.
+    let corners = (0..8).map(|k| Vec3::new((k & 1) as f32, (k >> 1 & 1) as f32, (k >> 2) as f32) * max);
+    let rounding = 8.0 * f32::EPSILON * corners.map(|c| f(c).abs()).fold(0.0, f32::max);
+    let mut rng = Sampler::new(0x9E37_79B9_7F4A_7C15, 0, 0);
     for _ in 0..2000 {
         // Points from a voxel outside each face to a voxel beyond the far side.
-        let p = Vec3::new(rng.next(), rng.next(), rng.next()) * (max + 2.0) - 1.0;
+        let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * (max + 2.0) - 1.0;
         let clamped = p.clamp(Vec3::ZERO, max);
         let want = f(clamped);
         let got = v.sample_trilinear(p);
-        assert!((got - want).abs() <= 1e-4 * want.abs().max(1.0), "{:?} at {p}: {got} vs {want}", T::TYPE);
+        let tol = 1e-4 * want.abs().max(1.0) + rounding;
+        assert!((got - want).abs() <= tol, "{:?} at {p}: {got} vs {want}", T::TYPE);
         let g = v.gradient(p);
         assert!(
             (g - grad).length() <= 1e-4 * grad.length().max(1.0),
@@ -84,20 +79,20 @@ fn trilinear_and_gradient_are_exact_on_linear_fields_of_every_type() {
 fn trilinear_reproduces_a_bilinear_saddle_inside_each_cell() {
     // f = x * y is reproduced exactly by trilinear interpolation (it is bilinear).
     let v = Volume::from_fn([5, 5, 3], |x, y, _| (x * y) as f32);
-    let mut rng = Rng(7);
+    let mut rng = Sampler::new(7, 0, 0);
     for _ in 0..500 {
-        let p = Vec3::new(rng.next() * 4.0, rng.next() * 4.0, rng.next() * 2.0);
+        let p = Vec3::new(rng.next_f32() * 4.0, rng.next_f32() * 4.0, rng.next_f32() * 2.0);
         assert!((v.sample_trilinear(p) - p.x * p.y).abs() < 1e-4);
     }
 }
 
 /// A 48^3 volume: a ball of material B (about 180) in material A (about 40), with noise.
 fn two_materials() -> Volume<u8> {
-    let mut rng = Rng(12345);
+    let mut rng = Sampler::new(12345, 0, 0);
     Volume::from_fn([48, 48, 48], |x, y, z| {
         let d = Vec3::new(x as f32, y as f32, z as f32) - Vec3::splat(23.5);
         let base = if d.length() < 15.0 { 180.0 } else { 40.0 };
-        (base + 8.0 * rng.normal()).clamp(0.0, 255.0) as u8
+        (base + 8.0 * normal(&mut rng)).clamp(0.0, 255.0) as u8
     })
 }
 
