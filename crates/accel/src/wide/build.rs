@@ -20,8 +20,6 @@ const PAR_TASK: usize = 4096;
 const PAR_BIN: usize = 1 << 16;
 /// A leaf holds at most this many primitives; the collapse may merge subtrees further.
 const MAX_LEAF: usize = 4;
-/// Cost of a node visit relative to one primitive test, for the binary SAH.
-const TRAVERSAL: f32 = 1.0;
 
 /// A primitive's box and id, 32 bytes.
 #[derive(Clone, Copy, Debug)]
@@ -325,17 +323,15 @@ fn split(
     scratch: &mut Bins,
 ) -> Option<(usize, u32, Extent, Extent)> {
     let n = prims.len();
-    // Small nodes are leaves outright: the collapse prices leaves by packets of four
-    // triangles, so it would merge a split of four or fewer back into one packet anyway.
     if n <= MAX_LEAF {
-        return None;
+        return small_split(prims, e);
     }
     // Small nodes use fewer bins: about one per primitive.
     let nb = n.clamp(4, BINS);
     let map = BinMap::new(e, nb);
     if map.scale.cmpeq(Vec3A::ZERO).all() {
         // Coincident centroids: no bin separates them.
-        return (n > MAX_LEAF).then(|| median(prims, e));
+        return Some(median(prims, e));
     }
     let bins: &Bins = if n >= PAR_BIN {
         *scratch = prims
@@ -384,13 +380,11 @@ fn split(
             }
         }
     }
-    let area = unit.half_area(e.lo, e.hi);
-    let Some((cost, axis, bin)) = best else {
-        return (n > MAX_LEAF).then(|| median(prims, e));
+    // Nodes above the leaf size always split (the collapse merges them back where leaves
+    // of several packets pay).
+    let Some((_, axis, bin)) = best else {
+        return Some(median(prims, e));
     };
-    if n <= MAX_LEAF && area > 0.0 && n as f32 <= TRAVERSAL + cost / area {
-        return None;
-    }
     let left = bins.count[axis][..bin].iter().sum::<u32>() as usize;
     let fits = depth + 1 + ceil_log2(left.max(n - left)) < MAX_DEPTH;
     if !fits {
@@ -400,6 +394,47 @@ fn split(
     let mid = partition(prims, |p| map.bin(p.centroid(), axis) < bin);
     debug_assert_eq!(mid, left);
     Some((mid, axis as u32, el, er))
+}
+
+/// A node of at most [`MAX_LEAF`] primitives is one packet to the collapse, which prices
+/// it by its area. Splitting it only pays where the two halves' boxes together have less
+/// area than the node's: a Cornell box's floor and side wall (two slabs whose common box
+/// is the whole room, hit by every ray) but rarely neighbours on a mesh. So the split is
+/// offered then (the best over the three axes, by centroid order), and the collapse decides
+/// whether to use it.
+fn small_split(prims: &mut [Prim], e: &Extent) -> Option<(usize, u32, Extent, Extent)> {
+    let n = prims.len();
+    if n < 2 {
+        return None;
+    }
+    let unit = AreaUnit::of(e);
+    let mut best: Option<(f32, usize, usize)> = None;
+    for axis in 0..3 {
+        if e.chi[axis] <= e.clo[axis] {
+            continue;
+        }
+        let mut order = [0usize; MAX_LEAF];
+        order.iter_mut().enumerate().for_each(|(i, o)| *o = i);
+        order[..n].sort_by(|&a, &b| prims[a].centroid()[axis].total_cmp(&prims[b].centroid()[axis]));
+        for k in 1..n {
+            let side = |r: &[usize]| {
+                let mut x = Extent::EMPTY;
+                r.iter().for_each(|&i| x.add(&prims[i]));
+                unit.half_area(x.lo, x.hi)
+            };
+            let cost = side(&order[..k]) + side(&order[k..n]);
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, axis, k));
+            }
+        }
+    }
+    let (cost, axis, mid) = best?;
+    if cost >= unit.half_area(e.lo, e.hi) {
+        return None;
+    }
+    prims.sort_by(|a, b| a.centroid()[axis].total_cmp(&b.centroid()[axis]));
+    let (l, r) = prims.split_at(mid);
+    Some((mid, axis as u32, Extent::of(l), Extent::of(r)))
 }
 
 /// Object median along the widest centroid axis: always separates and halves the count.
@@ -496,6 +531,29 @@ mod tests {
         let reference = Bvh::build(&b).stats().sah_cost as f64;
         let ours = sah_cost(&build(&b).0);
         assert!(ours < reference * 1.1, "{ours} vs {reference}");
+    }
+
+    /// Four primitives are split when their halves' boxes are smaller together than the
+    /// node's (a room's floor and wall), and kept as one leaf when they are not (a strip of
+    /// neighbouring mesh triangles).
+    #[test]
+    fn small_nodes_split_only_where_it_saves_area() {
+        let slab = |lo: [f32; 3], hi: [f32; 3]| Aabb::new(Vec3A::from(lo), Vec3A::from(hi));
+        let floor = slab([-1.0, -1.0, -1.0], [1.0, -1.0, 1.0]);
+        let wall = slab([1.0, -1.0, -1.0], [1.0, 1.0, 1.0]);
+        let (nodes, ids) = build(&[floor, wall, floor, wall]);
+        assert_eq!(nodes.len(), 3, "{nodes:?}");
+        let left = nodes[1].prim_range();
+        let mut first: Vec<u32> = ids[left].to_vec();
+        first.sort();
+        assert!(first == [0, 2] || first == [1, 3], "{ids:?}");
+        let strip: Vec<Aabb> = (0..4)
+            .map(|i| {
+                let x = i as f32 * 0.5;
+                slab([x, 0.0, 0.0], [x + 1.0, 1.0, 0.1])
+            })
+            .collect();
+        assert_eq!(build(&strip).0.len(), 1);
     }
 
     fn sah_cost(nodes: &[BvhNode]) -> f64 {
