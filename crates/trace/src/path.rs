@@ -117,7 +117,7 @@ impl PathTracer<'_> {
                         break;
                     }
                     let (x, d) = (ray.at(t), ray.dir);
-                    let u_nee = (sampler.next_f32(), sampler.next_2d());
+                    let u_nee = (self.pick_sample(sampler), sampler.next_2d());
                     let u_dir = sampler.next_2d();
                     let phase = |wi: Vec3A| {
                         let p = henyey_greenstein(wi.dot(d), g);
@@ -214,7 +214,7 @@ impl PathTracer<'_> {
             // sample. The BSDF sample is drawn first so that its long chain of dependent
             // operations overlaps the light sample's work; the sums are those of doing them
             // in order.
-            let nee = (!bsdf.is_delta()).then(|| (sampler.next_f32(), sampler.next_2d()));
+            let nee = (!bsdf.is_delta()).then(|| (self.pick_sample(sampler), sampler.next_2d()));
             let u_lobe = if bsdf.uses_lobe_sample() { sampler.next_f32() } else { 0.5 };
             let u_dir = sampler.next_2d();
             let sampled = bsdf.sample(wo_l, u_lobe, u_dir);
@@ -271,6 +271,14 @@ impl PathTracer<'_> {
             }
         }
         l
+    }
+
+    /// The number that picks a light for next-event estimation, drawn only when there is a
+    /// choice (an environment, or more than one area light piece): with one piece it would
+    /// cost a draw, and with Sobol samples a stratified dimension, for nothing.
+    #[inline]
+    fn pick_sample(&self, sampler: &mut Sampler) -> f32 {
+        if self.env.is_some() || self.emitters.len() > 1 { sampler.next_f32() } else { 0.5 }
     }
 
     /// Probability that a light sample goes to the environment rather than the area lights.
