@@ -2,6 +2,8 @@
 
 use crate::build::{self, MAX_DEPTH, TRAVERSAL_COST, area64, is_valid};
 use crate::node::BvhNode;
+use crate::ordered::{self, BinaryTree};
+use crate::sphere_bvh::TraversalCounts;
 use prism_core::{Aabb, Ray};
 
 /// A bounding volume hierarchy over primitives known only by their boxes.
@@ -48,6 +50,29 @@ fn box_ray(ray: &Ray, origin_scale: f32) -> Ray {
     }
 }
 
+impl BinaryTree for Bvh {
+    #[inline(always)]
+    fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+    #[inline(always)]
+    fn is_leaf(&self, i: usize) -> bool {
+        self.nodes[i].is_leaf()
+    }
+    #[inline(always)]
+    fn right(&self, i: usize) -> usize {
+        i + self.nodes[i].right_offset() as usize
+    }
+    #[inline(always)]
+    fn prim_range(&self, i: usize) -> std::ops::Range<usize> {
+        self.nodes[i].prim_range()
+    }
+    #[inline(always)]
+    fn enter(&self, i: usize, ray: &Ray, inv_dir: glam::Vec3A) -> Option<f32> {
+        self.nodes[i].bounds().intersect(ray, inv_dir).map(|h| h.0)
+    }
+}
+
 impl Bvh {
     /// Build over one box per primitive (primitive `i` is `bounds[i]`), using box centres as
     /// centroids. Large inputs are built in parallel on the rayon pool.
@@ -85,72 +110,11 @@ impl Bvh {
     /// the lowest primitive id whenever the test's rounding stays within the box margin
     /// (about 2^-18 of the distances involved), so the answer rarely depends on tree shape.
     #[inline]
-    pub fn closest_hit<F>(&self, ray: &Ray, mut test: F) -> Option<(u32, f32)>
+    pub fn closest_hit<F>(&self, ray: &Ray, test: F) -> Option<(u32, f32)>
     where
         F: FnMut(u32, &Ray) -> Option<f32>,
     {
-        let root = self.nodes.first()?;
-        let inv_dir = ray.dir.recip();
-        let mut ray = *ray;
-        let origin_scale = ray.origin.abs().max_element();
-        let mut bray = box_ray(&ray, origin_scale);
-        root.bounds().intersect(&bray, inv_dir)?;
-        let mut best: Option<(u32, f32)> = None;
-        let mut stack = [(0u32, 0f32); MAX_DEPTH];
-        let mut sp = 0;
-        let mut idx = 0;
-        loop {
-            let node = &self.nodes[idx];
-            if node.is_leaf() {
-                for &p in &self.prim_indices[node.prim_range()] {
-                    if let Some(t) = test(p, &ray) {
-                        let better = match best {
-                            None => t >= ray.t_min && t <= ray.t_max,
-                            Some((bp, bt)) => (t < bt && t >= ray.t_min) || (t == bt && p < bp),
-                        };
-                        if better {
-                            best = Some((p, t));
-                            ray.t_max = t;
-                            bray = box_ray(&ray, origin_scale);
-                        }
-                    }
-                }
-            } else {
-                let (l, r) = (idx + 1, idx + node.right_offset() as usize);
-                let hl = self.nodes[l].bounds().intersect(&bray, inv_dir);
-                let hr = self.nodes[r].bounds().intersect(&bray, inv_dir);
-                match (hl, hr) {
-                    (Some((tl, _)), Some((tr, _))) => {
-                        let (near, far, t_far) = if tl <= tr { (l, r, tr) } else { (r, l, tl) };
-                        stack[sp] = (far as u32, t_far);
-                        sp += 1;
-                        idx = near;
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        idx = l;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        idx = r;
-                        continue;
-                    }
-                    (None, None) => {}
-                }
-            }
-            // Pop the next subtree that can still hold a nearer hit.
-            loop {
-                if sp == 0 {
-                    return best;
-                }
-                sp -= 1;
-                let (n, t_enter) = stack[sp];
-                if t_enter <= bray.t_max {
-                    idx = n as usize;
-                    break;
-                }
-            }
-        }
+        ordered::closest_hit(self, &self.prim_indices, ray, test, &mut TraversalCounts::default())
     }
 
     /// Whether anything is hit in the ray's interval; stops at the first hit (shadow rays).

@@ -17,6 +17,7 @@ pub mod grid;
 pub mod kdtree;
 mod node;
 pub mod octree;
+mod ordered;
 pub mod packet;
 pub mod query;
 pub mod sphere_bvh;

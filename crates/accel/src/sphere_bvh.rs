@@ -13,6 +13,7 @@
 
 use crate::build::MAX_DEPTH;
 use crate::bvh::Bvh;
+use crate::ordered::{self, BinaryTree};
 use crate::query::{IndexStats, Primitives, Region, SpatialIndex, sort_hits};
 use crate::wide::{widen_max, widen_min};
 use bytemuck::{Pod, Zeroable};
@@ -236,77 +237,13 @@ impl SphereBvh {
     }
 
     /// [`SphereBvh::closest_hit`], also counting sphere and primitive tests.
-    pub fn closest_hit_counted<F>(&self, ray: &Ray, mut test: F) -> (Option<(u32, f32)>, TraversalCounts)
+    pub fn closest_hit_counted<F>(&self, ray: &Ray, test: F) -> (Option<(u32, f32)>, TraversalCounts)
     where
         F: FnMut(u32, &Ray) -> Option<f32>,
     {
         let mut counts = TraversalCounts::default();
-        let Some(root) = self.nodes.first() else { return (None, counts) };
-        let mut ray = *ray;
-        let s = ray.origin.abs().max_element();
-        let t_min = widen_min(ray.t_min, s);
-        let mut t_max = widen_max(ray.t_max, s);
-        counts.node_tests += 1;
-        if root.intersect(&ray, t_min, t_max).is_none() {
-            return (None, counts);
-        }
-        let mut best: Option<(u32, f32)> = None;
-        let mut stack = [(0u32, 0f32); MAX_DEPTH];
-        let mut sp = 0;
-        let mut idx = 0;
-        loop {
-            let node = &self.nodes[idx];
-            if node.is_leaf() {
-                for &p in &self.prim_indices[node.prim_range()] {
-                    counts.prim_tests += 1;
-                    if let Some(t) = test(p, &ray) {
-                        let better = match best {
-                            None => t >= ray.t_min && t <= ray.t_max,
-                            Some((bp, bt)) => (t < bt && t >= ray.t_min) || (t == bt && p < bp),
-                        };
-                        if better {
-                            best = Some((p, t));
-                            ray.t_max = t;
-                            t_max = widen_max(t, s);
-                        }
-                    }
-                }
-            } else {
-                let (l, r) = (idx + 1, idx + node.right_offset() as usize);
-                counts.node_tests += 2;
-                let hl = self.nodes[l].intersect(&ray, t_min, t_max);
-                let hr = self.nodes[r].intersect(&ray, t_min, t_max);
-                match (hl, hr) {
-                    (Some(tl), Some(tr)) => {
-                        let (near, far, t_far) = if tl <= tr { (l, r, tr) } else { (r, l, tl) };
-                        stack[sp] = (far as u32, t_far);
-                        sp += 1;
-                        idx = near;
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        idx = l;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        idx = r;
-                        continue;
-                    }
-                    (None, None) => {}
-                }
-            }
-            loop {
-                if sp == 0 {
-                    return (best, counts);
-                }
-                sp -= 1;
-                let (n, t_enter) = stack[sp];
-                if t_enter <= t_max {
-                    idx = n as usize;
-                    break;
-                }
-            }
-        }
+        let hit = ordered::closest_hit(self, &self.prim_indices, ray, test, &mut counts);
+        (hit, counts)
     }
 
     /// Whether anything is hit in the ray's interval; stops at the first hit.
@@ -360,77 +297,35 @@ impl SphereBvh {
 /// The binary box BVH's closest-hit traversal (the algorithm of [`Bvh::closest_hit`]) with
 /// counters, for comparing node tests with [`SphereBvh::closest_hit_counted`] on the same
 /// topology. Returns the same answer as [`Bvh::closest_hit`].
-pub fn box_node_tests<F>(bvh: &Bvh, ray: &Ray, mut test: F) -> (Option<(u32, f32)>, TraversalCounts)
+pub fn box_node_tests<F>(bvh: &Bvh, ray: &Ray, test: F) -> (Option<(u32, f32)>, TraversalCounts)
 where
     F: FnMut(u32, &Ray) -> Option<f32>,
 {
     let mut counts = TraversalCounts::default();
-    let nodes = bvh.nodes();
-    let Some(root) = nodes.first() else { return (None, counts) };
-    let inv = ray.dir.recip();
-    let mut ray = *ray;
-    let s = ray.origin.abs().max_element();
-    let mut bray = Ray { t_min: widen_min(ray.t_min, s), t_max: widen_max(ray.t_max, s), ..ray };
-    counts.node_tests += 1;
-    if root.bounds().intersect(&bray, inv).is_none() {
-        return (None, counts);
+    let hit = ordered::closest_hit(bvh, bvh.prim_indices(), ray, test, &mut counts);
+    (hit, counts)
+}
+
+impl BinaryTree for SphereBvh {
+    #[inline(always)]
+    fn node_count(&self) -> usize {
+        self.nodes.len()
     }
-    let mut best: Option<(u32, f32)> = None;
-    let mut stack = [(0u32, 0f32); MAX_DEPTH];
-    let mut sp = 0;
-    let mut idx = 0;
-    loop {
-        let node = &nodes[idx];
-        if node.is_leaf() {
-            for &p in &bvh.prim_indices()[node.prim_range()] {
-                counts.prim_tests += 1;
-                if let Some(t) = test(p, &ray) {
-                    let better = match best {
-                        None => t >= ray.t_min && t <= ray.t_max,
-                        Some((bp, bt)) => (t < bt && t >= ray.t_min) || (t == bt && p < bp),
-                    };
-                    if better {
-                        best = Some((p, t));
-                        ray.t_max = t;
-                        bray.t_max = widen_max(t, s);
-                    }
-                }
-            }
-        } else {
-            let (l, r) = (idx + 1, idx + node.right_offset() as usize);
-            counts.node_tests += 2;
-            let hl = nodes[l].bounds().intersect(&bray, inv).map(|h| h.0);
-            let hr = nodes[r].bounds().intersect(&bray, inv).map(|h| h.0);
-            match (hl, hr) {
-                (Some(tl), Some(tr)) => {
-                    let (near, far, t_far) = if tl <= tr { (l, r, tr) } else { (r, l, tl) };
-                    stack[sp] = (far as u32, t_far);
-                    sp += 1;
-                    idx = near;
-                    continue;
-                }
-                (Some(_), None) => {
-                    idx = l;
-                    continue;
-                }
-                (None, Some(_)) => {
-                    idx = r;
-                    continue;
-                }
-                (None, None) => {}
-            }
-        }
-        loop {
-            if sp == 0 {
-                return (best, counts);
-            }
-            sp -= 1;
-            let (n, t_enter) = stack[sp];
-            if t_enter <= bray.t_max {
-                idx = n as usize;
-                break;
-            }
-        }
+    #[inline(always)]
+    fn is_leaf(&self, i: usize) -> bool {
+        self.nodes[i].is_leaf()
+    }
+    #[inline(always)]
+    fn right(&self, i: usize) -> usize {
+        i + self.nodes[i].right_offset() as usize
+    }
+    #[inline(always)]
+    fn prim_range(&self, i: usize) -> std::ops::Range<usize> {
+        self.nodes[i].prim_range()
+    }
+    #[inline(always)]
+    fn enter(&self, i: usize, ray: &Ray, _: Vec3A) -> Option<f32> {
+        self.nodes[i].intersect(ray, ray.t_min, ray.t_max)
     }
 }
 
