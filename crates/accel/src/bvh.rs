@@ -2,7 +2,7 @@
 
 use crate::build::{self, MAX_DEPTH, TRAVERSAL_COST, area64, is_valid};
 use crate::node::BvhNode;
-use crate::ordered::{self, BinaryTree};
+use crate::ordered;
 use crate::sphere_bvh::TraversalCounts;
 use prism_core::{Aabb, Ray};
 
@@ -50,29 +50,6 @@ fn box_ray(ray: &Ray, origin_scale: f32) -> Ray {
     }
 }
 
-impl BinaryTree for Bvh {
-    #[inline(always)]
-    fn node_count(&self) -> usize {
-        self.nodes.len()
-    }
-    #[inline(always)]
-    fn is_leaf(&self, i: usize) -> bool {
-        self.nodes[i].is_leaf()
-    }
-    #[inline(always)]
-    fn right(&self, i: usize) -> usize {
-        i + self.nodes[i].right_offset() as usize
-    }
-    #[inline(always)]
-    fn prim_range(&self, i: usize) -> std::ops::Range<usize> {
-        self.nodes[i].prim_range()
-    }
-    #[inline(always)]
-    fn enter(&self, i: usize, ray: &Ray, inv_dir: glam::Vec3A) -> Option<f32> {
-        self.nodes[i].bounds().intersect(ray, inv_dir).map(|h| h.0)
-    }
-}
-
 impl Bvh {
     /// Build over one box per primitive (primitive `i` is `bounds[i]`), using box centres as
     /// centroids. Large inputs are built in parallel on the rayon pool.
@@ -114,7 +91,7 @@ impl Bvh {
     where
         F: FnMut(u32, &Ray) -> Option<f32>,
     {
-        ordered::closest_hit(self, &self.prim_indices, ray, test, &mut TraversalCounts::default())
+        ordered::closest_hit(&self.nodes, &self.prim_indices, ray, test, &mut TraversalCounts::default())
     }
 
     /// Whether anything is hit in the ray's interval; stops at the first hit (shadow rays).

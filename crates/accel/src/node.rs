@@ -95,3 +95,15 @@ impl BvhNode {
         self.meta & 3
     }
 }
+
+impl crate::ordered::BinaryNode for BvhNode {
+    #[inline(always)]
+    fn layout(&self) -> Result<std::ops::Range<usize>, u32> {
+        if self.is_leaf() { Ok(self.prim_range()) } else { Err(self.right_offset()) }
+    }
+
+    #[inline(always)]
+    fn enter(&self, ray: &prism_core::Ray, inv_dir: glam::Vec3A) -> Option<f32> {
+        self.bounds().intersect(ray, inv_dir).map(|h| h.0)
+    }
+}

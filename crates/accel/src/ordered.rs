@@ -8,26 +8,24 @@ use crate::wide::{widen_max, widen_min};
 use prism_core::Ray;
 use std::ops::Range;
 
-/// A binary tree in depth-first layout, as the traversal sees it.
-pub(crate) trait BinaryTree {
-    fn node_count(&self) -> usize;
-    fn is_leaf(&self, i: usize) -> bool;
-    /// Index of an inner node's right child (its left child is `i + 1`).
-    fn right(&self, i: usize) -> usize;
-    /// A leaf's range in the primitive order.
-    fn prim_range(&self, i: usize) -> Range<usize>;
-    /// Where the ray enters node `i`'s volume within `ray.t_min..=ray.t_max` (a ray with
+/// A node of a binary tree in depth-first layout, as the traversal sees it.
+pub(crate) trait BinaryNode {
+    /// A leaf's range in the primitive order, or an inner node's offset to its right child
+    /// (its left child comes next).
+    fn layout(&self) -> Result<Range<usize>, u32>;
+    /// Where the ray enters the node's volume within `ray.t_min..=ray.t_max` (a ray with
     /// the box margin already applied, and its reciprocal direction), if it does.
-    fn enter(&self, i: usize, ray: &Ray, inv_dir: glam::Vec3A) -> Option<f32>;
+    fn enter(&self, ray: &Ray, inv_dir: glam::Vec3A) -> Option<f32>;
 }
 
 /// The nearest hit `(primitive, t)` with the contract of [`crate::Bvh::closest_hit`]:
 /// children nearer first, subtrees beyond the best hit skipped, exact ties to the lowest
-/// id. Counts volume and primitive tests into `counts` (free when the caller drops them:
-/// the increments inline into a local that nothing reads).
+/// id. Counts volume and primitive tests into `counts` (the uncounted queries pass a local
+/// that nothing reads: `prism bench accel --structure bvh` ran as fast as with their own
+/// loop).
 #[inline(always)]
-pub(crate) fn closest_hit<T: BinaryTree, F>(
-    tree: &T,
+pub(crate) fn closest_hit<N: BinaryNode, F>(
+    nodes: &[N],
     prim_indices: &[u32],
     ray: &Ray,
     mut test: F,
@@ -36,9 +34,7 @@ pub(crate) fn closest_hit<T: BinaryTree, F>(
 where
     F: FnMut(u32, &Ray) -> Option<f32>,
 {
-    if tree.node_count() == 0 {
-        return None;
-    }
+    let root = nodes.first()?;
     let inv = ray.dir.recip();
     let mut ray = *ray;
     let s = ray.origin.abs().max_element();
@@ -46,47 +42,50 @@ where
     // volume whose entry lies on the best hit is not culled (see `BOX_MARGIN`).
     let mut bray = Ray { t_min: widen_min(ray.t_min, s), t_max: widen_max(ray.t_max, s), ..ray };
     counts.node_tests += 1;
-    tree.enter(0, &bray, inv)?;
+    root.enter(&bray, inv)?;
     let mut best: Option<(u32, f32)> = None;
     let mut stack = [(0u32, 0f32); MAX_DEPTH];
     let mut sp = 0;
     let mut idx = 0;
     loop {
-        if tree.is_leaf(idx) {
-            for &p in &prim_indices[tree.prim_range(idx)] {
-                counts.prim_tests += 1;
-                if let Some(t) = test(p, &ray) {
-                    let better = match best {
-                        None => t >= ray.t_min && t <= ray.t_max,
-                        Some((bp, bt)) => (t < bt && t >= ray.t_min) || (t == bt && p < bp),
-                    };
-                    if better {
-                        best = Some((p, t));
-                        ray.t_max = t;
-                        bray.t_max = widen_max(t, s);
+        match nodes[idx].layout() {
+            Ok(range) => {
+                for &p in &prim_indices[range] {
+                    counts.prim_tests += 1;
+                    if let Some(t) = test(p, &ray) {
+                        let better = match best {
+                            None => t >= ray.t_min && t <= ray.t_max,
+                            Some((bp, bt)) => (t < bt && t >= ray.t_min) || (t == bt && p < bp),
+                        };
+                        if better {
+                            best = Some((p, t));
+                            ray.t_max = t;
+                            bray.t_max = widen_max(t, s);
+                        }
                     }
                 }
             }
-        } else {
-            let (l, r) = (idx + 1, tree.right(idx));
-            counts.node_tests += 2;
-            match (tree.enter(l, &bray, inv), tree.enter(r, &bray, inv)) {
-                (Some(tl), Some(tr)) => {
-                    let (near, far, t_far) = if tl <= tr { (l, r, tr) } else { (r, l, tl) };
-                    stack[sp] = (far as u32, t_far);
-                    sp += 1;
-                    idx = near;
-                    continue;
+            Err(offset) => {
+                let (l, r) = (idx + 1, idx + offset as usize);
+                counts.node_tests += 2;
+                match (nodes[l].enter(&bray, inv), nodes[r].enter(&bray, inv)) {
+                    (Some(tl), Some(tr)) => {
+                        let (near, far, t_far) = if tl <= tr { (l, r, tr) } else { (r, l, tl) };
+                        stack[sp] = (far as u32, t_far);
+                        sp += 1;
+                        idx = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        idx = l;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        idx = r;
+                        continue;
+                    }
+                    (None, None) => {}
                 }
-                (Some(_), None) => {
-                    idx = l;
-                    continue;
-                }
-                (None, Some(_)) => {
-                    idx = r;
-                    continue;
-                }
-                (None, None) => {}
             }
         }
         // Pop the next subtree that can still hold a nearer hit.

@@ -13,7 +13,7 @@
 
 use crate::build::MAX_DEPTH;
 use crate::bvh::Bvh;
-use crate::ordered::{self, BinaryTree};
+use crate::ordered::{self, BinaryNode};
 use crate::query::{IndexStats, Primitives, Region, SpatialIndex, sort_hits};
 use crate::wide::{widen_max, widen_min};
 use bytemuck::{Pod, Zeroable};
@@ -242,7 +242,7 @@ impl SphereBvh {
         F: FnMut(u32, &Ray) -> Option<f32>,
     {
         let mut counts = TraversalCounts::default();
-        let hit = ordered::closest_hit(self, &self.prim_indices, ray, test, &mut counts);
+        let hit = ordered::closest_hit(&self.nodes, &self.prim_indices, ray, test, &mut counts);
         (hit, counts)
     }
 
@@ -302,30 +302,19 @@ where
     F: FnMut(u32, &Ray) -> Option<f32>,
 {
     let mut counts = TraversalCounts::default();
-    let hit = ordered::closest_hit(bvh, bvh.prim_indices(), ray, test, &mut counts);
+    let hit = ordered::closest_hit(bvh.nodes(), bvh.prim_indices(), ray, test, &mut counts);
     (hit, counts)
 }
 
-impl BinaryTree for SphereBvh {
+impl BinaryNode for SphereNode {
     #[inline(always)]
-    fn node_count(&self) -> usize {
-        self.nodes.len()
+    fn layout(&self) -> Result<std::ops::Range<usize>, u32> {
+        if self.is_leaf() { Ok(self.prim_range()) } else { Err(self.right_offset()) }
     }
+
     #[inline(always)]
-    fn is_leaf(&self, i: usize) -> bool {
-        self.nodes[i].is_leaf()
-    }
-    #[inline(always)]
-    fn right(&self, i: usize) -> usize {
-        i + self.nodes[i].right_offset() as usize
-    }
-    #[inline(always)]
-    fn prim_range(&self, i: usize) -> std::ops::Range<usize> {
-        self.nodes[i].prim_range()
-    }
-    #[inline(always)]
-    fn enter(&self, i: usize, ray: &Ray, _: Vec3A) -> Option<f32> {
-        self.nodes[i].intersect(ray, ray.t_min, ray.t_max)
+    fn enter(&self, ray: &Ray, _: Vec3A) -> Option<f32> {
+        self.intersect(ray, ray.t_min, ray.t_max)
     }
 }
 
