@@ -112,8 +112,7 @@ mod tests {
 
     #[test]
     fn rays_and_hits_round_trip_and_bad_files_fail() {
-        let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/npy");
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = prism_core::test_data::scratch_dir("npy");
         let rays = vec![
             Ray::new(Vec3A::new(1.0, 2.0, 3.0), Vec3A::X),
             Ray::new(Vec3A::ZERO, Vec3A::new(0.0, 0.6, 0.8)),

@@ -41,3 +41,15 @@ pub fn data_file(rel: &str) -> Option<PathBuf> {
         }
     }
 }
+
+/// A fresh scratch folder for a test, `target/test-scratch/NAME` under the workspace root
+/// (emptied if it was there): tests write nowhere else, so nothing lands in the data folder
+/// (read-only in CI) or in the system's temporary folder, and a failed test's files stay
+/// to be looked at. `NAME` may have several parts (`"ply/round"`).
+pub fn scratch_dir(name: &str) -> PathBuf {
+    let d = workspace_root().join("target/test-scratch").join(name);
+    // (A folder that is not there is not an error; one that cannot be made is.)
+    std::fs::remove_dir_all(&d).ok();
+    std::fs::create_dir_all(&d).unwrap_or_else(|e| panic!("cannot make {}: {e}", d.display()));
+    d
+}

@@ -53,9 +53,7 @@ fn looking_down_z(eye: Vec3, fov_deg: f32, size: u32) -> Camera {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("prism-radiosity-output-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    prism_core::test_data::scratch_dir(&format!("radiosity-output/{name}"))
 }
 
 #[test]

@@ -141,8 +141,7 @@ mod tests {
 
     #[test]
     fn write_mesh_file_round_trips_every_format() {
-        let dir = std::env::temp_dir().join(format!("prism-mesh-io-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = prism_core::test_data::scratch_dir("mesh-io");
         let mut m = prism_core::mesh::cube();
         m.colors =
             m.positions.iter().map(|p| (*p * 0.5 + 0.5).clamp(glam::Vec3::ZERO, glam::Vec3::ONE)).collect();

@@ -431,24 +431,8 @@ mod tests {
     use std::path::PathBuf;
     use std::time::Instant;
 
-    /// A scratch folder, removed when the test ends.
-    struct TmpDir(PathBuf);
-    impl Drop for TmpDir {
-        fn drop(&mut self) {
-            std::fs::remove_dir_all(&self.0).ok();
-        }
-    }
-    impl std::ops::Deref for TmpDir {
-        type Target = Path;
-        fn deref(&self) -> &Path {
-            &self.0
-        }
-    }
-
-    fn tmp(test: &str) -> TmpDir {
-        let d = std::env::temp_dir().join(format!("prism-ply-{}-{test}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        TmpDir(d)
+    fn tmp(test: &str) -> PathBuf {
+        prism_core::test_data::scratch_dir(&format!("ply/{test}"))
     }
 
     fn load_bytes(dir: &Path, name: &str, bytes: &[u8]) -> Result<Imported> {

@@ -9,9 +9,7 @@ use prism_scene::{Light, Scene, Shape};
 use std::path::{Path, PathBuf};
 
 fn scratch(test: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/mitsuba").join(test);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    prism_core::test_data::scratch_dir(&format!("mitsuba/{test}"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {

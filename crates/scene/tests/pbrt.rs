@@ -8,9 +8,7 @@ use prism_scene::{Light, Scene, Shape};
 use std::path::PathBuf;
 
 fn scratch(test: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/pbrt").join(test);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    prism_core::test_data::scratch_dir(&format!("pbrt/{test}"))
 }
 
 fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {

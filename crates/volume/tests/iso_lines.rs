@@ -10,10 +10,7 @@ use prism_volume::Volume;
 use prism_volume::iso::{Field2, PlotOptions, isolines, isosurface, write_png, write_svg};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("prism-volume-iso").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    prism_core::test_data::scratch_dir(&format!("volume-iso-lines/{name}"))
 }
 
 /// Signed area with y up (positive for counter-clockwise).

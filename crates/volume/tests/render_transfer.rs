@@ -7,10 +7,7 @@ use prism_volume::Classification;
 use prism_volume::transfer::{ControlPoint, LUT_SIZE, PreIntegrated, TransferFunction, correct_opacity};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("prism-volume").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    prism_core::test_data::scratch_dir(&format!("volume-transfer/{name}"))
 }
 
 /// The example of the module documentation.

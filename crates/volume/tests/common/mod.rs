@@ -10,10 +10,7 @@ use prism_volume::{Endian, Sample, ScalarType, Volume};
 
 /// A fresh, empty scratch folder under `target/` for one test.
 pub fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("prism-volume").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    prism_core::test_data::scratch_dir(&format!("volume/{name}"))
 }
 
 /// The samples of `v` as bytes in the given order.
