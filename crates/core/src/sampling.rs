@@ -7,6 +7,8 @@
 use glam::{Vec2, Vec3A};
 use std::f32::consts::{FRAC_PI_4, TAU};
 
+mod sobol8;
+
 /// A strong 64-bit mix (the SplitMix64 finaliser).
 #[inline]
 pub fn mix64(mut z: u64) -> u64 {
@@ -58,6 +60,10 @@ pub struct Sampler {
     count: u32,
     /// Bits of the indices below `count` (its base-2 logarithm, rounded up).
     bits: u32,
+    /// Sobol samplers made by [`Sampler::sobol_batch`]: the points of the first
+    /// `SOBOL_DRAWS` draws, made eight samples at a time (other samplers make each draw's
+    /// point when it is drawn).
+    points: Option<[Vec2; SOBOL_DRAWS as usize]>,
 }
 
 impl Sampler {
@@ -72,6 +78,7 @@ impl Sampler {
             index: index as u32,
             count: 1,
             bits: 0,
+            points: None,
         }
     }
 
@@ -100,35 +107,39 @@ impl Sampler {
         keyed(self.pixel_key, dim, salt)
     }
 
-    /// The next Sobol draw: this sample's place in the draw's shuffle, and the draw's hash
-    /// (whose other bits seed the scrambles).
-    #[inline]
-    fn sobol_index(&mut self) -> (u32, u64) {
-        self.dim += 1;
-        let h = self.pixel_hash(self.dim, 9);
-        (self.shuffled(h), h)
+    /// Samplers for Sobol samples `first..first + n` of `count` of a pixel (`n <= 8`; the
+    /// rest of the array is not for use): the same numbers as [`Sampler::with_kind`] makes,
+    /// with the Sobol draws' points made for all of them at once (see `sobol8`).
+    pub fn sobol_batch(seed: u64, pixel: u64, first: u32, n: u32, count: u32) -> [Sampler; 8] {
+        let n = n.clamp(1, 8);
+        let idx: [u32; 8] = std::array::from_fn(|k| first + (k as u32).min(n - 1));
+        // The pixel's keys once; each sample's own key as `new` makes it.
+        let base = Sampler::with_kind(SamplerKind::Sobol, seed, pixel, first, count);
+        let pixel_base = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15).wrapping_add(pixel));
+        let mut out =
+            idx.map(|i| Sampler { key: mix64(pixel_base.wrapping_add(i as u64)), index: i, ..base.clone() });
+        let (count, bits) = (base.count, base.bits);
+        let mut points = [[Vec2::ZERO; SOBOL_DRAWS as usize]; 8];
+        for d in 0..SOBOL_DRAWS {
+            let p = sobol8::points8(out[0].pixel_hash(d + 1, 9), idx, count, bits);
+            for k in 0..8 {
+                points[k][d as usize] = p[k];
+            }
+        }
+        for (s, p) in out.iter_mut().zip(points) {
+            s.points = Some(p);
+        }
+        out
     }
 
-    /// This sample's place in a pseudo-random permutation of the pixel's samples seeded by
-    /// `seed` (as pbrt-v4's padded Sobol sampler). Not an Owen scramble of the index: that
-    /// moves the samples whose indices differ in their last digit together in every draw,
-    /// and correlates draws (products of two draws got 2-3x the variance of independent
-    /// ones). Kensler's [`permute`] keeps some of that in its low bits at small counts
-    /// (1.7x at 16 samples); a keyed Feistel network on the index bits does not, at any count.
+    /// The next Sobol draw's point (for the first `SOBOL_DRAWS` draws).
     #[inline]
-    fn shuffled(&self, key: u64) -> u32 {
-        if self.index >= self.count {
-            // Past the count (no caller does this): a hash of the index.
-            return self.index ^ (mix64(key) as u32);
+    fn next_point(&mut self) -> Vec2 {
+        self.dim += 1;
+        if let Some(p) = &self.points {
+            return p[(self.dim - 1) as usize];
         }
-        // Other counts walk the cycle of the next power of two's permutation back into
-        // range: fewer than two steps on average, and no correlation between draws (Kensler's
-        // `permute` gave 1.2x the variance of independent draws at 12 samples).
-        let mut i = feistel_permute(self.index, self.bits, key);
-        while i >= self.count {
-            i = feistel_permute(i, self.bits, key);
-        }
-        i
+        sobol8::scalar_point(self.pixel_hash(self.dim, 9), self.index, self.count, self.bits)
     }
 
     #[inline]
@@ -156,8 +167,7 @@ impl Sampler {
                 if self.dim >= SOBOL_DRAWS {
                     return to_unit(self.next_u64());
                 }
-                let (i, h) = self.sobol_index();
-                bits_to_unit(sobol_first(i, (h >> 32) as u32))
+                self.next_point().x
             }
             SamplerKind::Halton => {
                 self.dim += 1;
@@ -192,12 +202,7 @@ impl Sampler {
                 .min(Vec2::splat(ONE_MINUS_EPS));
         }
         if self.kind == SamplerKind::Sobol && self.dim < SOBOL_DRAWS {
-            let (i, h) = self.sobol_index();
-            let (sx, sy) = ((h >> 32) as u32, ((h >> 32) as u32 ^ h as u32).wrapping_mul(0x9e37_79b9));
-            return Vec2::new(
-                bits_to_unit(sobol_first(i, sx)),
-                bits_to_unit(laine_karras(sobol_second_reversed(i), sy).reverse_bits()),
-            );
+            return self.next_point();
         }
         Vec2::new(self.next_f32(), self.next_f32())
     }
@@ -504,6 +509,30 @@ mod tests {
             let o = u * 2.0 - Vec2::ONE;
             let d = concentric_disc(u);
             assert!((d.length() - o.x.abs().max(o.y.abs())).abs() < 1e-6, "{u}: {d}");
+        }
+    }
+
+    /// A batch's samplers draw what `with_kind` samplers for the same samples draw, in every
+    /// kind of draw, at counts that are powers of two, that are not, and that are past the
+    /// lanes' 256 (the scalar fallback), in full and partial batches.
+    #[test]
+    fn sobol_batches_are_single_samplers() {
+        for count in [1u32, 12, 40, 64, 300] {
+            for first in (0..count.min(80)).step_by(8) {
+                let n = (count - first).min(8);
+                let batch = Sampler::sobol_batch(7, 1234, first, n, count);
+                for (k, mut b) in batch.into_iter().take(n as usize).enumerate() {
+                    let mut s = Sampler::with_kind(SamplerKind::Sobol, 7, 1234, first + k as u32, count);
+                    for d in 0..12 {
+                        if d % 3 == 1 {
+                            assert_eq!(b.next_f32().to_bits(), s.next_f32().to_bits(), "{count} {first} {k}");
+                        } else {
+                            assert_eq!(b.next_2d(), s.next_2d(), "{count} {first} {k} draw {d}");
+                        }
+                    }
+                    assert_eq!(b.next_u64(), s.next_u64());
+                }
+            }
         }
     }
 

@@ -117,8 +117,7 @@ where
                         }
                         PixelSampling::Grid | PixelSampling::Jittered => {
                             let grid = opts.sampling == PixelSampling::Grid;
-                            for s in opts.first_sample..opts.first_sample + opts.spp {
-                                let mut sampler = new_sampler(s as u64);
+                            let mut one = |s: u32, mut sampler: Sampler, stats: &mut RayStats| {
                                 // Structured samplers place the film sample themselves.
                                 let offset = if opts.sampler == SamplerKind::Independent || grid {
                                     sample_offset(s, total, grid, opts.seed, pixel)
@@ -126,8 +125,23 @@ where
                                     sampler.next_2d()
                                 };
                                 let p = corner + offset;
-                                let l = shoot(p, sampler, &mut stats);
+                                let l = shoot(p, sampler, stats);
                                 film.add_sample(p, l);
+                            };
+                            let end = opts.first_sample + opts.spp;
+                            if opts.sampler == SamplerKind::Sobol {
+                                // Eight samples' Sobol points at a time (the same numbers).
+                                for first in (opts.first_sample..end).step_by(8) {
+                                    let n = (end - first).min(8);
+                                    let batch = Sampler::sobol_batch(opts.seed, pixel, first, n, total);
+                                    for (k, sampler) in batch.into_iter().take(n as usize).enumerate() {
+                                        one(first + k as u32, sampler, &mut stats);
+                                    }
+                                }
+                            } else {
+                                for s in opts.first_sample..end {
+                                    one(s, new_sampler(s as u64), &mut stats);
+                                }
                             }
                         }
                     }

@@ -1,0 +1,263 @@
+//! Eight samples' Sobol points for one draw at once: the shuffle, both coordinates and their
+//! scrambles of [`Sampler`](super::Sampler)'s Sobol draws, in AVX2 lanes (one sample per
+//! lane), with the scalar code as the fallback. On the Cornell box the Sobol draws made
+//! one at a time took 13% of a path-traced sample (`prism bench path --sampler sobol`, 1.15x
+//! faster in a build without them); made in lanes, the render ran 1.12x faster at 40 and 64
+//! samples per pixel. Every lane's bits equal the scalar draw's (tested), so a render's
+//! numbers do not depend on the CPU.
+
+use super::{ROUND_KEYS, bits_to_unit, feistel_permute, laine_karras, sobol_first, sobol_second_reversed};
+use glam::Vec2;
+
+/// The points of draw `d` (its hash `h`, as `Sampler::sobol_index` makes it) for the sample
+/// indices `idx` of `count` (`bits` = its base-2 logarithm rounded up), as the scalar
+/// sampler draws them.
+pub(super) fn points8(h: u64, idx: [u32; 8], count: u32, bits: u32) -> [Vec2; 8] {
+    #[cfg(target_arch = "x86_64")]
+    if bits <= 8 && idx.iter().all(|&i| i < count) && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present (checked just above).
+        return unsafe { avx2::points8(h, idx, count, bits) };
+    }
+    idx.map(|i| scalar_point(h, i, count, bits))
+}
+
+/// One point, as `Sampler::next_2d` makes it for Sobol draws.
+pub(super) fn scalar_point(h: u64, index: u32, count: u32, bits: u32) -> Vec2 {
+    let i = shuffled(h, index, count, bits);
+    let (sx, sy) = seeds(h);
+    Vec2::new(
+        bits_to_unit(sobol_first(i, sx)),
+        bits_to_unit(laine_karras(sobol_second_reversed(i), sy).reverse_bits()),
+    )
+}
+
+/// The two coordinates' scramble seeds, from the draw's hash.
+#[inline(always)]
+pub(super) fn seeds(h: u64) -> (u32, u32) {
+    let sx = (h >> 32) as u32;
+    (sx, (sx ^ h as u32).wrapping_mul(0x9e37_79b9))
+}
+
+/// This sample's place in a pseudo-random permutation of the pixel's samples seeded by the
+/// draw's hash (as pbrt-v4's padded Sobol sampler). Not an Owen scramble of the index: that
+/// moves the samples whose indices differ in their last digit together in every draw, and
+/// correlates draws (products of two draws got 2-3x the variance of independent ones).
+/// Kensler's [`super::permute`] keeps some of that in its low bits at small counts (1.7x at
+/// 16 samples); a keyed Feistel network on the index bits does not, at any count. Other
+/// counts than powers of two walk the cycle of the next power of two's permutation back
+/// into range: fewer than two steps on average, and no correlation between draws (Kensler's
+/// `permute` gave 1.2x the variance of independent draws at 12 samples). Past the count (no
+/// caller does this): a hash of the index.
+#[inline(always)]
+pub(super) fn shuffled(h: u64, index: u32, count: u32, bits: u32) -> u32 {
+    if index >= count {
+        return index ^ (super::mix64(h) as u32);
+    }
+    let mut i = feistel_permute(index, bits, h);
+    while i >= count {
+        i = feistel_permute(i, bits, h);
+    }
+    i
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// `feistel_permute` for `m <= 8`, lane by lane. The rounds read a field of a 64-bit
+    /// key at a shift of up to 63 bits that differs per lane: made from the key's two
+    /// halves with 32-bit variable shifts (which give 0 for counts of 32 and over).
+    #[inline(always)]
+    unsafe fn feistel8(i: __m256i, m: u32, key: u64) -> __m256i {
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        unsafe {
+            let (a, b) = (m / 2, m - m / 2);
+            let (mask_a, mask_b) = (_mm256_set1_epi32((1 << a) - 1), _mm256_set1_epi32((1 << b) - 1));
+            let mut l = _mm256_and_si256(_mm256_srl_epi32(i, _mm_cvtsi32_si128(b as i32)), mask_a);
+            let mut r = _mm256_and_si256(i, mask_b);
+            let folded = key ^ (key >> 32);
+            let k = |j: usize| {
+                let x = folded.wrapping_mul(ROUND_KEYS[j]);
+                let x = x ^ (x >> 32);
+                (_mm256_set1_epi32(x as u32 as i32), _mm256_set1_epi32((x >> 32) as u32 as i32))
+            };
+            let c32 = _mm256_set1_epi32(32);
+            // Bits `sh..` of the key (lo, hi), per lane.
+            let field = |(lo, hi): (__m256i, __m256i), sh: __m256i| {
+                let low = _mm256_srlv_epi32(lo, sh);
+                let mid = _mm256_sllv_epi32(hi, _mm256_sub_epi32(c32, sh));
+                let high = _mm256_srlv_epi32(hi, _mm256_sub_epi32(sh, c32));
+                _mm256_or_si256(low, _mm256_or_si256(mid, high))
+            };
+            // x * a for a <= 4 by shifts (a multiply's latency would sit in every round).
+            let times = |x: __m256i, a: u32| match a {
+                3 => _mm256_add_epi32(_mm256_slli_epi32::<1>(x), x),
+                4 => _mm256_slli_epi32::<2>(x),
+                2 => _mm256_slli_epi32::<1>(x),
+                1 => x,
+                _ => _mm256_setzero_si256(),
+            };
+            let keys: [(__m256i, __m256i); 6] = std::array::from_fn(k);
+            for j in 0..3 {
+                let f = field(keys[2 * j], times(r, a));
+                l = _mm256_xor_si256(l, _mm256_and_si256(f, mask_a));
+                let f = field(keys[2 * j + 1], times(l, b));
+                r = _mm256_xor_si256(r, _mm256_and_si256(f, mask_b));
+            }
+            _mm256_or_si256(_mm256_sll_epi32(l, _mm_cvtsi32_si128(b as i32)), r)
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn laine_karras8(v: __m256i, seed: u32) -> __m256i {
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        unsafe {
+            let mut v = _mm256_add_epi32(v, _mm256_set1_epi32(seed as i32));
+            for c in [0x6c50_b47cu32, 0xb82f_1e52, 0xc7af_e638, 0x8d22_f6e6] {
+                v = _mm256_xor_si256(v, _mm256_mullo_epi32(v, _mm256_set1_epi32(c as i32)));
+            }
+            v
+        }
+    }
+
+    /// `u32::reverse_bits` per lane: bytes reversed by a shuffle, then each byte's bits by
+    /// two nibble tables.
+    #[inline(always)]
+    unsafe fn reverse8(v: __m256i) -> __m256i {
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        unsafe {
+            let bytes = _mm256_setr_epi8(
+                3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12, 3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8,
+                15, 14, 13, 12,
+            );
+            let v = _mm256_shuffle_epi8(v, bytes);
+            // rev4[n] = n's 4 bits reversed; the low nibble's goes high and the high one's low.
+            let rev_hi = _mm256_setr_epi8(
+                0x00,
+                0x80u8 as i8,
+                0x40,
+                0xc0u8 as i8,
+                0x20,
+                0xa0u8 as i8,
+                0x60,
+                0xe0u8 as i8,
+                0x10,
+                0x90u8 as i8,
+                0x50,
+                0xd0u8 as i8,
+                0x30,
+                0xb0u8 as i8,
+                0x70,
+                0xf0u8 as i8,
+                0x00,
+                0x80u8 as i8,
+                0x40,
+                0xc0u8 as i8,
+                0x20,
+                0xa0u8 as i8,
+                0x60,
+                0xe0u8 as i8,
+                0x10,
+                0x90u8 as i8,
+                0x50,
+                0xd0u8 as i8,
+                0x30,
+                0xb0u8 as i8,
+                0x70,
+                0xf0u8 as i8,
+            );
+            let rev_lo = _mm256_setr_epi8(
+                0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf, 0x0, 0x8,
+                0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf,
+            );
+            let nib = _mm256_set1_epi8(0x0f);
+            let lo = _mm256_and_si256(v, nib);
+            let hi = _mm256_and_si256(_mm256_srli_epi16::<4>(v), nib);
+            _mm256_or_si256(_mm256_shuffle_epi8(rev_hi, lo), _mm256_shuffle_epi8(rev_lo, hi))
+        }
+    }
+
+    /// `sobol_second_reversed` for indices below 256: the xor of the bit-reversed direction
+    /// numbers over the index's set bits.
+    #[inline(always)]
+    unsafe fn second_reversed8(i: __m256i) -> __m256i {
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        unsafe {
+            let mut x = _mm256_setzero_si256();
+            let mut v = 1u32 << 31;
+            for k in 0..8 {
+                let bit = _mm256_and_si256(i, _mm256_set1_epi32(1 << k));
+                let set = _mm256_cmpeq_epi32(bit, _mm256_set1_epi32(1 << k));
+                x = _mm256_xor_si256(x, _mm256_and_si256(set, _mm256_set1_epi32(v.reverse_bits() as i32)));
+                v ^= v >> 1;
+            }
+            x
+        }
+    }
+
+    /// `bits_to_unit` per lane.
+    #[inline(always)]
+    unsafe fn unit8(x: __m256i) -> [f32; 8] {
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        unsafe {
+            let f = _mm256_mul_ps(
+                _mm256_cvtepi32_ps(_mm256_srli_epi32::<8>(x)),
+                _mm256_set1_ps(1.0 / (1u32 << 24) as f32),
+            );
+            let mut out = [0f32; 8];
+            _mm256_storeu_ps(out.as_mut_ptr(), f);
+            out
+        }
+    }
+
+    /// [`super::points8`] for `bits <= 8` and every index below `count`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn points8(h: u64, idx: [u32; 8], count: u32, bits: u32) -> [Vec2; 8] {
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        unsafe {
+            let index = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+            let mut i = feistel8(index, bits, h);
+            // Cycle-walk the lanes outside the count (as the scalar shuffle; indices < 256 and
+            // counts <= 256, so signed comparison is exact).
+            let last = _mm256_set1_epi32(count as i32 - 1);
+            loop {
+                let out = _mm256_cmpgt_epi32(i, last);
+                if _mm256_movemask_ps(_mm256_castsi256_ps(out)) == 0 {
+                    break;
+                }
+                i = _mm256_blendv_epi8(i, feistel8(i, bits, h), out);
+            }
+            let (sx, sy) = seeds(h);
+            let x = unit8(reverse8(laine_karras8(i, sx)));
+            let y = unit8(reverse8(laine_karras8(second_reversed8(i), sy)));
+            std::array::from_fn(|k| Vec2::new(x[k], y[k]))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every lane is the scalar point, bit for bit, for every count up to 256 (powers of
+    /// two and cycle-walked ones), many draw hashes, and blocks of indices at every offset.
+    #[test]
+    fn lanes_are_the_scalar_points() {
+        let mut h = 0x1234_5678_9abc_def0u64;
+        for count in 1..=256u32 {
+            let bits = 32 - (count - 1).leading_zeros();
+            for _ in 0..4 {
+                h = super::super::mix64(h);
+                for first in (0..count).step_by(8) {
+                    let idx: [u32; 8] = std::array::from_fn(|k| (first + k as u32).min(count - 1));
+                    let got = points8(h, idx, count, bits);
+                    for (k, &i) in idx.iter().enumerate() {
+                        let want = scalar_point(h, i, count, bits);
+                        assert_eq!(got[k].to_array().map(f32::to_bits), want.to_array().map(f32::to_bits));
+                    }
+                }
+            }
+        }
+    }
+}
