@@ -69,8 +69,7 @@ impl ZPyramid {
     /// Whether the box of footprint `fp` is hidden behind the occluders; counts the texels
     /// read into `reads`.
     pub fn occluded(&self, fp: &Footprint, reads: &mut u64) -> bool {
-        let Some((x0, y0, x1, y1, z, level)) = self.start(fp) else { return false };
-        self.refine(x0, y0, x1, y1, z, level, reads)
+        self.start(fp).is_some_and(|p| self.test(&p, true, reads))
     }
 
     /// The cheap test for many small footprints (each triangle's): only the (at most 2 x 2)
@@ -78,25 +77,13 @@ impl ZPyramid {
     ///
     /// [`occluded`]: ZPyramid::occluded
     pub fn occluded_coarse(&self, fp: &Footprint, reads: &mut u64) -> bool {
-        let Some((x0, y0, x1, y1, z, level)) = self.start(fp) else { return false };
-        for ty in y0 >> level..=y1 >> level {
-            for tx in x0 >> level..=x1 >> level {
-                *reads += 1;
-                // Farther than every occluder at this texel (never true of a NaN depth).
-                if z < self.texel(level, tx, ty) {
-                    continue;
-                }
-                return false;
-            }
-        }
-        true
+        self.start(fp).is_some_and(|p| self.test(&p, false, reads))
     }
 
-    /// The pixel centres `x0..=x1` by `y0..=y1` the footprint may cover, the depth to beat
-    /// (margin included), and the level where they touch at most 2 x 2 texels; `None` when
-    /// off the image (the frustum's business, not occlusion) or with no pyramid.
+    /// Where a footprint's test starts (see [`Probe`]); `None` when off the image (the
+    /// frustum's business, not occlusion) or with no pyramid.
     #[inline]
-    fn start(&self, fp: &Footprint) -> Option<(u32, u32, u32, u32, f32, usize)> {
+    fn start(&self, fp: &Footprint) -> Option<Probe> {
         let &(width, height, _) = self.levels.first()?;
         let m = 0.01;
         let x0 = (fp.rect.x0 - m - 0.5).ceil().max(0.0);
@@ -114,13 +101,14 @@ impl ZPyramid {
         {
             level += 1;
         }
-        Some((x0, y0, x1, y1, z, level))
+        Some(Probe { x0, y0, x1, y1, z, level })
     }
 
-    /// The test from `level` down, refining a texel that does not hide the box through its
-    /// children, within [`BUDGET`] reads.
-    #[allow(clippy::too_many_arguments)]
-    fn refine(&self, x0: u32, y0: u32, x1: u32, y1: u32, z: f32, level: usize, reads: &mut u64) -> bool {
+    /// The test from the probe's level down: a texel that does not hide the box is refined
+    /// through its children (when `refine`; otherwise the box counts as visible), within
+    /// [`BUDGET`] reads.
+    fn test(&self, p: &Probe, refine: bool, reads: &mut u64) -> bool {
+        let Probe { x0, y0, x1, y1, z, level } = *p;
         let mut budget = BUDGET;
         let mut stack: [(u8, u32, u32); 64] = [(0, 0, 0); 64];
         let mut sp = 0;
@@ -138,10 +126,11 @@ impl ZPyramid {
             }
             budget -= 1;
             *reads += 1;
+            // Farther than every occluder at this texel (never true of a NaN depth).
             if z < self.texel(l as usize, tx, ty) {
                 continue;
             }
-            if l == 0 || sp + 4 > stack.len() {
+            if !refine || l == 0 || sp + 4 > stack.len() {
                 return false;
             }
             // Refine: the children of this texel that the rectangle touches.
@@ -157,6 +146,19 @@ impl ZPyramid {
         }
         true
     }
+}
+
+/// Where a footprint's test starts: the pixel centres `x0..=x1` by `y0..=y1` it may cover,
+/// the depth to beat (margin included), and the level where they touch at most 2 x 2
+/// texels.
+#[derive(Clone, Copy, Debug)]
+struct Probe {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+    z: f32,
+    level: usize,
 }
 
 /// One level up: each texel of `coarse` (`w` and `h` halved, rounded up) the minimum of the
