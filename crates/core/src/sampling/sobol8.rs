@@ -121,60 +121,43 @@ mod avx2 {
         }
     }
 
+    /// Byte tables for [`reverse8`], the same for both 128-bit halves: each lane's bytes in
+    /// reverse order, and each nibble's 4 bits reversed (in the high nibble, and in the
+    /// low one).
+    const BYTE_ORDER: [u8; 32] = halves([3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12]);
+    const REV_LO: [u8; 32] = halves([0, 8, 4, 12, 2, 10, 6, 14, 1, 9, 5, 13, 3, 11, 7, 15]);
+    const REV_HI: [u8; 32] = {
+        let mut t = REV_LO;
+        let mut i = 0;
+        while i < 32 {
+            t[i] <<= 4;
+            i += 1;
+        }
+        t
+    };
+
+    const fn halves(t: [u8; 16]) -> [u8; 32] {
+        let mut out = [0; 32];
+        let mut i = 0;
+        while i < 32 {
+            out[i] = t[i % 16];
+            i += 1;
+        }
+        out
+    }
+
     /// `u32::reverse_bits` per lane: bytes reversed by a shuffle, then each byte's bits by
-    /// two nibble tables.
+    /// two nibble tables (the low nibble's reversal goes high, the high one's low).
     #[inline(always)]
     unsafe fn reverse8(v: __m256i) -> __m256i {
-        // SAFETY: only reached on CPUs with AVX2 (see `points8`).
+        // SAFETY: only reached on CPUs with AVX2 (see `points8`); the loads read 32 bytes.
         unsafe {
-            let bytes = _mm256_setr_epi8(
-                3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12, 3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8,
-                15, 14, 13, 12,
-            );
-            let v = _mm256_shuffle_epi8(v, bytes);
-            // rev4[n] = n's 4 bits reversed; the low nibble's goes high and the high one's low.
-            let rev_hi = _mm256_setr_epi8(
-                0x00,
-                0x80u8 as i8,
-                0x40,
-                0xc0u8 as i8,
-                0x20,
-                0xa0u8 as i8,
-                0x60,
-                0xe0u8 as i8,
-                0x10,
-                0x90u8 as i8,
-                0x50,
-                0xd0u8 as i8,
-                0x30,
-                0xb0u8 as i8,
-                0x70,
-                0xf0u8 as i8,
-                0x00,
-                0x80u8 as i8,
-                0x40,
-                0xc0u8 as i8,
-                0x20,
-                0xa0u8 as i8,
-                0x60,
-                0xe0u8 as i8,
-                0x10,
-                0x90u8 as i8,
-                0x50,
-                0xd0u8 as i8,
-                0x30,
-                0xb0u8 as i8,
-                0x70,
-                0xf0u8 as i8,
-            );
-            let rev_lo = _mm256_setr_epi8(
-                0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf, 0x0, 0x8,
-                0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf,
-            );
+            let table = |t: &[u8; 32]| _mm256_loadu_si256(t.as_ptr() as *const __m256i);
+            let v = _mm256_shuffle_epi8(v, table(&BYTE_ORDER));
             let nib = _mm256_set1_epi8(0x0f);
             let lo = _mm256_and_si256(v, nib);
             let hi = _mm256_and_si256(_mm256_srli_epi16::<4>(v), nib);
-            _mm256_or_si256(_mm256_shuffle_epi8(rev_hi, lo), _mm256_shuffle_epi8(rev_lo, hi))
+            _mm256_or_si256(_mm256_shuffle_epi8(table(&REV_HI), lo), _mm256_shuffle_epi8(table(&REV_LO), hi))
         }
     }
 
