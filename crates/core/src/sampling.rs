@@ -213,11 +213,13 @@ fn keyed(key: u64, dim: u64, salt: u64) -> u64 {
     mix64(key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
 }
 
-/// Draws of a sample that take Sobol points: the camera's and the first two bounces'
-/// (next-event estimation and the BSDF's direction). Later draws are independent. On the
-/// Cornell box (`prism bench path --sampler sobol`), Sobol points in the first 7 draws gave
-/// the error of Sobol points in all of them to 1% at 32 and 64 samples (in the first 3
-/// only: most of the gain lost), and the render ran 9-18% faster.
+/// Draws of a sample that take Sobol points: the camera's and the first bounces' (each
+/// bounce draws a point on a light, a light pick when there are several, and the BSDF's
+/// direction; with one light, eight draws cover three and a half bounces). Later draws are
+/// independent. On the Cornell box (`prism bench path --sampler sobol`), Sobol points in the
+/// first 7 draws gave the error of Sobol points in all of them to 1% at 32 and 64 samples
+/// (in the first 3 only: most of the gain lost), and the render ran 9-18% faster (measured
+/// when each bounce drew a light pick too).
 pub const SOBOL_DRAWS: u64 = 8;
 
 /// The first dimension of the Sobol sequence (the radical inverse of `i`), Owen-scrambled by
