@@ -584,24 +584,16 @@ impl KdTree {
     where
         F: FnMut(u32, &Ray) -> Option<f32>,
     {
-        let mut r = *ray;
-        let mut best: Option<(u32, f32)> = None;
+        let mut st = crate::wide::Closest { ray: *ray, best: None };
         self.traverse(ray, |prims| {
             for &p in prims {
-                if let Some(t) = test(p, &r) {
-                    let better = match best {
-                        None => t >= r.t_min && t <= r.t_max,
-                        Some((bp, bt)) => (t < bt && t >= r.t_min) || (t == bt && p < bp),
-                    };
-                    if better {
-                        best = Some((p, t));
-                        r.t_max = t;
-                    }
+                if let Some(t) = test(p, &st.ray) {
+                    st.offer(p, t);
                 }
             }
-            Some(best.map_or(f32::INFINITY, |(_, t)| t))
+            Some(st.best.map_or(f32::INFINITY, |(_, t)| t))
         });
-        best
+        st.best
     }
 
     /// Whether any primitive is hit within the ray's interval; stops at the first hit.

@@ -4,7 +4,7 @@
 
 use crate::build::MAX_DEPTH;
 use crate::sphere_bvh::TraversalCounts;
-use crate::wide::{widen_max, widen_min};
+use crate::wide::{Closest, widen_max, widen_min};
 use prism_core::Ray;
 use std::ops::Range;
 
@@ -36,14 +36,13 @@ where
 {
     let root = nodes.first()?;
     let inv = ray.dir.recip();
-    let mut ray = *ray;
     let s = ray.origin.abs().max_element();
     // The volumes are tested over a slightly wider interval than the primitives, so that a
     // volume whose entry lies on the best hit is not culled (see `BOX_MARGIN`).
-    let mut bray = Ray { t_min: widen_min(ray.t_min, s), t_max: widen_max(ray.t_max, s), ..ray };
+    let mut bray = Ray { t_min: widen_min(ray.t_min, s), t_max: widen_max(ray.t_max, s), ..*ray };
     counts.node_tests += 1;
     root.enter(&bray, inv)?;
-    let mut best: Option<(u32, f32)> = None;
+    let mut st = Closest { ray: *ray, best: None };
     let mut stack = [(0u32, 0f32); MAX_DEPTH];
     let mut sp = 0;
     let mut idx = 0;
@@ -52,16 +51,10 @@ where
             Ok(range) => {
                 for &p in &prim_indices[range] {
                     counts.prim_tests += 1;
-                    if let Some(t) = test(p, &ray) {
-                        let better = match best {
-                            None => t >= ray.t_min && t <= ray.t_max,
-                            Some((bp, bt)) => (t < bt && t >= ray.t_min) || (t == bt && p < bp),
-                        };
-                        if better {
-                            best = Some((p, t));
-                            ray.t_max = t;
-                            bray.t_max = widen_max(t, s);
-                        }
+                    if let Some(t) = test(p, &st.ray)
+                        && st.offer(p, t)
+                    {
+                        bray.t_max = widen_max(t, s);
                     }
                 }
             }
@@ -91,7 +84,7 @@ where
         // Pop the next subtree that can still hold a nearer hit.
         loop {
             if sp == 0 {
-                return best;
+                return st.best;
             }
             sp -= 1;
             let (n, t_enter) = stack[sp];

@@ -423,10 +423,7 @@ impl Closest {
     /// Take `(p, t)` if it is nearer, or as near with a lower id (the binary BVH's rule).
     #[inline(always)]
     pub(crate) fn offer(&mut self, p: u32, t: f32) -> bool {
-        let better = match self.best {
-            None => t >= self.ray.t_min && t <= self.ray.t_max,
-            Some((bp, bt)) => (t < bt && t >= self.ray.t_min) || (t == bt && p < bp),
-        };
+        let better = crate::grid::better(self.best, p, t, &self.ray);
         if better {
             self.best = Some((p, t));
             self.ray.t_max = t;

@@ -324,7 +324,7 @@ fn split(
 ) -> Option<(usize, u32, Extent, Extent)> {
     let n = prims.len();
     if n <= MAX_LEAF {
-        return small_split(prims, e);
+        return small_split(prims, depth, e);
     }
     // Small nodes use fewer bins: about one per primitive.
     let nb = n.clamp(4, BINS);
@@ -402,7 +402,7 @@ fn split(
 /// is the whole room, hit by every ray) but rarely neighbours on a mesh. So the split is
 /// offered then (the best over the three axes, by centroid order), and the collapse decides
 /// whether to use it.
-fn small_split(prims: &mut [Prim], e: &Extent) -> Option<(usize, u32, Extent, Extent)> {
+fn small_split(prims: &mut [Prim], depth: usize, e: &Extent) -> Option<(usize, u32, Extent, Extent)> {
     let n = prims.len();
     if n < 2 {
         return None;
@@ -429,7 +429,8 @@ fn small_split(prims: &mut [Prim], e: &Extent) -> Option<(usize, u32, Extent, Ex
         }
     }
     let (cost, axis, mid) = best?;
-    if cost >= unit.half_area(e.lo, e.hi) {
+    // (And only while the deeper leaves stay within the depth bound, as `split` keeps it.)
+    if cost >= unit.half_area(e.lo, e.hi) || depth + 1 + ceil_log2(mid.max(n - mid)) >= MAX_DEPTH {
         return None;
     }
     prims.sort_by(|a, b| a.centroid()[axis].total_cmp(&b.centroid()[axis]));
