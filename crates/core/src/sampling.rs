@@ -69,9 +69,8 @@ pub struct Sampler {
 impl Sampler {
     /// An independent sampler (every dimension its own hash).
     pub fn new(seed: u64, pixel: u64, index: u64) -> Self {
-        let key = mix64(mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15).wrapping_add(pixel)).wrapping_add(index));
         Sampler {
-            key,
+            key: sample_key(pixel_base(seed, pixel), index),
             pixel_key: 0,
             dim: 0,
             kind: SamplerKind::Independent,
@@ -107,17 +106,38 @@ impl Sampler {
         keyed(self.pixel_key, dim, salt)
     }
 
-    /// Samplers for Sobol samples `first..first + n` of `count` of a pixel (`n <= 8`; the
-    /// rest of the array is not for use): the same numbers as [`Sampler::with_kind`] makes,
-    /// with the Sobol draws' points made for all of them at once (see `sobol8`).
-    pub fn sobol_batch(seed: u64, pixel: u64, first: u32, n: u32, count: u32) -> [Sampler; 8] {
+    /// The samplers of a pixel's samples `indices` of `count`, in order, each with its index:
+    /// the numbers [`Sampler::with_kind`] gives, but Sobol samplers come eight at a time with
+    /// their Sobol points made together (see `sobol8`).
+    pub fn pixel_samples(
+        kind: SamplerKind,
+        seed: u64,
+        pixel: u64,
+        indices: std::ops::Range<u32>,
+        count: u32,
+    ) -> impl Iterator<Item = (u32, Sampler)> {
+        let end = indices.end;
+        indices.clone().step_by(8).flat_map(move |first| {
+            let n = (end - first).min(8);
+            let batch = if kind == SamplerKind::Sobol {
+                Sampler::sobol_batch(seed, pixel, first, n, count)
+            } else {
+                std::array::from_fn(|k| Sampler::with_kind(kind, seed, pixel, first + k as u32, count))
+            };
+            (first..).zip(batch.into_iter().take(n as usize))
+        })
+    }
+
+    /// Samplers for Sobol samples `first..first + n` of `count` of a pixel (`1 <= n <= 8`;
+    /// the rest of the array repeats the last).
+    fn sobol_batch(seed: u64, pixel: u64, first: u32, n: u32, count: u32) -> [Sampler; 8] {
         let n = n.clamp(1, 8);
         let idx: [u32; 8] = std::array::from_fn(|k| first + (k as u32).min(n - 1));
         // The pixel's keys once; each sample's own key as `new` makes it.
         let base = Sampler::with_kind(SamplerKind::Sobol, seed, pixel, first, count);
-        let pixel_base = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15).wrapping_add(pixel));
+        let pixel_base = pixel_base(seed, pixel);
         let mut out =
-            idx.map(|i| Sampler { key: mix64(pixel_base.wrapping_add(i as u64)), index: i, ..base.clone() });
+            idx.map(|i| Sampler { key: sample_key(pixel_base, i as u64), index: i, ..base.clone() });
         let (count, bits) = (base.count, base.bits);
         let mut points = [[Vec2::ZERO; SOBOL_DRAWS as usize]; 8];
         for d in 0..SOBOL_DRAWS {
@@ -208,6 +228,17 @@ impl Sampler {
     }
 }
 
+/// The hash of seed and pixel that each sample's key mixes its index into.
+#[inline]
+fn pixel_base(seed: u64, pixel: u64) -> u64 {
+    mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15).wrapping_add(pixel))
+}
+
+#[inline]
+fn sample_key(pixel_base: u64, index: u64) -> u64 {
+    mix64(pixel_base.wrapping_add(index))
+}
+
 #[inline]
 fn keyed(key: u64, dim: u64, salt: u64) -> u64 {
     mix64(key.wrapping_add(dim.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ salt)
@@ -253,9 +284,8 @@ fn sobol_second_reversed(i: u32) -> u32 {
     x
 }
 
-/// `SOBOL_SECOND_NIBBLES[n][d]`: the xor of the bit-reversed direction numbers v_(4n + b)
-/// of [`sobol_second`] over the set bits b of digit `d`.
-const SOBOL_SECOND_NIBBLES: [[u32; 16]; 8] = {
+/// The direction numbers v_k of [`sobol_second`], bit-reversed.
+const SOBOL_SECOND_DIRS: [u32; 32] = {
     let mut dirs = [0u32; 32];
     let mut v = 1u32 << 31;
     let mut k = 0;
@@ -264,6 +294,13 @@ const SOBOL_SECOND_NIBBLES: [[u32; 16]; 8] = {
         v ^= v >> 1;
         k += 1;
     }
+    dirs
+};
+
+/// `SOBOL_SECOND_NIBBLES[n][d]`: the xor of [`SOBOL_SECOND_DIRS`]`[4n + b]` over the set bits
+/// b of digit `d`.
+const SOBOL_SECOND_NIBBLES: [[u32; 16]; 8] = {
+    let dirs = SOBOL_SECOND_DIRS;
     let mut t = [[0u32; 16]; 8];
     let mut n = 0;
     while n < 8 {
@@ -295,12 +332,14 @@ pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
 #[inline]
 fn laine_karras(mut v: u32, seed: u32) -> u32 {
     v = v.wrapping_add(seed);
-    v ^= v.wrapping_mul(0x6c50_b47c);
-    v ^= v.wrapping_mul(0xb82f_1e52);
-    v ^= v.wrapping_mul(0xc7af_e638);
-    v ^= v.wrapping_mul(0x8d22_f6e6);
+    for c in LAINE_KARRAS {
+        v ^= v.wrapping_mul(c);
+    }
     v
 }
+
+/// The even multipliers of [`laine_karras`].
+const LAINE_KARRAS: [u32; 4] = [0x6c50_b47c, 0xb82f_1e52, 0xc7af_e638, 0x8d22_f6e6];
 
 /// 32 fraction bits as a float in [0, 1) (the top 24: rounding could reach 1).
 #[inline]
@@ -344,15 +383,10 @@ pub fn feistel_permute(i: u32, m: u32, key: u64) -> u32 {
     let (mut l, mut r) = ((i >> b) & mask_a, i & mask_b);
     if m <= 8 {
         // A table of 2^b entries of a bits (or 2^a of b) fits in 64 bits when a, b <= 4.
-        // The round keys: one fold of `key`, then a multiply and a fold each (no chain).
-        let folded = key ^ (key >> 32);
-        let k = |j: usize| {
-            let x = folded.wrapping_mul(ROUND_KEYS[j]);
-            x ^ (x >> 32)
-        };
+        let k = round_keys(key);
         for j in 0..3 {
-            l ^= (k(2 * j) >> (r * a)) as u32 & mask_a;
-            r ^= (k(2 * j + 1) >> (l * b)) as u32 & mask_b;
+            l ^= (k[2 * j] >> (r * a)) as u32 & mask_a;
+            r ^= (k[2 * j + 1] >> (l * b)) as u32 & mask_b;
         }
         return (l << b) | r;
     }
@@ -365,6 +399,17 @@ pub fn feistel_permute(i: u32, m: u32, key: u64) -> u32 {
         }
     }
     (l << b) | r
+}
+
+/// The six round tables of [`feistel_permute`] for counts up to 256: one fold of `key`,
+/// then a multiply and a fold each (no chain).
+#[inline(always)]
+fn round_keys(key: u64) -> [u64; 6] {
+    let folded = key ^ (key >> 32);
+    ROUND_KEYS.map(|m| {
+        let x = folded.wrapping_mul(m);
+        x ^ (x >> 32)
+    })
 }
 
 /// Odd multipliers that make [`feistel_permute`]'s round keys from one folded key (each
@@ -514,25 +559,37 @@ mod tests {
         }
     }
 
-    /// A batch's samplers draw what `with_kind` samplers for the same samples draw, in every
-    /// kind of draw, at counts that are powers of two, that are not, and that are past the
-    /// lanes' 256 (the scalar fallback), in full and partial batches.
+    /// `pixel_samples` gives every index of its range once, in order, with the numbers of a
+    /// `with_kind` sampler for it, in every kind of draw: for every kind, at counts that are
+    /// powers of two, that are not, and that are past the Sobol lanes' 256 (the scalar
+    /// fallback), in full and partial batches, from offsets that are not multiples of 8.
     #[test]
-    fn sobol_batches_are_single_samplers() {
-        for count in [1u32, 12, 40, 64, 300] {
-            for first in (0..count.min(80)).step_by(8) {
-                let n = (count - first).min(8);
-                let batch = Sampler::sobol_batch(7, 1234, first, n, count);
-                for (k, mut b) in batch.into_iter().take(n as usize).enumerate() {
-                    let mut s = Sampler::with_kind(SamplerKind::Sobol, 7, 1234, first + k as u32, count);
-                    for d in 0..12 {
-                        if d % 3 == 1 {
-                            assert_eq!(b.next_f32().to_bits(), s.next_f32().to_bits(), "{count} {first} {k}");
-                        } else {
-                            assert_eq!(b.next_2d(), s.next_2d(), "{count} {first} {k} draw {d}");
+    fn pixel_samples_are_single_samplers() {
+        use SamplerKind::*;
+        for kind in [Independent, Stratified, Sobol, Halton] {
+            for count in [1u32, 12, 40, 64, 300] {
+                for range in [0..count.min(80), count.min(3)..count.min(45)] {
+                    let got: Vec<(u32, Sampler)> =
+                        Sampler::pixel_samples(kind, 7, 1234, range.clone(), count).collect();
+                    assert_eq!(
+                        got.iter().map(|g| g.0).collect::<Vec<_>>(),
+                        range.clone().collect::<Vec<_>>()
+                    );
+                    for (i, mut b) in got {
+                        let mut s = Sampler::with_kind(kind, 7, 1234, i, count);
+                        for d in 0..12 {
+                            if d % 3 == 1 {
+                                assert_eq!(
+                                    b.next_f32().to_bits(),
+                                    s.next_f32().to_bits(),
+                                    "{kind:?} {count} {i}"
+                                );
+                            } else {
+                                assert_eq!(b.next_2d(), s.next_2d(), "{kind:?} {count} {i} draw {d}");
+                            }
                         }
+                        assert_eq!(b.next_u64(), s.next_u64());
                     }
-                    assert_eq!(b.next_u64(), s.next_u64());
                 }
             }
         }

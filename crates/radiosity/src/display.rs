@@ -181,8 +181,7 @@ impl<'a> Display<'a> {
         }
         let pixel = (y * width + x) as u64;
         let mut sum = Rgb::ZERO;
-        for i in 0..n {
-            let mut s = Sampler::with_kind(SamplerKind::Stratified, self.opts.seed, pixel, i, n);
+        for (_, mut s) in Sampler::pixel_samples(SamplerKind::Stratified, self.opts.seed, pixel, 0..n, n) {
             let film = corner + s.next_2d();
             sum += self.radiance(&rays.sample(film, &mut s));
         }

@@ -101,8 +101,6 @@ where
                 for x in x0..x1 {
                     let pixel = (y * w + x) as u64;
                     let corner = Vec2::new(x as f32, y as f32);
-                    let new_sampler =
-                        |index: u64| Sampler::with_kind(opts.sampler, opts.seed, pixel, index as u32, total);
                     let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {
                         let ray = rays.sample(p, &mut sampler);
                         stats.primary += 1;
@@ -117,7 +115,10 @@ where
                         }
                         PixelSampling::Grid | PixelSampling::Jittered => {
                             let grid = opts.sampling == PixelSampling::Grid;
-                            let mut one = |s: u32, mut sampler: Sampler, stats: &mut RayStats| {
+                            let samples = opts.first_sample..opts.first_sample + opts.spp;
+                            for (s, mut sampler) in
+                                Sampler::pixel_samples(opts.sampler, opts.seed, pixel, samples, total)
+                            {
                                 // Structured samplers place the film sample themselves.
                                 let offset = if opts.sampler == SamplerKind::Independent || grid {
                                     sample_offset(s, total, grid, opts.seed, pixel)
@@ -125,23 +126,8 @@ where
                                     sampler.next_2d()
                                 };
                                 let p = corner + offset;
-                                let l = shoot(p, sampler, stats);
+                                let l = shoot(p, sampler, &mut stats);
                                 film.add_sample(p, l);
-                            };
-                            let end = opts.first_sample + opts.spp;
-                            if opts.sampler == SamplerKind::Sobol {
-                                // Eight samples' Sobol points at a time (the same numbers).
-                                for first in (opts.first_sample..end).step_by(8) {
-                                    let n = (end - first).min(8);
-                                    let batch = Sampler::sobol_batch(opts.seed, pixel, first, n, total);
-                                    for (k, sampler) in batch.into_iter().take(n as usize).enumerate() {
-                                        one(first + k as u32, sampler, &mut stats);
-                                    }
-                                }
-                            } else {
-                                for s in opts.first_sample..end {
-                                    one(s, new_sampler(s as u64), &mut stats);
-                                }
                             }
                         }
                     }

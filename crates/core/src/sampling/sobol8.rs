@@ -9,7 +9,7 @@
 use super::{ROUND_KEYS, bits_to_unit, feistel_permute, laine_karras, sobol_first, sobol_second_reversed};
 use glam::Vec2;
 
-/// The points of draw `d` (its hash `h`, as `Sampler::sobol_index` makes it) for the sample
+/// The points of a Sobol draw (`h`: its hash, the sampler's `pixel_hash(draw, 9)`) for the sample
 /// indices `idx` of `count` (`bits` = its base-2 logarithm rounded up), as the scalar
 /// sampler draws them.
 pub(super) fn points8(h: u64, idx: [u32; 8], count: u32, bits: u32) -> [Vec2; 8] {
