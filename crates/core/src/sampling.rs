@@ -27,8 +27,11 @@ pub enum SamplerKind {
     /// grid, or n strata along the first axis with Latin-hypercube pairing when n is not a
     /// square), with the strata shuffled independently per dimension pair (padding).
     Stratified,
-    /// The Halton sequence (a prime base per dimension), randomised per pixel and dimension
-    /// by a Cranley-Patterson rotation.
+    /// The Halton sequence (a prime base per dimension, the first 32 primes), Owen-scrambled
+    /// per pixel and dimension (each digit permuted by a key of the digits before it): a
+    /// base smaller than the sample count spreads its points like a Latin hypercube, and a
+    /// larger one no worse than independent numbers.
+    /// Dimensions past the 32nd reuse the bases with the samples shuffled (padding).
     Halton,
     /// Padded Sobol: every 1D or 2D draw takes the first one or two dimensions of the
     /// Sobol sequence (a (0, 2)-sequence: its first 2^m points are a net), Owen-scrambled
@@ -191,11 +194,16 @@ impl Sampler {
             }
             SamplerKind::Halton => {
                 self.dim += 1;
-                let d = self.dim as usize;
-                let base = PRIMES[(d - 1) % PRIMES.len()];
-                let shift = to_unit(self.pixel_hash(d as u64, 2));
-                let v = radical_inverse(base, self.index as u64 + (d / PRIMES.len()) as u64 * 7919) + shift;
-                (v - v.floor()).min(ONE_MINUS_EPS)
+                let d = self.dim;
+                let k = (d - 1) as usize;
+                // Past the table the bases repeat; a shuffled index (padding) keeps a
+                // repeated base from tying its dimension to the first one's.
+                let index = if k < PRIMES.len() {
+                    self.index
+                } else {
+                    permute(self.index, self.count, self.pixel_hash(d, 9) as u32)
+                };
+                owen_radical_inverse(PRIMES[k % PRIMES.len()], index, self.count, self.pixel_hash(d, 2))
             }
         }
     }
@@ -365,6 +373,34 @@ pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
         f *= inv;
     }
     r as f32
+}
+
+/// The radical inverse of `i` in base `b`, Owen-scrambled by `seed`: each digit goes through
+/// a permutation of `0..b` keyed by `seed` and the digits before it (nested, so the points
+/// `0..count` stay stratified in every elementary interval, where one rotation of them all
+/// leaves a base larger than `count` covering one contiguous arc). The permutations are
+/// random affine maps `d -> (a d + c) mod b` (`b` is prime, so any `a > 0` is a bijection):
+/// in base 2 and 3 these are all the permutations there are. Past the digits that tell
+/// `0..count` apart, every point's prefix is its own, so its remaining scrambled digits are
+/// independent uniform ones: they are drawn at once, as one jitter.
+#[inline]
+pub fn owen_radical_inverse(b: u32, mut i: u32, count: u32, seed: u64) -> f32 {
+    let inv = 1.0 / b as f64;
+    let (mut r, mut f) = (0.0f64, inv);
+    let mut h = seed;
+    let (mut span, end) = (1u64, count.max(i.saturating_add(1)) as u64);
+    while span < end {
+        let digit = i % b;
+        i /= b;
+        span *= b as u64;
+        let a = 1 + ((h as u32 as u64 * (b as u64 - 1)) >> 32) as u32;
+        let c = (((h >> 32) * b as u64) >> 32) as u32;
+        r += ((digit * a + c) % b) as f64 * f;
+        f *= inv;
+        h = mix64(h ^ (digit as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    }
+    r += (mix64(h) >> 11) as f64 * (1.0 / (1u64 << 53) as f64) * f;
+    (r as f32).min(ONE_MINUS_EPS)
 }
 
 /// A pseudo-random permutation of `0..2^m` keyed by `key`: a Feistel network on the index
@@ -704,6 +740,70 @@ mod tests {
             strat < 0.5 * ind && halton < 0.5 * ind && sobol < 0.25 * ind,
             "independent {ind}, stratified {strat}, halton {halton}, sobol {sobol}"
         );
+    }
+
+    /// Owen-scrambled radical inverses keep the strata of the unscrambled points: at every
+    /// level k, each interval of width b^-k holds floor or ceil of n / b^k of a pixel's n
+    /// points (at most one once b^k > n), whatever the seed.
+    #[test]
+    fn owen_halton_points_stay_stratified() {
+        for (b, n) in [(2u32, 16u32), (3, 27), (3, 20), (5, 16), (31, 16), (131, 64), (7, 100)] {
+            for seed in 0..20u64 {
+                let xs: Vec<f32> = (0..n).map(|i| owen_radical_inverse(b, i, n, mix64(seed))).collect();
+                assert!(xs.iter().all(|&x| (0.0..1.0).contains(&x)));
+                let mut width = 1u64;
+                for _level in 0..4 {
+                    width *= b as u64;
+                    if width > 1 << 20 {
+                        break;
+                    }
+                    let mut counts = vec![0u32; width as usize];
+                    for &x in &xs {
+                        counts[((x as f64 * width as f64) as usize).min(width as usize - 1)] += 1;
+                    }
+                    let (lo, hi) = (n as u64 / width, (n as u64).div_ceil(width));
+                    assert!(
+                        counts.iter().all(|&c| c as u64 >= lo && c as u64 <= hi),
+                        "base {b}, {n} points, seed {seed}, {width} strata: {counts:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Halton in large bases: at 64 samples, the 9th to 16th primes (23 to 53, each smaller
+    /// than the count) beat independent numbers by far, and so do the dimensions past the
+    /// table, whose bases repeat; at 16 samples, the 25th to 32nd (97 to 131) do no worse
+    /// than independent numbers. (The former Cranley-Patterson rotation of the unscrambled
+    /// points left a base larger than the count covering one contiguous arc: 3.3x the
+    /// independent error at 16 samples, and about equal to it at 64.)
+    #[test]
+    fn halton_large_bases_do_not_lose_to_independent() {
+        let rms = |kind: SamplerKind, n: u32, dims: std::ops::Range<usize>| {
+            let mut se = 0.0f64;
+            for pixel in 0..400u64 {
+                let mut est = 0.0f64;
+                for i in 0..n {
+                    let mut s = Sampler::with_kind(kind, 3, pixel, i, n);
+                    let x: Vec<f32> = (0..dims.end).map(|_| s.next_f32()).collect();
+                    // Smooth in each dimension, and across a dimension and its repeat.
+                    let v: f64 = dims.clone().map(|d| x[d] as f64 * (1.0 + x[d % 32] as f64)).sum();
+                    est += v / n as f64;
+                }
+                let exact = dims.clone().map(|d| if d < 32 { 0.5 + 1.0 / 3.0 } else { 0.75 }).sum::<f64>();
+                se += (est - exact) * (est - exact);
+            }
+            (se / 400.0).sqrt()
+        };
+        for (n, dims, bound) in [(64, 8..16, 0.5), (64, 32..40, 0.5), (16, 24..32, 1.05)] {
+            let ind = rms(SamplerKind::Independent, n, dims.clone());
+            let halton = rms(SamplerKind::Halton, n, dims.clone());
+            eprintln!("{n} samples, dimensions {dims:?}: independent {ind:.4}, halton {halton:.4}");
+            assert!(
+                halton < bound * ind,
+                "{n} samples, dimensions {dims:?}: independent {ind}, halton {halton}"
+            );
+        }
     }
 
     /// The Sobol draws of a pixel's 2^m samples form a (0, m, 2)-net: every

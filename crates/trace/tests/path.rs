@@ -50,12 +50,11 @@ fn cornell_matches_mitsuba_3() {
 }
 
 /// The samplers at equal count on the same scene (the notes' question of what stratifying
-/// buys): at 16 spp against Mitsuba's converged image, stratified and Sobol samples give a
-/// lower error than independent ones (measured: independent 0.0052, stratified 0.0040, Sobol
-/// 0.0037), with the same mean. Halton's large bases do worse than independent samples on
-/// paths this deep at this count (0.012, from `prism bench path --spp 16 --sampler halton`):
-/// with a Cranley-Patterson rotation, the first 16 points in base 131 cover an eighth of
-/// the interval.
+/// buys): at 16 spp against Mitsuba's converged image, stratified, Halton and Sobol samples
+/// give a lower error than independent ones (measured: independent 0.0052, stratified
+/// 0.0040, Halton 0.0042, Sobol 0.0036), with the same mean. (Halton with a
+/// Cranley-Patterson rotation instead of Owen scrambling gave 0.0063: its first 16 points
+/// in base 131 covered an eighth of the interval.)
 #[test]
 fn structured_samplers_lower_the_error_at_equal_count() {
     let Some(reference) = mitsuba_reference() else { return };
@@ -71,8 +70,14 @@ fn structured_samplers_lower_the_error_at_equal_count() {
     let ind = error(SamplerKind::Independent);
     let strat = error(SamplerKind::Stratified);
     let sobol = error(SamplerKind::Sobol);
-    eprintln!("relMSE at 16 spp: independent {ind:.5}, stratified {strat:.5}, sobol {sobol:.5}");
-    assert!(strat < 0.85 * ind && sobol < 0.85 * ind, "independent {ind}, stratified {strat}, sobol {sobol}");
+    let halton = error(SamplerKind::Halton);
+    eprintln!(
+        "relMSE at 16 spp: independent {ind:.5}, stratified {strat:.5}, halton {halton:.5}, sobol {sobol:.5}"
+    );
+    assert!(
+        strat < 0.85 * ind && sobol < 0.85 * ind && halton < 0.9 * ind,
+        "independent {ind}, stratified {strat}, halton {halton}, sobol {sobol}"
+    );
 }
 
 fn furnace(material: Material) -> Scene {
