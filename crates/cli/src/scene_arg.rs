@@ -41,5 +41,7 @@ pub fn load(arg: &str) -> Result<Scene> {
     if path.extension().is_some() {
         bail!("{arg}: no such file");
     }
-    Ok(prism_scene::builtin::builtin(arg)?)
+    let names: Vec<&str> =
+        prism_scene::builtin::BUILTINS.iter().chain(prism_raster::worlds::WORLDS).map(|b| b.0).collect();
+    bail!("{arg}: not a scene file or a built-in scene (built-ins: {})", names.join(", "))
 }

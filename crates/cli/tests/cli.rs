@@ -88,6 +88,9 @@ fn bad_options_are_refused() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
+    // An unknown name lists every name `render` takes, the rasterizer's worlds too.
+    let err = String::from_utf8_lossy(&prism(&["render", "no-such-scene"]).stderr).into_owned();
+    assert!(err.contains("built-ins: cornell") && err.contains("city, rooms, model"), "{err}");
 }
 
 #[test]
