@@ -76,7 +76,8 @@ pub struct Medium {
     pub max: Vec3,
     /// A material index: the medium fills the inside of the closed surfaces made of it
     /// (glass for a smoke-filled ball, or an index-matched boundary, `transparency = 1`,
-    /// `ior = 1`, for a bare cloud). Closed surfaces of it must not nest or overlap.
+    /// `ior = 1`, for a bare cloud). Closed surfaces of it must not overlap; those of
+    /// different media may nest, up to 4 deep (the path tracer keeps a stack of them).
     pub inside: Option<u32>,
     /// Absorption and scattering coefficients per unit length.
     pub sigma_a: Rgb,

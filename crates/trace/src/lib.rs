@@ -8,6 +8,7 @@ pub mod envmap;
 pub mod local;
 pub mod material_bsdf;
 pub mod media;
+pub mod medium_stack;
 pub mod optics;
 pub mod path;
 pub mod raycast;

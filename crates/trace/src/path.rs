@@ -8,6 +8,7 @@ use crate::emitters::{Emitters, Incoming};
 use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
 use crate::media::{Flight, Media, henyey_greenstein, sample_henyey_greenstein};
+use crate::medium_stack::MediumStack;
 use crate::stats::RayStats;
 use crate::world::World;
 use glam::Vec3A;
@@ -85,8 +86,8 @@ impl PathTracer<'_> {
         let (mut specular, mut prev_pdf) = (true, 0.0f32);
         let mut travelled = 0.0;
         let mut depth = 1;
-        // The interior medium the path is in (the camera is outside every closed surface).
-        let mut interior: Option<u32> = None;
+        // The interior media the path is in (the camera is outside every closed surface).
+        let mut media_in = MediumStack::VACUUM;
         // Distance along the current segment skipped through interfaces (for the MIS weight
         // of an emitter hit beyond them), and interfaces crossed in all.
         let (mut skipped, mut crossings) = (0.0f32, 0u32);
@@ -99,7 +100,8 @@ impl PathTracer<'_> {
             let hit = self.world.intersect(&ray);
             if !self.media.is_vacuum() {
                 let t_end = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
-                let flight = self.media.sample_flight(&ray, t_end, interior, hero, sampler.next_f32());
+                let flight =
+                    self.media.sample_flight(&ray, t_end, media_in.current(), hero, sampler.next_f32());
                 // Throughput over the hero channel's pdf; `ratios` carries each channel's
                 // path pdf over the hero's.
                 let (value, pdf) = match flight {
@@ -123,7 +125,7 @@ impl PathTracer<'_> {
                         let p = henyey_greenstein(wi.dot(d), g);
                         Some((Rgb::splat(p), p))
                     };
-                    let origin = |_| (x, interior);
+                    let origin = |_| (x, media_in);
                     l += weighted(beta, ratios) * self.direct(x, origin, phase, ray.time, u_nee, stats);
                     let wi = sample_henyey_greenstein(d, g, u_dir);
                     specular = false;
@@ -158,7 +160,7 @@ impl PathTracer<'_> {
                 // An interface is no scattering vertex: go straight through, into or out of
                 // the medium it encloses, keeping the last vertex's MIS state.
                 if let Some(m) = self.media.interior_of(hit.material) {
-                    interior = (ray.dir.dot(hit.ng) < 0.0).then_some(m);
+                    media_in = media_in.crossed(m, ray.dir.dot(hit.ng) < 0.0);
                 }
                 skipped += hit.t;
                 crossings += 1;
@@ -233,12 +235,12 @@ impl PathTracer<'_> {
                 // A feeler behind the surface starts there, in the medium on that side.
                 let behind = || {
                     let inside = match self.media.interior_of(hit.material) {
-                        Some(m) => (side.dot(hit.ng) > 0.0).then_some(m),
-                        None => interior,
+                        Some(m) => media_in.crossed(m, side.dot(hit.ng) > 0.0),
+                        None => media_in,
                     };
                     (offset_origin(hit.point, -side), inside)
                 };
-                let origin = |wi: Vec3A| if wi.dot(side) >= 0.0 { (p, interior) } else { behind() };
+                let origin = |wi: Vec3A| if wi.dot(side) >= 0.0 { (p, media_in) } else { behind() };
                 l += weighted(beta, ratios) * self.direct(p, origin, scatter, hit.time, (u_pick, u), stats);
             }
             // Continue the path by sampling the BSDF.
@@ -258,7 +260,7 @@ impl PathTracer<'_> {
                 // Crossing a closed surface that encloses a medium: in going against its
                 // outward normal, out otherwise.
                 if let Some(m) = self.media.interior_of(hit.material) {
-                    interior = (wi.dot(hit.ng) < 0.0).then_some(m);
+                    media_in = media_in.crossed(m, wi.dot(hit.ng) < 0.0);
                 }
             } else {
                 stats.reflection += 1;
@@ -302,7 +304,7 @@ impl PathTracer<'_> {
     fn direct(
         &self,
         p: Vec3A,
-        origin: impl Fn(Vec3A) -> (Vec3A, Option<u32>),
+        origin: impl Fn(Vec3A) -> (Vec3A, MediumStack),
         scatter: impl Fn(Vec3A) -> Option<(Rgb, f32)>,
         time: f32,
         (u_pick, u): (f32, glam::Vec2),
@@ -319,9 +321,9 @@ impl PathTracer<'_> {
                 && f.max_element() > 0.0
             {
                 stats.shadow += 1;
-                let (o, interior) = origin(wi);
+                let (o, media_in) = origin(wi);
                 let feeler = Ray { origin: o, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time };
-                if let Some(tr) = self.feeler(&feeler, interior) {
+                if let Some(tr) = self.feeler(&feeler, media_in) {
                     let light_pdf = p_env * pdf;
                     let w = power_heuristic(light_pdf, scatter_pdf);
                     l += f * le * (w / light_pdf) * tr;
@@ -333,9 +335,9 @@ impl PathTracer<'_> {
             && f.max_element() > 0.0
         {
             stats.shadow += 1;
-            let (o, interior) = origin(wi);
+            let (o, media_in) = origin(wi);
             let feeler = Ray::between(o, target).with_time(time);
-            if let Some(tr) = self.feeler(&feeler, interior) {
+            if let Some(tr) = self.feeler(&feeler, media_in) {
                 let light_pdf = (1.0 - p_env) * ls.pdf_area * r2 / cos_l;
                 let w = power_heuristic(light_pdf, scatter_pdf);
                 l += f * ls.radiance * (w / light_pdf) * tr;
@@ -351,20 +353,20 @@ impl PathTracer<'_> {
                 continue;
             }
             stats.shadow += 1;
-            let (o, interior) = origin(wi);
+            let (o, media_in) = origin(wi);
             let feeler = Ray { origin: o, dir: wi, t_min: 0.0, t_max: dist * (1.0 - 1e-4), time };
-            if let Some(tr) = self.feeler(&feeler, interior) {
+            if let Some(tr) = self.feeler(&feeler, media_in) {
                 l += f * e * tr;
             }
         }
         l
     }
 
-    /// What of the light along a shadow feeler from a point in medium `interior` arrives:
+    /// What of the light along a shadow feeler from a point inside media `media_in` arrives:
     /// `None` if a surface blocks it, else the media's transmittance, through any interfaces
     /// on the way (which switch the medium).
     #[inline]
-    fn feeler(&self, feeler: &Ray, interior: Option<u32>) -> Option<Rgb> {
+    fn feeler(&self, feeler: &Ray, media_in: MediumStack) -> Option<Rgb> {
         if !self.media.has_interfaces() {
             if self.world.occluded(feeler) {
                 return None;
@@ -372,21 +374,21 @@ impl PathTracer<'_> {
             return Some(if self.media.is_vacuum() {
                 Rgb::ONE
             } else {
-                self.media.transmittance_in(feeler, interior)
+                self.media.transmittance_in(feeler, media_in.current())
             });
         }
-        let (mut seg, mut inside, mut tr) = (*feeler, interior, Rgb::ONE);
+        let (mut seg, mut inside, mut tr) = (*feeler, media_in, Rgb::ONE);
         for _ in 0..MAX_CROSSINGS {
             let Some(h) = self.world.intersect(&seg) else {
-                return Some(tr * self.media.transmittance_in(&seg, inside));
+                return Some(tr * self.media.transmittance_in(&seg, inside.current()));
             };
             if !self.media.is_interface(h.material) {
                 return None;
             }
-            tr *= self.media.transmittance_in(&Ray { t_max: h.t, ..seg }, inside);
+            tr *= self.media.transmittance_in(&Ray { t_max: h.t, ..seg }, inside.current());
             let entering = seg.dir.dot(h.ng) < 0.0;
             if let Some(m) = self.media.interior_of(h.material) {
-                inside = entering.then_some(m);
+                inside = inside.crossed(m, entering);
             }
             let origin = offset_origin(h.point, if entering { -h.ng } else { h.ng });
             let t_max = seg.t_max - (origin - seg.origin).dot(seg.dir);

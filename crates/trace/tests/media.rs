@@ -61,6 +61,57 @@ fn absorbing_ball_follows_beer_lambert() {
     assert!(((mean - want) / want).abs().max_element() < 0.03, "{mean} vs {want}");
 }
 
+/// Two absorbing balls, one inside the other, each the interior of its own interface.
+fn nested_balls(s: &mut prism_scene::Scene, sigma_outer: Rgb, sigma_inner: Rgb) {
+    for (name, radius, sigma) in [("outer", 1.0, sigma_outer), ("inner", 0.5, sigma_inner)] {
+        let m = s.add_material(clear(1.0));
+        s.add_object(name, Shape::Sphere { center: Vec3::ZERO, radius }, m, Affine3A::IDENTITY);
+        s.media.push(medium_inside(m, sigma, Rgb::ZERO, 0.0));
+    }
+}
+
+/// Nested media: leaving the inner ball puts a path back in the outer ball's medium, not
+/// in vacuum. Down the diameter, the background comes through exp(-sigma_outer * 1 -
+/// sigma_inner * 1) (1 of the 2 units in each); with one current medium it came through
+/// exp(-sigma_outer * 0.5 - sigma_inner * 1), 1.2-2.7x as bright.
+#[test]
+fn nested_media_attenuate_in_turn() {
+    let (outer, inner) = (Rgb::new(0.4, 0.8, 2.0), Rgb::new(0.3, 0.1, 0.6));
+    let want = (-outer - inner).exp();
+    let mut s = empty(0.01, 8);
+    nested_balls(&mut s, outer, inner);
+    let mean = render(&s, &opts(128, 4, 8)).mean();
+    assert!(((mean - want) / want).abs().max_element() < 0.03, "camera rays: {mean} vs {want}");
+
+    // Shadow feelers too: a floor lit by a point light beyond the balls, seen from the side
+    // (the camera's rays miss the balls), against the same floor without media.
+    let lit_floor = |media: bool| {
+        let mut s = empty(0.01, 8);
+        s.settings.background = Rgb::ZERO;
+        s.camera = prism_core::Camera::look_at(
+            prism_core::CameraKind::Pinhole { fov: 0.01 },
+            Vec3::new(0.0, 0.0, 4.0),
+            Vec3::new(0.0, -3.0, 0.0),
+            Vec3::Y,
+            8,
+            8,
+        )
+        .unwrap();
+        let floor = s.add_material(Material::diffuse("floor", Rgb::splat(0.8)));
+        s.add_object("floor", Shape::Plane { normal: Vec3::Y, d: 3.0 }, floor, Affine3A::IDENTITY);
+        s.lights.push(prism_scene::Light::Point {
+            position: Vec3::new(0.0, 3.0, 0.0),
+            intensity: Rgb::splat(50.0),
+        });
+        nested_balls(&mut s, if media { outer } else { Rgb::ZERO }, if media { inner } else { Rgb::ZERO });
+        render(&s, &opts(16, 5, 2)).mean()
+    };
+    let (with, without) = (lit_floor(true), lit_floor(false));
+    assert!(without.min_element() > 0.0, "the floor is dark: {without}");
+    let ratio = with / without;
+    assert!(((ratio - want) / want).abs().max_element() < 0.02, "shadow feelers: {ratio} vs {want}");
+}
+
 /// The same cube of fog given two ways, as a box of medium and as the inside of a closed
 /// box surface of an interface material, lit by a point light and the white background,
 /// renders the same image (two code paths: slab intervals against tracking by crossings).
