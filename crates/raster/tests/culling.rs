@@ -333,7 +333,12 @@ fn the_mirror_shows_the_reflected_room() {
     )
     .unwrap()
     .image;
+    let path = c.world().path_at(W, H);
     for cull in [CullOptions::NONE, CullOptions::conservative(), CullOptions::all()] {
+        // Other views of the mirror first: their frames are recycled, and nothing of them
+        // may show.
+        let seen: Vec<u32> = [20, 23, 29].iter().map(|&k| draw(&mut c, &path[k], &cull).1.views).collect();
+        assert!(seen.contains(&2), "{cull}: no other view of the mirror ({seen:?} views)");
         let (img, s) = draw(&mut c, &cam, &cull);
         assert_eq!(s.views, 2, "{cull}: the mirror is a second view");
         let (mut unlike_wall, mut unlike_reflection) = (0, 0);

@@ -70,6 +70,9 @@ pub(super) struct Buffers {
     pub(super) union: Vec<u64>,
     /// A frame handed back by [`Culler::recycle`], drawn into next.
     pub(super) spare: Vec<Rgb>,
+    /// The last mirror view's frame, drawn into by the next mirror view (every pixel of a
+    /// masked view is written, zero outside the mask, so nothing stale shows).
+    pub(super) mirror_spare: Vec<Rgb>,
 }
 
 /// One view of a frame: the camera's, or a mirror's.
@@ -239,6 +242,7 @@ impl Culler {
                 *p = if options.debug.is_some() { r } else { *p + r * k };
             }
             out.stats += reflected.stats;
+            self.b.mirror_spare = reflected.image.pixels;
         }
         stats.time = start.elapsed();
         out.stats.time = stats.time;

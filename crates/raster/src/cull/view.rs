@@ -253,7 +253,7 @@ pub(super) fn view(
         pyramid: tests.hzb,
     };
     let prims = Runs { scene, clip: &b.clip, runs: &b.runs, starts: &b.starts };
-    let frame = if v.mask.is_none() { std::mem::take(&mut b.spare) } else { Vec::new() };
+    let frame = std::mem::take(if v.mask.is_none() { &mut b.spare } else { &mut b.mirror_spare });
     let (out, readback) = pipeline::draw_with(scene, rc, options, &prims, &hooks, frame);
     if cull.backface == Some(Backface::ScreenSpace) {
         s.backface.triangles_culled = readback.backfacing;
