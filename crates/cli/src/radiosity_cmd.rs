@@ -321,7 +321,7 @@ fn solve_with_progress(
     scene: &Scene,
     settings: &Settings,
     quiet: bool,
-    mut snapshot: impl FnMut(usize, &[prism_core::Rgb]) -> Result<()>,
+    mut snapshot: impl FnMut(usize, &[prism_core::Rgb], &Hierarchy) -> Result<()>,
     snapshot_every: usize,
 ) -> Result<(Solved, bool)> {
     let cancel = Arc::new(AtomicBool::new(false));
@@ -338,7 +338,7 @@ fn solve_with_progress(
     let t0 = Instant::now();
     let mut shown = false;
     let mut snap_error = None;
-    let mut callback = |p: Progress| {
+    let mut callback = |p: Progress, h: &Hierarchy| {
         if !quiet && !shown && t0.elapsed() > Duration::from_secs(1) {
             shown = true;
             bar.set_draw_target(ProgressDrawTarget::stderr());
@@ -360,7 +360,7 @@ fn solve_with_progress(
         };
         if snap_error.is_none()
             && k % every.max(1) == 0
-            && let Err(e) = snapshot(k, radiosity)
+            && let Err(e) = snapshot(k, radiosity, h)
         {
             snap_error = Some(e);
         }
@@ -394,21 +394,39 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
             .with_context(|| format!("{}: cannot create the snapshot folder", dir.display()))?;
     }
     let t0 = Instant::now();
-    // Snapshots need the hierarchy the solver is working on: the solver reports element
-    // radiosities in the order of the discretisation it was handed, which for the
-    // non-hierarchical methods is that of a hierarchy built the same way, so rebuild it once.
-    let mut snapshot_state: Option<(Hierarchy, Discrete)> = None;
     let snap_dir = args.snapshots.clone();
     let every = args.snapshot_every.unwrap_or(0);
     let mut snaps = 0usize;
-    let snapshot = |k: usize, b: &[prism_core::Rgb]| -> Result<()> {
+    // The solver hands over the hierarchy its radiosities belong to; its discretisation is
+    // made again only when the hierarchy has grown (hierarchical radiosity, adaptive rounds).
+    let mut discrete: Option<Discrete> = None;
+    // A solve after the first (an adaptive round, or hierarchical radiosity's next
+    // refinement) counts its shots or iterations from the start again: its snapshots are
+    // named by round, so they do not overwrite the first ones.
+    let (mut round, mut last_k) = (1usize, 0usize);
+    let snapshot = |k: usize, b: &[prism_core::Rgb], h: &Hierarchy| -> Result<()> {
         let Some(dir) = &snap_dir else { return Ok(()) };
-        if snapshot_state.as_ref().is_none_or(|(_, d)| d.len() != b.len()) {
-            snapshot_state = rebuild_for_snapshot(&scene, &settings, b.len())?;
+        if k <= last_k {
+            round += 1;
         }
-        let Some((h, d)) = &snapshot_state else { return Ok(()) };
+        last_k = k;
+        if discrete.as_ref().is_none_or(|d| d.len() != b.len()) {
+            discrete = Some(Discrete::new(h));
+        }
+        let Some(d) = discrete.as_ref().filter(|d| d.len() == b.len()) else {
+            bail!(
+                "snapshot {k}: {} radiosities for {} elements",
+                b.len(),
+                discrete.as_ref().map_or(0, |d| d.len())
+            );
+        };
         let img = image_of(&scene, h, d, b, &view)?;
-        let path = dir.join(format!("snapshot_{k:05}.png"));
+        let name = if round == 1 {
+            format!("snapshot_{k:05}.png")
+        } else {
+            format!("snapshot_round{round}_{k:05}.png")
+        };
+        let path = dir.join(name);
         write_image(&path, &img, &WriteOptions { tone: view.tone(), ..Default::default() })?;
         snaps += 1;
         Ok(())
@@ -509,23 +527,6 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     Ok(std::process::ExitCode::SUCCESS)
 }
 
-/// The hierarchy a solver's progress refers to (rebuilt the way the pipeline builds it),
-/// or `None` if it cannot be matched (adaptive rounds change it as they go).
-fn rebuild_for_snapshot(
-    scene: &Scene,
-    settings: &Settings,
-    elements: usize,
-) -> Result<Option<(Hierarchy, Discrete)>> {
-    if settings.solve.method == Method::Hierarchical || settings.adaptive.shadows {
-        return Ok(None);
-    }
-    let input = prism_radiosity::scene_surfaces(scene, &settings.tessellation)?;
-    let sizes = settings.sizes.unwrap_or_else(|| prism_radiosity::pipeline::default_sizes(&input));
-    let h = Hierarchy::build(scene, input, sizes)?;
-    let d = Discrete::new(&h);
-    Ok((d.len() == elements).then_some((h, d)))
-}
-
 /// `out.png` -> `out_007.png`.
 fn numbered(p: &Path, i: usize) -> PathBuf {
     let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -560,7 +561,7 @@ pub fn render_image(
     quiet: bool,
 ) -> Result<(HdrImage, bool)> {
     let settings = solve.settings()?;
-    let (solved, interrupted) = solve_with_progress(scene, &settings, quiet, |_, _| Ok(()), usize::MAX)?;
+    let (solved, interrupted) = solve_with_progress(scene, &settings, quiet, |_, _, _| Ok(()), usize::MAX)?;
     let sol = &solved.solution;
     if !quiet {
         eprintln!(

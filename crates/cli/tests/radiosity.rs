@@ -60,6 +60,50 @@ fn radiosity_writes_mesh_image_lightmap_and_snapshots() {
     assert!(!g.mesh.colors.is_empty());
 }
 
+/// Snapshots come from the hierarchy the solver is working on, whatever the method: with
+/// hierarchical radiosity (which grows its hierarchy as it goes) the last snapshot is the
+/// final image, and an adaptive round's shots get their own files.
+#[test]
+fn snapshots_follow_a_growing_hierarchy() {
+    let (png, snaps) = (scratch("hier.png"), scratch("hier_snaps"));
+    let _ = std::fs::remove_dir_all(&snaps);
+    let mut args = vec![
+        "radiosity",
+        "cornell",
+        "--radiosity-method",
+        "hierarchical",
+        "--image",
+        png.to_str().unwrap(),
+        "--snapshots",
+        snaps.to_str().unwrap(),
+        "-q",
+    ];
+    args.extend(COARSE);
+    args.extend(["--width", "48", "--height", "48", "--display-spp", "1"]);
+    ok(&args);
+    let mut names: Vec<String> = std::fs::read_dir(&snaps)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort_by_key(|n| (n.len(), n.clone()));
+    assert!(names.len() >= 2, "hierarchical snapshots: {names:?}");
+    let last = read_image(&snaps.join(names.last().unwrap())).unwrap();
+    let fin = read_image(&png).unwrap();
+    assert_eq!(last.pixels, fin.pixels, "the last snapshot ({}) is the final image", names.last().unwrap());
+    // An adaptive round solves a finer hierarchy again, from shot 1.
+    let _ = std::fs::remove_dir_all(&snaps);
+    let mut args = vec!["radiosity", "cornell", "--refine", "1", "--snapshots", snaps.to_str().unwrap()];
+    args.extend(["--snapshot-every", "20", "--width", "32", "--height", "32", "--display-spp", "1", "-q"]);
+    args.extend(COARSE);
+    ok(&args);
+    let names: Vec<String> = std::fs::read_dir(&snaps)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().any(|n| n.starts_with("snapshot_round2_")), "the round's own snapshots: {names:?}");
+    assert!(names.iter().any(|n| !n.contains("round")), "the first solve's: {names:?}");
+}
+
 #[test]
 fn render_method_radiosity_matches_prism_radiosity_image() {
     let (a, b) = (scratch("render.pfm"), scratch("direct.pfm"));

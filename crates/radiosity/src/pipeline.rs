@@ -71,13 +71,19 @@ fn far_distance(input: &SceneSurfaces) -> f32 {
     (b.max - b.min).length().max(1.0) * 4.0
 }
 
-/// Solves `scene`, reporting progress to `progress` (return false to stop early and keep
-/// what has been computed).
-pub fn solve_scene(
-    scene: &Scene,
-    s: &Settings,
-    progress: &mut dyn FnMut(Progress) -> bool,
-) -> Result<Solved> {
+/// A scene solve's progress callback: the solver's report, and the hierarchy its
+/// radiosities belong to (one per element of [`Discrete::new`] of it; hierarchical
+/// radiosity and adaptive subdivision grow it as they go). Return false to stop early and
+/// keep what has been computed.
+pub type SceneProgress<'a> = dyn FnMut(Progress, &Hierarchy) -> bool + 'a;
+
+/// A [`SceneProgress`] that ignores progress.
+pub fn quiet(_: Progress, _: &Hierarchy) -> bool {
+    true
+}
+
+/// Solves `scene`, reporting progress to `progress`.
+pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) -> Result<Solved> {
     let input = scene_surfaces(scene, &s.tessellation)?;
     let sizes = s.sizes.unwrap_or_else(|| default_sizes(&input));
     sizes.check()?;
@@ -123,7 +129,7 @@ pub fn solve_hierarchy(
     far: f32,
     sizes: Sizes,
     s: &SolveSettings,
-    progress: &mut dyn FnMut(Progress) -> bool,
+    progress: &mut SceneProgress,
 ) -> Result<Solution> {
     match s.method {
         Method::Hierarchical => {
@@ -136,9 +142,11 @@ pub fn solve_hierarchy(
         _ => {
             let d = Discrete::new(h);
             let direct = solve::lights::direct_irradiance(&d, &scene.lights, t.visibility(), far);
+            let h: &Hierarchy = h;
+            let mut report = |p: Progress| progress(p, h);
             match s.method {
-                Method::Progressive => solve::progressive::solve(d, t, &direct, s, progress),
-                _ => solve::matrix::solve(d, t, &direct, s, progress),
+                Method::Progressive => solve::progressive::solve(d, t, &direct, s, &mut report),
+                _ => solve::matrix::solve(d, t, &direct, s, &mut report),
             }
         }
     }

@@ -40,7 +40,7 @@ pub fn solve(
     lights: &[Light],
     far: f32,
     settings: &SolveSettings,
-    progress: &mut dyn FnMut(Progress) -> bool,
+    progress: &mut dyn FnMut(Progress, &Hierarchy) -> bool,
 ) -> Result<Solution> {
     if !(settings.f_eps > 0.0 && settings.min_area >= 0.0) {
         return Err(RadiosityError::Settings(format!(
@@ -333,7 +333,7 @@ impl State {
         links: &[Link],
         settings: &SolveSettings,
         stats: &mut SolveStats,
-        progress: &mut dyn FnMut(Progress) -> bool,
+        progress: &mut dyn FnMut(Progress, &Hierarchy) -> bool,
     ) -> bool {
         // Links grouped by receiver (they are sorted) for a parallel gather.
         let mut starts = vec![0u32; h.nodes.len() + 1];
@@ -345,6 +345,8 @@ impl State {
         }
         debug_assert!(links.is_sorted_by_key(|l| (l.receiver, l.source)), "links grouped by receiver");
         let mut leaves_old = Vec::new();
+        // Reported per element in the order of the discretisation (as the solution is).
+        let elements = Discrete::new(h).elements;
         for it in 1..=settings.max_iterations.max(1) {
             let b = &self.b;
             self.gathered.par_iter_mut().enumerate().for_each(|(n, g)| {
@@ -355,13 +357,14 @@ impl State {
                 let root = self.roots[r];
                 self.push_pull(h, root, Rgb::ZERO);
             }
-            let leaves: Vec<Rgb> =
-                (0..h.nodes.len()).filter(|&n| h.nodes[n].is_leaf()).map(|n| self.b[n]).collect();
+            let leaves: Vec<Rgb> = elements.iter().map(|&n| self.b[n as usize]).collect();
             stats.iterations += 1;
             stats.residual =
                 if leaves_old.len() == leaves.len() { relative_change(&leaves_old, &leaves) } else { 1.0 };
-            if !progress(Progress::Iteration { iteration: it, residual: stats.residual, radiosity: &leaves })
-            {
+            if !progress(
+                Progress::Iteration { iteration: it, residual: stats.residual, radiosity: &leaves },
+                h,
+            ) {
                 return true;
             }
             if stats.residual < settings.tolerance {
