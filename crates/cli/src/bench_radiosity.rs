@@ -50,7 +50,7 @@ pub struct BenchRadiosityArgs {
     /// Skip progressive rows with more elements than this (each shot visits every element).
     #[arg(long, default_value_t = 20_000)]
     pub max_progressive: usize,
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = crate::threads::parse)]
     pub threads: usize,
     #[arg(long)]
     pub json: bool,

@@ -29,7 +29,7 @@ pub struct BenchVolumeArgs {
     #[arg(long, default_value_t = 512)]
     pub size: u32,
     /// Worker threads.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = crate::threads::parse)]
     pub threads: usize,
     /// Timed frames per method, turning 360/frames degrees about the up axis (after one
     /// untimed warm-up frame).

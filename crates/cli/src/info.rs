@@ -30,8 +30,12 @@ pub fn run(arg: &str) -> Result<()> {
             yes(!m.uvs.is_empty()),
             yes(!m.colors.is_empty())
         );
-        println!("  bounds: {:?} .. {:?}", b.min.to_array(), b.max.to_array());
-        println!("  surface area: {:.6}", m.area());
+        if m.vertex_count() == 0 {
+            println!("  bounds: none (no vertices)");
+        } else {
+            println!("  bounds: {:?} .. {:?}", b.min.to_array(), b.max.to_array());
+        }
+        println!("  surface area: {:.6}", m.area().max(0.0));
         println!(
             "  materials: {}  textures: {}  lights: {}",
             imp.materials.len(),

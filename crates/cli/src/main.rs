@@ -15,6 +15,7 @@ mod raster_cmd;
 mod render_cmd;
 mod report;
 mod scene_arg;
+mod threads;
 mod volume_cmd;
 mod volume_render;
 

@@ -105,7 +105,7 @@ pub struct RadiosityArgs {
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
-    #[arg(long)]
+    #[arg(long, value_parser = crate::threads::parse)]
     pub threads: Option<usize>,
 }
 
@@ -150,11 +150,15 @@ impl SolveArgs {
         let sizes = match (self.patch_size, self.element_size) {
             (None, None) => None,
             (p, e) => {
+                for (name, v) in [("--patch-size", p), ("--element-size", e)] {
+                    if let Some(v) = v
+                        && !finite_pos(v)
+                    {
+                        bail!("{name} {v}: must be a positive number");
+                    }
+                }
                 let patch = p.or(e.map(|e| e * 4.0)).unwrap_or(1.0);
                 let element = e.unwrap_or(patch / 4.0);
-                if !finite_pos(patch) || !finite_pos(element) {
-                    bail!("--patch-size {patch} and --element-size {element} must be positive numbers");
-                }
                 Some(Sizes { patch, element: element.min(patch) })
             }
         };
@@ -395,6 +399,9 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     }
     let t0 = Instant::now();
     let snap_dir = args.snapshots.clone();
+    if args.snapshot_every == Some(0) {
+        bail!("--snapshot-every must be at least 1");
+    }
     let every = args.snapshot_every.unwrap_or(0);
     let mut snaps = 0usize;
     // The solver hands over the hierarchy its radiosities belong to; its discretisation is
@@ -478,7 +485,13 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
             "{}: {} by {} form factors; {} elements, {} patches (element {:.4}, patch {:.4}); form factors {:.0} ms, solve {:.0} ms, {} {}{}",
             scene.name,
             settings.solve.method,
-            settings.form_factors.method,
+            // Hierarchical radiosity computes its links' factors itself (the exact unoccluded
+            // factor times a ray-cast visible share), whatever --form-factor says.
+            if settings.solve.method == Method::Hierarchical {
+                "link (analytic, ray-cast visibility)".to_string()
+            } else {
+                settings.form_factors.method.to_string()
+            },
             s.elements,
             s.patches,
             solved.sizes.element,

@@ -133,8 +133,10 @@ pub fn run(name: &str, scene: Scene, painter: bool, args: &RasterArgs, o: &Outpu
                 eprintln!("{s}");
             }
             if !quiet {
+                // A mirror is a second view of the world, its triangles submitted again.
+                let views = if s.views > 1 { format!(" over {} views", s.views) } else { String::new() };
                 eprintln!(
-                    "{}: raster ({}), {} of {} triangles submitted, {:.1} ms -> {}",
+                    "{}: raster ({}), {} triangles submitted{views} (the world has {}), {:.1} ms -> {}",
                     culler.world().name,
                     cull,
                     s.triangles_submitted,
@@ -197,7 +199,7 @@ pub struct BenchRasterArgs {
     pub step: usize,
     #[arg(long, value_enum, default_value_t = ShadingArg::Phong)]
     pub shading: ShadingArg,
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = crate::threads::parse)]
     pub threads: usize,
     /// Only these culling configurations, in this order (repeat the option; each takes
     /// `prism render --cull`'s syntax); speedups are against the first. Default: none, each

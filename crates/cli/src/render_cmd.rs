@@ -101,7 +101,8 @@ pub enum FilterArg {
 pub struct RenderArgs {
     /// A scene file (.toml), a mesh file (.obj .ply .gltf .glb) or a built-in scene name (see `prism scenes`).
     pub scene: String,
-    /// Output image: .png (tone mapped, sRGB), .exr (linear), .pfm (linear float).
+    /// Output image: .png (tone mapped, sRGB), .exr (linear), .pfm (linear float), .hdr
+    /// (Radiance RGBE, linear).
     #[arg(short, long, default_value = "out.png")]
     pub output: PathBuf,
     #[arg(long, value_enum, default_value_t = Method::Raycast)]
@@ -152,7 +153,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::threads::parse)]
     pub threads: Option<usize>,
     /// Reconstruction filter (default: the scene's, usually Gaussian sigma 0.5 radius 2).
     #[arg(long, value_enum)]
@@ -169,7 +170,7 @@ pub struct RenderArgs {
     /// Print ray counts and rays per second after the render.
     #[arg(long)]
     pub stats: bool,
-    /// Random-number spreading: independent, stratified or halton.
+    /// Random-number spreading: independent, stratified, halton or sobol.
     #[arg(long, value_enum, default_value_t = SamplerArg::Independent)]
     pub sampler: SamplerArg,
     /// Render for this many seconds (in passes), then stop; with --spp, whichever comes first.
@@ -182,7 +183,7 @@ pub struct RenderArgs {
     /// Write the image and OUTPUT.ckpt every this many seconds.
     #[arg(long)]
     pub checkpoint: Option<f64>,
-    /// Continue from OUTPUT.ckpt (same scene and settings) up to --spp.
+    /// Continue from OUTPUT.ckpt (same scene and settings, --spp included) to its end.
     #[arg(long)]
     pub resume: bool,
     /// Also write first-hit albedo, normal and depth images (OUTPUT.albedo.exr, ...).
@@ -404,6 +405,14 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         && !(t.is_finite() && t > 0.0)
     {
         bail!("--time must be a positive number of seconds");
+    }
+    if let Some(t) = args.checkpoint
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--checkpoint must be a positive number of seconds");
+    }
+    if args.pass_spp == Some(0) {
+        bail!("--pass-spp must be at least 1");
     }
     let id = plan.identity.clone();
     let mut acc = if args.resume {

@@ -23,6 +23,9 @@ pub fn load(arg: &str) -> Result<Scene> {
         }
         if MESH_EXTENSIONS.contains(&ext.as_str()) {
             let imported = prism_scene::mesh_io::load_mesh_file(path)?;
+            if imported.mesh.indices.is_empty() {
+                bail!("{arg}: the mesh has no triangles, nothing to render");
+            }
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             return Ok(prism_scene::builtin::scene_from_mesh(&name, imported));
         }

@@ -178,6 +178,13 @@ pub fn run(cmd: VolumeCommand) -> Result<()> {
             }
         }
         VolumeCommand::Isolines { file, slice, levels, output } => {
+            if levels.iter().any(|l| !l.is_finite()) {
+                bail!("--level must be finite");
+            }
+            let ext = crate::scene_arg::extension(&output);
+            if ext != "svg" && ext != "png" {
+                bail!("{}: isolines are written as .svg or .png, not .{ext}", output.display());
+            }
             let v = file.load()?;
             let z = slice.unwrap_or(v.dims()[2] / 2);
             if z >= v.dims()[2] {
@@ -215,6 +222,9 @@ pub fn run(cmd: VolumeCommand) -> Result<()> {
             if bins == 0 || bins > 1 << 20 {
                 bail!("--bins {bins}: must be between 1 and 1048576");
             }
+            if crate::scene_arg::extension(&output) != "png" {
+                bail!("{}: the histogram is drawn as a .png", output.display());
+            }
             let v = file.load()?;
             let h = Histogram::new(&v, bins).with_scale(if linear { Scale::Linear } else { Scale::Log });
             let opts = PeakOptions::default();
@@ -226,7 +236,7 @@ pub fn run(cmd: VolumeCommand) -> Result<()> {
                 println!("  peak at {} ({} voxels)", p.value, p.count);
             }
             for m in &classes.materials {
-                println!("  material {:<12} {} .. {}", m.name, m.min, m.max);
+                println!("  {:<14} {} .. {}", m.name, m.min, m.max);
             }
             println!("wrote {}", output.display());
         }

@@ -102,7 +102,7 @@ pub struct VolumeRenderArgs {
     #[arg(long, default_value = "0,0,0")]
     pub background: String,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::threads::parse)]
     pub threads: Option<usize>,
     /// .png (sRGB 8-bit), .exr, .pfm or .hdr (linear).
     #[arg(short, long, default_value = "volume.png")]

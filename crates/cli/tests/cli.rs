@@ -93,6 +93,36 @@ fn bad_options_are_refused() {
     assert!(err.contains("built-ins: cornell") && err.contains("city, rooms, model"), "{err}");
 }
 
+/// Values that would hang, fill the memory or do nothing are refused with one line (clap's
+/// own parse errors exit with 2, Prism's checks with 1), and a mesh with nothing to draw is
+/// an error, not a panic.
+#[test]
+fn absurd_values_and_empty_meshes_are_refused() {
+    let empty = scratch("empty.obj");
+    std::fs::write(&empty, "hello\n").unwrap();
+    let iso = scratch("iso.svg");
+    for args in [
+        vec!["render", "cornell", "--threads", "100000"],
+        vec!["render", "cornell", "--checkpoint", "nan"],
+        vec!["render", "cornell", "--checkpoint", "0"],
+        vec!["render", "cornell", "--pass-spp", "0"],
+        vec!["render", empty.to_str().unwrap(), "-o", "/dev/null"],
+        vec!["radiosity", empty.to_str().unwrap()],
+        vec!["radiosity", "cornell", "--patch-size", "0.0001"],
+        vec!["radiosity", "cornell", "--snapshot-every", "0"],
+        vec!["volume", "isolines", "no-such.nrrd", "--level", "nan", "-o", iso.to_str().unwrap()],
+        vec!["volume", "histogram", "no-such.nrrd", "-o", "h.svg"],
+    ] {
+        let t = Instant::now();
+        let o = prism(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(matches!(o.status.code(), Some(1 | 2)), "{args:?}: exit {:?}: {err}", o.status);
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: not one line: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(t.elapsed() < Duration::from_secs(10), "{args:?}: took {:?}", t.elapsed());
+    }
+}
+
 #[test]
 fn scenes_and_info() {
     let o = prism(&["scenes"]);

@@ -48,6 +48,9 @@ impl Node {
 /// Splits never go deeper than this below a root (2^-20 of the root's size).
 pub const MAX_DEPTH: u8 = 20;
 
+/// The most elements [`Hierarchy::build`] makes (about 1 GB of nodes and element data).
+pub const MAX_ELEMENTS: usize = 4_000_000;
+
 /// Sizes of the discretisation, as the longest edge in scene units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sizes {
@@ -58,11 +61,11 @@ pub struct Sizes {
 impl Sizes {
     pub fn check(&self) -> Result<()> {
         let ok = |x: f32| x > 0.0 && x.is_finite();
-        if !ok(self.patch) || !ok(self.element) {
-            return Err(RadiosityError::Settings(format!(
-                "patch size {} and element size {} must be positive",
-                self.patch, self.element
-            )));
+        if !ok(self.patch) {
+            return Err(RadiosityError::Settings(format!("patch size {} must be positive", self.patch)));
+        }
+        if !ok(self.element) {
+            return Err(RadiosityError::Settings(format!("element size {} must be positive", self.element)));
         }
         Ok(())
     }
@@ -116,6 +119,20 @@ impl Hierarchy {
     /// Roots split to `sizes.patch` (the patches), and those to `sizes.element`.
     pub fn build(scene: &Scene, input: SceneSurfaces, sizes: Sizes) -> Result<Hierarchy> {
         sizes.check()?;
+        // Refuse sizes that would fill the memory before building: a grid of cells of side
+        // s over a polygon of area A and longest edge L has about A / s^2 + 2 L / s of them.
+        let s = sizes.element.min(sizes.patch) as f64;
+        let estimate: f64 = input
+            .surfaces
+            .iter()
+            .map(|f| f.polygon.area() as f64 / (s * s) + 2.0 * f.polygon.longest_edge() as f64 / s + 1.0)
+            .sum();
+        if estimate > MAX_ELEMENTS as f64 {
+            return Err(RadiosityError::Settings(format!(
+                "element size {} would make about {estimate:.3e} elements, more than {MAX_ELEMENTS}: choose a larger --element-size or --patch-size",
+                sizes.element.min(sizes.patch)
+            )));
+        }
         let mut h = Hierarchy::new(scene, input);
         let roots = h.nodes.len() as u32;
         let mut patches = Vec::new();

@@ -316,7 +316,11 @@ pub fn bunny() -> Result<Scene> {
 /// materials, or grey clay) on a floor, framed by the camera, under an area light and a key
 /// light.
 pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
-    let b = imported.mesh.bounds();
+    let mut b = imported.mesh.bounds();
+    if !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all()) {
+        // No vertices: frame the unit box (callers refuse meshes with nothing to draw).
+        b = prism_core::Aabb::new(glam::Vec3A::splat(-1.0), glam::Vec3A::ONE);
+    }
     let (c, r) = (Vec3::from(b.center()), (Vec3::from(b.extent()).length() * 0.5).max(1e-6));
     let eye = c + Vec3::new(0.0, 0.35 * r, 3.2 * r);
     let mut s = empty(name, pinhole(35.0, eye, c, 512, 512));

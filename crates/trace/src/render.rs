@@ -69,8 +69,8 @@ pub const MAX_ADAPTIVE_DEPTH: u32 = 3;
 
 /// Render with `radiance(ray, sampler, stats)` giving the light arriving along a camera ray.
 ///
-/// `progress(tiles_done)` is called after each tile; setting `cancel` stops handing out tiles
-/// (tiles in flight finish, so what was rendered is kept).
+/// `progress(tiles_done)` is called after each tile; setting `cancel` stops the render within
+/// a pixel's samples, keeping the tiles that finished (those in flight are dropped).
 pub fn render<F>(
     camera: &Camera,
     opts: &RenderOptions,
@@ -99,6 +99,11 @@ where
             let mut stats = RayStats::default();
             for y in y0..y1 {
                 for x in x0..x1 {
+                    // A tile of many samples per pixel takes long: a cancelled render drops
+                    // the tiles in flight (the finished ones are kept) instead of waiting.
+                    if cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
                     let pixel = (y * w + x) as u64;
                     let corner = Vec2::new(x as f32, y as f32);
                     let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {

@@ -18,7 +18,10 @@ use prism_scene::Scene;
 
 /// Name and one-line description of every built-in world.
 pub const WORLDS: &[(&str, &str)] = &[
-    ("city", "784 buildings with recessed windows on a street grid (1.2M triangles), walked at street level"),
+    (
+        "city",
+        "784 buildings with recessed windows on a street grid (1.27M triangles), walked at street level",
+    ),
     ("rooms", "six rooms joined by doors and a window, with a mirror, walked through (portal culling)"),
     ("model", "a torus knot tube and dense spheres (292k triangles, half facing away), orbited"),
 ];
