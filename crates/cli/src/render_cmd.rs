@@ -231,6 +231,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     if spp == 0 || spp > MAX_SPP {
         bail!("--spp {spp}: must be between 1 and {MAX_SPP}");
     }
+    refuse_unused(&args)?;
     if let Method::Raster | Method::Bsp = args.method {
         let wopts = WriteOptions {
             tone: ToneSettings { exposure: args.exposure, tonemap },
@@ -489,4 +490,26 @@ fn checkpoint_path(output: &std::path::Path) -> PathBuf {
     let mut s = output.as_os_str().to_owned();
     s.push(".ckpt");
     PathBuf::from(s)
+}
+
+/// Options the chosen method would ignore are refused with one line, rather than dropped
+/// without a word.
+fn refuse_unused(args: &RenderArgs) -> Result<()> {
+    let ray_traced = !matches!(args.method, Method::Raster | Method::Bsp | Method::Radiosity);
+    if !ray_traced {
+        let passes = [
+            ("--aux", args.aux),
+            ("--time", args.time.is_some()),
+            ("--pass-spp", args.pass_spp.is_some()),
+            ("--checkpoint", args.checkpoint.is_some()),
+            ("--resume", args.resume),
+        ];
+        if let Some((name, _)) = passes.iter().find(|(_, on)| *on) {
+            bail!("{name}: only the ray tracers (--method raycast, whitted or path) take it");
+        }
+    }
+    if args.raster.camera_path.is_some() && !matches!(args.method, Method::Raster | Method::Bsp) {
+        bail!("--camera-path: only --method raster and bsp draw camera paths");
+    }
+    Ok(())
 }

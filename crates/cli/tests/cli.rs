@@ -93,7 +93,8 @@ fn bad_options_are_refused() {
     assert!(err.contains("built-ins: cornell") && err.contains("city, rooms, model"), "{err}");
 }
 
-/// Values that would hang, fill the memory or do nothing are refused with one line (clap's
+/// Values that would hang, fill the memory or do nothing (options the method ignores) are
+/// refused with one line (clap's
 /// own parse errors exit with 2, Prism's checks with 1), and a mesh with nothing to draw is
 /// an error, not a panic.
 #[test]
@@ -106,6 +107,9 @@ fn absurd_values_and_empty_meshes_are_refused() {
         vec!["render", "cornell", "--checkpoint", "nan"],
         vec!["render", "cornell", "--checkpoint", "0"],
         vec!["render", "cornell", "--pass-spp", "0"],
+        vec!["render", "cornell", "--method", "raster", "--aux"],
+        vec!["render", "cornell", "--method", "radiosity", "--time", "2"],
+        vec!["render", "cornell", "--camera-path", "frames"],
         vec!["render", empty.to_str().unwrap(), "-o", "/dev/null"],
         vec!["radiosity", empty.to_str().unwrap()],
         vec!["radiosity", "cornell", "--patch-size", "0.0001"],
