@@ -314,7 +314,7 @@ pub fn bunny() -> Result<Scene> {
 
 /// A scene around one mesh file, for `prism render model.ply`: the mesh (with its own
 /// materials, or grey clay) on a floor, framed by the camera, under an area light and a key
-/// light.
+/// light (unless it brings lights of its own).
 pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
     let mut b = imported.mesh.bounds();
     if !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all()) {
@@ -337,11 +337,6 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
         mesh.compute_smooth_normals();
     }
     let floor_mat = s.add_material(Material::diffuse("floor", Rgb::splat(0.6)));
-    let light = s.add_material(Material {
-        emission: Rgb::splat(12.0),
-        two_sided: false,
-        ..Material::diffuse("light", Rgb::ZERO)
-    });
     let y0 = b.min.y;
     let e = 4.0 * r;
     let floor = quad([
@@ -351,7 +346,20 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
         [c.x - e, y0, c.z - e],
     ]);
     s.add_object("floor", floor, floor_mat, Affine3A::IDENTITY);
+    // A mesh with lights of its own (emissive materials, or lights in the file) is lit by
+    // them alone: ours, outside a closed room, would take most light samples (picked by
+    // power) and be blocked, leaving the room's own light a few bright speckles.
+    let own_light =
+        !s.lights.is_empty() || mesh.material_ids.iter().any(|&m| s.materials[m as usize].is_emissive());
     s.add_object(name, Shape::Mesh(Arc::new(mesh)), clay, Affine3A::IDENTITY);
+    if own_light {
+        return s;
+    }
+    let light = s.add_material(Material {
+        emission: Rgb::splat(12.0),
+        two_sided: false,
+        ..Material::diffuse("light", Rgb::ZERO)
+    });
     let (ly, h) = (b.max.y + 2.0 * r, 0.6 * r);
     let lq = quad([
         [c.x - h, ly, c.z - h],

@@ -50,3 +50,24 @@ fn spheres_has_a_thousand_spheres() {
     let s = builtin("spheres").unwrap();
     assert_eq!(s.objects.iter().filter(|o| o.shape.kind() == "sphere").count(), 1000);
 }
+
+/// A mesh file is shown under our lights unless it brings its own: McGuire's Cornell box has
+/// an emissive ceiling light, and ours (outside its closed room) would take most light
+/// samples and be blocked.
+#[test]
+fn mesh_scenes_keep_their_own_lights() {
+    let Some(path) = prism_core::test_data::data_file("meshes/cornell_box/mcguire/CornellBox-Original.obj")
+    else {
+        return;
+    };
+    let lit =
+        prism_scene::builtin::scene_from_mesh("box", prism_scene::mesh_io::load_mesh_file(&path).unwrap());
+    assert!(lit.lights.is_empty() && !lit.objects.iter().any(|o| o.name == "light"), "no light added");
+    let emissive = lit.materials.iter().filter(|m| m.is_emissive()).count();
+    assert_eq!(emissive, 1, "the box's own light");
+    // Without its materials the same geometry is clay under our area and point lights.
+    let bare = prism_scene::mesh_io::load_mesh_geometry(&path).unwrap();
+    let plain = prism_scene::builtin::scene_from_mesh("box", bare);
+    assert_eq!(plain.lights.len(), 1);
+    assert!(plain.objects.iter().any(|o| o.name == "light"));
+}
