@@ -393,15 +393,18 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     for p in [&args.output, &args.image, &args.lightmap].into_iter().flatten() {
         check_writable(p)?;
     }
+    if args.view.orbit.is_some() && args.image.is_none() {
+        bail!("--orbit: the orbit's frames are images, give --image FILE");
+    }
+    if args.snapshot_every == Some(0) {
+        bail!("--snapshot-every must be at least 1");
+    }
     if let Some(dir) = &args.snapshots {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the snapshot folder", dir.display()))?;
     }
     let t0 = Instant::now();
     let snap_dir = args.snapshots.clone();
-    if args.snapshot_every == Some(0) {
-        bail!("--snapshot-every must be at least 1");
-    }
     let every = args.snapshot_every.unwrap_or(0);
     let mut snaps = 0usize;
     // The solver hands over the hierarchy its radiosities belong to; its discretisation is
