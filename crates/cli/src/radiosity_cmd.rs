@@ -393,6 +393,17 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     for p in [&args.output, &args.image, &args.lightmap].into_iter().flatten() {
         check_writable(p)?;
     }
+    // Refused before the solve, not after it.
+    for p in [&args.output, &args.lightmap].into_iter().flatten() {
+        if !crate::scene_arg::MESH_EXTENSIONS.contains(&crate::scene_arg::extension(p).as_str()) {
+            bail!("{}: meshes are written as .ply, .obj, .gltf or .glb", p.display());
+        }
+    }
+    if let Some(p) = &args.image
+        && !prism_core::image_io::WRITE_EXTENSIONS.contains(&crate::scene_arg::extension(p).as_str())
+    {
+        bail!("{}: images are written as .png, .exr, .pfm or .hdr", p.display());
+    }
     if args.view.orbit.is_some() && args.image.is_none() {
         bail!("--orbit: the orbit's frames are images, give --image FILE");
     }
@@ -461,7 +472,7 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     let sol = &solved.solution;
     let mesh = coloured_mesh(&solved.hierarchy, &sol.discrete, &sol.radiosity);
     if let Some(p) = &args.output {
-        mesh.write(p, &view.tone()).with_context(|| p.display().to_string())?;
+        mesh.write(p, &view.tone())?; // (its errors name the file)
     }
     if let Some(p) = &args.image {
         let cameras = view.cameras(&scene)?;
@@ -479,8 +490,7 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
         let lm =
             bake(&solved.hierarchy, &mesh, &LightmapOptions { texel: args.texel, ..Default::default() })?;
         let image = lightmap_image_path(p);
-        write_lightmap(&solved.hierarchy, &lm, p, &image, &view.tone())
-            .with_context(|| p.display().to_string())?;
+        write_lightmap(&solved.hierarchy, &lm, p, &image, &view.tone())?; // (errors name the file)
     }
     if !args.quiet {
         let s = &sol.stats;

@@ -115,6 +115,8 @@ fn absurd_values_and_empty_meshes_are_refused() {
         vec!["radiosity", "cornell", "--patch-size", "0.0001"],
         vec!["radiosity", "cornell", "--snapshot-every", "0"],
         vec!["radiosity", "cornell", "--orbit", "3"],
+        vec!["radiosity", "cornell", "-o", "box.stl"],
+        vec!["radiosity", "cornell", "--image", "box.gif"],
         vec!["volume", "isolines", "no-such.nrrd", "--level", "nan", "-o", iso.to_str().unwrap()],
         vec!["volume", "histogram", "no-such.nrrd", "-o", "h.svg"],
     ] {
