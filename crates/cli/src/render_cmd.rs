@@ -147,7 +147,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub height: Option<u32>,
     /// Samples per pixel (default: the scene's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
     pub spp: Option<u32>,
     /// Random seed: the same seed gives the same image at any thread count.
     #[arg(long, default_value_t = 0)]

@@ -84,7 +84,8 @@ fn bad_options_are_refused() {
         vec!["render", "cornell", "-o", "out.gif", "--width", "4", "--height", "4", "--spp", "1"],
     ] {
         let o = prism(&args);
-        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        // (1 from Prism's own checks, 2 from the argument parser's ranges)
+        assert!(matches!(o.status.code(), Some(1 | 2)), "{args:?}: exit {:?}", o.status);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
