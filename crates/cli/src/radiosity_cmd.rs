@@ -319,13 +319,22 @@ fn image_of(
     Ok(Display::new(scene, &mesh, &view.display_options()?).render(&camera))
 }
 
+/// What a snapshot shows: the radiosities after `step` shots or iterations of solve number
+/// `round` (adaptive rounds and hierarchical refinements solve again), on `hierarchy`.
+struct Snapshot<'a> {
+    round: usize,
+    step: usize,
+    radiosity: &'a [prism_core::Rgb],
+    hierarchy: &'a Hierarchy,
+}
+
 /// Solves with a progress bar (and optional snapshots); Ctrl-C stops the solver and keeps
 /// what it has.
 fn solve_with_progress(
     scene: &Scene,
     settings: &Settings,
     quiet: bool,
-    mut snapshot: impl FnMut(usize, &[prism_core::Rgb], &Hierarchy) -> Result<()>,
+    mut snapshot: impl FnMut(Snapshot) -> Result<()>,
     snapshot_every: usize,
 ) -> Result<(Solved, bool)> {
     let cancel = Arc::new(AtomicBool::new(false));
@@ -342,6 +351,9 @@ fn solve_with_progress(
     let t0 = Instant::now();
     let mut shown = false;
     let mut snap_error = None;
+    // A solve after the first (an adaptive round, or hierarchical radiosity's next
+    // refinement) grows the hierarchy and counts its shots or iterations from 1 again.
+    let (mut round, mut last) = (1usize, None::<(usize, usize)>);
     let mut callback = |p: Progress, h: &Hierarchy| {
         if !quiet && !shown && t0.elapsed() > Duration::from_secs(1) {
             shown = true;
@@ -362,9 +374,13 @@ fn solve_with_progress(
                 (iteration, radiosity, 1)
             }
         };
+        if last.is_some_and(|(n, k0)| n != h.nodes.len() || k <= k0) {
+            round += 1;
+        }
+        last = Some((h.nodes.len(), k));
         if snap_error.is_none()
             && k % every.max(1) == 0
-            && let Err(e) = snapshot(k, radiosity, h)
+            && let Err(e) = snapshot(Snapshot { round, step: k, radiosity, hierarchy: h })
         {
             snap_error = Some(e);
         }
@@ -380,9 +396,7 @@ fn solve_with_progress(
 
 pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     if let Some(n) = args.threads {
-        if n == 0 {
-            bail!("--threads must be at least 1");
-        }
+        // (1 to MAX_THREADS: the parser checked)
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global().ok();
     }
     let scene = crate::scene_arg::load(&args.scene)?;
@@ -421,16 +435,9 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     // The solver hands over the hierarchy its radiosities belong to; its discretisation is
     // made again only when the hierarchy has grown (hierarchical radiosity, adaptive rounds).
     let mut discrete: Option<Discrete> = None;
-    // A solve after the first (an adaptive round, or hierarchical radiosity's next
-    // refinement) counts its shots or iterations from the start again: its snapshots are
-    // named by round, so they do not overwrite the first ones.
-    let (mut round, mut last_k) = (1usize, 0usize);
-    let snapshot = |k: usize, b: &[prism_core::Rgb], h: &Hierarchy| -> Result<()> {
+    let snapshot = |snap: Snapshot| -> Result<()> {
         let Some(dir) = &snap_dir else { return Ok(()) };
-        if k <= last_k {
-            round += 1;
-        }
-        last_k = k;
+        let (k, b, h) = (snap.step, snap.radiosity, snap.hierarchy);
         if discrete.as_ref().is_none_or(|d| d.len() != b.len()) {
             discrete = Some(Discrete::new(h));
         }
@@ -442,10 +449,9 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
             );
         };
         let img = image_of(&scene, h, d, b, &view)?;
-        let name = if round == 1 {
-            format!("snapshot_{k:05}.png")
-        } else {
-            format!("snapshot_round{round}_{k:05}.png")
+        let name = match snap.round {
+            1 => format!("snapshot_{k:05}.png"),
+            r => format!("snapshot_round{r}_{k:05}.png"),
         };
         let path = dir.join(name);
         write_image(&path, &img, &WriteOptions { tone: view.tone(), ..Default::default() })?;
@@ -457,7 +463,9 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
         (Some(_), 0) => {
             let input = prism_radiosity::scene_surfaces(&scene, &settings.tessellation)?;
             let sizes = settings.sizes.unwrap_or_else(|| prism_radiosity::pipeline::default_sizes(&input));
-            (Hierarchy::build(&scene, input, sizes)?.patches.len() / 4).max(1)
+            // (Patches only: the count does not need the elements.)
+            let patches = Sizes { element: sizes.patch, ..sizes };
+            (Hierarchy::build(&scene, input, patches)?.patches.len() / 4).max(1)
         }
         _ => usize::MAX,
     };
@@ -587,7 +595,7 @@ pub fn render_image(
     quiet: bool,
 ) -> Result<(HdrImage, bool)> {
     let settings = solve.settings()?;
-    let (solved, interrupted) = solve_with_progress(scene, &settings, quiet, |_, _, _| Ok(()), usize::MAX)?;
+    let (solved, interrupted) = solve_with_progress(scene, &settings, quiet, |_| Ok(()), usize::MAX)?;
     let sol = &solved.solution;
     if !quiet {
         eprintln!(

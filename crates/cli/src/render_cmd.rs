@@ -205,10 +205,16 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     if !args.exposure.is_finite() {
         bail!("--exposure must be finite");
     }
+    if let Some(t) = args.checkpoint
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--checkpoint must be a positive number of seconds");
+    }
+    if args.pass_spp == Some(0) {
+        bail!("--pass-spp must be at least 1");
+    }
     if let Some(n) = args.threads {
-        if n == 0 {
-            bail!("--threads must be at least 1");
-        }
+        // (1 to MAX_THREADS: the parser checked)
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting up threads")?;
     }
     let t_load = Instant::now();
@@ -309,7 +315,8 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let c = cancel.clone();
-        // Ctrl-C stops handing out tiles; the image so far is written, then we exit non-zero.
+        // Ctrl-C stops the render within a pixel; the finished tiles are written, then we
+        // exit non-zero.
         let _ = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst));
     }
     let sampling = match args.sampling {
@@ -406,14 +413,6 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         && !(t.is_finite() && t > 0.0)
     {
         bail!("--time must be a positive number of seconds");
-    }
-    if let Some(t) = args.checkpoint
-        && !(t.is_finite() && t > 0.0)
-    {
-        bail!("--checkpoint must be a positive number of seconds");
-    }
-    if args.pass_spp == Some(0) {
-        bail!("--pass-spp must be at least 1");
     }
     let id = plan.identity.clone();
     let mut acc = if args.resume {

@@ -278,9 +278,7 @@ pub fn figures(total: &RenderStats, frames: usize) -> String {
 
 /// A rayon pool of `threads` workers (all cores for `None`).
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
+    // (1 to MAX_THREADS when given: the parser checked)
     rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build().context("setting up threads")
 }
 

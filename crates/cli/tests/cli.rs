@@ -102,30 +102,38 @@ fn bad_options_are_refused() {
 fn absurd_values_and_empty_meshes_are_refused() {
     let empty = scratch("empty.obj");
     std::fs::write(&empty, "hello\n").unwrap();
+    // A real (tiny) volume, so that the volume commands get past loading it.
+    let vol = scratch("cube_4x4x4_uint8.raw");
+    std::fs::write(&vol, (0..64u8).collect::<Vec<u8>>()).unwrap();
+    let (e, v) = (empty.to_str().unwrap(), vol.to_str().unwrap());
     let iso = scratch("iso.svg");
-    for args in [
-        vec!["render", "cornell", "--threads", "100000"],
-        vec!["render", "cornell", "--checkpoint", "nan"],
-        vec!["render", "cornell", "--checkpoint", "0"],
-        vec!["render", "cornell", "--pass-spp", "0"],
-        vec!["render", "cornell", "--method", "raster", "--aux"],
-        vec!["render", "cornell", "--method", "radiosity", "--time", "2"],
-        vec!["render", "cornell", "--camera-path", "frames"],
-        vec!["render", empty.to_str().unwrap(), "-o", "/dev/null"],
-        vec!["radiosity", empty.to_str().unwrap()],
-        vec!["radiosity", "cornell", "--patch-size", "0.0001"],
-        vec!["radiosity", "cornell", "--snapshot-every", "0"],
-        vec!["radiosity", "cornell", "--orbit", "3"],
-        vec!["radiosity", "cornell", "-o", "box.stl"],
-        vec!["radiosity", "cornell", "--image", "box.gif"],
-        vec!["volume", "isolines", "no-such.nrrd", "--level", "nan", "-o", iso.to_str().unwrap()],
-        vec!["volume", "histogram", "no-such.nrrd", "-o", "h.svg"],
+    let iso = iso.to_str().unwrap();
+    let hist = scratch("h.svg");
+    let hist = hist.to_str().unwrap();
+    for (args, says) in [
+        (vec!["render", "cornell", "--threads", "100000"], "from 1 to 1024"),
+        (vec!["render", "cornell", "--checkpoint", "nan"], "--checkpoint"),
+        (vec!["render", "cornell", "--checkpoint", "0"], "--checkpoint"),
+        (vec!["render", "cornell", "--pass-spp", "0"], "--pass-spp"),
+        (vec!["render", "cornell", "--method", "raster", "--aux"], "--aux"),
+        (vec!["render", "cornell", "--method", "radiosity", "--time", "2"], "--time"),
+        (vec!["render", "cornell", "--camera-path", "frames"], "--camera-path"),
+        (vec!["render", e, "-o", "/dev/null"], "no triangles"),
+        (vec!["radiosity", e], "no triangles"),
+        (vec!["radiosity", "cornell", "--patch-size", "0.0001"], "elements, more than"),
+        (vec!["radiosity", "cornell", "--snapshot-every", "0"], "--snapshot-every"),
+        (vec!["radiosity", "cornell", "--orbit", "3"], "--image"),
+        (vec!["radiosity", "cornell", "-o", "box.stl"], "meshes are written as"),
+        (vec!["radiosity", "cornell", "--image", "box.gif"], "images are written as"),
+        (vec!["volume", "isolines", v, "--level", "nan", "-o", iso], "--level must be finite"),
+        (vec!["volume", "histogram", v, "-o", hist], "drawn as a .png"),
     ] {
         let t = Instant::now();
         let o = prism(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(matches!(o.status.code(), Some(1 | 2)), "{args:?}: exit {:?}: {err}", o.status);
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: not one line: {err}");
+        assert!(err.contains(says), "{args:?}: {err} does not say {says}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert!(t.elapsed() < Duration::from_secs(10), "{args:?}: took {:?}", t.elapsed());
     }

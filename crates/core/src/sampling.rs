@@ -385,6 +385,7 @@ pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
 /// independent uniform ones: they are drawn at once, as one jitter.
 #[inline]
 pub fn owen_radical_inverse(b: u32, mut i: u32, count: u32, seed: u64) -> f32 {
+    debug_assert!((2..=65536).contains(&b), "base {b}: a * digit + c must fit in 32 bits");
     let inv = 1.0 / b as f64;
     let (mut r, mut f) = (0.0f64, inv);
     let mut h = seed;
@@ -769,6 +770,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The scrambling is nested: a digit's permutation depends on the digits before it. In
+    /// base 3, points that share their second digit but not their first get second digits
+    /// scrambled by different permutations for some seeds (one permutation per level, as in
+    /// random digit scrambling, would map them alike for every seed).
+    #[test]
+    fn owen_halton_permutations_depend_on_the_prefix() {
+        let second = |i: u32, seed: u64| ((owen_radical_inverse(3, i, 9, seed) * 9.0) as u32) % 3;
+        let nested = (0..50u64).filter(|&seed| {
+            (0..3).any(|d2| {
+                let first = second(3 * d2, mix64(seed));
+                (1..3).any(|d1| second(d1 + 3 * d2, mix64(seed)) != first)
+            })
+        });
+        assert!(nested.count() > 10, "the second digit's permutation ignores the first digit");
     }
 
     /// Halton in large bases: at 64 samples, the 9th to 16th primes (23 to 53, each smaller

@@ -48,8 +48,39 @@ impl Node {
 /// Splits never go deeper than this below a root (2^-20 of the root's size).
 pub const MAX_DEPTH: u8 = 20;
 
-/// The most elements [`Hierarchy::build`] makes (about 1 GB of nodes and element data).
+/// The most elements a hierarchy may have (of the order of a gigabyte of nodes, element
+/// data and solver vectors).
 pub const MAX_ELEMENTS: usize = 4_000_000;
+
+/// About how many elements splitting `input`'s surfaces to `sizes` makes, from above: a
+/// polygon of longest edge L is cut into at most ceil(L / s)^2 pieces (a triangle into
+/// exactly that many, slivers included), first into patches, then each patch into elements.
+pub fn element_bound(input: &SceneSurfaces, sizes: Sizes) -> f64 {
+    let (p, e) = (sizes.patch as f64, sizes.element.min(sizes.patch) as f64);
+    let cells = |len: f64, size: f64| (len / size * 0.9999).ceil().max(1.0);
+    input
+        .surfaces
+        .iter()
+        .map(|f| {
+            let l = f.polygon.longest_edge() as f64;
+            let patches = cells(l, p);
+            patches * patches * cells(l / patches, e).powi(2)
+        })
+        .sum()
+}
+
+/// Refuse sizes that would make more than [`MAX_ELEMENTS`] elements, before building (or
+/// refining down to) them.
+pub fn check_element_budget(input: &SceneSurfaces, sizes: Sizes) -> Result<()> {
+    let estimate = element_bound(input, sizes);
+    if estimate > MAX_ELEMENTS as f64 {
+        return Err(RadiosityError::Settings(format!(
+            "element size {} would make up to {estimate:.3e} elements, more than {MAX_ELEMENTS}: choose a larger --element-size or --patch-size",
+            sizes.element.min(sizes.patch)
+        )));
+    }
+    Ok(())
+}
 
 /// Sizes of the discretisation, as the longest edge in scene units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -119,20 +150,7 @@ impl Hierarchy {
     /// Roots split to `sizes.patch` (the patches), and those to `sizes.element`.
     pub fn build(scene: &Scene, input: SceneSurfaces, sizes: Sizes) -> Result<Hierarchy> {
         sizes.check()?;
-        // Refuse sizes that would fill the memory before building: a grid of cells of side
-        // s over a polygon of area A and longest edge L has about A / s^2 + 2 L / s of them.
-        let s = sizes.element.min(sizes.patch) as f64;
-        let estimate: f64 = input
-            .surfaces
-            .iter()
-            .map(|f| f.polygon.area() as f64 / (s * s) + 2.0 * f.polygon.longest_edge() as f64 / s + 1.0)
-            .sum();
-        if estimate > MAX_ELEMENTS as f64 {
-            return Err(RadiosityError::Settings(format!(
-                "element size {} would make about {estimate:.3e} elements, more than {MAX_ELEMENTS}: choose a larger --element-size or --patch-size",
-                sizes.element.min(sizes.patch)
-            )));
-        }
+        check_element_budget(&input, sizes)?;
         let mut h = Hierarchy::new(scene, input);
         let roots = h.nodes.len() as u32;
         let mut patches = Vec::new();
@@ -364,6 +382,24 @@ mod tests {
     use crate::surface::scene_surfaces;
     use prism_scene::builtin::builtin;
     use prism_scene::tessellate::Tessellation;
+
+    /// The element bound is one from above, and not far above, on the Cornell box's
+    /// rectangles and triangles at several sizes; sizes past the budget are refused.
+    #[test]
+    fn element_bound_holds_and_refuses_absurd_sizes() {
+        for name in ["cornell", "whitted"] {
+            let scene = builtin(name).unwrap();
+            let input = scene_surfaces(&scene, &Tessellation::default()).unwrap();
+            for (patch, element) in [(0.5, 0.125), (0.3, 0.1), (1.0, 0.99), (0.21, 0.05)] {
+                let sizes = Sizes { patch, element };
+                let bound = element_bound(&input, sizes);
+                let n = Discrete::new(&Hierarchy::build(&scene, input.clone(), sizes).unwrap()).len() as f64;
+                assert!(n <= bound && bound <= 4.0 * n, "{name} {sizes:?}: {n} elements, bound {bound}");
+            }
+            let tiny = Sizes { patch: 1e-4, element: 1e-4 };
+            assert!(Hierarchy::build(&scene, input, tiny).is_err(), "{name}: tiny elements refused");
+        }
+    }
 
     #[test]
     fn cornell_patches_and_elements_tile_every_surface() {

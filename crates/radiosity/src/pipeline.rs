@@ -87,6 +87,8 @@ pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) ->
     let input = scene_surfaces(scene, &s.tessellation)?;
     let sizes = s.sizes.unwrap_or_else(|| default_sizes(&input));
     sizes.check()?;
+    // Hierarchical radiosity builds patches only, but refines toward the element size.
+    crate::hierarchy::check_element_budget(&input, sizes)?;
     let transport = Transport::new(&input, s.form_factors)?;
     let far = far_distance(&input);
     let mut hierarchy = if s.solve.method == Method::Hierarchical {

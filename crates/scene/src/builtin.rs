@@ -8,6 +8,7 @@ use crate::error::{Result, SceneError};
 use crate::scene::{Scene, Shape};
 use crate::{ColorSource, Light, Material, Texture};
 use glam::{Affine3A, Mat4, Vec3};
+use prism_core::color::luminance;
 use prism_core::mesh::cube;
 use prism_core::sampling::Sampler;
 use prism_core::shape::InsideTest;
@@ -346,21 +347,31 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
         [c.x - e, y0, c.z - e],
     ]);
     s.add_object("floor", floor, floor_mat, Affine3A::IDENTITY);
-    // A mesh with lights of its own (emissive materials, or lights in the file) is lit by
-    // them alone: ours, outside a closed room, would take most light samples (picked by
-    // power) and be blocked, leaving the room's own light a few bright speckles.
-    let own_light =
-        !s.lights.is_empty() || mesh.material_ids.iter().any(|&m| s.materials[m as usize].is_emissive());
+    // A mesh with lights of its own (lights in the file, or emissive materials giving at
+    // least 1% of the power of the area light we would add) is lit by them alone: ours,
+    // outside a closed room, would take most light samples (picked by power) and be
+    // blocked, leaving the room's own light a few bright speckles. (McGuire's Cornell box
+    // light gives 4% of ours; a glowing detail on a model far less, and keeps our lights.)
+    let (ours_half, ours_emission) = (0.6 * r, 12.0);
+    let emitted: f32 = (0..mesh.triangle_count())
+        .filter_map(|i| {
+            let m = s.materials.get(*mesh.material_ids.get(i)? as usize)?;
+            let [a, b, c] = mesh.triangle(i);
+            Some(0.5 * (b - a).cross(c - a).length() * luminance(m.emission))
+        })
+        .sum();
+    let ours = (2.0 * ours_half) * (2.0 * ours_half) * ours_emission;
+    let own_light = !s.lights.is_empty() || emitted >= 0.01 * ours;
     s.add_object(name, Shape::Mesh(Arc::new(mesh)), clay, Affine3A::IDENTITY);
     if own_light {
         return s;
     }
     let light = s.add_material(Material {
-        emission: Rgb::splat(12.0),
+        emission: Rgb::splat(ours_emission),
         two_sided: false,
         ..Material::diffuse("light", Rgb::ZERO)
     });
-    let (ly, h) = (b.max.y + 2.0 * r, 0.6 * r);
+    let (ly, h) = (b.max.y + 2.0 * r, ours_half);
     let lq = quad([
         [c.x - h, ly, c.z - h],
         [c.x + h, ly, c.z - h],

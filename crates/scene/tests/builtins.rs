@@ -53,7 +53,7 @@ fn spheres_has_a_thousand_spheres() {
 
 /// A mesh file is shown under our lights unless it brings its own: McGuire's Cornell box has
 /// an emissive ceiling light, and ours (outside its closed room) would take most light
-/// samples and be blocked.
+/// samples and be blocked. A faint glow keeps ours.
 #[test]
 fn mesh_scenes_keep_their_own_lights() {
     let Some(path) = prism_core::test_data::data_file("meshes/cornell_box/mcguire/CornellBox-Original.obj")
@@ -65,6 +65,12 @@ fn mesh_scenes_keep_their_own_lights() {
     assert!(lit.lights.is_empty() && !lit.objects.iter().any(|o| o.name == "light"), "no light added");
     let emissive = lit.materials.iter().filter(|m| m.is_emissive()).count();
     assert_eq!(emissive, 1, "the box's own light");
+    // A faint glow (the same light at 1/100 of its power) does not light a scene: ours stay.
+    let mut faint = prism_scene::mesh_io::load_mesh_file(&path).unwrap();
+    faint.materials.iter_mut().for_each(|m| m.emission *= 0.01);
+    let faint = prism_scene::builtin::scene_from_mesh("box", faint);
+    assert_eq!(faint.lights.len(), 1);
+    assert!(faint.objects.iter().any(|o| o.name == "light"));
     // Without its materials the same geometry is clay under our area and point lights.
     let bare = prism_scene::mesh_io::load_mesh_geometry(&path).unwrap();
     let plain = prism_scene::builtin::scene_from_mesh("box", bare);

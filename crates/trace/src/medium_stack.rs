@@ -33,10 +33,15 @@ impl MediumStack {
         self.len.checked_sub(1).map(|i| self.ids[i as usize])
     }
 
-    /// Inside medium `m` as well. Past [`NESTING`] media, `m` replaces the innermost, so
+    /// Inside medium `m` as well. Entering a medium the path is already in changes nothing
+    /// (surfaces of one medium do not overlap, so this is a leak or a grazed edge: one exit
+    /// must still take the path out). Past [`NESTING`] media, `m` replaces the innermost, so
     /// leaving `m` returns to the one below it.
     #[inline]
     pub fn enter(&mut self, m: u32) {
+        if self.ids[..self.len as usize].contains(&m) {
+            return;
+        }
         if (self.len as usize) < NESTING {
             self.len += 1;
         }
@@ -93,6 +98,13 @@ mod tests {
         assert_eq!(s.crossed(3, false), MediumStack::VACUUM);
         // A surface left without being entered (the camera inside it) changes nothing.
         assert_eq!(s.crossed(7, false), s);
+    }
+
+    #[test]
+    fn entering_a_medium_twice_takes_one_exit() {
+        let s = MediumStack::VACUUM.crossed(4, true).crossed(4, true);
+        assert_eq!(s.current(), Some(4));
+        assert_eq!(s.crossed(4, false), MediumStack::VACUUM);
     }
 
     #[test]
