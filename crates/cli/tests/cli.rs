@@ -128,14 +128,7 @@ fn absurd_values_and_empty_meshes_are_refused() {
         (vec!["volume", "isolines", v, "--level", "nan", "-o", iso], "--level must be finite"),
         (vec!["volume", "histogram", v, "-o", hist], "drawn as a .png"),
     ] {
-        let t = Instant::now();
-        let o = prism(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(matches!(o.status.code(), Some(1 | 2)), "{args:?}: exit {:?}: {err}", o.status);
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: not one line: {err}");
-        assert!(err.contains(says), "{args:?}: {err} does not say {says}");
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
-        assert!(t.elapsed() < Duration::from_secs(10), "{args:?}: took {:?}", t.elapsed());
+        common::assert_refused(&args, says);
     }
 }
 

@@ -196,13 +196,7 @@ fn bad_options_give_one_line_and_exit_1() {
         (vec!["bench", "volume", missing, "--frames", "1"], "no-such-volume.nrrd"),
         (vec!["bench", "volume", vol, "--frames", "0"], "--frames"),
     ] {
-        let o = prism(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        // (1 from Prism's checks, 2 from the argument parser's ranges; a panic is 101)
-        assert!(matches!(o.status.code(), Some(1 | 2)), "{args:?}: exit {:?} (a panic?): {err}", o.status);
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: not one line: {err}");
-        assert!(err.contains(says), "{args:?}: {err} does not say {says}");
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        common::assert_refused(&args, says);
     }
     assert!(!Path::new(out).exists(), "an image was written for bad options");
 }
