@@ -201,7 +201,7 @@ impl Sampler {
                 let index = if k < PRIMES.len() {
                     self.index
                 } else {
-                    permute(self.index, self.count, self.pixel_hash(d, 9) as u32)
+                    shuffled(self.pixel_hash(d, 9), self.index, self.count, self.bits)
                 };
                 owen_radical_inverse(PRIMES[k % PRIMES.len()], index, self.count, self.pixel_hash(d, 2))
             }
@@ -362,17 +362,27 @@ fn to_unit(x: u64) -> f32 {
     (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
-/// The digits of `i` in base `b`, mirrored about the radix point.
-#[inline]
-pub fn radical_inverse(b: u32, mut i: u64) -> f32 {
-    let inv = 1.0 / b as f64;
-    let (mut r, mut f) = (0.0f64, inv);
-    while i > 0 {
-        r += (i % b as u64) as f64 * f;
-        i /= b as u64;
-        f *= inv;
+/// Sample `index`'s place in a pseudo-random permutation of a pixel's `count` samples
+/// (`bits`: its base-2 logarithm rounded up) seeded by the draw's hash `h`: the padding of
+/// the Sobol draws (as pbrt-v4's padded Sobol sampler) and of Halton's repeated bases. Not
+/// an Owen scramble of the index: that moves the samples whose indices differ in their last
+/// digit together in every draw, and correlates draws (products of two draws got 2-3x the variance of independent ones).
+/// Kensler's [`permute`] keeps some of that in its low bits at small counts (1.7x at
+/// 16 samples); a keyed Feistel network on the index bits does not, at any count. Other
+/// counts than powers of two walk the cycle of the next power of two's permutation back
+/// into range: fewer than two steps on average, and no correlation between draws (Kensler's
+/// `permute` gave 1.2x the variance of independent draws at 12 samples). Past the count (no
+/// caller does this): a hash of the index.
+#[inline(always)]
+fn shuffled(h: u64, index: u32, count: u32, bits: u32) -> u32 {
+    if index >= count {
+        return index ^ (mix64(h) as u32);
     }
-    r as f32
+    let mut i = feistel_permute(index, bits, h);
+    while i >= count {
+        i = feistel_permute(i, bits, h);
+    }
+    i
 }
 
 /// The radical inverse of `i` in base `b`, Owen-scrambled by `seed`: each digit goes through

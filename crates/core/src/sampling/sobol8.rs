@@ -6,7 +6,7 @@
 //! samples per pixel. Every lane's bits equal the scalar draw's (tested), so a render's
 //! numbers do not depend on the CPU.
 
-use super::{ROUND_KEYS, bits_to_unit, feistel_permute, laine_karras, sobol_first, sobol_second_reversed};
+use super::{ROUND_KEYS, bits_to_unit, laine_karras, shuffled, sobol_first, sobol_second_reversed};
 use glam::Vec2;
 
 /// The points of a Sobol draw (`h`: its hash, the sampler's `pixel_hash(draw, 9)`) for the sample
@@ -36,28 +36,6 @@ pub(super) fn scalar_point(h: u64, index: u32, count: u32, bits: u32) -> Vec2 {
 pub(super) fn seeds(h: u64) -> (u32, u32) {
     let sx = (h >> 32) as u32;
     (sx, (sx ^ h as u32).wrapping_mul(0x9e37_79b9))
-}
-
-/// This sample's place in a pseudo-random permutation of the pixel's samples seeded by the
-/// draw's hash (as pbrt-v4's padded Sobol sampler). Not an Owen scramble of the index: that
-/// moves the samples whose indices differ in their last digit together in every draw, and
-/// correlates draws (products of two draws got 2-3x the variance of independent ones).
-/// Kensler's [`super::permute`] keeps some of that in its low bits at small counts (1.7x at
-/// 16 samples); a keyed Feistel network on the index bits does not, at any count. Other
-/// counts than powers of two walk the cycle of the next power of two's permutation back
-/// into range: fewer than two steps on average, and no correlation between draws (Kensler's
-/// `permute` gave 1.2x the variance of independent draws at 12 samples). Past the count (no
-/// caller does this): a hash of the index.
-#[inline(always)]
-pub(super) fn shuffled(h: u64, index: u32, count: u32, bits: u32) -> u32 {
-    if index >= count {
-        return index ^ (super::mix64(h) as u32);
-    }
-    let mut i = feistel_permute(index, bits, h);
-    while i >= count {
-        i = feistel_permute(i, bits, h);
-    }
-    i
 }
 
 #[cfg(target_arch = "x86_64")]
