@@ -71,24 +71,17 @@ fn far_distance(input: &SceneSurfaces) -> f32 {
     (b.max - b.min).length().max(1.0) * 4.0
 }
 
-/// A scene solve's progress callback: the solver's report, and the hierarchy its
-/// radiosities belong to (one per element of [`Discrete::new`] of it; hierarchical
-/// radiosity and adaptive subdivision grow it as they go). Return false to stop early and
-/// keep what has been computed.
-pub type SceneProgress<'a> = dyn FnMut(Progress, &Hierarchy) -> bool + 'a;
-
-/// A [`SceneProgress`] that ignores progress.
-pub fn quiet(_: Progress, _: &Hierarchy) -> bool {
-    true
-}
+pub use crate::solve::{SceneProgress, quiet};
 
 /// Solves `scene`, reporting progress to `progress`.
 pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) -> Result<Solved> {
     let input = scene_surfaces(scene, &s.tessellation)?;
     let sizes = s.sizes.unwrap_or_else(|| default_sizes(&input));
     sizes.check()?;
-    // Hierarchical radiosity builds patches only, but refines toward the element size.
-    crate::hierarchy::check_element_budget(&input, sizes)?;
+    if s.solve.method == Method::Hierarchical {
+        // It builds patches only (below), but refines toward the element size.
+        crate::hierarchy::check_element_budget(&input, sizes)?;
+    }
     let transport = Transport::new(&input, s.form_factors)?;
     let far = far_distance(&input);
     let mut hierarchy = if s.solve.method == Method::Hierarchical {

@@ -19,7 +19,7 @@ use prism_core::sampling::{Sampler, SamplerKind};
 use prism_scene::Light;
 use rayon::prelude::*;
 
-use super::{Energy, Progress, Solution, SolveSettings, SolveStats, relative_change};
+use super::{Energy, Progress, SceneProgress, Solution, SolveSettings, SolveStats, relative_change};
 use crate::error::{RadiosityError, Result};
 use crate::hierarchy::{Discrete, Hierarchy, NONE};
 use crate::transport::{Transport, pair_seed};
@@ -40,7 +40,7 @@ pub fn solve(
     lights: &[Light],
     far: f32,
     settings: &SolveSettings,
-    progress: &mut dyn FnMut(Progress, &Hierarchy) -> bool,
+    progress: &mut SceneProgress,
 ) -> Result<Solution> {
     if !(settings.f_eps > 0.0 && settings.min_area >= 0.0) {
         return Err(RadiosityError::Settings(format!(
@@ -333,7 +333,7 @@ impl State {
         links: &[Link],
         settings: &SolveSettings,
         stats: &mut SolveStats,
-        progress: &mut dyn FnMut(Progress, &Hierarchy) -> bool,
+        progress: &mut SceneProgress,
     ) -> bool {
         // Links grouped by receiver (they are sorted) for a parallel gather.
         let mut starts = vec![0u32; h.nodes.len() + 1];

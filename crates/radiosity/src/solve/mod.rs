@@ -144,8 +144,14 @@ pub enum Progress<'a> {
     Shot { shot: usize, shot_fraction: f32, radiosity: &'a [Rgb] },
 }
 
-/// A callback that ignores progress.
-pub fn quiet(_: Progress) -> bool {
+/// A scene solve's progress callback: the solver's report, and the hierarchy its
+/// radiosities belong to (one per element of [`Discrete::new`](crate::Discrete::new) of
+/// it; hierarchical radiosity and adaptive subdivision grow it as they go). Return false to
+/// stop early and keep what has been computed.
+pub type SceneProgress<'a> = dyn FnMut(Progress, &crate::Hierarchy) -> bool + 'a;
+
+/// A [`SceneProgress`] that ignores progress.
+pub fn quiet(_: Progress, _: &crate::Hierarchy) -> bool {
     true
 }
 
