@@ -9,6 +9,7 @@ mod bench_volume;
 mod bench_whitted;
 mod info;
 mod npy;
+mod outputs;
 mod progressive;
 mod radiosity_cmd;
 mod raster_cmd;

@@ -404,19 +404,11 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     let view = args.view.clone();
     view.display_options()?;
     view.cameras(&scene)?;
-    for p in [&args.output, &args.image, &args.lightmap].into_iter().flatten() {
-        check_writable(p)?;
-    }
-    // Refused before the solve, not after it.
     for p in [&args.output, &args.lightmap].into_iter().flatten() {
-        if !crate::scene_arg::MESH_EXTENSIONS.contains(&crate::scene_arg::extension(p).as_str()) {
-            bail!("{}: meshes are written as .ply, .obj, .gltf or .glb", p.display());
-        }
+        crate::outputs::mesh(p)?;
     }
-    if let Some(p) = &args.image
-        && !prism_core::image_io::WRITE_EXTENSIONS.contains(&crate::scene_arg::extension(p).as_str())
-    {
-        bail!("{}: images are written as .png, .exr, .pfm or .hdr", p.display());
+    if let Some(p) = &args.image {
+        crate::outputs::image(p)?;
     }
     if args.view.orbit.is_some() && args.image.is_none() {
         bail!("--orbit: the orbit's frames are images, give --image FILE");
@@ -433,20 +425,16 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
     let every = args.snapshot_every.unwrap_or(0);
     let mut snaps = 0usize;
     // The solver hands over the hierarchy its radiosities belong to; its discretisation is
-    // made again only when the hierarchy has grown (hierarchical radiosity, adaptive rounds).
-    let mut discrete: Option<Discrete> = None;
+    // made once per round (a round's hierarchy does not change).
+    let mut discrete: Option<(usize, Discrete)> = None;
     let snapshot = |snap: Snapshot| -> Result<()> {
         let Some(dir) = &snap_dir else { return Ok(()) };
         let (k, b, h) = (snap.step, snap.radiosity, snap.hierarchy);
-        if discrete.as_ref().is_none_or(|d| d.len() != b.len()) {
-            discrete = Some(Discrete::new(h));
+        if discrete.as_ref().is_none_or(|(r, _)| *r != snap.round) {
+            discrete = Some((snap.round, Discrete::new(h)));
         }
-        let Some(d) = discrete.as_ref().filter(|d| d.len() == b.len()) else {
-            bail!(
-                "snapshot {k}: {} radiosities for {} elements",
-                b.len(),
-                discrete.as_ref().map_or(0, |d| d.len())
-            );
+        let Some((_, d)) = discrete.as_ref().filter(|(_, d)| d.len() == b.len()) else {
+            bail!("snapshot {k}: {} radiosities for a hierarchy of other elements", b.len());
         };
         let img = image_of(&scene, h, d, b, &view)?;
         let name = match snap.round {
@@ -574,17 +562,6 @@ fn lightmap_image_path(mesh: &Path) -> PathBuf {
         "{}_lightmap.{ext}",
         mesh.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "lightmap".into())
     ))
-}
-
-/// Fails before any work if the output's folder does not exist.
-fn check_writable(p: &Path) -> Result<()> {
-    if let Some(dir) = p.parent()
-        && !dir.as_os_str().is_empty()
-        && !dir.is_dir()
-    {
-        bail!("{}: the folder {} does not exist", p.display(), dir.display());
-    }
-    Ok(())
 }
 
 /// `prism render --method radiosity`: solve, then the image from the scene's camera.

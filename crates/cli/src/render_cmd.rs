@@ -219,6 +219,8 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     }
     let t_load = Instant::now();
     let mut scene = crate::scene_arg::load(&args.scene)?;
+    // Before the render: a long render must not be lost to the output's name.
+    crate::outputs::image(&args.output)?;
     let max = prism_scene::format::MAX_RESOLUTION;
     for (name, v) in [("--width", args.width), ("--height", args.height)] {
         if let Some(v) = v

@@ -7,7 +7,7 @@ use crate::volume_cmd::VolumeFile;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use prism_core::image_io::{WRITE_EXTENSIONS, WriteOptions, write_image};
+use prism_core::image_io::{WriteOptions, write_image};
 use prism_core::{Camera, Rgb};
 use prism_volume::render::{
     Mode, OrbitCamera, PreparedVolume, RayCastSettings, RenderOutput, RenderStats, Shading,
@@ -394,22 +394,6 @@ fn frame_path(output: &Path, frame: usize, frames: usize) -> PathBuf {
     output.with_file_name(format!("{stem}_{frame:0digits$}.{ext}"))
 }
 
-/// Refuses an output the image writer would refuse, before anything is rendered.
-fn check_output(output: &Path) -> Result<()> {
-    let ext = output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    if !WRITE_EXTENSIONS.contains(&ext.as_str()) {
-        let list = WRITE_EXTENSIONS.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(", ");
-        bail!("{}: unsupported image extension \".{ext}\" (supported: {list})", output.display());
-    }
-    if let Some(dir) = output.parent()
-        && !dir.as_os_str().is_empty()
-        && !dir.is_dir()
-    {
-        bail!("{}: the folder {} does not exist", output.display(), dir.display());
-    }
-    Ok(())
-}
-
 /// A frame bar that appears once rendering has taken a second (never with `quiet`).
 struct Progress {
     bar: ProgressBar,
@@ -469,7 +453,7 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
         bail!("--turntable {n}: must be between 1 and {MAX_FRAMES} frames");
     }
     check_step(args.step)?;
-    check_output(&args.output)?;
+    crate::outputs::image(&args.output)?;
     let pool = thread_pool(args.threads)?;
 
     let file = &args.file.file;

@@ -123,8 +123,10 @@ fn absurd_values_and_empty_meshes_are_refused() {
         (vec!["radiosity", "cornell", "--patch-size", "0.0001"], "elements, more than"),
         (vec!["radiosity", "cornell", "--snapshot-every", "0"], "--snapshot-every"),
         (vec!["radiosity", "cornell", "--orbit", "3"], "--image"),
-        (vec!["radiosity", "cornell", "-o", "box.stl"], "meshes are written as"),
-        (vec!["radiosity", "cornell", "--image", "box.gif"], "images are written as"),
+        (vec!["radiosity", "cornell", "-o", "box.stl"], "unsupported mesh extension"),
+        (vec!["radiosity", "cornell", "--image", "box.gif"], "unsupported image extension"),
+        // Refused before the render, not after it (this one would take minutes).
+        (vec!["render", "cornell", "--spp", "100000", "-o", "out.gif"], "unsupported image extension"),
         (vec!["volume", "isolines", v, "--level", "nan", "-o", iso], "--level must be finite"),
         (vec!["volume", "histogram", v, "-o", hist], "drawn as a .png"),
     ] {
