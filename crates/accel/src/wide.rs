@@ -32,6 +32,7 @@ mod build;
 pub(crate) mod collapse;
 pub(crate) mod lanes;
 mod queries;
+mod spatial;
 pub(crate) mod tri;
 
 use crate::bvh::Bvh;

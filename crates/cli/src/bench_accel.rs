@@ -22,6 +22,8 @@ pub enum Structure {
     BvhWide,
     /// The same, tracing coherent rays in packets of 16.
     BvhPacket,
+    /// The 8-wide BVH built with spatial splits (SBVH): straddling triangles in two leaves.
+    BvhSpatial,
     /// Bounding-sphere hierarchy (section 11.3's first example).
     BvhSphere,
     Grid,
@@ -36,6 +38,7 @@ impl Structure {
             Structure::Bvh => "bvh",
             Structure::BvhWide => "bvh-wide",
             Structure::BvhPacket => "bvh-packet",
+            Structure::BvhSpatial => "bvh-spatial",
             Structure::BvhSphere => "bvh-sphere",
             Structure::Grid => "grid",
             Structure::Octree => "octree",
@@ -254,6 +257,7 @@ pub fn run(args: BenchAccelArgs) -> Result<()> {
             Structure::Bvh,
             Structure::BvhWide,
             Structure::BvhPacket,
+            Structure::BvhSpatial,
             Structure::Grid,
             Structure::Octree,
             Structure::Kdtree,
@@ -269,7 +273,8 @@ pub fn run(args: BenchAccelArgs) -> Result<()> {
                 let (m, i) = measure(s.name(), || Bvh::build(&bounds), &tris, &sets, args.repeats);
                 (m, args.hits_out.as_ref().filter(|_| k == 0).map(|_| trace_closest(&i, &tris, &sets[0].1)))
             }
-            Structure::BvhWide | Structure::BvhPacket => {
+            Structure::BvhWide | Structure::BvhPacket | Structure::BvhSpatial => {
+                let spatial = *s == Structure::BvhSpatial;
                 let packets = *s == Structure::BvhPacket;
                 let closest = move |b: &WideTriangleBvh8, rays: &[Ray], out: &mut Vec<Option<(u32, f32)>>| {
                     if packets {
@@ -286,7 +291,13 @@ pub fn run(args: BenchAccelArgs) -> Result<()> {
                 };
                 let (m, i) = measure_fast(
                     s.name(),
-                    || WideTriangleBvh8::build(&tris.0),
+                    || {
+                        if spatial {
+                            WideTriangleBvh8::build_spatial(&tris.0)
+                        } else {
+                            WideTriangleBvh8::build(&tris.0)
+                        }
+                    },
                     |b| b.bytes(),
                     closest,
                     |b, r| b.any_hit(r),

@@ -15,29 +15,29 @@ use rayon::prelude::*;
 
 const BINS: usize = 32;
 /// Subtrees with at least this many primitives are built as parallel tasks.
-const PAR_TASK: usize = 4096;
+pub(super) const PAR_TASK: usize = 4096;
 /// Nodes with at least this many primitives bin in parallel chunks.
-const PAR_BIN: usize = 1 << 16;
+pub(super) const PAR_BIN: usize = 1 << 16;
 /// A leaf holds at most this many primitives; the collapse may merge subtrees further.
-const MAX_LEAF: usize = 4;
+pub(super) const MAX_LEAF: usize = 4;
 
 /// A primitive's box and id, 32 bytes.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(16))]
-struct Prim {
-    lo: [f32; 3],
-    id: u32,
-    hi: [f32; 3],
-    _pad: u32,
+pub(super) struct Prim {
+    pub(super) lo: [f32; 3],
+    pub(super) id: u32,
+    pub(super) hi: [f32; 3],
+    pub(super) _pad: u32,
 }
 
 impl Prim {
     #[inline(always)]
-    fn lo(&self) -> Vec3A {
+    pub(super) fn lo(&self) -> Vec3A {
         Vec3A::from_array(self.lo)
     }
     #[inline(always)]
-    fn hi(&self) -> Vec3A {
+    pub(super) fn hi(&self) -> Vec3A {
         Vec3A::from_array(self.hi)
     }
     /// The centroid (halves first, so boxes near `f32::MAX` do not overflow).
@@ -49,15 +49,15 @@ impl Prim {
 
 /// Box and centroid bounds of a set of primitives.
 #[derive(Clone, Copy, Debug)]
-struct Extent {
-    lo: Vec3A,
-    hi: Vec3A,
-    clo: Vec3A,
-    chi: Vec3A,
+pub(super) struct Extent {
+    pub(super) lo: Vec3A,
+    pub(super) hi: Vec3A,
+    pub(super) clo: Vec3A,
+    pub(super) chi: Vec3A,
 }
 
 impl Extent {
-    const EMPTY: Extent = Extent {
+    pub(super) const EMPTY: Extent = Extent {
         lo: Vec3A::INFINITY,
         hi: Vec3A::NEG_INFINITY,
         clo: Vec3A::INFINITY,
@@ -83,11 +83,11 @@ impl Extent {
         }
     }
 
-    fn aabb(&self) -> Aabb {
+    pub(super) fn aabb(&self) -> Aabb {
         Aabb { min: self.lo, max: self.hi }
     }
 
-    fn of(prims: &[Prim]) -> Extent {
+    pub(super) fn of(prims: &[Prim]) -> Extent {
         if prims.len() >= PAR_BIN {
             prims
                 .par_chunks(PAR_BIN / 4)
@@ -109,10 +109,10 @@ impl Extent {
 /// in `f32`: the SAH only compares areas within one node, and a node near `f32::MAX` in
 /// size neither overflows nor gives `inf * 0`.
 #[derive(Clone, Copy)]
-struct AreaUnit(f32);
+pub(super) struct AreaUnit(f32);
 
 impl AreaUnit {
-    fn of(e: &Extent) -> AreaUnit {
+    pub(super) fn of(e: &Extent) -> AreaUnit {
         let half = (e.hi * 0.5 - e.lo * 0.5).max_element();
         let s = 1.0 / half;
         AreaUnit(if half > 0.0 && s.is_finite() { s } else { 1.0 })
@@ -120,7 +120,7 @@ impl AreaUnit {
 
     /// Half the area of the box `lo..hi` (zero if empty), for boxes inside the node.
     #[inline(always)]
-    fn half_area(self, lo: Vec3A, hi: Vec3A) -> f32 {
+    pub(super) fn half_area(self, lo: Vec3A, hi: Vec3A) -> f32 {
         if lo.x > hi.x {
             return 0.0;
         }
@@ -133,14 +133,14 @@ impl AreaUnit {
 /// are used (small nodes use fewer bins, so a node costs time in proportion to its
 /// primitives). The children's extents after a split are unions of bins.
 #[derive(Clone, Copy)]
-struct Bins {
+pub(super) struct Bins {
     n: usize,
     e: [[Extent; BINS]; 3],
     count: [[u32; BINS]; 3],
 }
 
 impl Bins {
-    fn new() -> Bins {
+    pub(super) fn new() -> Bins {
         Bins { n: BINS, e: [[Extent::EMPTY; BINS]; 3], count: [[0; BINS]; 3] }
     }
 
@@ -260,7 +260,7 @@ pub(crate) fn build(bounds: &[Aabb]) -> (Vec<BvhNode>, Vec<u32>) {
 }
 
 /// `ceil(log2(n))` for `n >= 1`.
-fn ceil_log2(n: usize) -> usize {
+pub(super) fn ceil_log2(n: usize) -> usize {
     (usize::BITS - (n.max(1) - 1).leading_zeros()) as usize
 }
 
@@ -326,14 +326,25 @@ fn split(
     if n <= MAX_LEAF {
         return small_split(prims, depth, e);
     }
+    match best_object_split(prims, e, scratch) {
+        None => Some(median(prims, e)),
+        Some(s) => Some(apply_object_split(prims, depth, e, &s)),
+    }
+}
+
+/// The cheapest binned object split of a node of more than [`MAX_LEAF`] primitives: its SAH
+/// cost (in the node's [`AreaUnit`]), axis and first right bin, with `bins` left holding the
+/// binning. `None` when no bin boundary separates the centroids.
+pub(super) fn best_object_split(prims: &[Prim], e: &Extent, scratch: &mut Bins) -> Option<ObjectSplit> {
+    let n = prims.len();
     // Small nodes use fewer bins: about one per primitive.
     let nb = n.clamp(4, BINS);
     let map = BinMap::new(e, nb);
     if map.scale.cmpeq(Vec3A::ZERO).all() {
         // Coincident centroids: no bin separates them.
-        return Some(median(prims, e));
+        return None;
     }
-    let bins: &Bins = if n >= PAR_BIN {
+    if n >= PAR_BIN {
         *scratch = prims
             .par_chunks(PAR_BIN / 4)
             .map(|c| {
@@ -345,12 +356,11 @@ fn split(
                 a.merge(&b);
                 a
             });
-        scratch
     } else {
         scratch.reset(nb);
         prims.iter().for_each(|p| scratch.add(p, &map));
-        scratch
-    };
+    }
+    let bins: &Bins = scratch;
     // Sweep: the cheapest boundary over the three axes.
     let unit = AreaUnit::of(e);
     let mut best: Option<(f32, usize, usize)> = None;
@@ -380,20 +390,42 @@ fn split(
             }
         }
     }
+    let (cost, axis, bin) = best?;
+    let left = bins.count[axis][..bin].iter().sum::<u32>() as usize;
+    let (left_extent, right_extent) = (bins.extent(axis, 0..bin), bins.extent(axis, bin..nb));
+    Some(ObjectSplit { cost, axis, bin, left, map, left_extent, right_extent })
+}
+
+/// A binned object split (see [`best_object_split`]).
+pub(super) struct ObjectSplit {
+    pub(super) cost: f32,
+    axis: usize,
+    bin: usize,
+    /// Primitives on the left.
+    pub(super) left: usize,
+    map: BinMap,
+    pub(super) left_extent: Extent,
+    pub(super) right_extent: Extent,
+}
+
+/// Partition `prims` by the object split `s` (by the median instead where the deeper
+/// leaves would pass the depth bound).
+pub(super) fn apply_object_split(
+    prims: &mut [Prim],
+    depth: usize,
+    e: &Extent,
+    s: &ObjectSplit,
+) -> (usize, u32, Extent, Extent) {
+    let n = prims.len();
     // Nodes above the leaf size always split (the collapse merges them back where leaves
     // of several packets pay).
-    let Some((_, axis, bin)) = best else {
-        return Some(median(prims, e));
-    };
-    let left = bins.count[axis][..bin].iter().sum::<u32>() as usize;
-    let fits = depth + 1 + ceil_log2(left.max(n - left)) < MAX_DEPTH;
+    let fits = depth + 1 + ceil_log2(s.left.max(n - s.left)) < MAX_DEPTH;
     if !fits {
-        return Some(median(prims, e));
+        return median(prims, e);
     }
-    let (el, er) = (bins.extent(axis, 0..bin), bins.extent(axis, bin..nb));
-    let mid = partition(prims, |p| map.bin(p.centroid(), axis) < bin);
-    debug_assert_eq!(mid, left);
-    Some((mid, axis as u32, el, er))
+    let mid = partition(prims, |p| s.map.bin(p.centroid(), s.axis) < s.bin);
+    debug_assert_eq!(mid, s.left);
+    (mid, s.axis as u32, s.left_extent, s.right_extent)
 }
 
 /// A node of at most [`MAX_LEAF`] primitives is one packet to the collapse, which prices
@@ -402,7 +434,11 @@ fn split(
 /// is the whole room, hit by every ray) but rarely neighbours on a mesh. So the split is
 /// offered then (the best over the three axes, by centroid order), and the collapse decides
 /// whether to use it.
-fn small_split(prims: &mut [Prim], depth: usize, e: &Extent) -> Option<(usize, u32, Extent, Extent)> {
+pub(super) fn small_split(
+    prims: &mut [Prim],
+    depth: usize,
+    e: &Extent,
+) -> Option<(usize, u32, Extent, Extent)> {
     let n = prims.len();
     if n < 2 {
         return None;
@@ -439,7 +475,7 @@ fn small_split(prims: &mut [Prim], depth: usize, e: &Extent) -> Option<(usize, u
 }
 
 /// Object median along the widest centroid axis: always separates and halves the count.
-fn median(prims: &mut [Prim], e: &Extent) -> (usize, u32, Extent, Extent) {
+pub(super) fn median(prims: &mut [Prim], e: &Extent) -> (usize, u32, Extent, Extent) {
     let ext = e.chi - e.clo;
     let axis = if ext.x >= ext.y && ext.x >= ext.z {
         0
@@ -457,7 +493,7 @@ fn median(prims: &mut [Prim], e: &Extent) -> (usize, u32, Extent, Extent) {
 /// Move the primitives satisfying `left` to the front; returns how many there are.
 /// Branch-free (Lomuto with an unconditional swap): which side a primitive goes to is as
 /// good as random, so a branch on it would mispredict half the time.
-fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> usize {
+pub(super) fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> usize {
     let mut i = 0;
     for j in 0..prims.len() {
         let l = left(&prims[j]);

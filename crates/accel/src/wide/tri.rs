@@ -138,6 +138,15 @@ impl<const W: usize> WideTriangleBvhN<W> {
         Self::from_wide(&wide, tris)
     }
 
+    /// Build with spatial splits (see [`super::spatial`]): triangles that straddle a
+    /// splitting plane may sit in two leaves. Slower to build; faster to trace where long
+    /// triangles overlap (architecture), about the same on fine meshes.
+    pub fn build_spatial(tris: &[Triangle]) -> Self {
+        let (nodes, ids) = super::spatial::build_spatial(tris);
+        let wide = WideBvhN::<W>::from_binary(&nodes, ids, super::collapse::Plan::Sah(super::costs::<W>(4)));
+        Self::from_wide(&wide, tris)
+    }
+
     /// The boxes the builders use: [`triangle_bounds`] of each triangle.
     pub fn triangle_boxes(tris: &[Triangle]) -> Vec<Aabb> {
         if tris.len() >= 4096 {
