@@ -97,7 +97,7 @@ pub(crate) fn leaf_parts(r: u32) -> (usize, usize) {
 /// | 0..48    | `bounds[0..3]`| `min_x[4]`, `min_y[4]`, `min_z[4]`                      |
 /// | 48..96   | `bounds[3..6]`| `max_x[4]`, `max_y[4]`, `max_z[4]`                      |
 /// | 96..112  | `refs[4]`     | per child: node index, or `count << 28 \| first` for a leaf (`count` 1..=15), or `u32::MAX` |
-/// | 112..128 | `prims[4]`    | primitives under each child (statistics and checks)     |
+/// | 112..128 | `prims[4]`    | primitive references under each child (statistics)      |
 ///
 /// A leaf's `first` indexes [`WideBvhN::prim_indices`] (or, in a [`WideTriangleBvhN`], its
 /// triangle packets). Unused slots come last and have an empty box (`min = +inf`,
@@ -202,7 +202,7 @@ pub struct WideStats {
     pub max_depth: u32,
     /// Mean used slots per node (the width for a full tree).
     pub mean_children: f32,
-    /// Mean primitives per leaf.
+    /// Mean primitive references per leaf (a spatial-split tree names some twice).
     pub mean_leaf_size: f32,
     /// Memory of the node and primitive arrays.
     pub bytes: usize,

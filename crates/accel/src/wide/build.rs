@@ -333,8 +333,8 @@ fn split(
 }
 
 /// The cheapest binned object split of a node of more than [`MAX_LEAF`] primitives: its SAH
-/// cost (in the node's [`AreaUnit`]), axis and first right bin, with `bins` left holding the
-/// binning. `None` when no bin boundary separates the centroids.
+/// cost (in the node's [`AreaUnit`]), axis and first right bin (`scratch` is the binning's
+/// workspace). `None` when no bin boundary separates the centroids.
 pub(super) fn best_object_split(prims: &[Prim], e: &Extent, scratch: &mut Bins) -> Option<ObjectSplit> {
     let n = prims.len();
     // Small nodes use fewer bins: about one per primitive.

@@ -51,7 +51,7 @@ const PAD: f32 = 1.0 / 1_048_576.0;
 /// Build the binary tree over `tris` (triangles with non-finite vertices left out) with
 /// spatial splits, and the reference order its leaves refer to (ids may repeat).
 pub(crate) fn build_spatial(tris: &[Triangle]) -> (Vec<BvhNode>, Vec<u32>) {
-    assert!(tris.len() < (u32::MAX / 4) as usize, "too many primitives for a BVH with u32 indices");
+    assert!(tris.len() < (u32::MAX / 2) as usize, "too many primitives for a BVH with u32 indices");
     let refs: Vec<Prim> = tris
         .iter()
         .enumerate()
@@ -65,7 +65,8 @@ pub(crate) fn build_spatial(tris: &[Triangle]) -> (Vec<BvhNode>, Vec<u32>) {
     }
     let e = Extent::of(&refs);
     let ctx = Ctx { tris, root_area: area64(&e.aabb()) };
-    let budget = (refs.len() as f64 * BUDGET) as usize;
+    // (The wide tree holds at most `MAX_ITEMS` references.)
+    let budget = ((refs.len() as f64 * BUDGET) as usize).min(super::MAX_ITEMS.saturating_sub(refs.len()));
     let sub = ctx.node(refs, 0, e, budget, &mut Bins::new());
     // Leaves cover the reference order depth first: number them in one pass.
     let mut nodes = Vec::with_capacity(sub.nodes.iter().map(Vec::len).sum());
@@ -160,13 +161,12 @@ impl Ctx<'_> {
                 let extra = left.len() + right.len() - n;
                 let deep = depth + 1 + ceil_log2(left.len().max(right.len())) >= MAX_DEPTH;
                 if left.len() < n && right.len() < n && extra <= budget && !deep {
-                    let rest = budget - extra;
-                    let lb = rest * left.len() / (left.len() + right.len());
+                    let (lb, rb) = share(budget - extra, left.len(), right.len());
                     let (le, re) = (Extent::of(&left), Extent::of(&right));
                     return Division::Split {
                         axis: axis as u32,
                         left: (left, le, lb),
-                        right: (right, re, rest - lb),
+                        right: (right, re, rb),
                     };
                 }
             }
@@ -183,8 +183,8 @@ impl Ctx<'_> {
             None => Division::Leaf(refs),
             Some((mid, axis, le, re)) => {
                 let right = refs.split_off(mid);
-                let lb = budget * mid / n;
-                Division::Split { axis, left: (refs, le, lb), right: (right, re, budget - lb) }
+                let (lb, rb) = share(budget, mid, right.len());
+                Division::Split { axis, left: (refs, le, lb), right: (right, re, rb) }
             }
         }
     }
@@ -193,7 +193,7 @@ impl Ctx<'_> {
     /// bin boundaries of the node's box, with straddling triangles clipped into the bins
     /// they cross.
     fn best_spatial_split(&self, refs: &[Prim], e: &Extent) -> Option<(f32, usize, f32)> {
-        let nb = refs.len().clamp(4, SBINS);
+        let nb = SBINS;
         let grid = Grid::new(e, nb);
         let bins = if refs.len() >= PAR_BIN {
             refs.par_chunks(PAR_BIN / 4)
@@ -247,10 +247,14 @@ impl Ctx<'_> {
                 let boxes = &mut bins.boxes[axis];
                 for (b, piece) in boxes.iter_mut().enumerate().take(b1).skip(b0) {
                     let (l, right) = clip(&self.tris[r.id as usize], &rest, axis, grid.plane(axis, b + 1));
-                    *piece = piece.union(l);
+                    if is_valid(&l) {
+                        *piece = piece.union(l);
+                    }
                     rest = right;
                 }
-                boxes[b1] = boxes[b1].union(rest);
+                if is_valid(&rest) {
+                    boxes[b1] = boxes[b1].union(rest);
+                }
                 bins.entry[axis][b0] += 1;
                 bins.exit[axis][b1] += 1;
             }
@@ -282,8 +286,13 @@ impl Ctx<'_> {
                 right.push(*r);
             } else {
                 let (l, rr) = clip(&self.tris[r.id as usize], &b(r), axis, pos);
-                lbox = lbox.union(l);
-                rbox = rbox.union(rr);
+                // (A piece with no area here, from rounding, goes to neither box.)
+                if is_valid(&l) {
+                    lbox = lbox.union(l);
+                }
+                if is_valid(&rr) {
+                    rbox = rbox.union(rr);
+                }
                 straddling.push((*r, l, rr));
             }
         }
@@ -311,6 +320,20 @@ impl Ctx<'_> {
             }
         }
         (!left.is_empty() && !right.is_empty()).then_some((left, right))
+    }
+}
+
+/// The children's shares of a budget, by their reference counts; a child too small for
+/// spatial splits gets none.
+fn share(budget: usize, left: usize, right: usize) -> (usize, usize) {
+    match (left >= MIN_SPATIAL, right >= MIN_SPATIAL) {
+        (false, false) => (0, 0),
+        (true, false) => (budget, 0),
+        (false, true) => (0, budget),
+        (true, true) => {
+            let l = budget * left / (left + right);
+            (l, budget - l)
+        }
     }
 }
 
@@ -388,8 +411,9 @@ fn clip(t: &Triangle, within: &Aabb, axis: usize, pos: f32) -> (Aabb, Aabb) {
         if (pa < pos && pos < pb) || (pb < pos && pos < pa) {
             let mut x = a + (b - a) * ((pos - pa) / (pb - pa));
             x[axis] = pos;
-            let pad = a.abs().max(b.abs()) * PAD;
-            let grown = Aabb { min: x - pad, max: x + pad };
+            // (An overflowing crossing point is replaced by the whole box it lies in.)
+            let pad = a.abs().max(b.abs()) * PAD + Vec3A::splat(f32::MIN_POSITIVE);
+            let grown = if x.is_finite() { Aabb { min: x - pad, max: x + pad } } else { *within };
             l = l.union(grown);
             r = r.union(grown);
         }
@@ -404,11 +428,25 @@ fn clip(t: &Triangle, within: &Aabb, axis: usize, pos: f32) -> (Aabb, Aabb) {
 mod tests {
     use super::*;
 
-    /// Whether `b` holds `p`, up to the rounding of computing `p` from the vertices (the
-    /// boxes are exact at the vertices).
-    fn holds(b: &Aabb, p: Vec3A) -> bool {
-        let tol = p.abs() * 1e-6;
-        (b.min - tol).cmple(p).all() && (b.max + tol).cmpge(p).all()
+    /// Points of triangle `t` on a grid of barycentric coordinates, in f64 (so they are on
+    /// the triangle up to 1e-16, far below the boxes' padding).
+    fn points(t: &Triangle) -> impl Iterator<Item = [f64; 3]> + '_ {
+        (0..66).map(move |k| {
+            let (u, w) = ((k % 11) as f64 / 10.0, (k / 11) as f64 / 5.0);
+            let (b1, b2) = (u * (1.0 - w), u * w);
+            std::array::from_fn(|a| {
+                let v = |j: usize| t.v[j][a] as f64;
+                v(0) + (v(1) - v(0)) * b1 + (v(2) - v(0)) * b2
+            })
+        })
+    }
+
+    /// Whether `b` holds `p`, up to 1e-12 relative (the rounding of `p` in f64).
+    fn holds(b: &Aabb, p: [f64; 3]) -> bool {
+        (0..3).all(|a| {
+            let tol = p[a].abs() * 1e-12;
+            b.min[a] as f64 - tol <= p[a] && p[a] <= b.max[a] as f64 + tol
+        })
     }
 
     /// A building-like soup: long beams and slabs across the whole box, and small
@@ -435,13 +473,13 @@ mod tests {
 
     /// The property the traversal relies on: every point of every triangle lies in the
     /// box of a leaf that names it. Spatial splits are taken on the beams (references are
-    /// duplicated, within the budget) and lower the tree's SAH cost; a fine mesh and a
-    /// scene too small for them are built as by object splits.
+    /// duplicated, within the budget) and lower the tree's SAH cost; a fine mesh gets
+    /// almost no duplicates, and a scene below [`MIN_SPATIAL`] the object-split tree.
     #[test]
     fn leaves_cover_every_triangle_and_splits_pay() {
         let tris = beams(1, 300, 3000);
         let (nodes, ids) = build_spatial(&tris);
-        assert!(ids.len() > tris.len() && ids.len() as f64 <= tris.len() as f64 * (1.0 + BUDGET));
+        assert!(ids.len() > tris.len() + 300 && ids.len() as f64 <= tris.len() as f64 * (1.0 + BUDGET));
         let mut leaves_of = vec![Vec::new(); tris.len()];
         for n in nodes.iter().filter(|n| n.is_leaf()) {
             for &id in &ids[n.prim_range()] {
@@ -449,9 +487,7 @@ mod tests {
             }
         }
         for (t, boxes) in tris.iter().zip(&leaves_of) {
-            for k in 0..66 {
-                let (u, w) = ((k % 11) as f32 / 10.0, (k / 11) as f32 / 5.0);
-                let p = t.v[0] + (t.v[1] - t.v[0]) * u * (1.0 - w) + (t.v[2] - t.v[0]) * u * w;
+            for p in points(t) {
                 assert!(boxes.iter().any(|b| holds(b, p)), "{p:?} of {t:?}");
             }
         }
@@ -465,7 +501,6 @@ mod tests {
         let (object, _) = super::super::build::build(&boxes);
         let (with, without) = (sah(&nodes), sah(&object));
         assert!(with < 0.8 * without, "SAH {with} against {without}");
-        // A fine mesh: (almost) no duplicates. A small scene: none at all.
         let mesh = prism_core::mesh::icosphere(4);
         let fine: Vec<Triangle> =
             (0..mesh.triangle_count()).map(|i| Triangle::from_array(mesh.triangle(i))).collect();
@@ -475,27 +510,66 @@ mod tests {
         assert!(build_spatial(&[]).0.is_empty());
     }
 
-    /// The clipped boxes hold every point of the triangle on their side, and nothing
-    /// beyond the triangle's own box.
+    /// Clipping at successive planes, as the binning does, keeps every point of the
+    /// triangle in the box of its slab, and nothing beyond the triangle's own box; so do
+    /// triangles with vertices on the planes, flat in the clipping axis or across it, and
+    /// far from the origin.
     #[test]
     fn clipped_boxes_cover_the_triangle() {
         let mut s = prism_core::sampling::Sampler::new(9, 0, 0);
         let mut v = || Vec3A::new(s.next_f32(), s.next_f32(), s.next_f32()) * 20.0 - 10.0;
-        for _ in 0..2000 {
-            let t = Triangle { v: [v(), v(), v()] };
+        for i in 0..3000 {
+            let mut t = Triangle { v: [v(), v(), v()] };
+            let axis = i % 3;
             let whole = super::super::tri::triangle_bounds(&t);
-            let axis = (v().x.abs() as usize) % 3;
-            let pos = whole.min[axis] + (whole.max[axis] - whole.min[axis]) * 0.37;
-            let (l, r) = clip(&t, &whole, axis, pos);
-            for k in 0..200 {
-                let (u, w) = ((k % 20) as f32 / 19.0, (k / 20) as f32 / 9.0);
-                let p = t.v[0] + (t.v[1] - t.v[0]) * u * (1.0 - w) + (t.v[2] - t.v[0]) * u * w;
-                let b = if p[axis] <= pos { &l } else { &r };
-                assert!(holds(b, p), "{p:?} outside {b:?}");
+            let planes: Vec<f32> = (1..8)
+                .map(|k| whole.min[axis] + (whole.max[axis] - whole.min[axis]) * k as f32 / 8.0)
+                .collect();
+            match i % 5 {
+                1 => t.v[1][axis] = planes[3],
+                2 => t.v.iter_mut().for_each(|p| p[axis] = planes[2]),
+                3 => t.v[2][(axis + 1) % 3] = t.v[0][(axis + 1) % 3],
+                4 => t.v.iter_mut().for_each(|p| *p += Vec3A::splat(1e6)),
+                _ => {}
             }
-            for b in [l, r] {
-                assert!(whole.min.cmple(b.min).all() && whole.max.cmpge(b.max).all());
+            let whole = super::super::tri::triangle_bounds(&t);
+            let planes: Vec<f32> = match i % 5 {
+                4 => (1..8)
+                    .map(|k| whole.min[axis] + (whole.max[axis] - whole.min[axis]) * k as f32 / 8.0)
+                    .collect(),
+                _ => planes,
+            };
+            // Slabs between successive planes, as `bin` cuts them.
+            let mut slabs = Vec::new();
+            let mut rest = whole;
+            for &pos in &planes {
+                let (l, r) = clip(&t, &rest, axis, pos);
+                slabs.push((pos, l));
+                rest = r;
+            }
+            for p in points(&t) {
+                let k = planes.iter().take_while(|&&pos| (pos as f64) < p[axis]).count();
+                let b = if k < planes.len() { &slabs[k].1 } else { &rest };
+                // (A point exactly on a plane may be in either neighbour.)
+                let on_plane = k > 0 && planes[k - 1] as f64 == p[axis];
+                assert!(holds(b, p) || (on_plane && holds(&slabs[k - 1].1, p)), "{p:?} outside {b:?}, {t:?}");
+            }
+            for (_, b) in &slabs {
+                assert!(!is_valid(b) || (whole.min.cmple(b.min).all() && whole.max.cmpge(b.max).all()));
             }
         }
+    }
+
+    /// The parallel parts (subtrees and binning of 65,536 references or more) give the
+    /// tree of a single thread.
+    #[test]
+    fn the_tree_does_not_depend_on_the_thread_count() {
+        let tris = beams(3, 2000, 70_000);
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        let serial = one.install(|| build_spatial(&tris));
+        let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().expect("pool");
+        let parallel = four.install(|| build_spatial(&tris));
+        assert!(serial.1.len() > tris.len());
+        assert_eq!(serial, parallel);
     }
 }

@@ -170,8 +170,8 @@ impl<const W: usize> WideTriangleBvhN<W> {
         Self::from_wide(&WideBvhN::<W>::from_bvh_greedy(&bvh, merge), tris)
     }
 
-    /// Copy `tris` into the leaf order of `wide` (which must have been built over their
-    /// boxes, one per triangle).
+    /// Copy `tris` into the leaf order of `wide` (built over their boxes, one per triangle,
+    /// or by spatial splits, whose leaves may name a triangle more than once).
     pub fn from_wide(wide: &WideBvhN<W>, tris: &[Triangle]) -> Self {
         let mut nodes = wide.nodes().to_vec();
         let ids = wide.prim_indices();
