@@ -7,22 +7,22 @@
 use super::analytic;
 use super::polygon::{Fan, PolygonList, Strata, d, vector_area2};
 use glam::{DVec3, Vec3, Vec3A};
-use prism_accel::{Bvh, Triangles};
+use prism_accel::WideTriangleBvh8;
 use prism_core::Ray;
 use prism_core::sampling::mix64;
-use prism_core::shape::{Triangle, WatertightRay};
+use prism_core::shape::Triangle;
 use std::f64::consts::PI;
 
-/// Which points see each other: a BVH over occluding triangles, answering shadow-ray queries.
+/// Which points see each other: the ray tracers' 8-wide BVH (SIMD box and triangle tests)
+/// over the occluding triangles, answering shadow-ray queries with the watertight test.
 #[derive(Clone, Default)]
 pub struct Visibility {
-    tris: Triangles,
-    bvh: Bvh,
+    bvh: WideTriangleBvh8,
 }
 
 impl std::fmt::Debug for Visibility {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Visibility").field("triangles", &self.tris.0.len()).finish()
+        f.debug_struct("Visibility").field("triangles", &self.bvh.triangle_count()).finish()
     }
 }
 
@@ -36,9 +36,8 @@ const END_ULPS: f32 = 4e-6;
 impl Visibility {
     /// Occlusion by these triangles (both faces block).
     pub fn new(triangles: Vec<[Vec3; 3]>) -> Self {
-        let tris = Triangles(triangles.into_iter().map(Triangle::from_array).collect());
-        let bvh = Bvh::build(&tris.bounds());
-        Visibility { tris, bvh }
+        let tris: Vec<Triangle> = triangles.into_iter().map(Triangle::from_array).collect();
+        Visibility { bvh: WideTriangleBvh8::build_spatial(&tris) }
     }
 
     /// Occlusion by the polygons of a list (each fanned into triangles).
@@ -59,7 +58,7 @@ impl Visibility {
     }
 
     pub fn triangle_count(&self) -> usize {
-        self.tris.0.len()
+        self.bvh.triangle_count()
     }
 
     /// Whether the open segment from `a` to `b` is unoccluded. Hits within a small margin of
@@ -82,9 +81,7 @@ impl Visibility {
             return true;
         }
         let ray = Ray { origin: a, dir: dvec / len, t_min: eps, t_max: len - eps, time: 0.0 };
-        let wray = WatertightRay::new(&ray);
-        let tris = &self.tris.0;
-        !self.bvh.any_hit(&ray, |i, _| tris[i as usize].intersect_watertight(&wray).is_some())
+        !self.bvh.any_hit(&ray)
     }
 }
 
