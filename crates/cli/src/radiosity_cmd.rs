@@ -52,6 +52,11 @@ pub struct SolveArgs {
     /// Progressive: stop when this fraction of the energy is shot.
     #[arg(long, default_value_t = 0.99)]
     pub fraction: f32,
+    /// Progressive: stop after this many shots even if --fraction is not reached. Meshes of
+    /// many small patches have a long tail: Lucy (100k triangles) has 97.8% shot after 300
+    /// shots and needs tens of thousands more for 99%.
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..=1_000_000_000))]
+    pub max_shots: u64,
     /// Matrix and hierarchical: stop when an iteration changes radiosity by less than this (relative).
     #[arg(long, default_value_t = 1e-4)]
     pub tolerance: f32,
@@ -187,6 +192,7 @@ impl SolveArgs {
                 method: self.radiosity_method,
                 tolerance: self.tolerance,
                 shoot_fraction: self.fraction,
+                max_shots: self.max_shots as usize,
                 ambient: self.ambient,
                 f_eps: self.f_eps,
                 ..Default::default()
@@ -527,6 +533,17 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
             );
         }
         eprintln!("energy: {}", sol.energy);
+        if settings.solve.method == Method::Progressive
+            && s.iterations >= settings.solve.max_shots
+            && 1.0 - s.residual < settings.solve.shoot_fraction
+        {
+            eprintln!(
+                "stopped at --max-shots {} with {:.1}% of the energy shot (--fraction {} not reached; --ambient fills in an estimate of the rest)",
+                settings.solve.max_shots,
+                (1.0 - s.residual) * 100.0,
+                settings.solve.shoot_fraction
+            );
+        }
         if mesh.t_vertices > 0 {
             eprintln!(
                 "output mesh: {} triangles, {} T-vertices removed",

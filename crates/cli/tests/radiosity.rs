@@ -214,3 +214,19 @@ fn bench_radiosity_json_has_rows_and_the_aliasing_table() {
     }
     assert_eq!(v["aliasing"].as_array().unwrap().len(), 24);
 }
+
+/// `--max-shots` stops a progressive solve early, says so, and keeps the image; a solve
+/// that reaches `--fraction` first says nothing of it.
+#[test]
+fn max_shots_stops_early_and_says_so() {
+    let png = scratch("capped.png");
+    let mut args = vec!["radiosity", "cornell", "--image", png.to_str().unwrap(), "--max-shots", "5"];
+    args.extend(COARSE);
+    args.extend(["--width", "32", "--height", "32", "--display-spp", "1"]);
+    let err = ok(&args);
+    assert!(err.contains("5 shots") && err.contains("stopped at --max-shots 5 with"), "{err}");
+    assert_eq!(read_image(&png).unwrap().width, 32);
+    args[5] = "100000";
+    let err = ok(&args);
+    assert!(!err.contains("stopped at --max-shots"), "{err}");
+}
