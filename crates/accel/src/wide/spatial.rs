@@ -43,8 +43,9 @@ const BETA: f64 = 0.3;
 const MIN_SPATIAL: usize = 64;
 /// Extra references the whole tree may make, as a fraction of the triangles.
 const BUDGET: f64 = 0.3;
-/// Bins per axis for spatial splits.
-const SBINS: usize = 32;
+/// Bins per axis for spatial splits: on Sponza, 16 built 1.27x faster than 32 (clipping is
+/// most of the binning) and traced as fast.
+const SBINS: usize = 16;
 /// Relative growth of clipped boxes, against the rounding of the clip points.
 const PAD: f32 = 1.0 / 1_048_576.0;
 
