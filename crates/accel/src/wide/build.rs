@@ -182,6 +182,16 @@ impl Bins {
     }
 }
 
+/// `bins / ext` per axis: bins per unit length over extents `ext`, 0 on an axis without
+/// extent (or one so thin that the ratio is not finite).
+pub(super) fn bins_per_unit(ext: Vec3A, bins: f32) -> Vec3A {
+    let f = |x: f32| {
+        let k = bins / x;
+        if x > 0.0 && k.is_finite() { k } else { 0.0 }
+    };
+    Vec3A::new(f(ext.x), f(ext.y), f(ext.z))
+}
+
 /// Centroid to bin, per axis; an axis without spread maps everything to bin 0.
 #[derive(Clone, Copy)]
 struct BinMap {
@@ -192,12 +202,8 @@ struct BinMap {
 
 impl BinMap {
     fn new(e: &Extent, bins: usize) -> BinMap {
-        let ext = e.chi - e.clo;
-        let f = |x: f32| {
-            let k = bins as f32 * (1.0 - 1e-6) / x;
-            if x > 0.0 && k.is_finite() { k } else { 0.0 }
-        };
-        BinMap { lo: e.clo, scale: Vec3A::new(f(ext.x), f(ext.y), f(ext.z)), last: (bins - 1) as f32 }
+        let scale = bins_per_unit(e.chi - e.clo, bins as f32 * (1.0 - 1e-6));
+        BinMap { lo: e.clo, scale, last: (bins - 1) as f32 }
     }
 
     #[inline(always)]

@@ -19,7 +19,7 @@
 
 use super::build::{
     AreaUnit, Bins, Extent, MAX_LEAF, PAR_BIN, PAR_TASK, Prim, apply_object_split, best_object_split,
-    ceil_log2, median, small_split,
+    bins_per_unit, ceil_log2, median, small_split,
 };
 use crate::build::{MAX_DEPTH, area64, is_valid};
 use crate::node::BvhNode;
@@ -349,11 +349,7 @@ struct Grid {
 impl Grid {
     fn new(e: &Extent, nb: usize) -> Grid {
         let ext = e.hi - e.lo;
-        let f = |x: f32| {
-            let k = nb as f32 / x;
-            if x > 0.0 && k.is_finite() { k } else { 0.0 }
-        };
-        Grid { lo: e.lo, ext, inv: Vec3A::new(f(ext.x), f(ext.y), f(ext.z)), nb }
+        Grid { lo: e.lo, ext, inv: bins_per_unit(ext, nb as f32), nb }
     }
 
     #[inline(always)]
