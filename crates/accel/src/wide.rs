@@ -18,6 +18,10 @@
 //! Ylitie, Karras and Laine 2017), which fills 8-wide nodes (7.9 children on average) where
 //! the greedy collapse ([`WideBvhN::from_bvh_greedy`]: pull up the grandchild with the
 //! largest area until full) leaves them half empty above small leaves.
+//! [`WideTriangleBvhN::build_spatial`] adds spatial splits (SBVH) to the binary build: a
+//! triangle straddling a splitting plane goes into both children with the box of its
+//! clipped piece. It costs build time and pays where long triangles overlap (Sponza's
+//! incoherent rays 1.3x faster); the ray tracers' `World` uses it.
 //!
 //! **Traversal** is ordered: the children a ray enters are pushed far to near by entry
 //! distance (and prefetched), so the nearest is visited first, and popped entries farther

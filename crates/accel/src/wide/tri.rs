@@ -138,7 +138,7 @@ impl<const W: usize> WideTriangleBvhN<W> {
         Self::from_wide(&wide, tris)
     }
 
-    /// Build with spatial splits (see [`super::spatial`]): triangles that straddle a
+    /// Build with spatial splits (SBVH, Stich et al. 2009): triangles that straddle a
     /// splitting plane may sit in two leaves. Slower to build; faster to trace where long
     /// triangles overlap (architecture), about the same on fine meshes.
     pub fn build_spatial(tris: &[Triangle]) -> Self {
