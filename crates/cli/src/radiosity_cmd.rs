@@ -17,7 +17,7 @@ use prism_radiosity::formfactor::FormFactorMethod;
 use prism_radiosity::lightmap::{LightmapOptions, bake, write_lightmap};
 use prism_radiosity::output::coloured_mesh;
 use prism_radiosity::pipeline::{Adaptive, Settings, Solved, solve_scene};
-use prism_radiosity::solve::{Method, Progress, SolveSettings};
+use prism_radiosity::solve::{Method, Progress, SolveSettings, SolveStats};
 use prism_radiosity::transport::FormFactorSettings;
 use prism_radiosity::{Discrete, Hierarchy, Sizes};
 use prism_scene::Scene;
@@ -533,16 +533,8 @@ pub fn run(args: RadiosityArgs) -> Result<std::process::ExitCode> {
             );
         }
         eprintln!("energy: {}", sol.energy);
-        if settings.solve.method == Method::Progressive
-            && s.iterations >= settings.solve.max_shots
-            && 1.0 - s.residual < settings.solve.shoot_fraction
-        {
-            eprintln!(
-                "stopped at --max-shots {} with {:.1}% of the energy shot (--fraction {} not reached; --ambient fills in an estimate of the rest)",
-                settings.solve.max_shots,
-                (1.0 - s.residual) * 100.0,
-                settings.solve.shoot_fraction
-            );
+        if let Some(note) = max_shots_note(&settings, s) {
+            eprintln!("{note}");
         }
         if mesh.t_vertices > 0 {
             eprintln!(
@@ -581,6 +573,21 @@ fn lightmap_image_path(mesh: &Path) -> PathBuf {
     ))
 }
 
+/// What to say when a progressive solve stopped at `--max-shots` short of `--fraction`.
+fn max_shots_note(settings: &Settings, s: &SolveStats) -> Option<String> {
+    (settings.solve.method == Method::Progressive
+        && s.iterations >= settings.solve.max_shots
+        && 1.0 - s.residual < settings.solve.shoot_fraction)
+        .then(|| {
+            format!(
+                "stopped at --max-shots {} with {:.1}% of the energy shot (--fraction {} not reached; --ambient fills in an estimate of the rest)",
+                settings.solve.max_shots,
+                (1.0 - s.residual) * 100.0,
+                settings.solve.shoot_fraction
+            )
+        })
+}
+
 /// `prism render --method radiosity`: solve, then the image from the scene's camera.
 pub fn render_image(
     scene: &Scene,
@@ -596,6 +603,9 @@ pub fn render_image(
             "radiosity: {} elements, {}; energy: {}",
             sol.stats.elements, settings.solve.method, sol.energy
         );
+        if let Some(note) = max_shots_note(&settings, &sol.stats) {
+            eprintln!("{note}");
+        }
     }
     Ok((image_of(scene, &solved.hierarchy, &sol.discrete, &sol.radiosity, view)?, interrupted))
 }

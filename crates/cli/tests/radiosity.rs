@@ -229,4 +229,11 @@ fn max_shots_stops_early_and_says_so() {
     args[5] = "100000";
     let err = ok(&args);
     assert!(!err.contains("stopped at --max-shots"), "{err}");
+    // `render --method radiosity` takes the option too, and says so as well.
+    let pfm = scratch("capped.pfm");
+    let mut args = vec!["render", "cornell", "--method", "radiosity", "-o", pfm.to_str().unwrap()];
+    args.extend(["--max-shots", "5", "--width", "32", "--height", "32"]);
+    args.extend(COARSE);
+    let err = ok(&args);
+    assert!(err.contains("stopped at --max-shots 5 with"), "{err}");
 }
