@@ -209,10 +209,6 @@ fn merge(a: Vec<Event>, mut b: Vec<Event>) -> Vec<Event> {
     out
 }
 
-fn intersection(a: &Aabb, b: &Aabb) -> Aabb {
-    Aabb { min: a.min.max(b.min), max: a.max.min(b.max) }
-}
-
 #[derive(Clone, Copy, Debug)]
 struct Split {
     cost: f32,
@@ -361,8 +357,8 @@ impl<'a> Builder<'a> {
         let [mut new_below, mut new_above]: [[Vec<Event>; 3]; 2] = Default::default();
         for &p in prims.iter().filter(|&&p| self.side[p as usize] == BOTH) {
             let b = &self.boxes[p as usize];
-            push_events(&mut new_below, &intersection(b, &below_voxel), p);
-            push_events(&mut new_above, &intersection(b, &above_voxel), p);
+            push_events(&mut new_below, &b.intersection(below_voxel), p);
+            push_events(&mut new_above, &b.intersection(above_voxel), p);
         }
         drop(prims);
         for j in 0..3 {
@@ -680,7 +676,7 @@ impl SpatialIndex for KdTree {
         // it gets the primitives' bounds alone.
         let frustum = matches!(region, Region::Frustum(_));
         self.walk(
-            |cell, pb| region.overlaps_box(&if frustum { *pb } else { intersection(cell, pb) }),
+            |cell, pb| region.overlaps_box(&if frustum { *pb } else { cell.intersection(*pb) }),
             |p| {
                 if !std::mem::replace(&mut seen[p as usize], true) && prims.overlaps(p, region) {
                     out.push(p);
@@ -703,7 +699,7 @@ impl SpatialIndex for KdTree {
         let mut seen = vec![false; self.prim_count];
         let mut cells = vec![self.bounds];
         let key = |cell: &Aabb, i: usize| {
-            let d = box_distance(&intersection(cell, &self.prim_bounds[i]), eye);
+            let d = box_distance(&cell.intersection(self.prim_bounds[i]), eye);
             Key((d - 1e-6 * d).max(0.0))
         };
         let mut heap = BinaryHeap::new();

@@ -26,6 +26,11 @@ impl Aabb {
         Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
 
+    /// The common part of two boxes ([`Aabb::is_empty`] when they do not overlap).
+    pub fn intersection(self, o: Aabb) -> Aabb {
+        Aabb { min: self.min.max(o.min), max: self.max.min(o.max) }
+    }
+
     pub fn union_point(self, p: impl Into<Vec3A>) -> Aabb {
         let p = p.into();
         Aabb { min: self.min.min(p), max: self.max.max(p) }

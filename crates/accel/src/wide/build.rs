@@ -328,14 +328,25 @@ fn split(
     e: &Extent,
     scratch: &mut Bins,
 ) -> Option<(usize, u32, Extent, Extent)> {
-    let n = prims.len();
-    if n <= MAX_LEAF {
+    let object = if prims.len() <= MAX_LEAF { None } else { best_object_split(prims, e, scratch) };
+    object_division(prims, depth, e, object.as_ref())
+}
+
+/// [`split`] with the node's best object split already found (`None` for a node of at most
+/// [`MAX_LEAF`] primitives, or when no bin boundary separates them).
+pub(super) fn object_division(
+    prims: &mut [Prim],
+    depth: usize,
+    e: &Extent,
+    object: Option<&ObjectSplit>,
+) -> Option<(usize, u32, Extent, Extent)> {
+    if prims.len() <= MAX_LEAF {
         return small_split(prims, depth, e);
     }
-    match best_object_split(prims, e, scratch) {
-        None => Some(median(prims, e)),
-        Some(s) => Some(apply_object_split(prims, depth, e, &s)),
-    }
+    Some(match object {
+        Some(s) => apply_object_split(prims, depth, e, s),
+        None => median(prims, e),
+    })
 }
 
 /// The cheapest binned object split of a node of more than [`MAX_LEAF`] primitives: its SAH
@@ -408,7 +419,7 @@ pub(super) struct ObjectSplit {
     axis: usize,
     bin: usize,
     /// Primitives on the left.
-    pub(super) left: usize,
+    left: usize,
     map: BinMap,
     pub(super) left_extent: Extent,
     pub(super) right_extent: Extent,
@@ -416,7 +427,7 @@ pub(super) struct ObjectSplit {
 
 /// Partition `prims` by the object split `s` (by the median instead where the deeper
 /// leaves would pass the depth bound).
-pub(super) fn apply_object_split(
+fn apply_object_split(
     prims: &mut [Prim],
     depth: usize,
     e: &Extent,
@@ -440,11 +451,7 @@ pub(super) fn apply_object_split(
 /// is the whole room, hit by every ray) but rarely neighbours on a mesh. So the split is
 /// offered then (the best over the three axes, by centroid order), and the collapse decides
 /// whether to use it.
-pub(super) fn small_split(
-    prims: &mut [Prim],
-    depth: usize,
-    e: &Extent,
-) -> Option<(usize, u32, Extent, Extent)> {
+fn small_split(prims: &mut [Prim], depth: usize, e: &Extent) -> Option<(usize, u32, Extent, Extent)> {
     let n = prims.len();
     if n < 2 {
         return None;
@@ -481,7 +488,7 @@ pub(super) fn small_split(
 }
 
 /// Object median along the widest centroid axis: always separates and halves the count.
-pub(super) fn median(prims: &mut [Prim], e: &Extent) -> (usize, u32, Extent, Extent) {
+fn median(prims: &mut [Prim], e: &Extent) -> (usize, u32, Extent, Extent) {
     let ext = e.chi - e.clo;
     let axis = if ext.x >= ext.y && ext.x >= ext.z {
         0
@@ -499,7 +506,7 @@ pub(super) fn median(prims: &mut [Prim], e: &Extent) -> (usize, u32, Extent, Ext
 /// Move the primitives satisfying `left` to the front; returns how many there are.
 /// Branch-free (Lomuto with an unconditional swap): which side a primitive goes to is as
 /// good as random, so a branch on it would mispredict half the time.
-pub(super) fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> usize {
+fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> usize {
     let mut i = 0;
     for j in 0..prims.len() {
         let l = left(&prims[j]);

@@ -18,8 +18,8 @@
 //! number of threads.
 
 use super::build::{
-    AreaUnit, Bins, Extent, MAX_LEAF, PAR_BIN, PAR_TASK, Prim, apply_object_split, best_object_split,
-    bins_per_unit, ceil_log2, median, small_split,
+    AreaUnit, Bins, Extent, MAX_LEAF, PAR_BIN, PAR_TASK, Prim, best_object_split, bins_per_unit, ceil_log2,
+    object_division,
 };
 use crate::build::{MAX_DEPTH, area64, is_valid};
 use crate::node::BvhNode;
@@ -149,9 +149,8 @@ impl Ctx<'_> {
         let object = if n <= MAX_LEAF { None } else { best_object_split(&refs, e, bins) };
         if n >= MIN_SPATIAL && budget > 0 {
             let overlap = object.as_ref().map_or(f64::INFINITY, |s| {
-                let (l, r) = (s.left_extent.aabb(), s.right_extent.aabb());
-                let both = Aabb { min: l.min.max(r.min), max: l.max.min(r.max) };
-                if both.min.cmple(both.max).all() { area64(&both) } else { 0.0 }
+                let both = s.left_extent.aabb().intersection(s.right_extent.aabb());
+                if both.is_empty() { 0.0 } else { area64(&both) }
             });
             if overlap > ALPHA * self.root_area
                 && overlap > BETA * area64(&e.aabb())
@@ -172,15 +171,7 @@ impl Ctx<'_> {
                 }
             }
         }
-        let split = if n <= MAX_LEAF {
-            small_split(&mut refs, depth, e)
-        } else {
-            Some(match &object {
-                Some(s) => apply_object_split(&mut refs, depth, e, s),
-                None => median(&mut refs, e),
-            })
-        };
-        match split {
+        match object_division(&mut refs, depth, e, object.as_ref()) {
             None => Division::Leaf(refs),
             Some((mid, axis, le, re)) => {
                 let right = refs.split_off(mid);
@@ -417,8 +408,7 @@ fn clip(t: &Triangle, within: &Aabb, axis: usize, pos: f32) -> (Aabb, Aabb) {
     }
     l.max[axis] = l.max[axis].min(pos);
     r.min[axis] = r.min[axis].max(pos);
-    let inside = |x: Aabb| Aabb { min: x.min.max(within.min), max: x.max.min(within.max) };
-    (inside(l), inside(r))
+    (l.intersection(*within), r.intersection(*within))
 }
 
 #[cfg(test)]
