@@ -8,6 +8,9 @@ use glam::{Vec2, Vec3A};
 use std::f32::consts::{FRAC_PI_4, TAU};
 
 mod sobol8;
+mod solid_angle;
+
+pub use solid_angle::{SphericalRect, sphere_cone, sphere_cone_pdf};
 
 /// A strong 64-bit mix (the SplitMix64 finaliser).
 #[inline]

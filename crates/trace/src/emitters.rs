@@ -1,12 +1,25 @@
-//! Area lights: every emissive surface of the world, sampled by area so shadow feelers can be
-//! aimed at them (soft shadows come from many such samples).
+//! Area lights: every emissive surface of the world, sampled so shadow feelers can be aimed
+//! at them (soft shadows come from many such samples). Spheres seen from outside are
+//! sampled over the cone they subtend, and rectangles seen at a large solid angle over that
+//! angle; other lights, and rectangles that look small, by area.
 
-use crate::world::{Geometry, World};
+use crate::world::{Geometry, Hit, NO_ANALYTIC, World};
 use glam::{Vec2, Vec3A};
 use prism_core::Rgb;
 use prism_core::color::luminance;
-use prism_core::sampling::{concentric_disc, uniform_sphere, uniform_triangle};
+use prism_core::sampling::{
+    SphericalRect, concentric_disc, sphere_cone, sphere_cone_pdf, uniform_sphere, uniform_triangle,
+};
 use prism_core::shape::orthonormal_basis;
+
+/// Rectangles whose solid angle, estimated as area x cosine / distance^2 from the centre,
+/// is at least this (steradians) are sampled by solid angle. Below it, area sampling's
+/// density varies little over the light and the spherical rectangle's long chain of
+/// divisions and roots costs more than it saves. Measured (64 spp, 2 threads): a floor 0.25
+/// under a 1.2 x 1 light, direct light only, has 11x less error than by area at this bound
+/// and 16x at 0.05; Mitsuba's Cornell box renders as fast as by area with 2% less error,
+/// where 0.05 took 16% longer for 3% less.
+const SPHERICAL_RECT_MIN: f32 = 0.1;
 
 #[derive(Clone, Copy, Debug)]
 enum Piece {
@@ -26,6 +39,16 @@ enum Piece {
         e2: Vec3A,
         normal: Vec3A,
     },
+    /// A parallelogram with square corners, `p0 + s lx x + t ly y` (unit `x`, `y`): sampled by
+    /// solid angle from points that see it large.
+    Rectangle {
+        p0: Vec3A,
+        x: Vec3A,
+        lx: f32,
+        y: Vec3A,
+        ly: f32,
+        normal: Vec3A,
+    },
     Sphere {
         center: Vec3A,
         radius: f32,
@@ -43,54 +66,23 @@ struct Emitter {
     area: f32,
     radiance: Rgb,
     two_sided: bool,
-    /// Density per unit area of a point sampled on this emitter (its pick probability over
-    /// its area), computed once.
+    /// Density per unit area of a point sampled on this emitter by area (its pick
+    /// probability over its area), computed once.
     pdf_area: f32,
 }
 
-/// A sampled point on a light.
+/// A light point drawn for a shading point, with what an estimator needs.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
-    pub point: Vec3A,
-    pub normal: Vec3A,
-    pub radiance: Rgb,
-    pub two_sided: bool,
-    /// Probability density of having picked this point, per unit area.
-    pub pdf_area: f32,
-}
-
-/// A light sample seen from a point.
-#[derive(Clone, Copy, Debug)]
-pub struct Incoming {
-    /// Unit direction from the point to the light sample.
+    /// Unit direction from the shading point to the light point.
     pub wi: Vec3A,
-    /// Squared distance to it.
-    pub r2: f32,
-    /// Cosine at the light (positive: the emitting side faces the point).
-    pub cos_l: f32,
-    /// The sample point moved off the light toward the point: where a shadow feeler ends.
+    /// The light point moved off the light toward the shading point: where a shadow feeler
+    /// ends.
     pub target: Vec3A,
-}
-
-impl LightSample {
-    /// The geometry between `p` and this sample, or `None` when the light's emitting side
-    /// does not face `p`.
-    #[inline]
-    pub fn toward(&self, p: Vec3A) -> Option<Incoming> {
-        let d = self.point - p;
-        let r2 = d.length_squared();
-        if r2 <= 0.0 {
-            return None;
-        }
-        let wi = d / r2.sqrt();
-        let c = -self.normal.dot(wi);
-        let cos_l = if self.two_sided { c.abs() } else { c };
-        if cos_l <= 0.0 {
-            return None;
-        }
-        let target = crate::emitters::offset_toward(self.point, self.normal, wi);
-        Some(Incoming { wi, r2, cos_l, target })
-    }
+    pub radiance: Rgb,
+    /// Density of having drawn this direction, per unit solid angle at the shading point
+    /// (the pick of the light included).
+    pub pdf: f32,
 }
 
 /// Move a light point off its surface to the side the shadow feeler arrives from.
@@ -108,8 +100,18 @@ fn parallelogram(v: &[Vec3A]) -> Option<(Piece, f32)> {
     let n = e1.cross(e2);
     let area = n.length();
     let flat = (*c - *a - e1 - e2).length() <= 1e-5 * scale;
-    (flat && area > 0.0 && area.is_finite())
-        .then(|| (Piece::Parallelogram { p0: *a, e1, e2, normal: n / area }, area))
+    if !(flat && area > 0.0 && area.is_finite()) {
+        return None;
+    }
+    let normal = n / area;
+    let (lx, ly) = (e1.length(), e2.length());
+    let square = e1.dot(e2).abs() <= 1e-5 * lx * ly;
+    let piece = if square {
+        Piece::Rectangle { p0: *a, x: e1 / lx, lx, y: e2 / ly, ly, normal }
+    } else {
+        Piece::Parallelogram { p0: *a, e1, e2, normal }
+    };
+    Some((piece, area))
 }
 
 fn triangle_piece(p0: Vec3A, e1: Vec3A, e2: Vec3A) -> Piece {
@@ -122,11 +124,15 @@ pub struct Emitters {
     list: Vec<Emitter>,
     cdf: Vec<f32>,
     total: f32,
+    /// For each analytic primitive of the world, the emitter it is (its first piece), or
+    /// `u32::MAX`: how the density of a light that a path hits is found.
+    by_analytic: Vec<u32>,
 }
 
 impl Emitters {
     pub fn new(world: &World) -> Self {
         let mut list = Vec::new();
+        let mut by_analytic = vec![u32::MAX; world.analytic.len()];
         let material = |m: u32| &world.materials[m as usize];
         let emitter = |piece: Piece, area: f32, m: &prism_scene::Material| Emitter {
             piece,
@@ -135,50 +141,59 @@ impl Emitters {
             two_sided: m.two_sided,
             pdf_area: 0.0,
         };
+        let usable = |area: f32| area > 0.0 && area.is_finite();
         for t in &world.triangles {
             let m = material(t.material);
-            if m.is_emissive() {
+            let area = t.tri.area();
+            if m.is_emissive() && usable(area) {
                 let [a, b, c] = t.tri.v;
-                list.push(emitter(triangle_piece(a, b - a, c - a), t.tri.area(), m));
+                list.push(emitter(triangle_piece(a, b - a, c - a), area, m));
             }
         }
-        for a in &world.analytic {
+        for (i, a) in world.analytic.iter().enumerate() {
             let m = material(a.material);
             if !m.is_emissive() {
                 continue;
             }
-            let push = |piece: Piece, area: f32, list: &mut Vec<Emitter>| list.push(emitter(piece, area, m));
+            let first = list.len() as u32;
+            let mut push = |piece: Piece, area: f32| {
+                if usable(area) {
+                    list.push(emitter(piece, area, m));
+                }
+            };
             let x = |p: Vec3A| a.to_world.transform_point3a(p);
             match &a.geometry {
                 Geometry::Polygon(p) => {
                     let v: Vec<Vec3A> = p.vertices.iter().map(|&v| x(v)).collect();
                     if let Some((piece, area)) = parallelogram(&v) {
-                        push(piece, area, &mut list);
-                        continue;
-                    }
-                    // Fan triangulation: exact for convex polygons.
-                    for k in 1..v.len() - 1 {
-                        let (e1, e2) = (v[k] - v[0], v[k + 1] - v[0]);
-                        push(triangle_piece(v[0], e1, e2), 0.5 * e1.cross(e2).length(), &mut list);
+                        push(piece, area);
+                    } else {
+                        // Fan triangulation: exact for convex polygons.
+                        for k in 1..v.len() - 1 {
+                            let (e1, e2) = (v[k] - v[0], v[k + 1] - v[0]);
+                            push(triangle_piece(v[0], e1, e2), 0.5 * e1.cross(e2).length());
+                        }
                     }
                 }
                 Geometry::Sphere(s) => {
                     // Assumes a similarity transform (uniform scale), as sphere lights are.
                     let radius = s.radius * a.to_world.transform_vector3a(Vec3A::X).length();
                     let area = 4.0 * std::f32::consts::PI * radius * radius;
-                    push(Piece::Sphere { center: x(s.center), radius }, area, &mut list);
+                    push(Piece::Sphere { center: x(s.center), radius }, area);
                 }
                 Geometry::Disc(d) => {
                     let radius = d.radius * a.to_world.transform_vector3a(Vec3A::X).length();
                     let normal = (a.normal_matrix * d.normal).normalize();
                     let area = std::f32::consts::PI * radius * radius;
-                    push(Piece::Disc { center: x(d.center), normal, radius }, area, &mut list);
+                    push(Piece::Disc { center: x(d.center), normal, radius }, area);
                 }
                 // Other emissive shapes glow when seen but are not sampled as lights.
                 _ => {}
             }
+            if (list.len() as u32) > first {
+                by_analytic[i] = first;
+            }
         }
-        list.retain(|e| e.area > 0.0 && e.area.is_finite());
         let mut cdf = Vec::with_capacity(list.len());
         let mut total = 0.0;
         for e in &list {
@@ -190,15 +205,7 @@ impl Emitters {
             let p_pick = (cdf[i] - prev) / total;
             e.pdf_area = p_pick / e.area;
         }
-        Emitters { list, cdf, total }
-    }
-
-    /// Area density with which `sample` picks a point on an emitter of this radiance: the
-    /// emitters are chosen in proportion to area times luminance, so the density per unit
-    /// area depends only on the luminance. Zero when there are no emitters.
-    #[inline]
-    pub fn pdf_area(&self, radiance: Rgb) -> f32 {
-        if self.total > 0.0 { luminance(radiance).max(1e-6) / self.total } else { 0.0 }
+        Emitters { list, cdf, total, by_analytic }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -209,9 +216,10 @@ impl Emitters {
         self.list.len()
     }
 
-    /// Pick an emitter (by `u_pick`) and a point on it (by `u`).
+    /// Pick an emitter (by `u_pick`) and a point on it (by `u`) for the shading point `p`.
+    /// `None` when the point drawn does not light `p` (its emitting side faces away).
     #[inline]
-    pub fn sample(&self, u_pick: f32, u: Vec2) -> Option<LightSample> {
+    pub fn sample(&self, p: Vec3A, u_pick: f32, u: Vec2) -> Option<LightSample> {
         if self.list.is_empty() {
             return None;
         }
@@ -225,13 +233,35 @@ impl Emitters {
         }
         .min(self.list.len() - 1);
         let e = &self.list[i];
+        let pick = e.pdf_area * e.area;
+        let by_solid_angle = |point: Vec3A, normal: Vec3A, pdf: f32| {
+            let wi = (point - p).normalize_or_zero();
+            (wi != Vec3A::ZERO && pdf.is_finite() && pdf > 0.0).then(|| LightSample {
+                wi,
+                target: offset_toward(point, normal, wi),
+                radiance: e.radiance,
+                pdf: pick * pdf,
+            })
+        };
         let (point, normal) = match e.piece {
             Piece::Triangle { p0, e1, e2, normal } => {
                 let b = uniform_triangle(u);
                 (p0 + e1 * b.x + e2 * b.y, normal)
             }
             Piece::Parallelogram { p0, e1, e2, normal } => (p0 + e1 * u.x + e2 * u.y, normal),
+            Piece::Rectangle { p0, x, lx, y, ly, normal } => {
+                if !e.two_sided && normal.dot(p - p0) <= 0.0 {
+                    return None;
+                }
+                if let Some(r) = self.spherical_rect(e, p) {
+                    return by_solid_angle(r.sample(u), normal, 1.0 / r.solid_angle());
+                }
+                (p0 + x * (lx * u.x) + y * (ly * u.y), normal)
+            }
             Piece::Sphere { center, radius } => {
+                if let Some((point, normal)) = sphere_cone(p, center, radius, u) {
+                    return by_solid_angle(point, normal, sphere_cone_pdf(p, center, radius)?);
+                }
                 let n = uniform_sphere(u);
                 (center + n * radius, n)
             }
@@ -241,13 +271,74 @@ impl Emitters {
                 (center + a * d.x + b * d.y, normal)
             }
         };
-        Some(LightSample {
-            point,
-            normal,
+        // By area: the density per solid angle is pdf_area r^2 / cos at the light.
+        let d = point - p;
+        let r2 = d.length_squared();
+        if r2 <= 0.0 {
+            return None;
+        }
+        let wi = d / r2.sqrt();
+        let c = -normal.dot(wi);
+        let cos_l = if e.two_sided { c.abs() } else { c };
+        if cos_l <= 0.0 {
+            return None;
+        }
+        let pdf = e.pdf_area * r2 / cos_l;
+        pdf.is_finite().then(|| LightSample {
+            wi,
+            target: offset_toward(point, normal, wi),
             radiance: e.radiance,
-            two_sided: e.two_sided,
-            pdf_area: e.pdf_area,
+            pdf,
         })
+    }
+
+    /// The density per solid angle at `p` with which [`Self::sample`] draws the point of a
+    /// light that a ray from `p` hit (its material emitting `emission`), or `None` if that
+    /// surface is not sampled as a light.
+    #[inline]
+    pub fn pdf(&self, p: Vec3A, hit: &Hit, emission: Rgb) -> Option<f32> {
+        let (pdf_area, piece) = if hit.analytic == NO_ANALYTIC {
+            // Mesh triangles are sampled by area: the density depends only on the luminance.
+            if self.total <= 0.0 {
+                return None;
+            }
+            (luminance(emission).max(1e-6) / self.total, None)
+        } else {
+            let &i = self.by_analytic.get(hit.analytic as usize)?;
+            let e = self.list.get(i as usize)?;
+            (e.pdf_area, Some(e))
+        };
+        if let Some(e) = piece {
+            let pick = e.pdf_area * e.area;
+            match e.piece {
+                Piece::Sphere { center, radius } => {
+                    if let Some(pdf) = sphere_cone_pdf(p, center, radius) {
+                        return Some(pick * pdf);
+                    }
+                }
+                Piece::Rectangle { .. } => {
+                    if let Some(r) = self.spherical_rect(e, p) {
+                        return Some(pick / r.solid_angle());
+                    }
+                }
+                _ => {}
+            }
+        }
+        let d = hit.point - p;
+        let cos_l = hit.ng.dot(d).abs() / d.length();
+        Some(pdf_area * d.length_squared() / cos_l.max(1e-12))
+    }
+
+    /// The spherical rectangle of a rectangle light seen from `p`, when `p` sees it large
+    /// enough to sample it so (the same answer for `sample` and `pdf`).
+    #[inline]
+    fn spherical_rect(&self, e: &Emitter, p: Vec3A) -> Option<SphericalRect> {
+        let Piece::Rectangle { p0, x, lx, y, ly, normal } = e.piece else { return None };
+        let d = p0 + x * (0.5 * lx) + y * (0.5 * ly) - p;
+        let d2 = d.length_squared();
+        let estimate = e.area * normal.dot(d).abs() / (d2 * d2.sqrt());
+        // (A NaN estimate, from a point at the centre, samples by area.)
+        (estimate >= SPHERICAL_RECT_MIN).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
     }
 }
 
@@ -255,18 +346,25 @@ impl Emitters {
 mod tests {
     use super::*;
     use glam::{Affine3A, Vec3};
-    use prism_core::Camera;
     use prism_core::camera::CameraKind;
+    use prism_core::sampling::Sampler;
     use prism_core::shape::InsideTest;
+    use prism_core::{Camera, Ray};
     use prism_scene::{Material, Scene, Shape};
 
-    fn with_light(vertices: Vec<Vec3>) -> Emitters {
+    fn world_with(shapes: Vec<Shape>) -> World {
         let camera =
             Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::Z, Vec3::ZERO, Vec3::Y, 4, 4).unwrap();
         let mut s = Scene::new("light", camera);
         let m = s.add_material(Material { emission: Rgb::ONE, ..Material::diffuse("l", Rgb::ZERO) });
-        s.add_object("l", Shape::Polygon { vertices, test: InsideTest::default() }, m, Affine3A::IDENTITY);
-        Emitters::new(&World::new(&s))
+        for (k, shape) in shapes.into_iter().enumerate() {
+            s.add_object(&format!("l{k}"), shape, m, Affine3A::IDENTITY);
+        }
+        World::new(&s)
+    }
+
+    fn polygon(vertices: Vec<Vec3>) -> Shape {
+        Shape::Polygon { vertices, test: InsideTest::default() }
     }
 
     /// A parallelogram light is one piece, sampled uniformly over its whole area, so a
@@ -275,24 +373,93 @@ mod tests {
     fn quad_lights_are_sampled_as_one_piece() {
         let flat = |xy: [(f32, f32); 4]| xy.iter().map(|&(x, y)| Vec3::new(x, y, 0.0)).collect::<Vec<_>>();
         let quad = flat([(0.0, 0.0), (2.0, 0.0), (3.0, 1.0), (1.0, 1.0)]);
-        let e = with_light(quad);
+        let e = Emitters::new(&world_with(vec![polygon(quad)]));
         assert_eq!(e.len(), 1);
-        let at = |u: Vec2| e.sample(0.3, u).unwrap();
-        assert!((at(Vec2::new(0.5, 0.5)).point - Vec3A::new(1.5, 0.5, 0.0)).length() < 1e-6);
-        assert!((at(Vec2::new(0.25, 0.75)).point - Vec3A::new(1.25, 0.75, 0.0)).length() < 1e-6);
+        let p = Vec3A::new(1.0, 0.5, 2.0);
+        let at = |u: Vec2| e.sample(p, 0.3, u).unwrap();
+        assert!((at(Vec2::new(0.5, 0.5)).target - Vec3A::new(1.5, 0.5, 0.0)).length() < 1e-4);
+        assert!((at(Vec2::new(0.25, 0.75)).target - Vec3A::new(1.25, 0.75, 0.0)).length() < 1e-4);
+        // Area 2: half a unit of density per unit area, r^2 / cos per unit solid angle.
         let s = at(Vec2::new(0.1, 0.9));
-        assert_eq!(s.normal, Vec3A::Z);
-        assert!((s.pdf_area * 2.0 - 1.0).abs() < 1e-6, "area 2: {}", s.pdf_area);
+        let d = Vec3A::new(0.2 + 0.9, 0.9, 0.0) - p;
+        let want = 0.5 * d.length_squared() / (d.z.abs() / d.length());
+        assert!((s.pdf - want).abs() < 1e-3 * want, "{} against {want}", s.pdf);
         let trapezoid = flat([(0.0, 0.0), (3.0, 0.0), (2.0, 1.0), (1.0, 1.0)]);
-        let t = with_light(trapezoid);
+        let t = Emitters::new(&world_with(vec![polygon(trapezoid)]));
         assert_eq!(t.len(), 2);
         // Uniform by area either way: the mean of many points is the centroid.
-        let mut sampler = prism_core::sampling::Sampler::new(1, 0, 0);
+        let mut sampler = Sampler::new(1, 0, 0);
         let n = 200_000;
         let mean =
-            (0..n).map(|_| t.sample(sampler.next_f32(), sampler.next_2d()).unwrap().point).sum::<Vec3A>()
+            (0..n).map(|_| t.sample(p, sampler.next_f32(), sampler.next_2d()).unwrap().target).sum::<Vec3A>()
                 / n as f32;
         // The trapezoid's centroid: x = 1.5, y = (b + 2a) h / (3 (a + b)) with a = 1, b = 3.
         assert!((mean - Vec3A::new(1.5, 5.0 / 12.0, 0.0)).length() < 5e-3, "{mean}");
+    }
+
+    /// A rectangle light, a sphere light and a triangle light, and shading points near them
+    /// and far (so rectangles are sampled both by solid angle and by area):
+    /// * `pdf` of the light a ray toward each sample hits is the density `sample` gave, which
+    ///   MIS needs to weight hits and light samples consistently;
+    /// * the mean of 1 / pdf over the samples (a failed one counting zero) is the solid angle
+    ///   that the lights cover, found by shooting uniform directions at them.
+    #[test]
+    fn light_densities_match_what_rays_find() {
+        let rect = polygon(vec![
+            Vec3::new(-0.5, -0.3, 0.0),
+            Vec3::new(0.5, -0.3, 0.0),
+            Vec3::new(0.5, 0.3, 0.0),
+            Vec3::new(-0.5, 0.3, 0.0),
+        ]);
+        let sphere = Shape::Sphere { center: Vec3::new(1.5, 0.0, 0.5), radius: 0.3 };
+        let tri =
+            polygon(vec![Vec3::new(-2.0, 0.0, 0.3), Vec3::new(-1.5, 0.0, 0.3), Vec3::new(-1.8, 0.6, 0.3)]);
+        let world = world_with(vec![rect, sphere, tri]);
+        let e = Emitters::new(&world);
+        assert_eq!(e.len(), 3);
+        let mut solid_rect = 0;
+        for p in [
+            Vec3A::new(0.1, 0.05, 0.08),
+            Vec3A::new(0.3, -0.2, 0.5),
+            Vec3A::new(1.2, 0.4, 0.9),
+            Vec3A::new(-0.2, 0.1, 4.0),
+        ] {
+            let mut sampler = Sampler::new(9, 0, 0);
+            let n = 200_000;
+            let (mut sum, mut misses) = (0.0f64, 0);
+            for _ in 0..n {
+                let Some(ls) = e.sample(p, sampler.next_f32(), sampler.next_2d()) else { continue };
+                sum += 1.0 / ls.pdf as f64;
+                // A direction at a sphere's rim may graze past it in f32.
+                let Some(hit) = world.intersect(&Ray::new(p, ls.wi)) else {
+                    misses += 1;
+                    continue;
+                };
+                let pdf = e.pdf(p, &hit, Rgb::ONE).unwrap();
+                assert!(
+                    (pdf - ls.pdf).abs() <= 2e-3 * ls.pdf,
+                    "{p}: pdf {pdf} of the hit, {} of the sample",
+                    ls.pdf
+                );
+            }
+            assert!(misses < n / 5000, "{p}: {misses} sample directions found no light");
+            if e.spherical_rect(&e.list[0], p).is_some() {
+                solid_rect += 1;
+            }
+            // Uniform directions over the upper hemisphere (every light is above p here or
+            // seen from above), counting those that hit an emitter.
+            let m = 400_000;
+            let hits = (0..m)
+                .filter(|_| {
+                    let d = uniform_sphere(sampler.next_2d());
+                    world.intersect(&Ray::new(p, d)).is_some()
+                })
+                .count();
+            let want = 4.0 * std::f64::consts::PI * hits as f64 / m as f64;
+            let got = sum / n as f64;
+            let sigma = 4.0 * std::f64::consts::PI * (hits as f64).sqrt() / m as f64;
+            assert!((got - want).abs() < 4.0 * sigma + 0.01 * want, "{p}: sampled {got}, shot {want}");
+        }
+        assert!((1..4).contains(&solid_rect), "{solid_rect} points sampled the rectangle by solid angle");
     }
 }

@@ -5,7 +5,7 @@
 //! shadows are soft; the adaptive scheme first fires a few stratified probe feelers and only
 //! fires the rest where the probes disagree, i.e. in the penumbra near a shadow boundary.
 
-use crate::emitters::{Emitters, Incoming};
+use crate::emitters::{Emitters, LightSample};
 use crate::media::Media;
 use crate::stats::RayStats;
 use crate::world::{Hit, World};
@@ -140,14 +140,13 @@ impl Local<'_> {
             } else {
                 r.next_2d()
             };
-            let ls = self.emitters.sample(u_pick, u)?;
-            let Incoming { wi, r2, cos_l, target } = ls.toward(p)?;
+            let LightSample { wi, target, radiance, pdf } = self.emitters.sample(p, u_pick, u)?;
             let cos = ns.dot(wi);
             if cos <= 0.0 || ng.dot(wi) <= 0.0 {
                 return None;
             }
             let feeler = Ray::between(p, target).with_time(time);
-            let c = brdf(wi) * ls.radiance * (cos * cos_l / (r2 * ls.pdf_area));
+            let c = brdf(wi) * radiance * (cos / pdf);
             Some((c, feeler))
         };
         let visible = |feeler: &Ray, stats: &mut RayStats| -> Option<Rgb> {

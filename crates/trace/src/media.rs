@@ -299,11 +299,9 @@ impl Media {
             let (wi, dist, e) = light.incident(x);
             add(wi, dist, e, stats);
         }
-        if let Some(ls) = local.emitters.sample(sampler.next_f32(), sampler.next_2d())
-            && let Some(inc) = ls.toward(x)
-        {
-            let dist = (inc.target - x).length();
-            add(inc.wi, dist, ls.radiance * (inc.cos_l / (inc.r2 * ls.pdf_area)), stats);
+        let (u_pick, u) = (sampler.next_f32(), sampler.next_2d());
+        if let Some(ls) = local.emitters.sample(x, u_pick, u) {
+            add(ls.wi, (ls.target - x).length(), ls.radiance / ls.pdf, stats);
         }
         l
     }

@@ -4,7 +4,7 @@
 //! sampling (power heuristic), and Russian roulette. Converges to the same image as Mitsuba
 //! 3's `path` integrator with the same depth limit.
 
-use crate::emitters::{Emitters, Incoming};
+use crate::emitters::{Emitters, LightSample};
 use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
 use crate::media::{Flight, Media, henyey_greenstein, sample_henyey_greenstein};
@@ -176,15 +176,11 @@ impl PathTracer<'_> {
             let front = hit.ng.dot(wo) > 0.0;
             // Emission seen along the path, weighted against light sampling by MIS.
             if m.is_emissive() && (front || m.two_sided) {
-                let w = if specular || !hit.samplable {
-                    1.0
-                } else {
-                    let cos_l = hit.ng.dot(wo).abs();
-                    let dist = hit.t + skipped;
-                    let light_pdf =
-                        (1.0 - self.env_pick()) * self.emitters.pdf_area(m.emission) * dist * dist
-                            / cos_l.max(1e-12);
-                    power_heuristic(prev_pdf, light_pdf)
+                // The previous vertex, behind any interfaces skipped on the way.
+                let prev = hit.point - ray.dir * (hit.t + skipped);
+                let w = match self.emitters.pdf(prev, &hit, m.emission) {
+                    Some(pdf) if !specular => power_heuristic(prev_pdf, (1.0 - self.env_pick()) * pdf),
+                    _ => 1.0,
                 };
                 l += weighted(beta, ratios) * m.emission * w;
             }
@@ -329,8 +325,8 @@ impl PathTracer<'_> {
                     l += f * le * (w / light_pdf) * tr;
                 }
             }
-        } else if let Some(ls) = self.emitters.sample((u_pick - p_env) / (1.0 - p_env), u)
-            && let Some(Incoming { wi, r2, cos_l, target }) = ls.toward(p)
+        } else if let Some(LightSample { wi, target, radiance, pdf }) =
+            self.emitters.sample(p, (u_pick - p_env) / (1.0 - p_env), u)
             && let Some((f, scatter_pdf)) = scatter(wi)
             && f.max_element() > 0.0
         {
@@ -338,9 +334,9 @@ impl PathTracer<'_> {
             let (o, media_in) = origin(wi);
             let feeler = Ray::between(o, target).with_time(time);
             if let Some(tr) = self.feeler(&feeler, media_in) {
-                let light_pdf = (1.0 - p_env) * ls.pdf_area * r2 / cos_l;
+                let light_pdf = (1.0 - p_env) * pdf;
                 let w = power_heuristic(light_pdf, scatter_pdf);
-                l += f * ls.radiance * (w / light_pdf) * tr;
+                l += f * radiance * (w / light_pdf) * tr;
             }
         }
         for light in self.lights {

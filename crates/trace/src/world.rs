@@ -134,9 +134,13 @@ pub struct Hit {
     pub color: Rgb,
     /// The time of the ray that found it (motion blur).
     pub time: f32,
-    /// Whether `Emitters` can sample this surface when it emits (so MIS may weight it).
-    pub samplable: bool,
+    /// The analytic primitive hit ([`NO_ANALYTIC`] on a mesh triangle): how `Emitters`
+    /// finds the light a path met, to weight it by MIS.
+    pub analytic: u32,
 }
+
+/// [`Hit::analytic`] of a mesh triangle.
+pub const NO_ANALYTIC: u32 = u32::MAX;
 
 /// How the world finds what a ray hits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -624,7 +628,7 @@ impl World {
             material: t.material,
             color,
             time: ray.time,
-            samplable: true,
+            analytic: NO_ANALYTIC,
         }
     }
 
@@ -647,7 +651,7 @@ impl World {
             material: a.material,
             color: Rgb::ONE,
             time: ray.time,
-            samplable: true,
+            analytic: pt.analytic,
         }
     }
 
@@ -660,7 +664,6 @@ impl World {
         };
         let point = point + a.motion * ray.time;
         let uv_scale = a.uv_scale;
-        let samplable = matches!(a.geometry, Geometry::Polygon(_) | Geometry::Sphere(_) | Geometry::Disc(_));
         Hit {
             t: h.t,
             point,
@@ -671,7 +674,7 @@ impl World {
             material: a.material,
             color: Rgb::ONE,
             time: ray.time,
-            samplable,
+            analytic: i as u32,
         }
     }
 

@@ -245,3 +245,81 @@ fn bitterli_pbrt_cornell_box_matches_its_reference() {
     let (m, r) = (img.mean(), reference.mean());
     assert!(((m - r) / r).abs().max_element() < 0.02, "mean {m} vs {r}");
 }
+
+/// Direct light on a diffuse floor from a rectangle light 0.25 above it and from a sphere
+/// light close beside (one at a time, so the choice between them adds no noise), both out
+/// of view, against the closed forms: the form factor from a point to a parallel
+/// rectangle, and pi L sin^2(theta_max) cos(beta) for a sphere fully above the horizon.
+/// Near the rectangle its light is sampled by solid angle, farther off by area, and the
+/// sphere over its cone. The image and its half nearer the light agree within 0.6% and every
+/// pixel within 8% (the worst seen is 5%, at grazing pixels sampled by area), so neither the
+/// light samples' densities nor the MIS weights of BSDF samples that hit the lights can be
+/// off (a density 3% high makes the near half 2-3% dark).
+#[test]
+fn direct_light_from_near_lights_matches_the_closed_forms() {
+    let (rho, l_rect, l_sphere) = (0.5f32, 2.0f32, 3.0f32);
+    let (h, rx, ry) = (0.25f32, [0.7f32, 1.7], [-0.5f32, 0.5]);
+    let (center, radius) = (Vec3::new(-1.3, 0.0, 0.5), 0.3f32);
+    let polygon = |v: [[f32; 3]; 4]| Shape::Polygon {
+        vertices: v.iter().map(|&p| Vec3::from(p)).collect(),
+        test: prism_core::shape::InsideTest::default(),
+    };
+    // The form factor from a point to the rectangle (0, a h) x (0, b h) above it.
+    let corner = |a: f32, b: f32| {
+        let (sa, sb) = ((1.0 + a * a).sqrt(), (1.0 + b * b).sqrt());
+        (a / sa * (b / sa).atan() + b / sb * (a / sb).atan()) / std::f32::consts::TAU
+    };
+    for light in ["rectangle", "sphere"] {
+        let mut s = empty(0.3, 24);
+        s.settings.background = Rgb::ZERO;
+        let floor = s.add_material(Material::diffuse("floor", Rgb::splat(rho)));
+        let id = Affine3A::IDENTITY;
+        let lamp = |l: f32| Material {
+            emission: Rgb::splat(l),
+            two_sided: false,
+            ..Material::diffuse("lamp", Rgb::ZERO)
+        };
+        let ground = polygon([[-5.0, -5.0, 0.0], [5.0, -5.0, 0.0], [5.0, 5.0, 0.0], [-5.0, 5.0, 0.0]]);
+        s.add_object("floor", ground, floor, id);
+        if light == "rectangle" {
+            let m = s.add_material(lamp(l_rect));
+            // Wound to face -z, down at the floor.
+            let quad = polygon([[rx[0], ry[0], h], [rx[0], ry[1], h], [rx[1], ry[1], h], [rx[1], ry[0], h]]);
+            s.add_object("rect", quad, m, id);
+        } else {
+            let m = s.add_material(lamp(l_sphere));
+            s.add_object("sphere", Shape::Sphere { center, radius }, m, id);
+        }
+        let img = render(&s, &path_opts(2048, 4, Filter::Box, 2));
+        let rays = s.camera.ray_generator();
+        let mut worst = 0.0f32;
+        // Sums of (got - want) and of want over the image and over its half nearer the light.
+        let (mut all, mut near) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+        for y in 0..img.height {
+            for x in 0..img.width {
+                let ray =
+                    rays.generate(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5), glam::Vec2::ZERO, 0.0);
+                let p = ray.at(-ray.origin.z / ray.dir.z);
+                let want = if light == "rectangle" {
+                    let f = |xe: f32, ye: f32| corner((xe - p.x) / h, (ye - p.y) / h);
+                    rho * l_rect * (f(rx[1], ry[1]) - f(rx[0], ry[1]) - f(rx[1], ry[0]) + f(rx[0], ry[0]))
+                } else {
+                    let d = center - Vec3::from(p);
+                    rho * l_sphere * radius * radius / d.length_squared() * (d.z / d.length())
+                };
+                let got = img.get(x, y).x;
+                let err = (got - want).abs() / want;
+                worst = worst.max(err);
+                assert!(err < 0.08, "{light}: pixel ({x}, {y}) at {p}: {got} against {want}");
+                let diff = (got - want) as f64;
+                all = (all.0 + diff, all.1 + want as f64);
+                if (p.x > 0.0) == (light == "rectangle") {
+                    near = (near.0 + diff, near.1 + want as f64);
+                }
+            }
+        }
+        let (all, near) = (all.0 / all.1, near.0 / near.1);
+        println!("{light}: worst pixel {worst}, image {all:+.5}, near half {near:+.5}");
+        assert!(all.abs() < 0.006 && near.abs() < 0.006, "{light}: image {all:+.5}, near half {near:+.5}");
+    }
+}
