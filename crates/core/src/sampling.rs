@@ -10,7 +10,7 @@ use std::f32::consts::{FRAC_PI_4, TAU};
 mod sobol8;
 mod solid_angle;
 
-pub use solid_angle::{SphericalRect, sphere_cone, sphere_cone_pdf};
+pub use solid_angle::{SphericalRect, SphericalTri, sphere_cone, sphere_cone_pdf};
 
 /// A strong 64-bit mix (the SplitMix64 finaliser).
 #[inline]

@@ -1,19 +1,21 @@
 //! Area lights: every emissive surface of the world, sampled so shadow feelers can be aimed
 //! at them (soft shadows come from many such samples). Spheres seen from outside are
-//! sampled over the cone they subtend, and rectangles seen at a large solid angle over that
-//! angle; other lights, and rectangles that look small, by area.
+//! sampled over the cone they subtend, and rectangles and triangles seen at a large solid
+//! angle over that angle; other lights, and rectangles and triangles that look small, by
+//! area.
 
-use crate::world::{Geometry, Hit, NO_ANALYTIC, World};
+use crate::world::{Geometry, Hit, HitPrim, World};
 use glam::{Vec2, Vec3A};
 use prism_core::Rgb;
 use prism_core::color::luminance;
 use prism_core::sampling::{
-    SphericalRect, concentric_disc, sphere_cone, sphere_cone_pdf, uniform_sphere, uniform_triangle,
+    SphericalRect, SphericalTri, concentric_disc, sphere_cone, sphere_cone_pdf, uniform_sphere,
+    uniform_triangle,
 };
 use prism_core::shape::orthonormal_basis;
 
-/// Rectangles whose solid angle, estimated as area x cosine / distance^2 from the centre,
-/// is at least this (steradians) are sampled by solid angle. Below it, area sampling's
+/// Rectangles and triangles whose solid angle, estimated as area x cosine / distance^2
+/// from the centre, is at least this (steradians) are sampled by solid angle. Below it, area sampling's
 /// density varies little over the light and the spherical rectangle's long chain of
 /// divisions and roots costs more than it saves. Measured (64 spp, 2 threads): a floor 0.25
 /// under a 1.2 x 1 light, direct light only, has 11x less error than by area at this bound
@@ -23,12 +25,15 @@ const SPHERICAL_RECT_MIN: f32 = 0.1;
 
 #[derive(Clone, Copy, Debug)]
 enum Piece {
-    /// `normal` is `e1.cross(e2).normalize()`, computed once.
+    /// `normal` is `e1.cross(e2).normalize()`, computed once. `solid`: whether it may be
+    /// sampled by solid angle (not a fan piece of a polygon, whose hits name only the
+    /// polygon, not the piece).
     Triangle {
         p0: Vec3A,
         e1: Vec3A,
         e2: Vec3A,
         normal: Vec3A,
+        solid: bool,
     },
     /// `p0 + u e1 + v e2` for `u, v` in [0, 1]: a quad light sampled as one piece, so a
     /// stratified 2D sample stays stratified over the whole light (two fan triangles would
@@ -114,8 +119,8 @@ fn parallelogram(v: &[Vec3A]) -> Option<(Piece, f32)> {
     Some((piece, area))
 }
 
-fn triangle_piece(p0: Vec3A, e1: Vec3A, e2: Vec3A) -> Piece {
-    Piece::Triangle { p0, e1, e2, normal: e1.cross(e2).normalize() }
+fn triangle_piece(p0: Vec3A, e1: Vec3A, e2: Vec3A, solid: bool) -> Piece {
+    Piece::Triangle { p0, e1, e2, normal: e1.cross(e2).normalize(), solid }
 }
 
 /// All emissive surfaces, chosen in proportion to their power (area times luminance).
@@ -127,12 +132,15 @@ pub struct Emitters {
     /// For each analytic primitive of the world, the emitter it is (its first piece), or
     /// `u32::MAX`: how the density of a light that a path hits is found.
     by_analytic: Vec<u32>,
+    /// (mesh triangle, emitter) for every emissive triangle, by triangle.
+    by_triangle: Vec<(u32, u32)>,
 }
 
 impl Emitters {
     pub fn new(world: &World) -> Self {
         let mut list = Vec::new();
         let mut by_analytic = vec![u32::MAX; world.analytic.len()];
+        let mut by_triangle = Vec::new();
         let material = |m: u32| &world.materials[m as usize];
         let emitter = |piece: Piece, area: f32, m: &prism_scene::Material| Emitter {
             piece,
@@ -142,12 +150,13 @@ impl Emitters {
             pdf_area: 0.0,
         };
         let usable = |area: f32| area > 0.0 && area.is_finite();
-        for t in &world.triangles {
+        for (i, t) in world.triangles.iter().enumerate() {
             let m = material(t.material);
             let area = t.tri.area();
             if m.is_emissive() && usable(area) {
+                by_triangle.push((i as u32, list.len() as u32));
                 let [a, b, c] = t.tri.v;
-                list.push(emitter(triangle_piece(a, b - a, c - a), area, m));
+                list.push(emitter(triangle_piece(a, b - a, c - a, true), area, m));
             }
         }
         for (i, a) in world.analytic.iter().enumerate() {
@@ -171,7 +180,7 @@ impl Emitters {
                         // Fan triangulation: exact for convex polygons.
                         for k in 1..v.len() - 1 {
                             let (e1, e2) = (v[k] - v[0], v[k + 1] - v[0]);
-                            push(triangle_piece(v[0], e1, e2), 0.5 * e1.cross(e2).length());
+                            push(triangle_piece(v[0], e1, e2, v.len() == 3), 0.5 * e1.cross(e2).length());
                         }
                     }
                 }
@@ -205,7 +214,7 @@ impl Emitters {
             let p_pick = (cdf[i] - prev) / total;
             e.pdf_area = p_pick / e.area;
         }
-        Emitters { list, cdf, total, by_analytic }
+        Emitters { list, cdf, total, by_analytic, by_triangle }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -244,7 +253,13 @@ impl Emitters {
             })
         };
         let (point, normal) = match e.piece {
-            Piece::Triangle { p0, e1, e2, normal } => {
+            Piece::Triangle { p0, e1, e2, normal, .. } => {
+                if !e.two_sided && normal.dot(p - p0) <= 0.0 {
+                    return None;
+                }
+                if let Some(t) = self.spherical_tri(e, p) {
+                    return by_solid_angle(t.sample(u)?, normal, 1.0 / t.solid_angle());
+                }
                 let b = uniform_triangle(u);
                 (p0 + e1 * b.x + e2 * b.y, normal)
             }
@@ -293,40 +308,52 @@ impl Emitters {
     }
 
     /// The density per solid angle at `p` with which [`Self::sample`] draws the point of a
-    /// light that a ray from `p` hit (its material emitting `emission`), or `None` if that
-    /// surface is not sampled as a light.
+    /// light that a ray from `p` hit, or `None` if that surface is not sampled as a light.
     #[inline]
-    pub fn pdf(&self, p: Vec3A, hit: &Hit, emission: Rgb) -> Option<f32> {
-        let (pdf_area, piece) = if hit.analytic == NO_ANALYTIC {
-            // Mesh triangles are sampled by area: the density depends only on the luminance.
-            if self.total <= 0.0 {
-                return None;
+    pub fn pdf(&self, p: Vec3A, hit: &Hit) -> Option<f32> {
+        let i = match hit.prim {
+            HitPrim::Triangle(t) => {
+                let k = self.by_triangle.binary_search_by_key(&t, |&(t, _)| t).ok()?;
+                self.by_triangle[k].1
             }
-            (luminance(emission).max(1e-6) / self.total, None)
-        } else {
-            let &i = self.by_analytic.get(hit.analytic as usize)?;
-            let e = self.list.get(i as usize)?;
-            (e.pdf_area, Some(e))
+            HitPrim::Analytic(a) => *self.by_analytic.get(a as usize)?,
         };
-        if let Some(e) = piece {
-            let pick = e.pdf_area * e.area;
-            match e.piece {
-                Piece::Sphere { center, radius } => {
-                    if let Some(pdf) = sphere_cone_pdf(p, center, radius) {
-                        return Some(pick * pdf);
-                    }
+        let e = self.list.get(i as usize)?;
+        let pick = e.pdf_area * e.area;
+        match e.piece {
+            Piece::Sphere { center, radius } => {
+                if let Some(pdf) = sphere_cone_pdf(p, center, radius) {
+                    return Some(pick * pdf);
                 }
-                Piece::Rectangle { .. } => {
-                    if let Some(r) = self.spherical_rect(e, p) {
-                        return Some(pick / r.solid_angle());
-                    }
-                }
-                _ => {}
             }
+            Piece::Rectangle { .. } => {
+                if let Some(r) = self.spherical_rect(e, p) {
+                    return Some(pick / r.solid_angle());
+                }
+            }
+            Piece::Triangle { .. } => {
+                if let Some(t) = self.spherical_tri(e, p) {
+                    return Some(pick / t.solid_angle());
+                }
+            }
+            _ => {}
         }
+        // Sampled by area (fan triangles of one polygon share its luminance, so any piece's
+        // density per unit area is the hit's).
         let d = hit.point - p;
         let cos_l = hit.ng.dot(d).abs() / d.length();
-        Some(pdf_area * d.length_squared() / cos_l.max(1e-12))
+        Some(e.pdf_area * d.length_squared() / cos_l.max(1e-12))
+    }
+
+    /// The spherical triangle of a triangle light seen from `p`, when `p` sees it large
+    /// enough to sample it so (the same answer for `sample` and `pdf`).
+    #[inline]
+    fn spherical_tri(&self, e: &Emitter, p: Vec3A) -> Option<SphericalTri> {
+        let Piece::Triangle { p0, e1, e2, normal, solid: true } = e.piece else { return None };
+        let d = p0 + (e1 + e2) * (1.0 / 3.0) - p;
+        let d2 = d.length_squared();
+        let estimate = e.area * normal.dot(d).abs() / (d2 * d2.sqrt());
+        (estimate >= SPHERICAL_RECT_MIN).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2]))?
     }
 
     /// The spherical rectangle of a rectangle light seen from `p`, when `p` sees it large
@@ -397,12 +424,14 @@ mod tests {
         assert!((mean - Vec3A::new(1.5, 5.0 / 12.0, 0.0)).length() < 5e-3, "{mean}");
     }
 
-    /// A rectangle light, a sphere light and a triangle light, and shading points near them
-    /// and far (so rectangles are sampled both by solid angle and by area):
-    /// * `pdf` of the light a ray toward each sample hits is the density `sample` gave, which
-    ///   MIS needs to weight hits and light samples consistently;
-    /// * the mean of 1 / pdf over the samples (a failed one counting zero) is the solid angle
-    ///   that the lights cover, found by shooting uniform directions at them.
+    /// A rectangle light, a sphere light, a triangle light and a two-triangle mesh light, and
+    /// shading points near them and far (so rectangles and triangles are sampled both by
+    /// solid angle and by area):
+    /// * `pdf` of the light that a ray toward each sample meets at the sample's point is the
+    ///   density `sample` gave, which MIS needs to weight hits and light samples alike;
+    /// * the mean of 1 / pdf over the samples that reach their light (a failed one counting
+    ///   zero) is the solid angle of the lights' front sides that `p` sees, found by shooting
+    ///   uniform directions.
     #[test]
     fn light_densities_match_what_rays_find() {
         let rect = polygon(vec![
@@ -414,45 +443,57 @@ mod tests {
         let sphere = Shape::Sphere { center: Vec3::new(1.5, 0.0, 0.5), radius: 0.3 };
         let tri =
             polygon(vec![Vec3::new(-2.0, 0.0, 0.3), Vec3::new(-1.5, 0.0, 0.3), Vec3::new(-1.8, 0.6, 0.3)]);
-        let world = world_with(vec![rect, sphere, tri]);
+        let mesh = prism_core::Mesh {
+            positions: vec![
+                Vec3::new(3.0, -0.3, 0.2),
+                Vec3::new(3.6, -0.3, 0.2),
+                Vec3::new(3.6, 0.4, 0.2),
+                Vec3::new(3.0, 0.4, 0.2),
+            ],
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..Default::default()
+        };
+        let world = world_with(vec![rect, sphere, tri, Shape::Mesh(std::sync::Arc::new(mesh))]);
         let e = Emitters::new(&world);
-        assert_eq!(e.len(), 3);
-        let mut solid_rect = 0;
+        assert_eq!(e.len(), 5);
+        let (mut solid_rect, mut solid_mesh) = (0, 0);
         for p in [
             Vec3A::new(0.1, 0.05, 0.08),
             Vec3A::new(0.3, -0.2, 0.5),
             Vec3A::new(1.2, 0.4, 0.9),
             Vec3A::new(-0.2, 0.1, 4.0),
+            Vec3A::new(3.3, 0.1, 0.35),
+            Vec3A::new(-1.7, 0.2, 0.45),
         ] {
             let mut sampler = Sampler::new(9, 0, 0);
             let n = 200_000;
-            let (mut sum, mut misses) = (0.0f64, 0);
+            let (mut sum, mut lost, mut wrong) = (0.0f64, 0, 0);
             for _ in 0..n {
                 let Some(ls) = e.sample(p, sampler.next_f32(), sampler.next_2d()) else { continue };
-                sum += 1.0 / ls.pdf as f64;
-                // A direction at a sphere's rim may graze past it in f32.
-                let Some(hit) = world.intersect(&Ray::new(p, ls.wi)) else {
-                    misses += 1;
+                // Another light may be in the way; a direction at a sphere's rim may graze
+                // past it in f32.
+                let hit = world.intersect(&Ray::new(p, ls.wi));
+                let Some(hit) = hit.filter(|h| (h.point - ls.target).length() < 1e-3) else {
+                    lost += 1;
                     continue;
                 };
-                let pdf = e.pdf(p, &hit, Rgb::ONE).unwrap();
-                assert!(
-                    (pdf - ls.pdf).abs() <= 2e-3 * ls.pdf,
-                    "{p}: pdf {pdf} of the hit, {} of the sample",
-                    ls.pdf
-                );
+                sum += 1.0 / ls.pdf as f64;
+                // (A sample on the edge two triangles share may find the other one.)
+                let pdf = e.pdf(p, &hit).unwrap();
+                if (pdf - ls.pdf).abs() > 2e-3 * ls.pdf {
+                    wrong += 1;
+                    assert!(wrong < 20, "{p}: pdf {pdf} of the hit, {} of the sample", ls.pdf);
+                }
             }
-            assert!(misses < n / 5000, "{p}: {misses} sample directions found no light");
-            if e.spherical_rect(&e.list[0], p).is_some() {
-                solid_rect += 1;
-            }
-            // Uniform directions over the upper hemisphere (every light is above p here or
-            // seen from above), counting those that hit an emitter.
+            assert!(lost < n / 3, "{p}: {lost} samples did not reach their light");
+            solid_rect += e.spherical_rect(&e.list[2], p).is_some() as u32;
+            solid_mesh += e.spherical_tri(&e.list[0], p).is_some() as u32;
+            // Uniform directions, counting those that meet a light's emitting side.
             let m = 400_000;
             let hits = (0..m)
                 .filter(|_| {
                     let d = uniform_sphere(sampler.next_2d());
-                    world.intersect(&Ray::new(p, d)).is_some()
+                    world.intersect(&Ray::new(p, d)).is_some_and(|h| h.ng.dot(d) < 0.0)
                 })
                 .count();
             let want = 4.0 * std::f64::consts::PI * hits as f64 / m as f64;
@@ -460,6 +501,7 @@ mod tests {
             let sigma = 4.0 * std::f64::consts::PI * (hits as f64).sqrt() / m as f64;
             assert!((got - want).abs() < 4.0 * sigma + 0.01 * want, "{p}: sampled {got}, shot {want}");
         }
-        assert!((1..4).contains(&solid_rect), "{solid_rect} points sampled the rectangle by solid angle");
+        assert!((1..6).contains(&solid_rect), "{solid_rect} points sampled the rectangle by solid angle");
+        assert!((1..6).contains(&solid_mesh), "{solid_mesh} points sampled the mesh by solid angle");
     }
 }

@@ -178,7 +178,7 @@ impl PathTracer<'_> {
             if m.is_emissive() && (front || m.two_sided) {
                 // The previous vertex, behind any interfaces skipped on the way.
                 let prev = hit.point - ray.dir * (hit.t + skipped);
-                let w = match self.emitters.pdf(prev, &hit, m.emission) {
+                let w = match self.emitters.pdf(prev, &hit) {
                     Some(pdf) if !specular => power_heuristic(prev_pdf, (1.0 - self.env_pick()) * pdf),
                     _ => 1.0,
                 };

@@ -134,13 +134,18 @@ pub struct Hit {
     pub color: Rgb,
     /// The time of the ray that found it (motion blur).
     pub time: f32,
-    /// The analytic primitive hit ([`NO_ANALYTIC`] on a mesh triangle): how `Emitters`
-    /// finds the light a path met, to weight it by MIS.
-    pub analytic: u32,
+    /// The primitive hit: how `Emitters` finds the light a path met, to weight it by MIS.
+    pub prim: HitPrim,
 }
 
-/// [`Hit::analytic`] of a mesh triangle.
-pub const NO_ANALYTIC: u32 = u32::MAX;
+/// Which primitive a [`Hit`] is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HitPrim {
+    /// A mesh triangle, by its index in `World::triangles`.
+    Triangle(u32),
+    /// An analytic primitive (polygons included), by its index in `World::analytic`.
+    Analytic(u32),
+}
 
 /// How the world finds what a ray hits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -628,7 +633,7 @@ impl World {
             material: t.material,
             color,
             time: ray.time,
-            analytic: NO_ANALYTIC,
+            prim: HitPrim::Triangle(p as u32),
         }
     }
 
@@ -651,7 +656,7 @@ impl World {
             material: a.material,
             color: Rgb::ONE,
             time: ray.time,
-            analytic: pt.analytic,
+            prim: HitPrim::Analytic(pt.analytic),
         }
     }
 
@@ -674,7 +679,7 @@ impl World {
             material: a.material,
             color: Rgb::ONE,
             time: ray.time,
-            analytic: i as u32,
+            prim: HitPrim::Analytic(i as u32),
         }
     }
 

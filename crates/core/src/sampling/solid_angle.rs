@@ -160,6 +160,100 @@ impl SphericalRect {
     }
 }
 
+/// A triangle as seen from a point: the spherical triangle it projects to, ready to draw
+/// points uniform in solid angle (Arvo 1995, "Stratified Sampling of Spherical Triangles",
+/// with the numerically careful angles of pbrt-v4).
+#[derive(Clone, Copy, Debug)]
+pub struct SphericalTri {
+    origin: Vec3A,
+    /// Unit directions to the vertices.
+    a: Vec3A,
+    b: Vec3A,
+    c: Vec3A,
+    /// The interior angle at `a`, its cosine and sine.
+    alpha: (f32, f32),
+    /// The plane of the triangle: a point on it and its normal.
+    v0: Vec3A,
+    normal: Vec3A,
+    solid_angle: f32,
+}
+
+/// The angle between two unit vectors, accurate near 0 and pi.
+#[inline]
+fn angle_between(u: Vec3A, v: Vec3A) -> f32 {
+    if u.dot(v) < 0.0 {
+        std::f32::consts::PI - 2.0 * ((u + v).length() * 0.5).min(1.0).asin()
+    } else {
+        2.0 * ((v - u).length() * 0.5).min(1.0).asin()
+    }
+}
+
+/// `v` without its component along the unit vector `w`, normalised.
+#[inline]
+fn orthogonal_part(v: Vec3A, w: Vec3A) -> Vec3A {
+    (v - w * v.dot(w)).normalize_or_zero()
+}
+
+impl SphericalTri {
+    /// The triangle `v0 v1 v2` seen from `origin`; `None` when the point is in its plane or
+    /// the triangle covers no measurable solid angle.
+    pub fn new(origin: Vec3A, v: [Vec3A; 3]) -> Option<Self> {
+        let [a, b, c] = v.map(|q| (q - origin).normalize_or_zero());
+        let (n_ab, n_bc, n_ca) =
+            (a.cross(b).normalize_or_zero(), b.cross(c).normalize_or_zero(), c.cross(a).normalize_or_zero());
+        if n_ab == Vec3A::ZERO || n_bc == Vec3A::ZERO || n_ca == Vec3A::ZERO {
+            return None;
+        }
+        // Interior angles: between the planes through the origin and each pair of vertices.
+        let alpha = angle_between(n_ab, -n_ca);
+        let beta = angle_between(n_bc, -n_ab);
+        let gamma = angle_between(n_ca, -n_bc);
+        let solid_angle = alpha + beta + gamma - std::f32::consts::PI;
+        let normal = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+        (solid_angle > 0.0 && solid_angle.is_finite() && normal != Vec3A::ZERO).then(|| SphericalTri {
+            origin,
+            a,
+            b,
+            c,
+            alpha: (alpha.cos(), alpha.sin()),
+            v0: v[0],
+            normal,
+            solid_angle,
+        })
+    }
+
+    /// The solid angle the triangle covers: the reciprocal of [`Self::sample`]'s density.
+    pub fn solid_angle(&self) -> f32 {
+        self.solid_angle
+    }
+
+    /// The point of the triangle toward the direction that `u` picks, uniform in solid
+    /// angle: `u.x` chooses the sub-triangle's area (which fixes a point c' on the arc from
+    /// `a` to `c`), `u.y` the point on the arc from `b` to c'. `None` if the direction
+    /// misses the plane in f32.
+    #[inline]
+    pub fn sample(&self, u: Vec2) -> Option<Vec3A> {
+        let (cos_a, sin_a) = self.alpha;
+        // The sub-triangle a b c' of area u.x times the whole.
+        let area_pi = std::f32::consts::PI + u.x * self.solid_angle;
+        let (s, c) = area_pi.sin_cos();
+        let sin_phi = s * cos_a - c * sin_a;
+        let cos_phi = c * cos_a + s * sin_a;
+        let k1 = cos_phi + cos_a;
+        let k2 = sin_phi - sin_a * self.a.dot(self.b);
+        let cos_bp = ((k2 + (k2 * cos_phi - k1 * sin_phi) * cos_a) / ((k2 * sin_phi + k1 * cos_phi) * sin_a))
+            .clamp(-1.0, 1.0);
+        let cos_bp = if cos_bp.is_nan() { 1.0 } else { cos_bp };
+        let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
+        let cp = self.a * cos_bp + orthogonal_part(self.c, self.a) * sin_bp;
+        let cos_t = 1.0 - u.y * (1.0 - cp.dot(self.b));
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        let w = self.b * cos_t + orthogonal_part(cp, self.b) * sin_t;
+        let t = self.normal.dot(self.v0 - self.origin) / self.normal.dot(w);
+        (t > 0.0 && t.is_finite()).then(|| self.origin + w * t)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -295,5 +389,90 @@ mod tests {
         }
         assert!(sphere_cone(center, center, radius, Vec2::splat(0.5)).is_none());
         assert!(sphere_cone_pdf(center + Vec3A::X * 0.2, center, radius).is_none());
+    }
+
+    /// Triangles near and far, at a slant, with a vertex nearly straight below.
+    fn triangle_cases() -> Vec<(Vec3A, [Vec3A; 3])> {
+        let v = [Vec3A::new(0.0, 0.0, 0.0), Vec3A::new(1.0, 0.2, 0.1), Vec3A::new(0.3, 0.9, -0.2)];
+        let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        let centroid = (v[0] + v[1] + v[2]) / 3.0;
+        vec![
+            (centroid + n * 0.03, v),
+            (centroid - n * 0.5, v),
+            (v[0] + n * 0.2 + Vec3A::new(-0.01, 0.0, 0.0), v),
+            (centroid + n * 0.5 + (v[1] - v[0]) * 2.0, v),
+            (centroid + n * 30.0, v),
+        ]
+    }
+
+    #[test]
+    fn triangle_solid_angles_match_the_f64_formula() {
+        for (o, v) in triangle_cases() {
+            let f = |q: Vec3A| {
+                let d = q - o;
+                [d.x as f64, d.y as f64, d.z as f64]
+            };
+            let want = triangle_solid_angle(f(v[0]), f(v[1]), f(v[2]));
+            let got = SphericalTri::new(o, v).unwrap().solid_angle() as f64;
+            assert!((got - want).abs() < 2e-4 * want.max(1e-2), "{o}: {got} against {want}");
+        }
+        let v = [Vec3A::ZERO, Vec3A::X, Vec3A::Y];
+        assert!(SphericalTri::new(Vec3A::new(2.0, 2.0, 0.0), v).is_none(), "in the plane");
+    }
+
+    /// Points land on the triangle, and the counts in its four midpoint sub-triangles follow
+    /// their solid angles (chi-square, 3 degrees of freedom: 16.3 is the 0.1% point).
+    #[test]
+    fn triangle_samples_are_uniform_in_solid_angle() {
+        for (o, v) in triangle_cases() {
+            let t = SphericalTri::new(o, v).unwrap();
+            let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+            let n = e1.cross(e2);
+            // Barycentric coordinates of a point in the plane.
+            let bary = |p: Vec3A| {
+                let d = p - v[0];
+                let b1 = d.cross(e2).dot(n) / n.length_squared();
+                let b2 = e1.cross(d).dot(n) / n.length_squared();
+                (b1, b2)
+            };
+            let f = |q: Vec3A| {
+                let d = q - o;
+                [d.x as f64, d.y as f64, d.z as f64]
+            };
+            let m = [(v[0] + v[1]) * 0.5, (v[1] + v[2]) * 0.5, (v[2] + v[0]) * 0.5];
+            let subs = [[v[0], m[0], m[2]], [m[0], v[1], m[1]], [m[2], m[1], v[2]], [m[0], m[1], m[2]]];
+            let total = triangle_solid_angle(f(v[0]), f(v[1]), f(v[2]));
+            let mut counts = [0u32; 4];
+            let mut sampler = Sampler::new(7, 0, 0);
+            let samples = 40_000;
+            for _ in 0..samples {
+                let p = t.sample(sampler.next_2d()).expect("a direction into the triangle meets its plane");
+                let (b1, b2) = bary(p);
+                let tol = 1e-3;
+                assert!(
+                    b1 > -tol && b2 > -tol && b1 + b2 < 1.0 + tol,
+                    "{o}: {p} is off the triangle ({b1}, {b2})"
+                );
+                let k = if b1 > 0.5 {
+                    1
+                } else if b2 > 0.5 {
+                    2
+                } else if b1 + b2 < 0.5 {
+                    0
+                } else {
+                    3
+                };
+                counts[k] += 1;
+            }
+            let chi2: f64 = subs
+                .iter()
+                .zip(counts)
+                .map(|(s, got)| {
+                    let want = samples as f64 * triangle_solid_angle(f(s[0]), f(s[1]), f(s[2])) / total;
+                    (got as f64 - want).powi(2) / want
+                })
+                .sum();
+            assert!(chi2 < 16.3, "{o}: chi-square {chi2} with counts {counts:?}");
+        }
     }
 }
