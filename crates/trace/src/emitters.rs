@@ -1,8 +1,8 @@
 //! Area lights: every emissive surface of the world, sampled so shadow feelers can be aimed
 //! at them (soft shadows come from many such samples). Spheres seen from outside are
 //! sampled over the cone they subtend, and rectangles and triangles seen at a large solid
-//! angle over that angle; other lights, and rectangles and triangles that look small, by
-//! area.
+//! angle over that angle; other lights, rectangles and triangles that look small, and the
+//! fan pieces of other polygons (a hit names the polygon, not the piece), by area.
 
 use crate::world::{Geometry, Hit, HitPrim, World};
 use glam::{Vec2, Vec3A};
@@ -21,7 +21,7 @@ use prism_core::shape::orthonormal_basis;
 /// under a 1.2 x 1 light, direct light only, has 11x less error than by area at this bound
 /// and 16x at 0.05; Mitsuba's Cornell box renders as fast as by area with 2% less error,
 /// where 0.05 took 16% longer for 3% less.
-const SPHERICAL_RECT_MIN: f32 = 0.1;
+const SOLID_ANGLE_MIN: f32 = 0.1;
 
 #[derive(Clone, Copy, Debug)]
 enum Piece {
@@ -172,7 +172,7 @@ impl Emitters {
             };
             let x = |p: Vec3A| a.to_world.transform_point3a(p);
             match &a.geometry {
-                Geometry::Polygon(p) => {
+                Geometry::Polygon(p) if p.vertices.len() >= 3 => {
                     let v: Vec<Vec3A> = p.vertices.iter().map(|&v| x(v)).collect();
                     if let Some((piece, area)) = parallelogram(&v) {
                         push(piece, area);
@@ -353,7 +353,7 @@ impl Emitters {
         let d = p0 + (e1 + e2) * (1.0 / 3.0) - p;
         let d2 = d.length_squared();
         let estimate = e.area * normal.dot(d).abs() / (d2 * d2.sqrt());
-        (estimate >= SPHERICAL_RECT_MIN).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2]))?
+        (estimate >= SOLID_ANGLE_MIN).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2]))?
     }
 
     /// The spherical rectangle of a rectangle light seen from `p`, when `p` sees it large
@@ -365,7 +365,7 @@ impl Emitters {
         let d2 = d.length_squared();
         let estimate = e.area * normal.dot(d).abs() / (d2 * d2.sqrt());
         // (A NaN estimate, from a point at the centre, samples by area.)
-        (estimate >= SPHERICAL_RECT_MIN).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
+        (estimate >= SOLID_ANGLE_MIN).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
     }
 }
 
@@ -383,7 +383,11 @@ mod tests {
         let camera =
             Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::Z, Vec3::ZERO, Vec3::Y, 4, 4).unwrap();
         let mut s = Scene::new("light", camera);
-        let m = s.add_material(Material { emission: Rgb::ONE, ..Material::diffuse("l", Rgb::ZERO) });
+        let m = s.add_material(Material {
+            emission: Rgb::ONE,
+            two_sided: false,
+            ..Material::diffuse("l", Rgb::ZERO)
+        });
         for (k, shape) in shapes.into_iter().enumerate() {
             s.add_object(&format!("l{k}"), shape, m, Affine3A::IDENTITY);
         }
@@ -424,9 +428,9 @@ mod tests {
         assert!((mean - Vec3A::new(1.5, 5.0 / 12.0, 0.0)).length() < 5e-3, "{mean}");
     }
 
-    /// A rectangle light, a sphere light, a triangle light and a two-triangle mesh light, and
-    /// shading points near them and far (so rectangles and triangles are sampled both by
-    /// solid angle and by area):
+    /// One-sided lights: a rectangle, a sphere, a triangle, a pentagon (three fan pieces) and
+    /// a two-triangle mesh, and shading points near them and far (so rectangles and
+    /// triangles are sampled both by solid angle and by area), some behind a light:
     /// * `pdf` of the light that a ray toward each sample meets at the sample's point is the
     ///   density `sample` gave, which MIS needs to weight hits and light samples alike;
     /// * the mean of 1 / pdf over the samples that reach their light (a failed one counting
@@ -453,9 +457,19 @@ mod tests {
             indices: vec![[0, 1, 2], [0, 2, 3]],
             ..Default::default()
         };
-        let world = world_with(vec![rect, sphere, tri, Shape::Mesh(std::sync::Arc::new(mesh))]);
+        // A pentagon, sampled by area as three fan pieces even from up close.
+        let pentagon = polygon(
+            (0..5)
+                .map(|k| {
+                    let a = k as f32 * std::f32::consts::TAU / 5.0;
+                    Vec3::new(0.3 * a.cos(), 1.5 + 0.3 * a.sin(), 0.1)
+                })
+                .collect(),
+        );
+        let world = world_with(vec![rect, sphere, tri, pentagon, Shape::Mesh(std::sync::Arc::new(mesh))]);
         let e = Emitters::new(&world);
-        assert_eq!(e.len(), 5);
+        assert_eq!(e.len(), 8);
+        assert!(matches!(e.list[5].piece, Piece::Triangle { solid: false, .. }));
         let (mut solid_rect, mut solid_mesh) = (0, 0);
         for p in [
             Vec3A::new(0.1, 0.05, 0.08),
@@ -464,10 +478,11 @@ mod tests {
             Vec3A::new(-0.2, 0.1, 4.0),
             Vec3A::new(3.3, 0.1, 0.35),
             Vec3A::new(-1.7, 0.2, 0.45),
+            Vec3A::new(0.05, 1.45, 0.25),
         ] {
             let mut sampler = Sampler::new(9, 0, 0);
             let n = 200_000;
-            let (mut sum, mut lost, mut wrong) = (0.0f64, 0, 0);
+            let (mut sum, mut sum2, mut lost, mut wrong) = (0.0f64, 0.0f64, 0, 0);
             for _ in 0..n {
                 let Some(ls) = e.sample(p, sampler.next_f32(), sampler.next_2d()) else { continue };
                 // Another light may be in the way; a direction at a sphere's rim may graze
@@ -478,6 +493,7 @@ mod tests {
                     continue;
                 };
                 sum += 1.0 / ls.pdf as f64;
+                sum2 += (1.0 / ls.pdf as f64).powi(2);
                 // (A sample on the edge two triangles share may find the other one.)
                 let pdf = e.pdf(p, &hit).unwrap();
                 if (pdf - ls.pdf).abs() > 2e-3 * ls.pdf {
@@ -498,10 +514,16 @@ mod tests {
                 .count();
             let want = 4.0 * std::f64::consts::PI * hits as f64 / m as f64;
             let got = sum / n as f64;
-            let sigma = 4.0 * std::f64::consts::PI * (hits as f64).sqrt() / m as f64;
-            assert!((got - want).abs() < 4.0 * sigma + 0.01 * want, "{p}: sampled {got}, shot {want}");
+            // The standard errors of both estimates.
+            let shot_sigma = 4.0 * std::f64::consts::PI * (hits as f64).sqrt() / m as f64;
+            let sampled_sigma = ((sum2 / n as f64 - got * got) / n as f64).max(0.0).sqrt();
+            let sigma = shot_sigma.hypot(sampled_sigma);
+            assert!(
+                (got - want).abs() < 4.0 * sigma + 0.005 * want,
+                "{p}: sampled {got}, shot {want} (sigma {sigma})"
+            );
         }
-        assert!((1..6).contains(&solid_rect), "{solid_rect} points sampled the rectangle by solid angle");
-        assert!((1..6).contains(&solid_mesh), "{solid_mesh} points sampled the mesh by solid angle");
+        assert!((1..7).contains(&solid_rect), "{solid_rect} points sampled the rectangle by solid angle");
+        assert!((1..7).contains(&solid_mesh), "{solid_mesh} points sampled the mesh by solid angle");
     }
 }

@@ -178,9 +178,9 @@ impl PathTracer<'_> {
             if m.is_emissive() && (front || m.two_sided) {
                 // The previous vertex, behind any interfaces skipped on the way.
                 let prev = hit.point - ray.dir * (hit.t + skipped);
-                let w = match self.emitters.pdf(prev, &hit) {
-                    Some(pdf) if !specular => power_heuristic(prev_pdf, (1.0 - self.env_pick()) * pdf),
-                    _ => 1.0,
+                let w = match (!specular).then(|| self.emitters.pdf(prev, &hit)).flatten() {
+                    Some(pdf) => power_heuristic(prev_pdf, (1.0 - self.env_pick()) * pdf),
+                    None => 1.0,
                 };
                 l += weighted(beta, ratios) * m.emission * w;
             }

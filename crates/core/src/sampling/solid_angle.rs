@@ -13,7 +13,8 @@ use std::f32::consts::TAU;
 const SMALL_CONE: f32 = 0.000_685_23;
 
 /// A point on a sphere seen from outside it, uniform over the cone of directions the sphere
-/// covers: (point, outward normal there). `None` from inside or on the sphere.
+/// covers: (point, outward normal there). `None` from inside, on or within 1e-4 of the
+/// squared radius outside the sphere, and for a sphere of no size.
 #[inline]
 pub fn sphere_cone(p: Vec3A, center: Vec3A, radius: f32, u: Vec2) -> Option<(Vec3A, Vec3A)> {
     let (d2, sin2_max) = sphere_sin2(p, center, radius)?;
@@ -54,7 +55,7 @@ pub fn sphere_cone_pdf(p: Vec3A, center: Vec3A, radius: f32) -> Option<f32> {
 fn sphere_sin2(p: Vec3A, center: Vec3A, radius: f32) -> Option<(f32, f32)> {
     let d2 = (center - p).length_squared();
     let r2 = radius * radius;
-    (d2 > r2 * (1.0 + 1e-4) && d2.is_finite()).then_some((d2, r2 / d2))
+    (r2 > 0.0 && d2 > r2 * (1.0 + 1e-4) && d2.is_finite()).then_some((d2, r2 / d2))
 }
 
 /// A rectangle as seen from a point: the spherical rectangle it projects to, ready to draw
@@ -153,6 +154,9 @@ impl SphericalRect {
         let hv2 = hv * hv;
         let yv = if hv2 < 1.0 - 1e-6 {
             (hv * d2.sqrt() / (1.0 - hv2).sqrt()).clamp(self.y0, self.y1)
+        } else if hv < 0.0 {
+            // Straight along the plane: the edge on that side.
+            self.y0
         } else {
             self.y1
         };
@@ -354,8 +358,9 @@ mod tests {
     }
 
     /// Cone samples lie on the near side of the sphere, their directions fill the cone with
-    /// cos(theta) uniform between cos(theta_max) and 1 (chi-square, 9 degrees of freedom:
-    /// 27.9 is the 0.1% point), and the density integrates to one over the cone.
+    /// cos(theta) uniform between cos(theta_max) and 1 and the azimuth uniform (chi-square
+    /// over 10 x 4 cells, 39 degrees of freedom: 72.1 is the 0.1% point), and the density
+    /// integrates to one over the cone.
     #[test]
     fn sphere_samples_are_uniform_over_the_cone() {
         let (center, radius) = (Vec3A::new(0.3, -0.2, 0.5), 0.4);
@@ -367,9 +372,11 @@ mod tests {
             let pdf = sphere_cone_pdf(p, center, radius).unwrap();
             let rel = (pdf as f64 * std::f64::consts::TAU * one_minus_cos - 1.0).abs();
             assert!(rel < 1e-3, "{dist}: pdf {pdf} is not 1 / the cone's solid angle");
-            let mut counts = [0u32; 10];
+            // Ten bands of cos(theta) by four quadrants of the azimuth.
+            let mut counts = [0u32; 40];
+            let (tx, ty) = orthonormal_basis(wc);
             let mut sampler = Sampler::new(5, 0, 0);
-            let n = 50_000;
+            let n = 80_000;
             for _ in 0..n {
                 let (q, normal) = sphere_cone(p, center, radius, sampler.next_2d()).unwrap();
                 assert!(
@@ -381,11 +388,13 @@ mod tests {
                 let w = (q - p).normalize();
                 let x = (1.0 - w.dot(wc) as f64) / one_minus_cos;
                 assert!((-1e-2..=1.01).contains(&x), "{dist}: outside the cone ({x})");
-                counts[((x * 10.0) as usize).min(9)] += 1;
+                let phi = w.dot(ty).atan2(w.dot(tx)) + std::f32::consts::PI;
+                let quadrant = ((phi / std::f32::consts::FRAC_PI_2) as usize).min(3);
+                counts[quadrant * 10 + ((x * 10.0) as usize).min(9)] += 1;
             }
-            let want = n as f64 / 10.0;
+            let want = n as f64 / 40.0;
             let chi2: f64 = counts.iter().map(|&c| (c as f64 - want).powi(2) / want).sum();
-            assert!(chi2 < 27.9, "{dist}: chi-square {chi2} with counts {counts:?}");
+            assert!(chi2 < 72.1, "{dist}: chi-square {chi2} with counts {counts:?}");
         }
         assert!(sphere_cone(center, center, radius, Vec2::splat(0.5)).is_none());
         assert!(sphere_cone_pdf(center + Vec3A::X * 0.2, center, radius).is_none());
