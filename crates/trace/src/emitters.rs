@@ -15,13 +15,14 @@ use prism_core::sampling::{
 use prism_core::shape::orthonormal_basis;
 
 /// Rectangles and triangles whose solid angle, estimated as area x cosine / distance^2
-/// from the centre, is at least this (steradians) are sampled by solid angle. Below it, area sampling's
-/// density varies little over the light and the spherical rectangle's long chain of
-/// divisions and roots costs more than it saves. Measured (64 spp, 2 threads): a floor 0.25
-/// under a 1.2 x 1 light, direct light only, has 11x less error than by area at this bound
-/// and 16x at 0.05; Mitsuba's Cornell box renders as fast as by area with 2% less error,
-/// where 0.05 took 16% longer for 3% less.
-const SOLID_ANGLE_MIN: f32 = 0.1;
+/// from the centre, is at least this (steradians) are sampled by solid angle. Below it,
+/// area sampling's density varies little over the light and the spherical polygon's long
+/// chain of divisions and roots costs more than it saves. Measured at 64 spp on 2 threads
+/// against 4096-spp references: a floor 0.25 under a 1.2 x 1 light, direct light only, has
+/// 3.4x less error than by area at this bound (11x at 0.1, 16x at 0.05), the same light as a
+/// two-triangle mesh 1.65x; on Mitsuba's Cornell box 0.05 took 16% longer for 3% less error,
+/// and this bound gives 1% less error at a speed within the machine's noise.
+const SOLID_ANGLE_MIN: f32 = 0.2;
 
 #[derive(Clone, Copy, Debug)]
 enum Piece {
@@ -88,6 +89,16 @@ pub struct LightSample {
     /// Density of having drawn this direction, per unit solid angle at the shading point
     /// (the pick of the light included).
     pub pdf: f32,
+}
+
+/// Whether a flat light of this area and normal, its centre at `d` from the shading point,
+/// covers about [`SOLID_ANGLE_MIN`] or more: area |cos| / |d|^2 >= the bound, squared so
+/// that no root or division joins the sample's chain of dependent operations. (A point at
+/// the centre gives NaN, which samples by area.)
+#[inline]
+fn looks_large(area: f32, normal: Vec3A, d: Vec3A) -> bool {
+    let (a, d2) = (area * normal.dot(d), d.length_squared());
+    a * a >= SOLID_ANGLE_MIN * SOLID_ANGLE_MIN * d2 * d2 * d2
 }
 
 /// Move a light point off its surface to the side the shadow feeler arrives from.
@@ -227,7 +238,7 @@ impl Emitters {
 
     /// Pick an emitter (by `u_pick`) and a point on it (by `u`) for the shading point `p`.
     /// `None` when the point drawn does not light `p` (its emitting side faces away).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, p: Vec3A, u_pick: f32, u: Vec2) -> Option<LightSample> {
         if self.list.is_empty() {
             return None;
@@ -351,9 +362,7 @@ impl Emitters {
     fn spherical_tri(&self, e: &Emitter, p: Vec3A) -> Option<SphericalTri> {
         let Piece::Triangle { p0, e1, e2, normal, solid: true } = e.piece else { return None };
         let d = p0 + (e1 + e2) * (1.0 / 3.0) - p;
-        let d2 = d.length_squared();
-        let estimate = e.area * normal.dot(d).abs() / (d2 * d2.sqrt());
-        (estimate >= SOLID_ANGLE_MIN).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2]))?
+        looks_large(e.area, normal, d).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2]))?
     }
 
     /// The spherical rectangle of a rectangle light seen from `p`, when `p` sees it large
@@ -362,10 +371,7 @@ impl Emitters {
     fn spherical_rect(&self, e: &Emitter, p: Vec3A) -> Option<SphericalRect> {
         let Piece::Rectangle { p0, x, lx, y, ly, normal } = e.piece else { return None };
         let d = p0 + x * (0.5 * lx) + y * (0.5 * ly) - p;
-        let d2 = d.length_squared();
-        let estimate = e.area * normal.dot(d).abs() / (d2 * d2.sqrt());
-        // (A NaN estimate, from a point at the centre, samples by area.)
-        (estimate >= SOLID_ANGLE_MIN).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
+        looks_large(e.area, normal, d).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
     }
 }
 

@@ -252,7 +252,7 @@ fn bitterli_pbrt_cornell_box_matches_its_reference() {
 /// rectangle, and pi L sin^2(theta_max) cos(beta) for a sphere fully above the horizon.
 /// Near the rectangle its light is sampled by solid angle, farther off by area, and the
 /// sphere over its cone. The image and its half nearer the light agree within 0.6% and every
-/// pixel within 8% (the worst seen is 5%, at grazing pixels sampled by area), so neither the
+/// pixel within 12% (the worst seen is 7%, at grazing pixels sampled by area), so neither the
 /// light samples' densities nor the MIS weights of BSDF samples that hit the lights can be
 /// off (a density 3% high makes the near half 2-3% dark).
 #[test]
@@ -310,7 +310,7 @@ fn direct_light_from_near_lights_matches_the_closed_forms() {
                 let got = img.get(x, y).x;
                 let err = (got - want).abs() / want;
                 worst = worst.max(err);
-                assert!(err < 0.08, "{light}: pixel ({x}, {y}) at {p}: {got} against {want}");
+                assert!(err < 0.12, "{light}: pixel ({x}, {y}) at {p}: {got} against {want}");
                 let diff = (got - want) as f64;
                 all = (all.0 + diff, all.1 + want as f64);
                 if (p.x > 0.0) == (light == "rectangle") {
