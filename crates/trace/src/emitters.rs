@@ -130,6 +130,26 @@ fn parallelogram(v: &[Vec3A]) -> Option<(Piece, f32)> {
     Some((piece, area))
 }
 
+impl Emitter {
+    /// The spherical triangle of a triangle light seen from `p`, when `p` sees it large
+    /// enough to sample it so (the same answer for `sample` and `pdf`).
+    #[inline]
+    fn spherical_tri(&self, p: Vec3A) -> Option<SphericalTri> {
+        let Piece::Triangle { p0, e1, e2, normal, solid: true } = self.piece else { return None };
+        let d = p0 + (e1 + e2) * (1.0 / 3.0) - p;
+        looks_large(self.area, normal, d).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2], normal))?
+    }
+
+    /// The spherical rectangle of a rectangle light seen from `p`, when `p` sees it large
+    /// enough to sample it so (the same answer for `sample` and `pdf`).
+    #[inline]
+    fn spherical_rect(&self, p: Vec3A) -> Option<SphericalRect> {
+        let Piece::Rectangle { p0, x, lx, y, ly, normal } = self.piece else { return None };
+        let d = p0 + x * (0.5 * lx) + y * (0.5 * ly) - p;
+        looks_large(self.area, normal, d).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
+    }
+}
+
 fn triangle_piece(p0: Vec3A, e1: Vec3A, e2: Vec3A, solid: bool) -> Piece {
     Piece::Triangle { p0, e1, e2, normal: e1.cross(e2).normalize(), solid }
 }
@@ -253,64 +273,63 @@ impl Emitters {
         }
         .min(self.list.len() - 1);
         let e = &self.list[i];
-        let pick = e.pdf_area * e.area;
-        let by_solid_angle = |point: Vec3A, normal: Vec3A, pdf: f32| {
-            let wi = (point - p).normalize_or_zero();
-            (wi != Vec3A::ZERO && pdf.is_finite() && pdf > 0.0).then(|| LightSample {
-                wi,
-                target: offset_toward(point, normal, wi),
-                radiance: e.radiance,
-                pdf: pick * pdf,
-            })
-        };
-        let (point, normal) = match e.piece {
+        // The point, the light's normal there, and the density per unit solid angle when the
+        // point was drawn by solid angle (`None`: by area).
+        let (point, normal, solid) = match e.piece {
             Piece::Triangle { p0, e1, e2, normal, .. } => {
                 if !e.two_sided && normal.dot(p - p0) <= 0.0 {
                     return None;
                 }
-                if let Some(t) = self.spherical_tri(e, p) {
-                    return by_solid_angle(t.sample(u)?, normal, 1.0 / t.solid_angle());
+                match e.spherical_tri(p) {
+                    Some(t) => (t.sample(u)?, normal, Some(1.0 / t.solid_angle())),
+                    None => {
+                        let b = uniform_triangle(u);
+                        (p0 + e1 * b.x + e2 * b.y, normal, None)
+                    }
                 }
-                let b = uniform_triangle(u);
-                (p0 + e1 * b.x + e2 * b.y, normal)
             }
-            Piece::Parallelogram { p0, e1, e2, normal } => (p0 + e1 * u.x + e2 * u.y, normal),
+            Piece::Parallelogram { p0, e1, e2, normal } => (p0 + e1 * u.x + e2 * u.y, normal, None),
             Piece::Rectangle { p0, x, lx, y, ly, normal } => {
                 if !e.two_sided && normal.dot(p - p0) <= 0.0 {
                     return None;
                 }
-                if let Some(r) = self.spherical_rect(e, p) {
-                    return by_solid_angle(r.sample(u), normal, 1.0 / r.solid_angle());
+                match e.spherical_rect(p) {
+                    Some(r) => (r.sample(u), normal, Some(1.0 / r.solid_angle())),
+                    None => (p0 + x * (lx * u.x) + y * (ly * u.y), normal, None),
                 }
-                (p0 + x * (lx * u.x) + y * (ly * u.y), normal)
             }
-            Piece::Sphere { center, radius } => {
-                if let Some((point, normal)) = sphere_cone(p, center, radius, u) {
-                    return by_solid_angle(point, normal, sphere_cone_pdf(p, center, radius)?);
+            Piece::Sphere { center, radius } => match sphere_cone(p, center, radius, u) {
+                Some((point, normal, pdf)) => (point, normal, Some(pdf)),
+                None => {
+                    let n = uniform_sphere(u);
+                    (center + n * radius, n, None)
                 }
-                let n = uniform_sphere(u);
-                (center + n * radius, n)
-            }
+            },
             Piece::Disc { center, normal, radius } => {
                 let (a, b) = orthonormal_basis(normal);
                 let d = concentric_disc(u) * radius;
-                (center + a * d.x + b * d.y, normal)
+                (center + a * d.x + b * d.y, normal, None)
             }
         };
-        // By area: the density per solid angle is pdf_area r^2 / cos at the light.
         let d = point - p;
         let r2 = d.length_squared();
         if r2 <= 0.0 {
             return None;
         }
         let wi = d / r2.sqrt();
-        let c = -normal.dot(wi);
-        let cos_l = if e.two_sided { c.abs() } else { c };
-        if cos_l <= 0.0 {
-            return None;
-        }
-        let pdf = e.pdf_area * r2 / cos_l;
-        pdf.is_finite().then(|| LightSample {
+        let pdf = match solid {
+            Some(pdf) => e.pdf_area * e.area * pdf,
+            None => {
+                // By area: the density per solid angle is pdf_area r^2 / cos at the light.
+                let c = -normal.dot(wi);
+                let cos_l = if e.two_sided { c.abs() } else { c };
+                if cos_l <= 0.0 {
+                    return None;
+                }
+                e.pdf_area * r2 / cos_l
+            }
+        };
+        (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
             wi,
             target: offset_toward(point, normal, wi),
             radiance: e.radiance,
@@ -338,12 +357,12 @@ impl Emitters {
                 }
             }
             Piece::Rectangle { .. } => {
-                if let Some(r) = self.spherical_rect(e, p) {
+                if let Some(r) = e.spherical_rect(p) {
                     return Some(pick / r.solid_angle());
                 }
             }
             Piece::Triangle { .. } => {
-                if let Some(t) = self.spherical_tri(e, p) {
+                if let Some(t) = e.spherical_tri(p) {
                     return Some(pick / t.solid_angle());
                 }
             }
@@ -354,24 +373,6 @@ impl Emitters {
         let d = hit.point - p;
         let cos_l = hit.ng.dot(d).abs() / d.length();
         Some(e.pdf_area * d.length_squared() / cos_l.max(1e-12))
-    }
-
-    /// The spherical triangle of a triangle light seen from `p`, when `p` sees it large
-    /// enough to sample it so (the same answer for `sample` and `pdf`).
-    #[inline]
-    fn spherical_tri(&self, e: &Emitter, p: Vec3A) -> Option<SphericalTri> {
-        let Piece::Triangle { p0, e1, e2, normal, solid: true } = e.piece else { return None };
-        let d = p0 + (e1 + e2) * (1.0 / 3.0) - p;
-        looks_large(e.area, normal, d).then(|| SphericalTri::new(p, [p0, p0 + e1, p0 + e2]))?
-    }
-
-    /// The spherical rectangle of a rectangle light seen from `p`, when `p` sees it large
-    /// enough to sample it so (the same answer for `sample` and `pdf`).
-    #[inline]
-    fn spherical_rect(&self, e: &Emitter, p: Vec3A) -> Option<SphericalRect> {
-        let Piece::Rectangle { p0, x, lx, y, ly, normal } = e.piece else { return None };
-        let d = p0 + x * (0.5 * lx) + y * (0.5 * ly) - p;
-        looks_large(e.area, normal, d).then(|| SphericalRect::new(p, p0, x, lx, y, ly))?
     }
 }
 
@@ -508,8 +509,8 @@ mod tests {
                 }
             }
             assert!(lost < n / 3, "{p}: {lost} samples did not reach their light");
-            solid_rect += e.spherical_rect(&e.list[2], p).is_some() as u32;
-            solid_mesh += e.spherical_tri(&e.list[0], p).is_some() as u32;
+            solid_rect += e.list[2].spherical_rect(p).is_some() as u32;
+            solid_mesh += e.list[0].spherical_tri(p).is_some() as u32;
             // Uniform directions, counting those that meet a light's emitting side.
             let m = 400_000;
             let hits = (0..m)

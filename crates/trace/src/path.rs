@@ -176,9 +176,10 @@ impl PathTracer<'_> {
             let front = hit.ng.dot(wo) > 0.0;
             // Emission seen along the path, weighted against light sampling by MIS.
             if m.is_emissive() && (front || m.two_sided) {
-                // The previous vertex, behind any interfaces skipped on the way.
-                let prev = hit.point - ray.dir * (hit.t + skipped);
-                let w = match (!specular).then(|| self.emitters.pdf(prev, &hit)).flatten() {
+                // The light density seen from the previous vertex, behind any interfaces
+                // skipped on the way.
+                let light_pdf = || self.emitters.pdf(hit.point - ray.dir * (hit.t + skipped), &hit);
+                let w = match (!specular).then(light_pdf).flatten() {
                     Some(pdf) => power_heuristic(prev_pdf, (1.0 - self.env_pick()) * pdf),
                     None => 1.0,
                 };

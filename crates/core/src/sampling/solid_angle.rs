@@ -13,10 +13,10 @@ use std::f32::consts::TAU;
 const SMALL_CONE: f32 = 0.000_685_23;
 
 /// A point on a sphere seen from outside it, uniform over the cone of directions the sphere
-/// covers: (point, outward normal there). `None` from inside, on or within 1e-4 of the
-/// squared radius outside the sphere, and for a sphere of no size.
+/// covers: (point, outward normal there, density per unit solid angle). `None` from inside,
+/// on or within 1e-4 of the squared radius outside the sphere, and for a sphere of no size.
 #[inline]
-pub fn sphere_cone(p: Vec3A, center: Vec3A, radius: f32, u: Vec2) -> Option<(Vec3A, Vec3A)> {
+pub fn sphere_cone(p: Vec3A, center: Vec3A, radius: f32, u: Vec2) -> Option<(Vec3A, Vec3A, f32)> {
     let (d2, sin2_max) = sphere_sin2(p, center, radius)?;
     let wc = (center - p) / d2.sqrt();
     let sin_max = sin2_max.sqrt();
@@ -37,17 +37,22 @@ pub fn sphere_cone(p: Vec3A, center: Vec3A, radius: f32, u: Vec2) -> Option<(Vec
     let (sin_phi, cos_phi) = (TAU * u.y).sin_cos();
     let (tx, ty) = orthonormal_basis(wc);
     let n = -(tx * (sin_a * cos_phi) + ty * (sin_a * sin_phi) + wc * cos_a);
-    Some((center + n * radius, n))
+    Some((center + n * radius, n, cone_pdf(sin2_max)))
 }
 
 /// The solid-angle density of [`sphere_cone`] from `p` (the same for every point it gives),
-/// or `None` from inside or on the sphere.
+/// or `None` where it gives no points.
 #[inline]
 pub fn sphere_cone_pdf(p: Vec3A, center: Vec3A, radius: f32) -> Option<f32> {
-    let (_, sin2_max) = sphere_sin2(p, center, radius)?;
+    Some(cone_pdf(sphere_sin2(p, center, radius)?.1))
+}
+
+/// One over the solid angle of a cone whose half-angle has this `sin^2`.
+#[inline]
+fn cone_pdf(sin2_max: f32) -> f32 {
     let one_minus_cos =
         if sin2_max < SMALL_CONE { 0.5 * sin2_max } else { 1.0 - (1.0 - sin2_max).max(0.0).sqrt() };
-    Some(1.0 / (TAU * one_minus_cos))
+    1.0 / (TAU * one_minus_cos)
 }
 
 /// Squared distance to the centre and `sin^2` of the cone's half-angle, when `p` is outside.
@@ -192,16 +197,10 @@ fn angle_between(u: Vec3A, v: Vec3A) -> f32 {
     }
 }
 
-/// `v` without its component along the unit vector `w`, normalised.
-#[inline]
-fn orthogonal_part(v: Vec3A, w: Vec3A) -> Vec3A {
-    (v - w * v.dot(w)).normalize_or_zero()
-}
-
 impl SphericalTri {
-    /// The triangle `v0 v1 v2` seen from `origin`; `None` when the point is in its plane or
-    /// the triangle covers no measurable solid angle.
-    pub fn new(origin: Vec3A, v: [Vec3A; 3]) -> Option<Self> {
+    /// The triangle `v0 v1 v2`, of unit normal `normal`, seen from `origin`; `None` when the
+    /// point is in its plane or the triangle covers no measurable solid angle.
+    pub fn new(origin: Vec3A, v: [Vec3A; 3], normal: Vec3A) -> Option<Self> {
         let [a, b, c] = v.map(|q| (q - origin).normalize_or_zero());
         let (n_ab, n_bc, n_ca) =
             (a.cross(b).normalize_or_zero(), b.cross(c).normalize_or_zero(), c.cross(a).normalize_or_zero());
@@ -213,13 +212,14 @@ impl SphericalTri {
         let beta = angle_between(n_bc, -n_ab);
         let gamma = angle_between(n_ca, -n_bc);
         let solid_angle = alpha + beta + gamma - std::f32::consts::PI;
-        let normal = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
-        (solid_angle > 0.0 && solid_angle.is_finite() && normal != Vec3A::ZERO).then(|| SphericalTri {
+        // The angle at `a` again, as its cosine and sine, straight from the plane normals.
+        let cos_sin_alpha = (-n_ab.dot(n_ca), n_ab.cross(n_ca).length());
+        (solid_angle > 0.0 && solid_angle.is_finite()).then_some(SphericalTri {
             origin,
             a,
             b,
             c,
-            alpha: (alpha.cos(), alpha.sin()),
+            alpha: cos_sin_alpha,
             v0: v[0],
             normal,
             solid_angle,
@@ -249,10 +249,10 @@ impl SphericalTri {
             .clamp(-1.0, 1.0);
         let cos_bp = if cos_bp.is_nan() { 1.0 } else { cos_bp };
         let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
-        let cp = self.a * cos_bp + orthogonal_part(self.c, self.a) * sin_bp;
+        let cp = self.a * cos_bp + self.c.reject_from_normalized(self.a).normalize_or_zero() * sin_bp;
         let cos_t = 1.0 - u.y * (1.0 - cp.dot(self.b));
         let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-        let w = self.b * cos_t + orthogonal_part(cp, self.b) * sin_t;
+        let w = self.b * cos_t + cp.reject_from_normalized(self.b).normalize_or_zero() * sin_t;
         let t = self.normal.dot(self.v0 - self.origin) / self.normal.dot(w);
         (t > 0.0 && t.is_finite()).then(|| self.origin + w * t)
     }
@@ -378,7 +378,8 @@ mod tests {
             let mut sampler = Sampler::new(5, 0, 0);
             let n = 80_000;
             for _ in 0..n {
-                let (q, normal) = sphere_cone(p, center, radius, sampler.next_2d()).unwrap();
+                let (q, normal, density) = sphere_cone(p, center, radius, sampler.next_2d()).unwrap();
+                assert_eq!(density, pdf, "{dist}: the sample's density is sphere_cone_pdf's");
                 assert!(
                     ((q - center).length() - radius).abs() < 1e-4 * (1.0 + dist),
                     "{dist}: off the sphere"
@@ -398,6 +399,10 @@ mod tests {
         }
         assert!(sphere_cone(center, center, radius, Vec2::splat(0.5)).is_none());
         assert!(sphere_cone_pdf(center + Vec3A::X * 0.2, center, radius).is_none());
+    }
+
+    fn tri_normal(v: [Vec3A; 3]) -> Vec3A {
+        (v[1] - v[0]).cross(v[2] - v[0]).normalize()
     }
 
     /// Triangles near and far, at a slant, with a vertex nearly straight below.
@@ -422,11 +427,11 @@ mod tests {
                 [d.x as f64, d.y as f64, d.z as f64]
             };
             let want = triangle_solid_angle(f(v[0]), f(v[1]), f(v[2]));
-            let got = SphericalTri::new(o, v).unwrap().solid_angle() as f64;
+            let got = SphericalTri::new(o, v, tri_normal(v)).unwrap().solid_angle() as f64;
             assert!((got - want).abs() < 2e-4 * want.max(1e-2), "{o}: {got} against {want}");
         }
         let v = [Vec3A::ZERO, Vec3A::X, Vec3A::Y];
-        assert!(SphericalTri::new(Vec3A::new(2.0, 2.0, 0.0), v).is_none(), "in the plane");
+        assert!(SphericalTri::new(Vec3A::new(2.0, 2.0, 0.0), v, Vec3A::Z).is_none(), "in the plane");
     }
 
     /// Points land on the triangle, and the counts in its four midpoint sub-triangles follow
@@ -434,7 +439,7 @@ mod tests {
     #[test]
     fn triangle_samples_are_uniform_in_solid_angle() {
         for (o, v) in triangle_cases() {
-            let t = SphericalTri::new(o, v).unwrap();
+            let t = SphericalTri::new(o, v, tri_normal(v)).unwrap();
             let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
             let n = e1.cross(e2);
             // Barycentric coordinates of a point in the plane.
