@@ -21,7 +21,7 @@ use prism_core::shape::orthonormal_basis;
 /// against 4096-spp references: a floor 0.25 under a 1.2 x 1 light, direct light only, has
 /// 3.4x less error than by area at this bound (11x at 0.1, 16x at 0.05), the same light as a
 /// two-triangle mesh 1.65x; on Mitsuba's Cornell box 0.05 took 16% longer for 3% less error,
-/// and this bound gives 1% less error at a speed within the machine's noise.
+/// and this bound gives 1% less error for 3% more time (medians of 8 alternating runs).
 const SOLID_ANGLE_MIN: f32 = 0.2;
 
 #[derive(Clone, Copy, Debug)]
