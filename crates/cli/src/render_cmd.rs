@@ -15,6 +15,7 @@ use prism_trace::{AccelKind, PixelSampling, RenderOptions, Renderer, RendererOpt
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
+use prism_scene::{SceneMethod, SceneSampler};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -105,8 +106,10 @@ pub struct RenderArgs {
     /// (Radiance RGBE, linear).
     #[arg(short, long, default_value = "out.png")]
     pub output: PathBuf,
-    #[arg(long, value_enum, default_value_t = Method::Raycast)]
-    pub method: Method,
+    /// Rendering method (default: the one the scene names, e.g. a pbrt-v4 `Integrator`;
+    /// raycast for scenes that name none).
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
     /// Acceleration structure.
     #[arg(long, value_enum, default_value_t = AccelArg::Bvh)]
     pub accel: AccelArg,
@@ -170,9 +173,10 @@ pub struct RenderArgs {
     /// Print ray counts and rays per second after the render.
     #[arg(long)]
     pub stats: bool,
-    /// Random-number spreading: independent, stratified, halton or sobol.
-    #[arg(long, value_enum, default_value_t = SamplerArg::Independent)]
-    pub sampler: SamplerArg,
+    /// Random-number spreading: independent, stratified, halton or sobol (default: the
+    /// scene's `Sampler`, else independent).
+    #[arg(long, value_enum)]
+    pub sampler: Option<SamplerArg>,
     /// Render for this many seconds (in passes), then stop; with --spp, whichever comes first.
     #[arg(long)]
     pub time: Option<f64>,
@@ -239,13 +243,14 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     if spp == 0 || spp > MAX_SPP {
         bail!("--spp {spp}: must be between 1 and {MAX_SPP}");
     }
-    refuse_unused(&args)?;
-    if let Method::Raster | Method::Bsp = args.method {
+    let method = scene_method(&args, &scene);
+    refuse_unused(&args, method)?;
+    if let Method::Raster | Method::Bsp = method {
         let wopts = WriteOptions {
             tone: ToneSettings { exposure: args.exposure, tonemap },
             exr_precision: if args.half { ExrPrecision::Half } else { ExrPrecision::Float },
         };
-        let painter = matches!(args.method, Method::Bsp);
+        let painter = matches!(method, Method::Bsp);
         let out = crate::raster_cmd::Output {
             path: &args.output,
             write: wopts,
@@ -254,7 +259,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         };
         return crate::raster_cmd::run(&args.scene, scene, painter, &args.raster, &out);
     }
-    if let Method::Radiosity = args.method {
+    if let Method::Radiosity = method {
         let view = crate::radiosity_cmd::ViewArgs {
             shading: crate::radiosity_cmd::ShadingArg::Gouraud,
             no_specular: false,
@@ -329,7 +334,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         }
     };
     let opts = RendererOptions {
-        method: match args.method {
+        method: match method {
             Method::Raycast => prism_trace::Method::Raycast,
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
@@ -342,7 +347,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             sampling,
             tile: 16,
             total_spp: spp,
-            sampler: args.sampler.into(),
+            sampler: sampler(args.sampler, &scene).into(),
             ..Default::default()
         },
         lights: LightSampling { samples: args.light_samples, adaptive: args.adaptive_shadows },
@@ -440,8 +445,9 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let spp = out.spp_done;
     if !args.quiet || args.stats {
         eprintln!(
-            "{}: {}x{} {} spp, {} primitives, {:.3} s ({:.3} s loading) -> {}",
+            "{}: {}, {}x{} {} spp, {} primitives, {:.3} s ({:.3} s loading) -> {}",
             scene.name,
+            format!("{method:?}").to_lowercase(),
             w,
             h,
             spp,
@@ -493,10 +499,43 @@ fn checkpoint_path(output: &std::path::Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// The method to render with: `--method`, else the one the scene names (with one warning
+/// line when the file names an integrator Prism lacks and the path tracer stands in), else
+/// raycast.
+fn scene_method(args: &RenderArgs, scene: &prism_scene::Scene) -> Method {
+    if let Some(m) = args.method {
+        return m;
+    }
+    let Some(i) = &scene.settings.integrator else { return Method::Raycast };
+    if let Some(name) = &i.fallback_from {
+        eprintln!(
+            "warning: {}: integrator \"{name}\" is not implemented; rendering with the path tracer (same image, more noise where light is hard to reach)",
+            args.scene
+        );
+    }
+    match i.method {
+        SceneMethod::Raycast => Method::Raycast,
+        SceneMethod::Whitted => Method::Whitted,
+        SceneMethod::Path => Method::Path,
+        SceneMethod::Radiosity => Method::Radiosity,
+        SceneMethod::Raster => Method::Raster,
+    }
+}
+
+/// The sample pattern: `--sampler`, else the scene's, else independent.
+fn sampler(arg: Option<SamplerArg>, scene: &prism_scene::Scene) -> SamplerArg {
+    arg.unwrap_or(match scene.settings.sampler {
+        None | Some(SceneSampler::Independent) => SamplerArg::Independent,
+        Some(SceneSampler::Stratified) => SamplerArg::Stratified,
+        Some(SceneSampler::Halton) => SamplerArg::Halton,
+        Some(SceneSampler::Sobol) => SamplerArg::Sobol,
+    })
+}
+
 /// Options the chosen method would ignore are refused with one line, rather than dropped
 /// without a word.
-fn refuse_unused(args: &RenderArgs) -> Result<()> {
-    let ray_traced = !matches!(args.method, Method::Raster | Method::Bsp | Method::Radiosity);
+fn refuse_unused(args: &RenderArgs, method: Method) -> Result<()> {
+    let ray_traced = !matches!(method, Method::Raster | Method::Bsp | Method::Radiosity);
     if !ray_traced {
         let passes = [
             ("--aux", args.aux),
@@ -509,7 +548,7 @@ fn refuse_unused(args: &RenderArgs) -> Result<()> {
             bail!("{name}: only the ray tracers (--method raycast, whitted or path) take it");
         }
     }
-    if args.raster.camera_path.is_some() && !matches!(args.method, Method::Raster | Method::Bsp) {
+    if args.raster.camera_path.is_some() && !matches!(method, Method::Raster | Method::Bsp) {
         bail!("--camera-path: only --method raster and bsp draw camera paths");
     }
     Ok(())

@@ -274,3 +274,44 @@ fn aux_buffers_and_samplers() {
     let albedo = prism_core::image_io::read_image(&scratch("aux.albedo.exr")).unwrap();
     assert!(albedo.get(1, 8).x > 0.4 && albedo.get(1, 8).y < 0.1, "red wall albedo {}", albedo.get(1, 8));
 }
+
+/// The scene decides the method unless `--method` does: `cornell` names the path tracer, a
+/// pbrt-v4 file its `Integrator` (one warning line when Prism stands in with `path`), a file
+/// without one pbrt's default path tracer; `--method` overrides all of them.
+#[test]
+fn the_scene_names_its_method_and_flags_override_it() {
+    let out = scratch("method.png");
+    let out = out.to_str().unwrap();
+    let small = ["--width", "8", "--height", "8", "--spp", "1"];
+    let run = |scene: &str, extra: &[&str]| {
+        let mut a = vec!["render", scene, "-o", out];
+        a.extend_from_slice(&small);
+        a.extend_from_slice(extra);
+        let o = prism(&a);
+        assert!(o.status.success(), "{scene}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    assert!(run("cornell", &[]).contains("cornell: path,"), "cornell's default is path");
+    assert!(run("cornell", &["--method", "whitted"]).contains("cornell: whitted,"));
+    assert!(run("spheres", &[]).contains("spheres: raycast,"), "built-ins that name none ray cast");
+    let dir = scratch("methods");
+    std::fs::create_dir_all(&dir).unwrap();
+    let body = "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\"\nWorldBegin\nLightSource \"point\" \"point3 from\" [0 2 -4]\nShape \"sphere\"\n";
+    let write = |name: &str, head: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, format!("{head}{body}")).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let bdpt = write("bdpt.pbrt", "Integrator \"bdpt\" \"integer maxdepth\" [3]\n");
+    let err = run(&bdpt, &[]);
+    let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning:")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    assert!(warnings[0].contains("\"bdpt\"") && warnings[0].contains("path"), "{err}");
+    assert!(err.contains("bdpt: path,"), "{err}");
+    // An explicit method needs no stand-in, so no warning.
+    let err = run(&bdpt, &["--method", "raycast"]);
+    assert!(!err.contains("warning") && err.contains("bdpt: raycast,"), "{err}");
+    let none = write("none.pbrt", "");
+    let err = run(&none, &[]);
+    assert!(!err.contains("warning") && err.contains("none: path,"), "{err}");
+}

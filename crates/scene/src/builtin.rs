@@ -5,7 +5,7 @@
 #![allow(clippy::excessive_precision)]
 
 use crate::error::{Result, SceneError};
-use crate::scene::{Scene, Shape};
+use crate::scene::{Scene, SceneIntegrator, SceneMethod, Shape};
 use crate::{ColorSource, Light, Material, Texture};
 use glam::{Affine3A, Mat4, Vec3};
 use prism_core::color::luminance;
@@ -85,6 +85,7 @@ fn row_major(m: [[f32; 4]; 4]) -> Affine3A {
 pub fn cornell() -> Scene {
     let mut s = empty("cornell", pinhole(39.3077, Vec3::new(0.0, 0.0, 3.9), Vec3::ZERO, 256, 256));
     s.settings.max_depth = 8;
+    s.settings.integrator = Some(SceneIntegrator::exact(SceneMethod::Path));
     let white = s.add_material(one_sided("white", [0.885809, 0.698859, 0.666422]));
     let green = s.add_material(one_sided("green", [0.105421, 0.37798, 0.076425]));
     let red = s.add_material(one_sided("red", [0.570068, 0.0430135, 0.0443706]));
@@ -191,6 +192,7 @@ pub fn cornell_original() -> Result<Scene> {
     let imported = crate::mesh_io::load_mesh_file(&path)?;
     let cam = pinhole(39.3, Vec3::new(278.0, 273.0, -800.0), Vec3::new(278.0, 273.0, 0.0), 512, 512);
     let mut s = empty("cornell-original", cam);
+    s.settings.integrator = Some(SceneIntegrator::exact(SceneMethod::Path));
     let (mesh, _) = s.absorb(imported);
     for m in &mut s.materials {
         let rgb = match m.name.as_str() {
@@ -217,6 +219,7 @@ pub fn whitted() -> Scene {
     let mut s = empty("whitted", pinhole(45.0, Vec3::new(0.0, 1.2, 4.5), Vec3::new(0.0, 0.6, 0.0), 640, 480));
     s.settings.background = Rgb::new(0.25, 0.45, 0.85);
     s.settings.ambient = Rgb::splat(0.08);
+    s.settings.integrator = Some(SceneIntegrator::exact(SceneMethod::Whitted));
     s.textures.push(Texture::Checker { a: Rgb::new(0.8, 0.1, 0.05), b: Rgb::new(0.9, 0.8, 0.1), scale: 1.0 });
     let checker = s.add_material(Material {
         name: "checker".into(),

@@ -2,7 +2,7 @@
 //! types are errors (with the line), so a typo never silently renders the wrong scene.
 
 use crate::error::{Result, SceneError};
-use crate::scene::{Object, RenderSettings, Scene, Shape};
+use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, Shape};
 use crate::{ColorSource, Light, Material, Texture};
 use glam::{Affine3A, Quat, Vec3};
 use prism_core::shape::{Cone, Cylinder, InsideTest};
@@ -103,6 +103,8 @@ struct FileRender {
     ambient: Option<[f32; 3]>,
     environment: Option<PathBuf>,
     environment_scale: Option<f32>,
+    /// The method to render with unless `--method` says otherwise.
+    method: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -351,7 +353,24 @@ impl Builder<'_> {
             return Err(self.err("film.filter_radius must be in (0, 16]"));
         }
         let d = RenderSettings::default();
+        let integrator = match f.render.method.as_deref() {
+            None => None,
+            Some(m) => Some(SceneIntegrator::exact(match m {
+                "raycast" => SceneMethod::Raycast,
+                "whitted" => SceneMethod::Whitted,
+                "path" => SceneMethod::Path,
+                "radiosity" => SceneMethod::Radiosity,
+                "raster" => SceneMethod::Raster,
+                other => {
+                    return Err(self.err(format!(
+                        "render.method: unknown method '{other}' (raycast, whitted, path, radiosity, raster)"
+                    )));
+                }
+            })),
+        };
         let settings = RenderSettings {
+            integrator,
+            sampler: None,
             spp: f.render.spp.unwrap_or(d.spp),
             filter,
             background: f.render.background.map(v3).unwrap_or(d.background),

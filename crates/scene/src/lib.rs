@@ -24,4 +24,4 @@ pub mod scene;
 pub mod tessellate;
 
 pub use format::{load_scene_file, parse_scene};
-pub use scene::{Medium, Object, RenderSettings, Scene, Shape};
+pub use scene::{Medium, Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};

@@ -40,7 +40,7 @@
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
 use crate::pbrt::spectrum::{self, Piecewise};
-use crate::scene::{Object, RenderSettings, Scene, Shape};
+use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use crate::{ColorSource, Light, Material};
 use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec3};
 use prism_core::shape::{Cylinder, InsideTest};
@@ -191,6 +191,9 @@ impl Loader {
             spp: 4,
             filter: Filter::Gaussian { sigma: 0.5, radius: 2.0 },
             max_depth: UNLIMITED_DEPTH,
+            // Mitsuba's defaults when the file names none: `path` and `independent`.
+            integrator: Some(SceneIntegrator::exact(SceneMethod::Path)),
+            sampler: Some(SceneSampler::Independent),
             ..RenderSettings::default()
         };
         let camera =
@@ -599,12 +602,27 @@ impl Loader {
                 p.ignore(&["emitter_samples", "bsdf_samples", "shading_samples"]);
                 2
             }
+            // Bidirectional, light tracing: the same image, which the path tracer renders too.
+            "bdpt" | "ptracer" => {
+                let depth = p.int(d, "max_depth", -1)?;
+                p.ignore(&["rr_depth", "samples_per_pass"]);
+                match depth {
+                    -1 => UNLIMITED_DEPTH,
+                    0..=100_000 => depth as u32,
+                    _ => return Err(d.err(n, format!("max_depth {depth} is not -1 or in 0..=100000"))),
+                }
+            }
             other => {
-                return Err(
-                    d.err(n, format!("integrator \"{other}\" is not supported (path, volpath, direct)"))
-                );
+                return Err(d.err(
+                    n,
+                    format!("integrator \"{other}\" is not supported (path, volpath, volpathmis, direct, bdpt, ptracer)"),
+                ));
             }
         };
+        self.scene.settings.integrator = Some(SceneIntegrator {
+            method: SceneMethod::Path,
+            fallback_from: matches!(p.ty.as_str(), "bdpt" | "ptracer").then(|| p.ty.clone()),
+        });
         if p.bool(d, "hide_emitters", false)? {
             return Err(d.err(n, "hide_emitters is not supported"));
         }
@@ -737,6 +755,11 @@ impl Loader {
         }
         let spp = p.int(d, "sample_count", 4)?;
         p.ignore(&["seed", "jitter", "strength"]); // the noise pattern only
+        self.scene.settings.sampler = Some(match p.ty.as_str() {
+            "independent" => SceneSampler::Independent,
+            "ldsampler" => SceneSampler::Sobol,
+            _ => SceneSampler::Stratified,
+        });
         self.check_unused(d, &p)?;
         if !(1..=1 << 24).contains(&spp) {
             return Err(d.err(n, format!("sample_count {spp} is not in 1..=16777216")));

@@ -48,7 +48,7 @@ pub mod spectrum;
 
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
-use crate::scene::{Object, RenderSettings, Scene, Shape};
+use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use crate::{ColorSource, Light, Material, Texture};
 use glam::{Affine3A, DMat4, DVec3, DVec4, Vec2, Vec3};
 use lexer::{Tok, Token};
@@ -167,6 +167,9 @@ impl Loader {
             spp: 16,
             filter: Filter::Gaussian { sigma: 0.5, radius: 1.5 },
             max_depth: 6,
+            // pbrt-v4's defaults when the file names none: `volpath` and `zsobol`.
+            integrator: Some(SceneIntegrator::exact(SceneMethod::Path)),
+            sampler: Some(SceneSampler::Sobol),
             ..RenderSettings::default()
         };
         let camera = Camera::look_at(CameraKind::Pinhole { fov: 1.0 }, Vec3::ZERO, Vec3::Z, Vec3::Y, 1, 1)
@@ -809,6 +812,12 @@ impl Loader {
             p.int("pixelsamples", 16).map_err(pe)?
         };
         self.check_unused(p, &format!("Sampler \"{ty}\""))?;
+        self.scene.settings.sampler = Some(match ty {
+            "independent" | "random" => SceneSampler::Independent,
+            "stratified" | "maxmindist" => SceneSampler::Stratified,
+            "halton" => SceneSampler::Halton,
+            _ => SceneSampler::Sobol,
+        });
         if !(1..=1 << 24).contains(&spp) {
             return Err(self.fail(format!("Sampler: {spp} samples per pixel is not in 1..=16777216")));
         }
@@ -863,6 +872,15 @@ impl Loader {
         self.check_unused(p, &format!("Integrator \"{ty}\""))?;
         // pbrt counts bounces (0: emitters only); Prism counts path segments (1: emitters only).
         self.scene.settings.max_depth = depth as u32 + 1;
+        // Prism's path tracer solves what pbrt's path tracers solve; the others (bidirectional,
+        // photon mapping, Metropolis, light tracing) converge to the same image, which the
+        // path tracer renders too, only slower where light is hard to find.
+        let exact = matches!(ty, "path" | "volpath" | "simplepath" | "simplevolpath");
+        self.scene.settings.integrator = Some(SceneIntegrator {
+            method: SceneMethod::Path,
+            fallback_from: (!exact).then(|| ty.to_string()),
+        });
+
         Ok(())
     }
 

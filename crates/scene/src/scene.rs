@@ -99,6 +99,48 @@ pub struct RenderSettings {
     /// An equirectangular environment map around the scene (replaces `background`), with a
     /// radiance scale. Row 0 is straight up (+y); u = 0.5 looks down -z.
     pub environment: Option<(Arc<prism_core::HdrImage>, f32)>,
+    /// The method the scene asks for (a pbrt-v4 `Integrator`, a Mitsuba `<integrator>`, a
+    /// built-in's own choice); `None` leaves it to the renderer's default. The command line's
+    /// `--method` overrides it.
+    pub integrator: Option<SceneIntegrator>,
+    /// The sample pattern the scene asks for (pbrt-v4 `Sampler`, Mitsuba `<sampler>`).
+    pub sampler: Option<SceneSampler>,
+}
+
+/// The rendering method a scene file names, mapped to one Prism has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneMethod {
+    Raycast,
+    Whitted,
+    Path,
+    Radiosity,
+    Raster,
+}
+
+/// A scene's integrator: the method Prism uses for it, and, when the file named one Prism
+/// lacks (pbrt's `bdpt`, `sppm`, `mlt`, Mitsuba's `bdpt`, `ptracer`, ...), that name, so that
+/// the renderer can say in one line what it fell back from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneIntegrator {
+    pub method: SceneMethod,
+    pub fallback_from: Option<String>,
+}
+
+impl SceneIntegrator {
+    pub fn exact(method: SceneMethod) -> Self {
+        SceneIntegrator { method, fallback_from: None }
+    }
+}
+
+/// Sample patterns a scene can ask for, as Prism's samplers. Names Prism has no exact match
+/// for map to the nearest kind (pbrt's `zsobol`, `paddedsobol` and `pmj02bn` are Sobol-like
+/// low-discrepancy patterns; Mitsuba's `multijitter` and `orthogonal` are stratified).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneSampler {
+    Independent,
+    Stratified,
+    Halton,
+    Sobol,
 }
 
 impl Default for RenderSettings {
@@ -110,6 +152,8 @@ impl Default for RenderSettings {
             ambient: Rgb::ZERO,
             max_depth: 8,
             environment: None,
+            integrator: None,
+            sampler: None,
         }
     }
 }

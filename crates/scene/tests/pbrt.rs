@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3};
 use prism_core::{CameraKind, Filter, Mesh, Rgb};
 use prism_scene::pbrt::{load_pbrt, spectrum};
-use prism_scene::{Light, Scene, Shape};
+use prism_scene::{Light, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use std::path::PathBuf;
 
 fn scratch(test: &str) -> PathBuf {
@@ -394,6 +394,14 @@ fn orthographic_camera_default_film_and_integrator() {
     assert_eq!(s.settings.max_depth, 6, "pbrt's default maxdepth 5");
     assert_eq!(s.settings.spp, 16);
     assert_eq!(s.settings.filter, Filter::Gaussian { sigma: 0.5, radius: 1.5 });
+    // pbrt-v4's default integrator (volpath) and sampler (zsobol).
+    assert_eq!(s.settings.integrator, Some(SceneIntegrator::exact(SceneMethod::Path)));
+    assert_eq!(s.settings.sampler, Some(SceneSampler::Sobol));
+    let p = write(&dir, "b.pbrt", "Integrator \"sppm\"\nSampler \"halton\"\nWorldBegin\n");
+    let b = load_pbrt(&p).unwrap();
+    let i = b.settings.integrator.unwrap();
+    assert_eq!((i.method, i.fallback_from.as_deref()), (SceneMethod::Path, Some("sppm")));
+    assert_eq!(b.settings.sampler, Some(SceneSampler::Halton));
     // No LookAt: pbrt's camera at the origin looks down +z.
     let r = s.camera.generate_ray(Vec2::new(640.0, 360.0), Vec2::ZERO, 0.0);
     assert!(close(r.dir.into(), Vec3::Z, 1e-6));
