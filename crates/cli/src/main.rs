@@ -17,6 +17,7 @@ mod render_cmd;
 mod report;
 mod scene_arg;
 mod threads;
+mod view_cmd;
 mod volume_cmd;
 mod volume_render;
 
@@ -48,6 +49,8 @@ enum Command {
     /// Benchmarks: each prints a table, or one JSON object with --json.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Serve a scene to the browser: every renderer interactive, with live statistics.
+    View(view_cmd::ViewArgs),
     /// Summarise a scene, mesh or image file.
     Info {
         /// A scene (.toml or built-in name), mesh (.obj .ply .gltf .glb) or image (.png .jpg .exr .hdr .pfm).
@@ -94,6 +97,7 @@ fn main() -> ExitCode {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::View(args) => view_cmd::run(args),
         Command::Info { file } => info::run(&file).map(|()| ExitCode::SUCCESS),
         Command::Volume(c) => volume_cmd::run(c).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Whitted(a)) => bench_whitted::run(a).map(|()| ExitCode::SUCCESS),

@@ -1,0 +1,296 @@
+//! The render thread: one loop that renders what the shared state asks for, at native speed
+//! on every core, and publishes each frame once for all clients.
+//!
+//! Sockets change [`ViewState`] under its lock, bump a generation and raise the cancel flag;
+//! the loop lowers the flag under the same lock when it takes a snapshot, so a change can
+//! never be missed, and a frame in flight for an old camera stops within a pixel. Frames go
+//! out through a `watch` channel, which holds only the latest: a slow client skips frames
+//! rather than queueing them.
+
+use crate::camera::camera_at;
+use crate::encode::encode;
+use crate::frame::Frame;
+use crate::protocol::{CameraPose, Method};
+use crate::rasterize::{Painter, draw_culled};
+use crate::settings::{Invalidates, ViewState};
+use crate::tracer::{Accumulation, Pass, Tracer};
+use prism_core::{Camera, HdrImage};
+use prism_raster::cull::Culler;
+use prism_raster::worlds::World;
+use serde_json::{Value, json};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+use tokio::sync::watch;
+
+/// Everything the sockets and the render thread share.
+pub struct Shared {
+    pub state: Mutex<ViewState>,
+    pub wake: Condvar,
+    /// Raised with every change that makes the frame in flight useless.
+    pub cancel: AtomicBool,
+    pub frames: watch::Sender<Option<Arc<Frame>>>,
+    /// The linear image of the latest frame, for saving.
+    pub latest: Mutex<Option<Arc<HdrImage>>>,
+    pub default_pose: CameraPose,
+    pub shutdown: AtomicBool,
+}
+
+impl Shared {
+    pub fn lock(&self) -> MutexGuard<'_, ViewState> {
+        // A panic elsewhere while holding the lock leaves plain data behind: keep serving.
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Apply `f` to the state, which says what the change invalidates, and wake the render
+    /// thread for it.
+    pub fn change(&self, f: impl FnOnce(&mut ViewState) -> Invalidates) {
+        let mut g = self.lock();
+        match f(&mut g) {
+            Invalidates::Nothing => return,
+            Invalidates::Encoding => g.encode_generation += 1,
+            Invalidates::Render => {
+                g.render_generation += 1;
+                self.cancel.store(true, Ordering::SeqCst);
+            }
+        }
+        drop(g);
+        self.wake.notify_all();
+    }
+
+    pub fn stop(&self) {
+        self.shutdown.store(true, Ordering::SeqCst);
+        self.cancel.store(true, Ordering::SeqCst);
+        self.wake.notify_all();
+    }
+}
+
+/// The renderers, each built on first use and kept.
+pub struct Engine {
+    shared: Arc<Shared>,
+    lens: Camera,
+    /// The world until the culler takes it.
+    world: Option<World>,
+    culler: Option<Culler>,
+    tracer: Option<Tracer>,
+    painter: Option<Painter>,
+    acc: Option<Accumulation>,
+    acc_generation: u64,
+    preview_shown: bool,
+    rendered_generation: u64,
+    encoded_generation: u64,
+    /// The last frame's linear image and header, encoded again for an exposure change.
+    last: Option<(Arc<HdrImage>, Value)>,
+    seq: u64,
+}
+
+/// What the loop does next.
+enum Next {
+    Work,
+    Wait(Option<Duration>),
+}
+
+impl Engine {
+    /// `world` or `culler` (which holds the world) must be given.
+    pub fn new(shared: Arc<Shared>, world: Option<World>, culler: Option<Culler>) -> Option<Engine> {
+        let lens = match (&world, &culler) {
+            (Some(w), _) => w.scene.camera.clone(),
+            (None, Some(c)) => c.world().scene.camera.clone(),
+            (None, None) => return None,
+        };
+        Some(Engine {
+            shared,
+            lens,
+            world,
+            culler,
+            tracer: None,
+            painter: None,
+            acc: None,
+            acc_generation: u64::MAX,
+            preview_shown: false,
+            rendered_generation: u64::MAX,
+            encoded_generation: u64::MAX,
+            last: None,
+            seq: 0,
+        })
+    }
+
+    fn world(&self) -> &World {
+        match (&self.world, &self.culler) {
+            (Some(w), _) => w,
+            (None, Some(c)) => c.world(),
+            (None, None) => unreachable!("the engine always holds the world or the culler"),
+        }
+    }
+
+    fn next(&self, st: &ViewState, now: Instant) -> Next {
+        if st.render_generation != self.rendered_generation || st.encode_generation != self.encoded_generation
+        {
+            return Next::Work;
+        }
+        if !st.settings.method.progressive() {
+            return Next::Wait(None);
+        }
+        if st.interactive(now) {
+            // A preview is up; refine once the drag is over (or its deadline passes).
+            return Next::Wait(st.interactive_until.map(|t| t.saturating_duration_since(now)));
+        }
+        let passes = self.acc.as_ref().map_or(0, |a| a.passes);
+        if self.preview_shown || passes < st.settings.spp { Next::Work } else { Next::Wait(None) }
+    }
+
+    /// Render until told to stop.
+    pub fn run(mut self) {
+        let shared = self.shared.clone();
+        loop {
+            let st = {
+                let mut g = shared.lock();
+                loop {
+                    if shared.shutdown.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    match self.next(&g, Instant::now()) {
+                        Next::Work => break,
+                        Next::Wait(None) => g = shared.wake.wait(g).unwrap_or_else(|e| e.into_inner()),
+                        Next::Wait(Some(d)) => {
+                            g = shared.wake.wait_timeout(g, d).unwrap_or_else(|e| e.into_inner()).0;
+                        }
+                    }
+                }
+                shared.cancel.store(false, Ordering::SeqCst);
+                g.clone()
+            };
+            self.step(&st);
+        }
+    }
+
+    fn step(&mut self, st: &ViewState) {
+        let s = &st.settings;
+        let Some(camera) = camera_at(&self.lens, &st.pose, s.width, s.height) else {
+            // (The protocol refuses degenerate poses; nothing to draw if one got here.)
+            self.rendered_generation = st.render_generation;
+            return;
+        };
+        if st.render_generation != self.acc_generation {
+            self.acc = None;
+            self.acc_generation = st.render_generation;
+        }
+        let fresh = st.render_generation != self.rendered_generation;
+        let shared = self.shared.clone();
+        let cancel = &shared.cancel;
+        let (image, stats, render_ms, preview) = match s.method {
+            Method::Raycast | Method::Whitted | Method::Path => {
+                let passes = self.acc.as_ref().map_or(0, |a| a.passes);
+                let preview = st.interactive(Instant::now());
+                if (preview && !fresh) || (!preview && passes >= s.spp) {
+                    return self.encode_again(st);
+                }
+                if self.tracer.is_none() {
+                    let n = self.world().scene.triangle_count();
+                    self.status(&format!("building the ray tracer's BVH over {n} triangles"));
+                    self.tracer = Some(Tracer::new(self.world().scene.clone()));
+                }
+                let Some(tracer) = self.tracer.as_mut() else { return };
+                let result = if preview {
+                    tracer.preview(&camera, s, cancel)
+                } else {
+                    tracer.refine(&mut self.acc, &camera, s, cancel)
+                };
+                let Some(Pass { image, stats, time }) = result else { return };
+                self.preview_shown = preview;
+                let acc = self.acc.as_ref();
+                let total = acc.map_or(stats, |a| a.stats);
+                let secs = time.as_secs_f64().max(1e-9);
+                let stats = json!({
+                    "kind": "trace",
+                    "primitives": tracer.primitive_count(),
+                    "spp": if preview { 1 } else { acc.map_or(0, |a| a.passes) },
+                    "target_spp": s.spp,
+                    "rays": {
+                        "primary": total.primary, "shadow": total.shadow,
+                        "reflection": total.reflection, "refraction": total.refraction,
+                        "total": total.total(), "max_depth": total.max_depth,
+                    },
+                    "pass_rays": stats.total(),
+                    "mrays_per_s": stats.total() as f64 / secs / 1e6,
+                    "accumulated_ms": acc.map_or(0.0, |a| a.time.as_secs_f64() * 1e3),
+                });
+                (image, stats, secs * 1e3, preview)
+            }
+            Method::Raster | Method::Bsp => {
+                if !fresh {
+                    return self.encode_again(st);
+                }
+                let drawn = if s.method == Method::Raster {
+                    if self.culler.is_none() {
+                        let Some(world) = self.world.take() else { return };
+                        self.status(&format!("preparing culling over {} objects", world.scene.objects.len()));
+                        self.culler = Some(Culler::new(world));
+                    }
+                    let Some(culler) = self.culler.as_mut() else { return };
+                    draw_culled(culler, &camera, s)
+                } else {
+                    if self.painter.is_none() {
+                        self.status("building the BSP tree");
+                        self.painter = Some(Painter::new(self.world()));
+                    }
+                    let Some(painter) = self.painter.as_ref() else { return };
+                    painter.draw(&camera, s)
+                };
+                match drawn {
+                    Ok(d) => (d.image, d.stats, d.time_ms, false),
+                    Err(e) => {
+                        self.status(&format!("{} failed: {e}", s.method.name()));
+                        self.rendered_generation = st.render_generation;
+                        return;
+                    }
+                }
+            }
+        };
+        let header = json!({
+            "kind": "frame",
+            "method": s.method.name(),
+            "width": image.width, "height": image.height,
+            "preview": preview,
+            "render_ms": render_ms,
+            "camera": st.pose,
+            "settings": s,
+            "stats": stats,
+        });
+        self.rendered_generation = st.render_generation;
+        self.publish(Arc::new(image), header, st);
+    }
+
+    /// The same radiance with a new exposure, tone curve or format.
+    fn encode_again(&mut self, st: &ViewState) {
+        self.encoded_generation = st.encode_generation;
+        if let Some((image, mut header)) = self.last.clone() {
+            header["settings"] = json!(st.settings);
+            self.publish(image, header, st);
+        }
+    }
+
+    fn publish(&mut self, image: Arc<HdrImage>, mut header: Value, st: &ViewState) {
+        let s = &st.settings;
+        self.encoded_generation = st.encode_generation;
+        let t = Instant::now();
+        let bytes = match encode(&image, &s.tone(), s.format, s.quality) {
+            Ok(b) => b,
+            Err(e) => return self.status(&e),
+        };
+        header["format"] = json!(s.format);
+        header["encode_ms"] = json!(t.elapsed().as_secs_f64() * 1e3);
+        header["bytes"] = json!(bytes.len());
+        self.seq += 1;
+        *self.shared.latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(image.clone());
+        self.last = Some((image, header.clone()));
+        self.shared.frames.send_replace(Some(Arc::new(Frame::new(self.seq, header, &bytes))));
+    }
+
+    /// A message in place of a frame (while a structure is built, or when drawing failed).
+    fn status(&mut self, text: &str) {
+        self.seq += 1;
+        let header = json!({"kind": "status", "message": text});
+        self.shared.frames.send_replace(Some(Arc::new(Frame::new(self.seq, header, &[]))));
+    }
+}

@@ -1,0 +1,331 @@
+// prism view: the thin client. The server renders; this page shows frames, turns mouse and
+// keys into camera poses, and sends settings. Messages: see the README's `prism view`.
+'use strict';
+
+const $ = (id) => document.getElementById(id);
+const canvas = $('view');
+const ctx = canvas.getContext('2d');
+const token = new URLSearchParams(location.search).get('token');
+const wsUrl = `ws://${location.host}/ws` + (token ? `?token=${encodeURIComponent(token)}` : '');
+
+// What tests and curious users can read: window.prism.
+const state = {
+  socket: null, hello: null, settings: null, pose: null, header: null,
+  frames: 0, previews: 0, errors: [], frameTimes: [], lastSave: null,
+};
+window.prism = state;
+
+// ---- vectors ----
+const add = (a, b) => a.map((v, i) => v + b[i]);
+const sub = (a, b) => a.map((v, i) => v - b[i]);
+const mul = (a, s) => a.map((v) => v * s);
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const len = (a) => Math.sqrt(dot(a, a));
+const norm = (a) => mul(a, 1 / (len(a) || 1));
+// Rodrigues: v turned by angle about the unit axis k.
+function rotate(v, k, angle) {
+  const c = Math.cos(angle), s = Math.sin(angle);
+  return add(add(mul(v, c), mul(cross(k, v), s)), mul(k, dot(k, v) * (1 - c)));
+}
+
+// ---- the socket ----
+function send(msg) {
+  if (state.socket && state.socket.readyState === WebSocket.OPEN) state.socket.send(JSON.stringify(msg));
+}
+state.send = send;
+
+function connect() {
+  const ws = new WebSocket(wsUrl);
+  ws.binaryType = 'arraybuffer';
+  state.socket = ws;
+  ws.onopen = () => setStatus('connected, waiting for the first frame');
+  ws.onclose = () => { setStatus('disconnected: reload to reconnect'); };
+  ws.onmessage = (ev) => {
+    if (typeof ev.data === 'string') return onText(JSON.parse(ev.data));
+    onBinary(ev.data);
+  };
+}
+
+function onText(m) {
+  if (m.type === 'hello') {
+    state.hello = m;
+    state.pose = m.camera;
+    $('scene').textContent = `${m.scene} · ${m.triangles.toLocaleString()} triangles`;
+    const sel = $('method');
+    sel.innerHTML = '';
+    for (const name of m.methods) sel.add(new Option(name, name));
+    showSettings(m.settings);
+    showCamera(m.camera);
+  } else if (m.type === 'error') {
+    state.errors.push(m.message);
+    $('error').textContent = m.message;
+  }
+}
+
+// A binary message: u32 LE header length, JSON header, image bytes.
+async function onBinary(buf) {
+  const n = new DataView(buf).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  const image = new Uint8Array(buf, 4 + n);
+  if (header.kind === 'status') return setStatus(header.message);
+  const type = header.format === 'png' ? 'image/png' : 'image/jpeg';
+  if (header.kind === 'save') return download(new Blob([image], { type: 'image/png' }));
+  const bitmap = await createImageBitmap(new Blob([image], { type }));
+  const s = header.settings;
+  if (canvas.width !== s.width || canvas.height !== s.height) {
+    canvas.width = s.width; canvas.height = s.height;
+  }
+  // A preview is smaller: drawn scaled up to the frame.
+  ctx.imageSmoothingEnabled = true;
+  ctx.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
+  bitmap.close();
+  state.header = header;
+  state.frames += 1;
+  if (header.preview) state.previews += 1;
+  const now = performance.now();
+  state.frameTimes.push(now);
+  while (state.frameTimes.length > 1 && now - state.frameTimes[0] > 2000) state.frameTimes.shift();
+  if (!dragging && !flying()) showSettings(s);
+  showStats(header);
+}
+
+function download(blob) {
+  state.lastSave = blob;
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = `${(state.hello && state.hello.scene) || 'prism'}.png`;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+function setStatus(t) { $('status').textContent = t; }
+
+// ---- statistics ----
+function fmt(x, digits = 0) {
+  if (x === undefined || x === null) return '';
+  return Number(x).toLocaleString(undefined, { maximumFractionDigits: digits, minimumFractionDigits: digits });
+}
+
+function fps() {
+  const t = state.frameTimes;
+  if (t.length < 2) return 0;
+  return (t.length - 1) / ((t[t.length - 1] - t[0]) / 1000);
+}
+
+function showStats(h) {
+  const st = h.stats || {};
+  const rows = [
+    ['method', h.method + (h.preview ? ' (preview)' : '')],
+    ['frame', `${h.width} × ${h.height}`],
+    ['render ms', fmt(h.render_ms, 1)],
+    ['encode ms', fmt(h.encode_ms, 1)],
+    ['fps', fmt(fps(), 1)],
+    ['frame bytes', fmt(h.bytes)],
+  ];
+  if (st.kind === 'trace') {
+    rows.push(['spp', `${fmt(st.spp)} / ${fmt(st.target_spp)}`]);
+    rows.push(['rays', fmt(st.rays.total)]);
+    rows.push(['primary / shadow', `${fmt(st.rays.primary)} / ${fmt(st.rays.shadow)}`]);
+    rows.push(['reflection / refraction', `${fmt(st.rays.reflection)} / ${fmt(st.rays.refraction)}`]);
+    rows.push(['deepest ray', fmt(st.rays.max_depth)]);
+    rows.push(['Mrays/s', fmt(st.mrays_per_s, 2)]);
+  } else if (st.kind === 'raster') {
+    rows.push(['world triangles', fmt(st.world_triangles)]);
+    rows.push(['objects drawn', fmt(st.objects_drawn)]);
+    rows.push(['triangles submitted', fmt(st.triangles_submitted)]);
+    rows.push(['triangles set up', fmt(st.triangles_drawn)]);
+    rows.push(['fragments', fmt(st.fragments)]);
+    rows.push(['hierarchy nodes', fmt(st.nodes_visited)]);
+  } else if (st.kind === 'bsp') {
+    rows.push(['world triangles', fmt(st.world_triangles)]);
+    rows.push(['BSP pieces', fmt(st.pieces)]);
+    rows.push(['triangles drawn', fmt(st.triangles_drawn)]);
+    rows.push(['fragments', fmt(st.fragments)]);
+  }
+  $('stats').tBodies[0].innerHTML = rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join('');
+  const cull = $('cullstats');
+  cull.classList.toggle('hidden', st.kind !== 'raster');
+  if (st.kind === 'raster') {
+    cull.tBodies[0].innerHTML = st.stages.map((s) =>
+      `<tr data-stage="${s.name}"><td>${s.name}</td><td>${fmt(s.objects_in)}</td><td>${fmt(s.objects_culled)}</td>` +
+      `<td>${fmt(s.triangles_in)}</td><td>${fmt(s.triangles_culled)}</td><td>${fmt(s.ms, 2)}</td></tr>`).join('');
+  }
+  setStatus(`frame ${h.seq} · ${fmt(fps(), 1)} fps` + (h.preview ? ' · preview' : ''));
+  if (!dragging && !flying()) showCamera(h.camera);
+}
+
+function showCamera(p) {
+  const v = (a) => a.map((x) => x.toFixed(3).padStart(9)).join(' ');
+  $('camera').textContent = `eye    ${v(p.eye)}\ntarget ${v(p.target)}\nup     ${v(p.up)}`;
+}
+
+// ---- settings ----
+const cullIds = ['pvs', 'portals', 'frustum', 'detail', 'hzb', 'backface'];
+
+function showSettings(s) {
+  state.settings = s;
+  for (const k of ['method', 'spp', 'max_depth', 'exposure', 'tonemap', 'shading', 'format', 'width', 'height']) {
+    const el = $(k);
+    if (document.activeElement !== el) el.value = s[k];
+  }
+  $('exposure_out').textContent = s.exposure;
+  for (const c of cullIds) $('cull_' + c).checked = !!s.cull[c];
+  $('culling').classList.toggle('hidden', s.method !== 'raster');
+}
+
+function number(id) { return Number($(id).value); }
+
+function bindSettings() {
+  const on = (id, f) => $(id).addEventListener('change', () => send({ type: 'settings', ...f() }));
+  on('method', () => ({ method: $('method').value }));
+  on('spp', () => ({ spp: number('spp') }));
+  on('max_depth', () => ({ max_depth: number('max_depth') }));
+  on('tonemap', () => ({ tonemap: $('tonemap').value }));
+  on('shading', () => ({ shading: $('shading').value }));
+  on('format', () => ({ format: $('format').value }));
+  on('width', () => ({ width: number('width') }));
+  on('height', () => ({ height: number('height') }));
+  $('exposure').addEventListener('input', () => {
+    $('exposure_out').textContent = $('exposure').value;
+    send({ type: 'settings', exposure: number('exposure') });
+  });
+  const cull = () => Object.fromEntries(cullIds.map((c) => [c, $('cull_' + c).checked]));
+  for (const c of cullIds) $('cull_' + c).addEventListener('change', () => send({ type: 'settings', cull: cull() }));
+  $('save').addEventListener('click', () => send({ type: 'save' }));
+  $('reset').addEventListener('click', () => {
+    if (state.hello) state.pose = state.hello.default_camera;
+    send({ type: 'reset_camera' });
+    showCamera(state.pose);
+  });
+}
+
+// ---- camera: orbit, pan, zoom, fly ----
+let dragging = null;
+const keys = new Set();
+let pending = false;
+const flying = () => [...keys].some((k) => 'wasdqe'.includes(k));
+
+// Send the pose at most once per animation frame; `interactive` while the user moves.
+function poseChanged(interactive) {
+  showCamera(state.pose);
+  if (!interactive) return send({ type: 'camera', ...state.pose, interactive: false });
+  if (pending) return;
+  pending = true;
+  requestAnimationFrame(() => {
+    pending = false;
+    send({ type: 'camera', ...state.pose, interactive: true });
+  });
+}
+
+function orbit(dx, dy) {
+  const p = state.pose;
+  const up = norm(p.up);
+  let off = sub(p.eye, p.target);
+  off = rotate(off, up, -dx * 0.005);
+  const right = norm(cross(sub(p.target, p.eye), up));
+  const turned = rotate(off, right, -dy * 0.005);
+  // Not over the pole: keep the view at least a little off the up axis.
+  const c = dot(norm(turned), up);
+  if (Math.abs(c) < 0.995) off = turned;
+  p.eye = add(p.target, off);
+}
+
+function pan(dx, dy) {
+  const p = state.pose;
+  const f = sub(p.target, p.eye);
+  const d = len(f);
+  const right = norm(cross(f, p.up));
+  const up = norm(cross(right, f));
+  const k = d * 0.0015;
+  const move = add(mul(right, -dx * k), mul(up, dy * k));
+  p.eye = add(p.eye, move);
+  p.target = add(p.target, move);
+}
+
+function zoom(amount) {
+  const p = state.pose;
+  const off = sub(p.eye, p.target);
+  const s = Math.exp(amount * 0.001);
+  if (len(off) * s > 1e-4) p.eye = add(p.target, mul(off, s));
+}
+
+function sceneSize() {
+  const b = state.hello && state.hello.bounds;
+  return b ? len(sub(b[1], b[0])) : 10;
+}
+
+function fly(dt) {
+  const p = state.pose;
+  const f = norm(sub(p.target, p.eye));
+  const right = norm(cross(f, p.up));
+  const up = norm(p.up);
+  const speed = sceneSize() * 0.15 * dt * (keys.has('shift') ? 4 : 1);
+  let m = [0, 0, 0];
+  if (keys.has('w')) m = add(m, f);
+  if (keys.has('s')) m = sub(m, f);
+  if (keys.has('d')) m = add(m, right);
+  if (keys.has('a')) m = sub(m, right);
+  if (keys.has('e')) m = add(m, up);
+  if (keys.has('q')) m = sub(m, up);
+  if (len(m) === 0) return false;
+  m = mul(norm(m), speed);
+  p.eye = add(p.eye, m);
+  p.target = add(p.target, m);
+  return true;
+}
+
+function bindCamera() {
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+  canvas.addEventListener('pointerdown', (e) => {
+    if (!state.pose) return;
+    canvas.focus();
+    canvas.setPointerCapture(e.pointerId);
+    dragging = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    if (!dragging) return;
+    const dx = e.clientX - dragging.x, dy = e.clientY - dragging.y;
+    dragging.x = e.clientX; dragging.y = e.clientY;
+    if (dragging.pan) pan(dx, dy); else orbit(dx, dy);
+    poseChanged(true);
+  });
+  const end = () => {
+    if (!dragging) return;
+    dragging = null;
+    poseChanged(false);
+  };
+  canvas.addEventListener('pointerup', end);
+  canvas.addEventListener('pointercancel', end);
+  canvas.addEventListener('wheel', (e) => {
+    if (!state.pose) return;
+    e.preventDefault();
+    zoom(e.deltaY);
+    poseChanged(false);
+  }, { passive: false });
+  canvas.addEventListener('keydown', (e) => {
+    const k = e.key.toLowerCase();
+    if (!'wasdqe'.includes(k) && k !== 'shift') return;
+    keys.add(k);
+    if (!flyLoop) { lastFly = performance.now(); flyLoop = requestAnimationFrame(flyStep); }
+  });
+  canvas.addEventListener('keyup', (e) => keys.delete(e.key.toLowerCase()));
+  canvas.addEventListener('blur', () => keys.clear());
+}
+
+let flyLoop = 0, lastFly = 0;
+function flyStep(now) {
+  const dt = Math.min(0.1, (now - lastFly) / 1000);
+  lastFly = now;
+  if (state.pose && fly(dt)) {
+    poseChanged(true);
+    flyLoop = requestAnimationFrame(flyStep);
+  } else {
+    flyLoop = 0;
+    if (state.pose) poseChanged(false);
+  }
+}
+
+bindSettings();
+bindCamera();
+connect();

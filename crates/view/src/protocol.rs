@@ -1,0 +1,275 @@
+//! The messages the page sends, as JSON text, and their validation.
+//!
+//! Everything from a socket is hostile until checked: serde refuses wrong types, unknown
+//! fields and unknown methods; [`ClientMessage::parse`] then checks sizes and ranges, so the
+//! render thread only ever sees values it can use. A refused message gets one error reply
+//! and changes nothing.
+
+use serde::Deserialize;
+
+/// Longest text message read at all (a camera or settings message is a few hundred bytes).
+pub const MAX_MESSAGE_BYTES: usize = 16 * 1024;
+/// Image sides the viewer renders.
+pub const MIN_SIZE: u32 = 16;
+pub const MAX_SIZE: u32 = 4096;
+/// Samples per pixel a progressive render accumulates before it stops.
+pub const MAX_SPP: u32 = 1 << 16;
+/// Ray segments from the eye.
+pub const MAX_DEPTH: u32 = 64;
+/// Exposure in stops, either way.
+pub const MAX_EXPOSURE: f32 = 24.0;
+/// Camera coordinates beyond this are refused (they only make NaNs further down).
+pub const MAX_COORDINATE: f32 = 1e7;
+
+/// Every rendering method the viewer drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    Raycast,
+    Whitted,
+    Path,
+    Raster,
+    Bsp,
+}
+
+impl Method {
+    pub const ALL: [Method; 5] =
+        [Method::Raycast, Method::Whitted, Method::Path, Method::Raster, Method::Bsp];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Raycast => "raycast",
+            Method::Whitted => "whitted",
+            Method::Path => "path",
+            Method::Raster => "raster",
+            Method::Bsp => "bsp",
+        }
+    }
+
+    /// The ray tracers accumulate passes; the rasterizers draw a frame and stop.
+    pub fn progressive(self) -> bool {
+        matches!(self, Method::Raycast | Method::Whitted | Method::Path)
+    }
+}
+
+/// How frames are compressed for the socket.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Format {
+    Jpeg,
+    Png,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToneCurve {
+    Clamp,
+    Reinhard,
+    Filmic,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShadingMode {
+    Flat,
+    Gouraud,
+    Phong,
+}
+
+/// The rasterizer's culling stages, each on or off (backface culling in object space).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CullStages {
+    #[serde(default)]
+    pub pvs: bool,
+    #[serde(default)]
+    pub portals: bool,
+    #[serde(default)]
+    pub frustum: bool,
+    #[serde(default)]
+    pub detail: bool,
+    #[serde(default)]
+    pub hzb: bool,
+    #[serde(default)]
+    pub backface: bool,
+}
+
+impl CullStages {
+    /// `prism render --cull conservative`: every stage that never changes the image.
+    pub fn conservative() -> CullStages {
+        CullStages { pvs: false, portals: true, frustum: true, detail: false, hzb: true, backface: true }
+    }
+}
+
+/// A camera as eye, target and up in world space (the page orbits about the target).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, serde::Serialize)]
+pub struct CameraPose {
+    pub eye: [f32; 3],
+    pub target: [f32; 3],
+    pub up: [f32; 3],
+}
+
+/// A change of settings; absent fields stay as they are.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettingsChange {
+    pub method: Option<Method>,
+    pub spp: Option<u32>,
+    pub max_depth: Option<u32>,
+    pub exposure: Option<f32>,
+    pub tonemap: Option<ToneCurve>,
+    pub cull: Option<CullStages>,
+    pub shading: Option<ShadingMode>,
+    pub format: Option<Format>,
+    pub quality: Option<u8>,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+}
+
+/// What a page may say.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ClientMessage {
+    /// Look from here; `interactive` while the user is still dragging or flying (a
+    /// progressive method then shows a cheap preview).
+    Camera {
+        eye: [f32; 3],
+        target: [f32; 3],
+        up: [f32; 3],
+        #[serde(default)]
+        interactive: bool,
+    },
+    Settings(SettingsChange),
+    /// Back to the scene's own camera.
+    ResetCamera,
+    /// Send this client the current image as a PNG.
+    Save,
+}
+
+impl ClientMessage {
+    /// Parse and check one text message: `Err` is the one-line reply to send.
+    pub fn parse(text: &str) -> Result<ClientMessage, String> {
+        if text.len() > MAX_MESSAGE_BYTES {
+            return Err(format!("message of {} bytes refused (at most {MAX_MESSAGE_BYTES})", text.len()));
+        }
+        let msg: ClientMessage =
+            serde_json::from_str(text).map_err(|e| format!("bad message: {}", one_line(&e.to_string())))?;
+        msg.validate()?;
+        Ok(msg)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        match self {
+            ClientMessage::Camera { eye, target, up, .. } => {
+                validate_pose(&CameraPose { eye: *eye, target: *target, up: *up })
+            }
+            ClientMessage::Settings(s) => validate_settings(s),
+            ClientMessage::ResetCamera | ClientMessage::Save => Ok(()),
+        }
+    }
+}
+
+/// A usable camera: finite, not absurdly far, looking somewhere, up not along the view.
+pub fn validate_pose(p: &CameraPose) -> Result<(), String> {
+    for (name, v) in [("eye", p.eye), ("target", p.target), ("up", p.up)] {
+        if v.iter().any(|c| !c.is_finite() || c.abs() > MAX_COORDINATE) {
+            return Err(format!(
+                "camera {name} {v:?}: coordinates must be finite and within {MAX_COORDINATE}"
+            ));
+        }
+    }
+    let eye = glam::Vec3::from(p.eye);
+    let dir = glam::Vec3::from(p.target) - eye;
+    let up = glam::Vec3::from(p.up);
+    if dir.length() < 1e-6 * eye.length().max(1.0) {
+        return Err("camera eye and target are the same point".into());
+    }
+    if up.length() < 1e-12 || dir.normalize().cross(up.normalize()).length() < 1e-4 {
+        return Err("camera up must not be zero or along the view direction".into());
+    }
+    Ok(())
+}
+
+fn validate_settings(s: &SettingsChange) -> Result<(), String> {
+    if let Some(n) = s.spp
+        && !(1..=MAX_SPP).contains(&n)
+    {
+        return Err(format!("spp {n}: must be between 1 and {MAX_SPP}"));
+    }
+    if let Some(n) = s.max_depth
+        && !(1..=MAX_DEPTH).contains(&n)
+    {
+        return Err(format!("max_depth {n}: must be between 1 and {MAX_DEPTH}"));
+    }
+    if let Some(e) = s.exposure
+        && !(e.is_finite() && e.abs() <= MAX_EXPOSURE)
+    {
+        return Err(format!(
+            "exposure {e}: must be finite, between -{MAX_EXPOSURE} and {MAX_EXPOSURE} stops"
+        ));
+    }
+    if let Some(q) = s.quality
+        && !(1..=100).contains(&q)
+    {
+        return Err(format!("quality {q}: must be between 1 and 100"));
+    }
+    for (name, v) in [("width", s.width), ("height", s.height)] {
+        if let Some(v) = v
+            && !(MIN_SIZE..=MAX_SIZE).contains(&v)
+        {
+            return Err(format!("{name} {v}: must be between {MIN_SIZE} and {MAX_SIZE}"));
+        }
+    }
+    Ok(())
+}
+
+/// serde's messages may carry line breaks; replies are one line.
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn good_messages_parse() {
+        let m = ClientMessage::parse(r#"{"type":"camera","eye":[0,1,5],"target":[0,1,0],"up":[0,1,0]}"#);
+        assert!(matches!(m, Ok(ClientMessage::Camera { interactive: false, .. })), "{m:?}");
+        let m = ClientMessage::parse(r#"{"type":"settings","method":"raster","cull":{"hzb":true},"spp":4}"#);
+        let Ok(ClientMessage::Settings(s)) = m else { panic!("{m:?}") };
+        assert_eq!(s.method, Some(Method::Raster));
+        assert_eq!(s.cull, Some(CullStages { hzb: true, ..Default::default() }));
+        assert_eq!(ClientMessage::parse(r#"{"type":"save"}"#), Ok(ClientMessage::Save));
+    }
+
+    #[test]
+    fn hostile_messages_are_refused_with_a_reason() {
+        let long = format!(r#"{{"type":"save","x":"{}"}}"#, "a".repeat(MAX_MESSAGE_BYTES));
+        for (text, says) in [
+            ("not json", "bad message"),
+            (r#"{"type":"explode"}"#, "unknown variant"),
+            (r#"{"type":"settings","method":"teleport"}"#, "unknown variant"),
+            (r#"{"type":"settings","spp":"many"}"#, "invalid type"),
+            (r#"{"type":"settings","spp":0}"#, "spp 0"),
+            (r#"{"type":"settings","spp":99999999999}"#, "invalid value"),
+            (r#"{"type":"settings","width":100000}"#, "width 100000"),
+            (r#"{"type":"settings","exposure":1e30}"#, "exposure"),
+            (r#"{"type":"settings","quality":0}"#, "quality 0"),
+            (r#"{"type":"settings","path":"/etc/passwd"}"#, "unknown field"),
+            (r#"{"type":"camera","eye":[0,0,0],"target":[0,0,0],"up":[0,1,0]}"#, "same point"),
+            (r#"{"type":"camera","eye":[0,0,1],"target":[0,0,0],"up":[0,0,1]}"#, "along the view"),
+            (r#"{"type":"camera","eye":[1e9,0,1],"target":[0,0,0],"up":[0,1,0]}"#, "finite"),
+            (r#"{"type":"camera","eye":[0,0],"target":[0,0,0],"up":[0,1,0]}"#, "invalid length"),
+            (&long, "refused"),
+        ] {
+            match ClientMessage::parse(text) {
+                Ok(m) => panic!("{text:.60} was accepted as {m:?}"),
+                Err(e) => {
+                    assert!(e.contains(says), "{text:.60}: {e}");
+                    assert!(!e.contains('\n'), "{e}");
+                }
+            }
+        }
+    }
+}

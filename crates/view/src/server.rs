@@ -1,0 +1,179 @@
+//! The HTTP side: one page (HTML, CSS and JavaScript embedded in the binary, so `prism
+//! view` needs no files beside it) and one WebSocket per client.
+//!
+//! Each socket has two halves: a reader that validates messages and changes the shared
+//! state, and a writer that sends the newest frame whenever there is one, plus this
+//! client's own replies (errors, saved images) from a small bounded queue. Neither half can
+//! grow without bound: frames come from a `watch` (latest only), replies that do not fit
+//! are dropped.
+
+use crate::access::Access;
+use crate::encode::encode;
+use crate::engine::Shared;
+use crate::frame::pack;
+use crate::protocol::{CameraPose, ClientMessage, Format, MAX_MESSAGE_BYTES};
+use crate::settings::Invalidates;
+use axum::Router;
+use axum::body::Bytes;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::{Query, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::get;
+use futures_util::{SinkExt, StreamExt};
+use serde_json::{Value, json};
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
+
+/// How long a camera message marked `interactive` keeps previews on without another.
+pub const INTERACTIVE_GRACE: Duration = Duration::from_millis(400);
+/// Replies queued for one client at most (errors past this are dropped, not queued).
+const REPLY_QUEUE: usize = 16;
+
+/// The page: the three files joined into one response.
+pub fn page() -> String {
+    include_str!("page/index.html")
+        .replace("/*STYLE*/", include_str!("page/style.css"))
+        .replace("/*SCRIPT*/", include_str!("page/app.js"))
+}
+
+pub struct App {
+    pub shared: Arc<Shared>,
+    pub access: Access,
+    /// Sent to every client when it connects: the scene, the methods, the camera.
+    pub hello: Value,
+}
+
+pub fn router(app: Arc<App>) -> Router {
+    Router::new().route("/", get(index)).route("/ws", get(socket)).with_state(app)
+}
+
+fn check(app: &App, q: &HashMap<String, String>, h: &HeaderMap) -> Result<(), Response> {
+    let get = |n: header::HeaderName| h.get(n).and_then(|v| v.to_str().ok());
+    app.access
+        .allows(q.get("token").map(String::as_str), get(header::HOST), get(header::ORIGIN))
+        .map_err(|why| (StatusCode::FORBIDDEN, format!("prism view: {why}\n")).into_response())
+}
+
+async fn index(
+    State(app): State<Arc<App>>,
+    Query(q): Query<HashMap<String, String>>,
+    h: HeaderMap,
+) -> Response {
+    if let Err(r) = check(&app, &q, &h) {
+        return r;
+    }
+    // (No Origin on a plain page load; the token, when there is one, rides in the URL.)
+    ([(header::CACHE_CONTROL, "no-store")], Html(page())).into_response()
+}
+
+async fn socket(
+    State(app): State<Arc<App>>,
+    Query(q): Query<HashMap<String, String>>,
+    h: HeaderMap,
+    ws: WebSocketUpgrade,
+) -> Response {
+    if let Err(r) = check(&app, &q, &h) {
+        return r;
+    }
+    ws.max_message_size(4 * MAX_MESSAGE_BYTES)
+        .max_frame_size(4 * MAX_MESSAGE_BYTES)
+        .on_upgrade(move |s| client(s, app))
+}
+
+fn text(v: Value) -> Message {
+    Message::Text(v.to_string().into())
+}
+
+async fn client(socket: WebSocket, app: Arc<App>) {
+    let (mut tx, mut rx) = socket.split();
+    let (reply, mut replies) = mpsc::channel::<Message>(REPLY_QUEUE);
+    let mut hello = app.hello.clone();
+    hello["settings"] = json!(app.shared.lock().settings);
+    hello["camera"] = json!(app.shared.lock().pose);
+    let _ = reply.try_send(text(hello));
+    let mut frames = app.shared.frames.subscribe();
+    // The current frame at once, not only the next one.
+    frames.mark_changed();
+    let writer = async move {
+        loop {
+            let m = tokio::select! {
+                m = replies.recv() => match m { Some(m) => m, None => break },
+                r = frames.changed() => {
+                    if r.is_err() {
+                        break;
+                    }
+                    let f = frames.borrow_and_update().clone();
+                    match f {
+                        Some(f) => Message::Binary(f.message.clone()),
+                        None => continue,
+                    }
+                }
+            };
+            if tx.send(m).await.is_err() {
+                break;
+            }
+        }
+    };
+    let shared = app.shared.clone();
+    let reader = async move {
+        while let Some(Ok(m)) = rx.next().await {
+            match m {
+                Message::Text(t) => handle(&shared, t.as_str(), &reply),
+                Message::Binary(_) => refuse(&reply, "binary messages are not understood (send JSON text)"),
+                Message::Close(_) => break,
+                Message::Ping(_) | Message::Pong(_) => {}
+            }
+        }
+    };
+    tokio::select! {
+        _ = writer => {}
+        _ = reader => {}
+    }
+}
+
+fn refuse(reply: &mpsc::Sender<Message>, why: &str) {
+    // A client that floods us with bad messages and reads nothing loses the replies.
+    let _ = reply.try_send(text(json!({"type": "error", "message": why})));
+}
+
+fn handle(shared: &Arc<Shared>, t: &str, reply: &mpsc::Sender<Message>) {
+    let msg = match ClientMessage::parse(t) {
+        Ok(m) => m,
+        Err(e) => return refuse(reply, &e),
+    };
+    match msg {
+        ClientMessage::Camera { eye, target, up, interactive } => shared.change(|s| {
+            s.pose = CameraPose { eye, target, up };
+            s.interactive_until = interactive.then(|| Instant::now() + INTERACTIVE_GRACE);
+            Invalidates::Render
+        }),
+        ClientMessage::ResetCamera => {
+            let pose = shared.default_pose;
+            shared.change(|s| {
+                s.pose = pose;
+                s.interactive_until = None;
+                Invalidates::Render
+            })
+        }
+        ClientMessage::Settings(c) => shared.change(|s| s.settings.apply(&c)),
+        ClientMessage::Save => save(shared, reply),
+    }
+}
+
+/// The latest image as a PNG, encoded off the async threads, to this client only.
+fn save(shared: &Arc<Shared>, reply: &mpsc::Sender<Message>) {
+    let image = shared.latest.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    let Some(image) = image else { return refuse(reply, "nothing rendered yet to save") };
+    let tone = shared.lock().settings.tone();
+    let reply = reply.clone();
+    tokio::task::spawn_blocking(move || match encode(&image, &tone, Format::Png, 100) {
+        Ok(png) => {
+            let h = json!({"kind": "save", "format": "png", "width": image.width, "height": image.height});
+            let _ = reply.try_send(Message::Binary(Bytes::from(pack(&h, &png))));
+        }
+        Err(e) => refuse(&reply, &e),
+    });
+}
