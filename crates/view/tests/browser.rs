@@ -1,0 +1,125 @@
+//! The page in a real browser (headless Chromium over the DevTools protocol): frames arrive
+//! and are drawn, a mouse drag moves the camera and changes the image, switching method and
+//! culling stages changes the statistics. Screenshots land in `target/view-screenshots/`.
+//!
+//! Skipped, saying why, when Chromium is not installed (CI installs it).
+
+mod common;
+
+use common::cdp::{Browser, artefact, chromium};
+use prism_view::protocol::Method;
+use serde_json::Value;
+
+/// Canvas statistics: [min, max] of the pixel sums, and a coarse 8x8 fingerprint.
+const CANVAS: &str = r#"(() => {
+  const c = document.getElementById('view');
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let min = 765, max = 0;
+  const cells = new Array(64).fill(0);
+  for (let y = 0; y < c.height; y++) for (let x = 0; x < c.width; x++) {
+    const i = 4 * (y * c.width + x), s = d[i] + d[i + 1] + d[i + 2];
+    min = Math.min(min, s); max = Math.max(max, s);
+    cells[Math.floor(8 * y / c.height) * 8 + Math.floor(8 * x / c.width)] += s;
+  }
+  return { min, max, cells, width: c.width, height: c.height };
+})()"#;
+
+fn browser_or_skip(test: &str) -> Option<std::path::PathBuf> {
+    match chromium() {
+        Ok(p) => Some(p),
+        Err(why) => {
+            eprintln!("{test}: skipped: {why}");
+            None
+        }
+    }
+}
+
+/// Sum of the absolute differences of two fingerprints, relative to the first's total.
+fn difference(a: &Value, b: &Value) -> f64 {
+    let cells = |v: &Value| -> Vec<f64> {
+        v["cells"].as_array().expect("cells").iter().map(|c| c.as_f64().unwrap_or(0.0)).collect()
+    };
+    let (a, b) = (cells(a), cells(b));
+    let total: f64 = a.iter().sum::<f64>().max(1.0);
+    a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum::<f64>() / total
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cornell_draws_orbits_and_switches_method() {
+    let Some(exe) = browser_or_skip("cornell_draws_orbits_and_switches_method") else { return };
+    let viewer = common::viewer("cornell", Method::Path, 256, 256, 16);
+    let mut b = Browser::open(&exe, &viewer.url, 1000, 800).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.spp >= 4", 60, "path-traced passes").await;
+    let first = b.eval(CANVAS).await;
+    assert_eq!((first["width"].as_u64(), first["height"].as_u64()), (Some(256), Some(256)));
+    assert!(
+        first["max"].as_f64() > Some(300.0) && first["min"].as_f64() < Some(100.0),
+        "blank canvas: {first}"
+    );
+    b.screenshot(&artefact("cornell_path.png")).await;
+
+    // Drag across the canvas (it sits at the page's top left): the camera orbits.
+    let eye_before = b.eval("JSON.stringify(prism.header.camera.eye)").await;
+    b.drag((60.0, 128.0), (200.0, 100.0), 12).await;
+    b.wait_for(
+        &format!("JSON.stringify(prism.header.camera.eye) !== {eye_before} && !prism.header.preview && prism.header.stats.spp >= 2"),
+        60,
+        "a refined frame from the new camera",
+    )
+    .await;
+    assert!(b.eval("prism.previews").await.as_u64() > Some(0), "no preview was shown while dragging");
+    let shown = b.eval("document.getElementById('camera').textContent").await;
+    assert!(
+        shown.as_str().is_some_and(|t| t.contains("eye") && !t.contains(" 0.000    1.000    6.800")),
+        "{shown}"
+    );
+    let moved = b.eval(CANVAS).await;
+    let d = difference(&first, &moved);
+    assert!(d > 0.05, "the image hardly changed after the drag ({d})");
+    b.screenshot(&artefact("cornell_orbited.png")).await;
+
+    // Switch to ray casting with the method selector: statistics follow.
+    b.eval("(() => { const s = document.getElementById('method'); s.value = 'raycast'; s.dispatchEvent(new Event('change')); })()").await;
+    b.wait_for("prism.header.method === 'raycast' && prism.header.stats.spp >= 1", 30, "a raycast frame")
+        .await;
+    let stats = b.eval("document.getElementById('stats').textContent").await;
+    let text = stats.as_str().unwrap_or_default();
+    assert!(text.contains("raycast") && text.contains("Mrays/s"), "{text}");
+    // Raycast shoots no reflection rays; the path tracer did.
+    assert_eq!(b.eval("prism.header.stats.rays.reflection").await, 0);
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+    b.screenshot(&artefact("cornell_raycast.png")).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn city_culling_stages_show_in_the_statistics() {
+    let Some(exe) = browser_or_skip("city_culling_stages_show_in_the_statistics") else { return };
+    let viewer = common::viewer("city", Method::Raster, 640, 360, 1);
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 800).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'raster'", 60, "a raster frame")
+        .await;
+    let canvas = b.eval(CANVAS).await;
+    assert!(canvas["max"].as_f64() > Some(300.0), "blank canvas: {canvas}");
+    let frustum_culled =
+        b.eval("prism.header.stats.stages.find(s => s.name === 'frustum').objects_culled").await;
+    assert!(frustum_culled.as_u64() > Some(100), "frustum culling removed {frustum_culled} objects");
+    let table = b.eval("document.querySelector('#cullstats tr[data-stage=frustum]').textContent").await;
+    assert!(table.as_str().is_some_and(|t| t.starts_with("frustum")), "{table}");
+    b.screenshot(&artefact("city_conservative.png")).await;
+    let submitted = b.eval("prism.header.stats.triangles_submitted").await.as_u64().unwrap_or(0);
+    let world = b.eval("prism.header.stats.world_triangles").await.as_u64().unwrap_or(0);
+    assert!(submitted < world / 2, "{submitted} of {world} triangles submitted with culling");
+
+    // Every stage off with the checkboxes: everything is submitted, nothing culled.
+    b.eval(
+        "(() => { for (const c of ['pvs','portals','frustum','detail','hzb','backface']) { \
+           const e = document.getElementById('cull_' + c); if (e.checked) { e.checked = false; e.dispatchEvent(new Event('change')); } } })()",
+    )
+    .await;
+    b.wait_for("Object.values(prism.header.settings.cull).every(v => !v)", 30, "a frame without culling")
+        .await;
+    assert_eq!(b.eval("prism.header.stats.triangles_submitted").await.as_u64(), Some(world));
+    assert_eq!(b.eval("prism.header.stats.stages.every(s => s.objects_culled === 0)").await, true);
+    b.screenshot(&artefact("city_no_culling.png")).await;
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}
