@@ -534,6 +534,7 @@ impl Builder<'_> {
             transmission_roughness: m.transmission_roughness.unwrap_or(d.transmission_roughness),
             metallic: m.metallic.unwrap_or(d.metallic),
             two_sided: m.two_sided.unwrap_or(d.two_sided),
+            bxdf: None,
         };
         let what = format!("materials.{name}");
         self.finite(

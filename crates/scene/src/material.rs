@@ -49,6 +49,53 @@ pub struct Material {
     pub metallic: f32,
     /// Whether the back side is shaded like the front (false: the back is black, as Mitsuba).
     pub two_sided: bool,
+    /// A physically based model as pbrt-v4 or Mitsuba 3 defines it. The path tracer uses it
+    /// instead of the classic fields above; those still hold an approximation of it for the
+    /// renderers of local illumination (raycast, Whitted, radiosity, the rasterizer).
+    pub bxdf: Option<Bxdf>,
+}
+
+/// Microfacet roughness: GGX alpha along the surface's two tangent directions, already
+/// remapped (pbrt's `remaproughness`) where the file asked for it. Below 1e-3 a surface is
+/// smooth (a delta), as in pbrt-v4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Roughness {
+    pub ax: f32,
+    pub ay: f32,
+}
+
+impl Roughness {
+    pub const SMOOTH: Roughness = Roughness { ax: 0.0, ay: 0.0 };
+}
+
+/// The medium between a coat and its base (pbrt-v4's layered materials).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coat {
+    /// The coat's index of refraction.
+    pub eta: f32,
+    pub roughness: Roughness,
+    /// Thickness in mean free paths of the medium (pbrt default 0.01).
+    pub thickness: f32,
+    /// Single-scattering albedo of the medium (0: it only absorbs).
+    pub albedo: Rgb,
+    pub g: f32,
+    /// Longest random walk between coat and base, and walks per evaluation.
+    pub max_depth: u32,
+    pub n_samples: u32,
+}
+
+/// Physically based scattering models a scene file can name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bxdf {
+    /// A metal: complex index of refraction `eta + i k` per channel, smooth or GGX rough.
+    /// `separable` picks Mitsuba's masking (G1 G1) over pbrt's height-correlated one;
+    /// `scale` multiplies the reflectance (Mitsuba's `specular_reflectance`).
+    Conductor { eta: Rgb, k: Rgb, roughness: Roughness, separable: bool, scale: Rgb },
+    /// pbrt-v4 `coateddiffuse`: a dielectric coat over a diffuse base of the material's
+    /// `diffuse` reflectance.
+    CoatedDiffuse(Coat),
+    /// pbrt-v4 `coatedconductor`: a dielectric coat over a conductor.
+    CoatedConductor { coat: Coat, eta: Rgb, k: Rgb, roughness: Roughness },
 }
 
 impl Default for Material {
@@ -67,6 +114,7 @@ impl Default for Material {
             transmission_roughness: 0.0,
             metallic: 0.0,
             two_sided: true,
+            bxdf: None,
         }
     }
 }

@@ -41,7 +41,7 @@ use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
 use crate::pbrt::spectrum::{self, Piecewise};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{ColorSource, Light, Material};
+use crate::{Bxdf, ColorSource, Light, Material, Roughness};
 use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec3};
 use prism_core::shape::{Cylinder, InsideTest};
 use prism_core::{Aperture, Camera, CameraKind, Filter, Mesh, Rgb};
@@ -822,23 +822,30 @@ impl Loader {
 
     /// Mitsuba's alpha (microfacet roughness); the anisotropic pair is averaged.
     fn alpha(&self, d: &Doc, p: &Plugin) -> Result<f64> {
+        let r = self.roughness(d, p)?;
+        Ok(0.5 * (r.ax + r.ay) as f64)
+    }
+
+    /// `alpha`, or `alpha_u` and `alpha_v`, of a microfacet BSDF (Mitsuba's default 0.1).
+    fn roughness(&self, d: &Doc, p: &Plugin) -> Result<Roughness> {
         if let Some(dist) = p.get("distribution") {
             match &dist.val {
-                // Prism's glossy lobe is GGX; a Beckmann lobe of the same alpha is close.
+                // Prism's microfacet lobes are GGX; a Beckmann lobe of the same alpha is close.
                 Val::Str(s) if s == "beckmann" || s == "ggx" => {}
                 _ => return Err(d.err(dist.node, "distribution: beckmann or ggx")),
             }
         }
         p.ignore(&["sample_visible"]); // sampling only
-        let a = if p.has("alpha_u") || p.has("alpha_v") {
-            0.5 * (p.float(d, "alpha_u", 0.1)? + p.float(d, "alpha_v", 0.1)?)
+        let (u, v) = if p.has("alpha_u") || p.has("alpha_v") {
+            (p.float(d, "alpha_u", 0.1)?, p.float(d, "alpha_v", 0.1)?)
         } else {
-            p.float(d, "alpha", 0.1)?
+            let a = p.float(d, "alpha", 0.1)?;
+            (a, a)
         };
-        if a < 0.0 {
-            return Err(d.err(p.node, "alpha must be >= 0"));
+        if !(u >= 0.0 && v >= 0.0 && u.is_finite() && v.is_finite()) {
+            return Err(d.err(p.node, "alpha must be finite and >= 0"));
         }
-        Ok(a)
+        Ok(Roughness { ax: u as f32, ay: v as f32 })
     }
 
     // ---- BSDFs ---------------------------------------------------------------------------
@@ -872,13 +879,21 @@ impl Loader {
                 ..base
             },
             "conductor" | "roughconductor" => {
-                let alpha = if p.ty == "roughconductor" { self.alpha(d, &p)? } else { 0.0 };
-                let f0 = self.conductor_f0(d, &p)?;
+                let roughness =
+                    if p.ty == "roughconductor" { self.roughness(d, &p)? } else { Roughness::SMOOTH };
+                let alpha = 0.5 * (roughness.ax + roughness.ay);
+                let (eta, k) = self.conductor_eta_k(d, &p)?;
+                let f0 = Rgb::new(
+                    spectrum::conductor_f0(eta.x as f64, k.x as f64) as f32,
+                    spectrum::conductor_f0(eta.y as f64, k.y as f64) as f32,
+                    spectrum::conductor_f0(eta.z as f64, k.z as f64) as f32,
+                );
                 let tint = self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)?;
                 Material {
                     diffuse: ColorSource::constant(f0 * tint),
                     metallic: 1.0,
-                    roughness: alpha.sqrt() as f32,
+                    roughness: alpha.sqrt(),
+                    bxdf: Some(Bxdf::Conductor { eta, k, roughness, separable: true, scale: tint }),
                     ..base
                 }
             }
@@ -961,17 +976,23 @@ impl Loader {
         Ok(m)
     }
 
-    fn conductor_f0(&self, d: &Doc, p: &Plugin) -> Result<Rgb> {
+    /// A conductor's complex index of refraction per channel: `eta` and `k` (rgb, float or
+    /// spectrum, projected to RGB), or a named `material` (Mitsuba's default `none` is a
+    /// perfect mirror: eta 0, k 1, for which the Fresnel equations give 1 at every angle).
+    fn conductor_eta_k(&self, d: &Doc, p: &Plugin) -> Result<(Rgb, Rgb)> {
         if p.has("eta") || p.has("k") {
             if p.has("material") {
                 return Err(d.err(p.node, "give either material or eta and k"));
             }
-            let read = |name: &str| -> Result<Result<Rgb, Piecewise>> {
+            let read = |name: &str| -> Result<Rgb> {
                 let Some(q) = p.get(name) else { return Err(d.err(p.node, format!("missing '{name}'"))) };
                 Ok(match &q.val {
-                    Val::Rgb(c) => Ok(*c),
-                    Val::Float(v) | Val::Flat(v) => Ok(Rgb::splat(*v as f32)),
-                    Val::Curve(c) => Err(Piecewise { hold: true, ..c.clone() }),
+                    Val::Rgb(c) => *c,
+                    Val::Float(v) | Val::Flat(v) => Rgb::splat(*v as f32),
+                    Val::Curve(c) => {
+                        let c = Piecewise { hold: true, ..c.clone() };
+                        spectrum::reflectance_to_rgb(|l| c.eval(l))
+                    }
                     v => {
                         return Err(
                             d.err(q.node, format!("expected rgb, spectrum or float, not {}", v.kind()))
@@ -979,26 +1000,17 @@ impl Loader {
                     }
                 })
             };
-            return Ok(match (read("eta")?, read("k")?) {
-                (Ok(e), Ok(k)) => {
-                    let f = |i: usize| spectrum::conductor_f0(e[i] as f64, k[i] as f64) as f32;
-                    Rgb::new(f(0), f(1), f(2))
-                }
-                (e, k) => {
-                    let at = |s: &Result<Rgb, Piecewise>, l: f64| match s {
-                        Ok(c) => c.x as f64,
-                        Err(c) => c.eval(l),
-                    };
-                    spectrum::reflectance_to_rgb(|l| spectrum::conductor_f0(at(&e, l), at(&k, l)))
-                        .clamp(Rgb::ZERO, Rgb::ONE)
-                }
-            });
+            let (eta, k) = (read("eta")?, read("k")?);
+            if !(eta.is_finite() && k.is_finite() && eta.min_element() >= 0.0 && k.min_element() >= 0.0) {
+                return Err(d.err(p.node, "eta and k must be finite and >= 0"));
+            }
+            return Ok((eta, k));
         }
         let m = p.string(d, "material", "none")?;
         if m == "none" {
-            return Ok(Rgb::ONE); // a perfect mirror
+            return Ok((Rgb::ZERO, Rgb::ONE));
         }
-        spectrum::metal_f0(&m)
+        spectrum::metal_eta_k(&m)
             .ok_or_else(|| d.err(p.node, format!("conductor material \"{m}\" is not known")))
     }
 

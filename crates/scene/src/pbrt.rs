@@ -49,7 +49,7 @@ pub mod spectrum;
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{ColorSource, Light, Material, Texture};
+use crate::{Bxdf, Coat, ColorSource, Light, Material, Roughness, Texture};
 use glam::{Affine3A, DMat4, DVec3, DVec4, Vec2, Vec3};
 use lexer::{Tok, Token};
 use params::{Param, Params, Vals};
@@ -1026,19 +1026,59 @@ impl Loader {
         Ok(MatRef::Def(self.defs.len() - 1))
     }
 
-    /// pbrt's microfacet alpha from `roughness` / `uroughness` / `vroughness` and
-    /// `remaproughness`.
-    fn alpha(&self, p: &Params) -> Result<f64> {
+    /// pbrt's microfacet alphas from `{prefix}roughness` / `uroughness` / `vroughness` and
+    /// `remaproughness` (pbrt-v4 remaps by the square root).
+    fn roughness(&self, p: &Params, prefix: &str) -> Result<Roughness> {
         let pe = |e| self.perr(e);
-        let r = p.float_opt("roughness").map_err(pe)?;
-        let u = p.float_opt("uroughness").map_err(pe)?.or(r).unwrap_or(0.0);
-        let v = p.float_opt("vroughness").map_err(pe)?.or(r).unwrap_or(0.0);
+        let r = p.float_opt(&format!("{prefix}roughness")).map_err(pe)?;
+        let u = p.float_opt(&format!("{prefix}uroughness")).map_err(pe)?.or(r).unwrap_or(0.0);
+        let v = p.float_opt(&format!("{prefix}vroughness")).map_err(pe)?.or(r).unwrap_or(0.0);
         let remap = p.bool("remaproughness", true).map_err(pe)?;
-        if !(u >= 0.0 && v >= 0.0) {
-            return Err(self.fail("roughness must be >= 0"));
+        if !(u >= 0.0 && v >= 0.0 && u.is_finite() && v.is_finite()) {
+            return Err(self.fail("roughness must be finite and >= 0"));
         }
-        let r = 0.5 * (u + v); // anisotropic roughness: the mean
-        Ok(if remap { r.sqrt() } else { r })
+        let a = |x: f64| (if remap { x.sqrt() } else { x }) as f32;
+        Ok(Roughness { ax: a(u), ay: a(v) })
+    }
+
+    /// The single alpha the classic approximations use: the mean of the two.
+    fn alpha(&self, p: &Params) -> Result<f64> {
+        let r = self.roughness(p, "")?;
+        Ok(0.5 * (r.ax + r.ay) as f64)
+    }
+
+    /// A layered material's coat: `{prefix}eta` and roughness, thickness, albedo, g, maxdepth,
+    /// nsamples with pbrt-v4's defaults.
+    fn coat(&self, p: &Params, prefix: &str) -> Result<Coat> {
+        let pe = |e| self.perr(e);
+        let roughness = self.roughness(p, prefix)?;
+        let eta = self.dielectric_eta(p, &format!("{prefix}eta"))? as f32;
+        let albedo = self.color(p, "albedo", Rgb::ZERO)?;
+        if albedo.texture.is_some() {
+            return Err(self.fail("a textured albedo of a coat is not supported"));
+        }
+        let thickness = p.float("thickness", 0.01).map_err(pe)?;
+        let g = p.float("g", 0.0).map_err(pe)?;
+        let max_depth = p.int("maxdepth", 10).map_err(pe)?;
+        let n_samples = p.int("nsamples", 1).map_err(pe)?;
+        if !(thickness > 0.0 && thickness.is_finite()) {
+            return Err(self.fail("thickness must be > 0"));
+        }
+        if !(-1.0 < g && g < 1.0) {
+            return Err(self.fail("g must be in (-1, 1)"));
+        }
+        if !(1..=1000).contains(&max_depth) || !(1..=64).contains(&n_samples) {
+            return Err(self.fail("maxdepth must be in 1..=1000 and nsamples in 1..=64"));
+        }
+        Ok(Coat {
+            eta,
+            roughness,
+            thickness: thickness as f32,
+            albedo: albedo.value,
+            g: g as f32,
+            max_depth: max_depth as u32,
+            n_samples: n_samples as u32,
+        })
     }
 
     fn material(&mut self, ty: &str, p: &Params, name: String) -> Result<Option<Material>> {
@@ -1049,37 +1089,54 @@ impl Loader {
             "coateddiffuse" => {
                 let diffuse = self.color(p, "reflectance", Rgb::splat(0.5))?;
                 let alpha = self.alpha(p)?;
-                let eta = self.dielectric_eta(p)?;
-                let albedo = self.color(p, "albedo", Rgb::ZERO)?;
-                if albedo.texture.is_some() || albedo.value.max_element() > 0.0 {
-                    return Err(self.fail("coateddiffuse: a scattering coat (albedo > 0) is not supported"));
-                }
-                // Only matter with a scattering coat, or change the noise.
-                p.ignore(&["thickness", "g", "maxdepth", "nsamples"]);
-                let f0 = (((eta - 1.0) / (eta + 1.0)).powi(2)) as f32;
-                if alpha == 0.0 {
+                let coat = self.coat(p, "")?;
+                let f0 = ((coat.eta - 1.0) / (coat.eta + 1.0)).powi(2);
+                // The classic fields approximate it for the renderers of local illumination.
+                let classic = if alpha == 0.0 {
                     Material { diffuse, mirror: Rgb::splat(f0), ..base }
                 } else {
                     Material { diffuse, specular: Rgb::splat(f0), shininess: phong_exponent(alpha), ..base }
+                };
+                Material { bxdf: Some(Bxdf::CoatedDiffuse(coat)), ..classic }
+            }
+            "coatedconductor" => {
+                let coat = self.coat(p, "interface.")?;
+                let roughness = self.roughness(p, "conductor.")?;
+                let (eta, k) = self.conductor_eta_k(p, "conductor.")?;
+                let f0 = fresnel_f0(eta, k);
+                Material {
+                    diffuse: ColorSource::constant(f0),
+                    metallic: 1.0,
+                    roughness: (0.5 * (roughness.ax + roughness.ay)).sqrt(),
+                    bxdf: Some(Bxdf::CoatedConductor { coat, eta, k, roughness }),
+                    ..base
                 }
             }
             "conductor" => {
                 let alpha = self.alpha(p)?;
-                let diffuse = if p.has("reflectance") {
-                    if p.has("eta") || p.has("k") {
-                        return Err(self.fail("conductor: give either reflectance or eta and k, not both"));
-                    }
+                let roughness = self.roughness(p, "")?;
+                let textured = p.get("reflectance").is_some_and(|r| r.ty == "texture");
+                let (eta, k) = self.conductor_eta_k(p, "")?;
+                let f0 = fresnel_f0(eta, k);
+                let diffuse = if textured {
                     self.color(p, "reflectance", Rgb::ONE)?
                 } else {
-                    ColorSource::constant(self.conductor_f0(p)?)
+                    ColorSource::constant(f0)
                 };
-                Material { diffuse, metallic: 1.0, roughness: alpha.sqrt() as f32, ..base }
+                let bxdf = (!textured).then_some(Bxdf::Conductor {
+                    eta,
+                    k,
+                    roughness,
+                    separable: false,
+                    scale: Rgb::ONE,
+                });
+                Material { diffuse, metallic: 1.0, roughness: alpha.sqrt() as f32, bxdf, ..base }
             }
             "dielectric" => {
                 // pbrt-v4 treats alpha below 1e-3 as smooth (EffectivelySmooth); above, a GGX
                 // (Trowbridge-Reitz) rough dielectric, Prism's `transmission_roughness` = sqrt(alpha).
                 let alpha = self.alpha(p)?;
-                let ior = self.dielectric_eta(p)?;
+                let ior = self.dielectric_eta(p, "eta")?;
                 Material {
                     diffuse: ColorSource::constant(Rgb::ZERO),
                     transparency: 1.0,
@@ -1094,7 +1151,7 @@ impl Loader {
             }
             other => {
                 return Err(self.fail(format!(
-                    "material \"{other}\" is not supported (diffuse, coateddiffuse, conductor, dielectric, interface)"
+                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, interface)"
                 )));
             }
         };
@@ -1103,8 +1160,8 @@ impl Loader {
 
     /// `eta` of a dielectric: a float, or a spectrum (named glass or pairs; dispersion is
     /// ignored: the value at 550 nm).
-    fn dielectric_eta(&self, p: &Params) -> Result<f64> {
-        let Some(param) = p.get("eta") else { return Ok(1.5) };
+    fn dielectric_eta(&self, p: &Params, name: &str) -> Result<f64> {
+        let Some(param) = p.get(name) else { return Ok(1.5) };
         let eta = match (param.ty.as_str(), &param.vals) {
             ("float", Vals::Nums(v)) if v.len() == 1 => v[0],
             ("spectrum", Vals::Strs(s)) if s.len() == 1 => glass_ior(&s[0]).ok_or_else(|| {
@@ -1119,59 +1176,50 @@ impl Loader {
         Ok(eta)
     }
 
-    /// The reflectance at normal incidence of a conductor from its `eta` and `k`.
-    fn conductor_f0(&self, p: &Params) -> Result<Rgb> {
-        enum Ior {
-            Metal(String),
-            Rgb(Rgb),
-            Curve(Piecewise),
+    /// A conductor's complex index of refraction per channel from `{prefix}eta` and
+    /// `{prefix}k` (floats, rgb, named `metal-<X>` spectra, or wavelength-value pairs) or,
+    /// as pbrt-v4 does it, from a `reflectance` r: eta 1 and k = 2 sqrt(r) / sqrt(1 - r).
+    fn conductor_eta_k(&self, p: &Params, prefix: &str) -> Result<(Rgb, Rgb)> {
+        let (eta_name, k_name) = (format!("{prefix}eta"), format!("{prefix}k"));
+        if p.has("reflectance") {
+            if p.has(&eta_name) || p.has(&k_name) {
+                return Err(self.fail("conductor: give either reflectance or eta and k, not both"));
+            }
+            let r = self.color(p, "reflectance", Rgb::ONE)?.value.clamp(Rgb::ZERO, Rgb::splat(0.9999));
+            let k = Rgb::new(r.x.sqrt(), r.y.sqrt(), r.z.sqrt()) * 2.0
+                / Rgb::new((1.0 - r.x).sqrt(), (1.0 - r.y).sqrt(), (1.0 - r.z).sqrt());
+            return Ok((Rgb::ONE, k));
         }
-        let read = |name: &str| -> Result<Ior> {
-            let Some(param) = p.get(name) else { return Ok(Ior::Metal("Cu".into())) };
+        let read = |name: &str, which: &str| -> Result<Rgb> {
+            let Some(param) = p.get(name) else {
+                let (eta, k) = spectrum::metal_eta_k("Cu").expect("copper is in the table");
+                return Ok(if which == "eta" { eta } else { k });
+            };
             Ok(match (param.ty.as_str(), &param.vals) {
-                ("float", Vals::Nums(v)) if v.len() == 1 => Ior::Rgb(Rgb::splat(v[0] as f32)),
-                ("rgb", Vals::Nums(_)) => Ior::Rgb(self.rgb3(param)?),
+                ("float", Vals::Nums(v)) if v.len() == 1 => Rgb::splat(v[0] as f32),
+                ("rgb", Vals::Nums(_)) => self.rgb3(param)?,
                 ("spectrum", Vals::Strs(s)) if s.len() == 1 => {
                     let metal = s[0]
                         .strip_prefix("metal-")
-                        .and_then(|m| m.strip_suffix(&format!("-{name}")))
-                        .filter(|m| spectrum::metal_f0(m).is_some())
+                        .and_then(|m| m.strip_suffix(&format!("-{which}")))
+                        .and_then(spectrum::metal_eta_k)
                         .ok_or_else(|| {
                             self.param_fail(param, format!("\"{}\" is not a known metal spectrum", s[0]))
                         })?;
-                    Ior::Metal(metal.to_string())
+                    if which == "eta" { metal.0 } else { metal.1 }
                 }
-                ("spectrum", Vals::Nums(_)) => Ior::Curve(self.spectrum_curve(param, true)?),
+                ("spectrum", Vals::Nums(_)) => {
+                    let c = self.spectrum_curve(param, true)?;
+                    spectrum::reflectance_to_rgb(|l| c.eval(l))
+                }
                 _ => return Err(self.param_fail(param, "expected a float, rgb or spectrum")),
             })
         };
-        let (eta, k) = (read("eta")?, read("k")?);
-        Ok(match (eta, k) {
-            (Ior::Metal(a), Ior::Metal(b)) if a == b => spectrum::metal_f0(&a).expect("checked"),
-            (Ior::Metal(a), Ior::Metal(b)) => {
-                return Err(self.fail(format!("conductor: eta of {a} with k of {b}")));
-            }
-            (Ior::Metal(_), _) | (_, Ior::Metal(_)) => {
-                return Err(self.fail("conductor: give eta and k both as metal-<X> spectra, or neither"));
-            }
-            (Ior::Rgb(e), Ior::Rgb(k)) => {
-                let f = |i: usize| spectrum::conductor_f0(e[i] as f64, k[i] as f64) as f32;
-                Rgb::new(f(0), f(1), f(2))
-            }
-            (e, k) => {
-                let at = |s: &Ior, l: f64| match s {
-                    Ior::Curve(c) => c.eval(l),
-                    Ior::Rgb(c) => c.x as f64, // a float (an rgb with a curve is refused below)
-                    Ior::Metal(_) => unreachable!(),
-                };
-                let grey = |s: &Ior| !matches!(s, Ior::Rgb(c) if c.x != c.y || c.y != c.z);
-                if !grey(&e) || !grey(&k) {
-                    return Err(self.fail("conductor: an rgb eta or k cannot be combined with a spectrum"));
-                }
-                spectrum::reflectance_to_rgb(|l| spectrum::conductor_f0(at(&e, l), at(&k, l)))
-                    .clamp(Rgb::ZERO, Rgb::ONE)
-            }
-        })
+        let (eta, k) = (read(&eta_name, "eta")?, read(&k_name, "k")?);
+        if !(eta.is_finite() && k.is_finite() && eta.min_element() > 0.0 && k.min_element() >= 0.0) {
+            return Err(self.fail("conductor: eta must be > 0 and k >= 0"));
+        }
+        Ok((eta, k))
     }
 
     fn texture(&mut self, ty: &str, class: &str, p: &Params) -> Result<TexDef> {
@@ -1681,6 +1729,12 @@ fn look_at(eye: DVec3, target: DVec3, up: DVec3) -> Option<DMat4> {
 
 /// A Phong exponent with about the lobe width of microfacet roughness `alpha`
 /// (Walter et al. 2007: n = 2 / alpha^2 - 2).
+/// A conductor's reflectance at normal incidence per channel.
+fn fresnel_f0(eta: Rgb, k: Rgb) -> Rgb {
+    let f = |e: f32, k: f32| spectrum::conductor_f0(e as f64, k as f64) as f32;
+    Rgb::new(f(eta.x, k.x), f(eta.y, k.y), f(eta.z, k.z))
+}
+
 fn phong_exponent(alpha: f64) -> f32 {
     (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 10_000.0) as f32
 }

@@ -36,6 +36,15 @@ pub enum Lobe {
     /// scaling as the smooth lobe, (n_o / n_i)^2 with n_o the index on `wo`'s side and n_i on
     /// `wi`'s, so `alpha -> 0` gives `Dielectric` back.
     RoughDielectric { eta: f32, alpha: f32, tint: Rgb },
+    /// A rough conductor: anisotropic GGX with the complex Fresnel equations of `eta + i k`
+    /// per channel (pbrt-v4's `conductor`, Mitsuba 3's `roughconductor`), times `scale`
+    /// (Mitsuba's `specular_reflectance`).
+    Conductor { eta: Rgb, k: Rgb, ggx: Ggx, scale: Rgb },
+    /// A smooth conductor: a mirror of reflectance F(eta + i k, cos) per channel.
+    ConductorMirror { eta: Rgb, k: Rgb, scale: Rgb },
+    /// A dielectric coat over a diffuse or conductor base, evaluated stochastically
+    /// (pbrt-v4's `coateddiffuse` and `coatedconductor`). Always a BSDF's only lobe.
+    Layered(Layered),
 }
 
 /// A direction sampled from a BSDF.
@@ -100,7 +109,7 @@ impl Bsdf {
     /// between reflection and refraction); callers draw none otherwise.
     #[inline]
     pub fn uses_lobe_sample(&self) -> bool {
-        self.len > 1 || matches!(self.lobes[0], Lobe::RoughDielectric { .. })
+        self.len > 1 || matches!(self.lobes[0], Lobe::RoughDielectric { .. } | Lobe::Layered(_))
     }
 
     pub fn lobes(&self) -> &[Lobe] {
@@ -169,6 +178,12 @@ impl Bsdf {
             }
         }
         let lobe = self.lobes[k];
+        if let Lobe::Layered(l) = lobe {
+            // Alone in its BSDF (see `Lobe::Layered`): the walk's own weight and MIS density.
+            let s = l.sample(wo, u_lobe, u)?;
+            let ok = s.weight.is_finite() && (s.delta || (s.pdf > 0.0 && s.pdf.is_finite()));
+            return ok.then_some(BsdfSample { wi: s.wi, weight: s.weight, pdf: s.pdf, delta: s.delta });
+        }
         if lobe.is_delta() {
             let (wi, f_cos_over_pdf) = lobe.sample_delta(wo, u.x)?;
             return Some(BsdfSample { wi, weight: f_cos_over_pdf / self.prob[k], pdf: 0.0, delta: true });
@@ -237,12 +252,17 @@ fn ggx_sample_vndf(v: Vec3A, alpha: f32, u: Vec2) -> Vec3A {
     Vec3A::new(alpha * nh.x, alpha * nh.y, nh.z.max(1e-6)).normalize()
 }
 
+pub mod conductor;
+pub mod layered;
+pub mod microfacet;
 mod rough_dielectric;
+pub use layered::{Base, Layered};
+pub use microfacet::Ggx;
 use rough_dielectric::{rough_dielectric_f, rough_dielectric_pdf, rough_dielectric_sample};
 
 impl Lobe {
     pub fn is_delta(&self) -> bool {
-        matches!(self, Lobe::Mirror { .. } | Lobe::Dielectric { .. })
+        matches!(self, Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::ConductorMirror { .. })
     }
 
     /// How often this lobe is chosen when sampling: its reflectance, roughly.
@@ -253,12 +273,20 @@ impl Lobe {
             Lobe::Ggx { f0, .. } => luminance(f0).max(0.04),
             Lobe::Mirror { r } => luminance(r),
             Lobe::Dielectric { tint, .. } | Lobe::RoughDielectric { tint, .. } => luminance(tint).max(1e-3),
+            Lobe::Conductor { eta, k, scale, .. } | Lobe::ConductorMirror { eta, k, scale } => {
+                luminance(conductor::fresnel_complex_rgb(1.0, eta, k) * scale).max(0.04)
+            }
+            Lobe::Layered(_) => 1.0,
         }
     }
 
     pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Rgb {
-        if let Lobe::RoughDielectric { eta, alpha, tint } = *self {
-            return tint * rough_dielectric_f(wo, wi, eta, alpha);
+        match *self {
+            Lobe::RoughDielectric { eta, alpha, tint } => {
+                return tint * rough_dielectric_f(wo, wi, eta, alpha);
+            }
+            Lobe::Layered(l) => return l.eval(wo, wi),
+            _ => {}
         }
         if !same_side(wo, wi) {
             return Rgb::ZERO;
@@ -279,13 +307,20 @@ impl Lobe {
                 let g = ggx_g1(wo, alpha) * ggx_g1(wi, alpha);
                 schlick(f0, wo.dot(h)) * (d * g / (4.0 * wo.z * wi.z))
             }
-            Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::RoughDielectric { .. } => Rgb::ZERO,
+            Lobe::Conductor { eta, k, ggx, scale } => scale * conductor::rough_f(wo, wi, eta, k, &ggx),
+            Lobe::Mirror { .. }
+            | Lobe::Dielectric { .. }
+            | Lobe::RoughDielectric { .. }
+            | Lobe::ConductorMirror { .. }
+            | Lobe::Layered(_) => Rgb::ZERO,
         }
     }
 
     pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
-        if let Lobe::RoughDielectric { eta, alpha, .. } = *self {
-            return rough_dielectric_pdf(wo, wi, eta, alpha);
+        match *self {
+            Lobe::RoughDielectric { eta, alpha, .. } => return rough_dielectric_pdf(wo, wi, eta, alpha),
+            Lobe::Layered(l) => return l.pdf(wo, wi),
+            _ => {}
         }
         if !same_side(wo, wi) {
             return 0.0;
@@ -305,7 +340,12 @@ impl Lobe {
                 let dv = ggx_g1(wo, alpha) * wo.dot(h).max(0.0) * ggx_d(h, alpha) / wo.z;
                 dv / (4.0 * wo.dot(h).abs())
             }
-            Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::RoughDielectric { .. } => 0.0,
+            Lobe::Conductor { ggx, .. } => conductor::rough_pdf(wo, wi, &ggx),
+            Lobe::Mirror { .. }
+            | Lobe::Dielectric { .. }
+            | Lobe::RoughDielectric { .. }
+            | Lobe::ConductorMirror { .. }
+            | Lobe::Layered(_) => 0.0,
         }
     }
 
@@ -340,7 +380,12 @@ impl Lobe {
                 let h = ggx_sample_vndf(wo, alpha, u);
                 2.0 * wo.dot(h) * h - wo
             }
-            Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::RoughDielectric { .. } => return None,
+            Lobe::Conductor { ggx, .. } => conductor::rough_sample(wo, u, &ggx)?,
+            Lobe::Mirror { .. }
+            | Lobe::Dielectric { .. }
+            | Lobe::RoughDielectric { .. }
+            | Lobe::ConductorMirror { .. }
+            | Lobe::Layered(_) => return None,
         };
         (wi.z > 0.0).then_some(wi)
     }
@@ -349,6 +394,9 @@ impl Lobe {
     fn sample_delta(&self, wo: Vec3A, u: f32) -> Option<(Vec3A, Rgb)> {
         match *self {
             Lobe::Mirror { r } => (wo.z > 0.0).then(|| (reflect_z(wo), r)),
+            Lobe::ConductorMirror { eta, k, scale } => {
+                (wo.z > 0.0).then(|| (reflect_z(wo), scale * conductor::fresnel_complex_rgb(wo.z, eta, k)))
+            }
             Lobe::Dielectric { eta, tint } => {
                 // Entering when wo is above the surface.
                 let (eta_rel, cos_o) = if wo.z > 0.0 { (1.0 / eta, wo.z) } else { (eta, -wo.z) };

@@ -1,8 +1,8 @@
 //! From a scene material to the BSDF a path tracer samples.
 
-use crate::bsdf::{Bsdf, Lobe};
+use crate::bsdf::{Base, Bsdf, Ggx, Layered, Lobe};
 use prism_core::Rgb;
-use prism_scene::Material;
+use prism_scene::{Bxdf, Coat, Material};
 
 /// The lobes of `m` with diffuse reflectance `kd` (textured already): diffuse, a glossy lobe
 /// (normalised Phong, or GGX for metallic glTF materials), a mirror, a dielectric (smooth, or a
@@ -10,6 +10,9 @@ use prism_scene::Material;
 /// If their weights add up past one they are scaled down together, so the material never
 /// reflects more than it receives (the notes' Figure 3 in proportions that conserve energy).
 pub fn bsdf_for(m: &Material, kd: Rgb, blinn: bool) -> Bsdf {
+    if let Some(b) = &m.bxdf {
+        return physical(b, kd);
+    }
     let t = m.transparency.clamp(0.0, 1.0);
     let (mut kd, mut ks, mut mirror) = (kd * (1.0 - t), m.specular, m.mirror);
     let mut glossy_f0 = Rgb::ZERO;
@@ -58,6 +61,38 @@ pub fn bsdf_for(m: &Material, kd: Rgb, blinn: bool) -> Bsdf {
         }
     }
     Bsdf::new(&lobes[..n])
+}
+
+/// The lobe of a pbrt-v4 or Mitsuba 3 model; `kd` is the (textured) diffuse reflectance,
+/// a coated diffuse surface's base.
+fn physical(b: &Bxdf, kd: Rgb) -> Bsdf {
+    let layered = |c: &Coat, base: Base| {
+        Lobe::Layered(Layered {
+            eta: c.eta,
+            ax: c.roughness.ax,
+            ay: c.roughness.ay,
+            base,
+            thickness: c.thickness,
+            albedo: c.albedo,
+            g: c.g,
+            max_depth: c.max_depth,
+            n_samples: c.n_samples,
+        })
+    };
+    let lobe = match *b {
+        Bxdf::Conductor { eta, k, roughness: r, separable, scale } => {
+            if Ggx::smooth(r.ax, r.ay) {
+                Lobe::ConductorMirror { eta, k, scale }
+            } else {
+                Lobe::Conductor { eta, k, ggx: Ggx::new(r.ax, r.ay, separable), scale }
+            }
+        }
+        Bxdf::CoatedDiffuse(c) => layered(&c, Base::Diffuse { r: kd }),
+        Bxdf::CoatedConductor { coat, eta, k, roughness: r } => {
+            layered(&coat, Base::Conductor { eta, k, ax: r.ax, ay: r.ay })
+        }
+    };
+    Bsdf::new(&[lobe])
 }
 
 #[cfg(test)]
