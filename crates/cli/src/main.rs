@@ -74,6 +74,8 @@ enum BenchCommand {
     Radiosity(bench_radiosity::BenchRadiosityArgs),
     /// The rasterizer along the camera paths of city and rooms with each culling stage alone and together.
     Raster(raster_cmd::BenchRasterArgs),
+    /// prism view as a headless client sees it: frames per second delivered, camera-to-frame latency.
+    View(view_cmd::BenchViewArgs),
 }
 
 fn main() -> ExitCode {
@@ -107,6 +109,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Volume(a)) => bench_volume::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Radiosity(a)) => bench_radiosity::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(BenchCommand::Raster(a)) => raster_cmd::bench(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(BenchCommand::View(a)) => view_cmd::bench(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

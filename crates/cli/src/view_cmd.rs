@@ -97,3 +97,101 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
     viewer.wait()?;
     Ok(ExitCode::SUCCESS)
 }
+
+#[derive(Args, Debug)]
+pub struct BenchViewArgs {
+    /// The raster row's world, drawn with conservative culling.
+    #[arg(long, default_value = "city")]
+    pub world: String,
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// The path-tracing preview row's scene (frames at --preview-width x --preview-height).
+    #[arg(long, default_value = "cornell")]
+    pub preview_scene: String,
+    #[arg(long, default_value_t = 640)]
+    pub preview_width: u32,
+    #[arg(long, default_value_t = 360)]
+    pub preview_height: u32,
+    /// Camera messages timed for the latency figures, per row.
+    #[arg(long, default_value_t = 30)]
+    pub moves: usize,
+    /// Seconds of back-to-back frames for frames per second, per row.
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    #[arg(long, default_value_t = 2, value_parser = crate::threads::parse)]
+    pub threads: usize,
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn bench(a: BenchViewArgs) -> Result<()> {
+    use prism_view::protocol::{MAX_SIZE, MIN_SIZE};
+    for (name, v) in [
+        ("--width", a.width),
+        ("--height", a.height),
+        ("--preview-width", a.preview_width),
+        ("--preview-height", a.preview_height),
+    ] {
+        if !(MIN_SIZE..=MAX_SIZE).contains(&v) {
+            bail!("{name} {v}: must be between {MIN_SIZE} and {MAX_SIZE}");
+        }
+    }
+    if a.moves == 0 || !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
+        bail!("--moves must be at least 1 and --seconds between 0 and 3600");
+    }
+    rayon::ThreadPoolBuilder::new().num_threads(a.threads).build_global()?;
+    let rows = [
+        (a.world.as_str(), Method::Raster, a.width, a.height, false),
+        (a.preview_scene.as_str(), Method::Path, a.preview_width, a.preview_height, true),
+    ];
+    let mut out = Vec::new();
+    for (target, method, width, height, interactive) in rows {
+        let world = crate::raster_cmd::world_for(target, None)?;
+        let run =
+            prism_view::bench::Run { method, width, height, moves: a.moves, seconds: a.seconds, interactive };
+        out.push(
+            prism_view::bench::run(world, &run).map_err(|e| anyhow::anyhow!("bench view {target}: {e}"))?,
+        );
+    }
+    if a.json {
+        println!("{}", serde_json::json!({"bench": "view", "threads": a.threads, "rows": out}));
+        return Ok(());
+    }
+    let mut t = crate::report::Table::new(&[
+        "scene",
+        "method",
+        "size",
+        "fps",
+        "latency median ms",
+        "p90 ms",
+        "render ms",
+        "encode ms",
+        "KB/frame",
+    ]);
+    for r in &out {
+        let f = |k: &str, q: &str| format!("{:.1}", r[k][q].as_f64().unwrap_or(f64::NAN));
+        t.row(vec![
+            r["scene"].as_str().unwrap_or_default().to_string(),
+            format!(
+                "{}{}",
+                r["method"].as_str().unwrap_or_default(),
+                if r == &out[1] { " (preview)" } else { "" }
+            ),
+            format!("{}x{}", r["width"], r["height"]),
+            format!("{:.1}", r["fps"].as_f64().unwrap_or(f64::NAN)),
+            f("latency_ms", "median"),
+            f("latency_ms", "p90"),
+            f("render_ms", "median"),
+            f("encode_ms", "median"),
+            format!("{:.0}", r["frame_bytes"]["median"].as_f64().unwrap_or(f64::NAN) / 1024.0),
+        ]);
+    }
+    t.print();
+    println!(
+        "{} threads; fps: frames delivered to a headless client over loopback that streams 60 camera messages a second (interactive ones for the preview row); latency: from one camera message, waited for, to the first frame from that camera; render and encode: the server's ms per frame",
+        a.threads
+    );
+    Ok(())
+}

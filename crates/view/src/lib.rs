@@ -10,6 +10,7 @@
 //! Start one with [`start`]; the `prism` CLI loads the scene and hands it over.
 
 pub mod access;
+pub mod bench;
 pub mod camera;
 pub mod encode;
 pub mod engine;
@@ -18,6 +19,7 @@ pub mod protocol;
 pub mod rasterize;
 pub mod server;
 pub mod settings;
+pub mod srgb;
 pub mod tracer;
 
 use engine::{Engine, Shared};

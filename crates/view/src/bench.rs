@@ -1,0 +1,195 @@
+//! `prism bench view`: what a client over loopback gets, measured by a headless client that
+//! speaks the page's protocol: frames per second delivered (rendering, encoding and the
+//! socket included) and the latency from a camera message to the first frame from that
+//! camera.
+
+use crate::frame::unpack;
+use crate::protocol::{CameraPose, Method};
+use crate::{Options, start};
+use futures_util::{SinkExt, StreamExt};
+use glam::Vec3;
+use prism_core::Camera;
+use prism_raster::worlds::World;
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+use tokio_tungstenite::tungstenite::Message;
+
+type Socket = tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+/// Camera messages per second while streaming (the page sends one per animation frame).
+const SEND_RATE: f64 = 60.0;
+/// Longest wait for any one frame before the benchmark gives up.
+const FRAME_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// What to measure on one world.
+pub struct Run {
+    pub method: Method,
+    pub width: u32,
+    pub height: u32,
+    /// Camera messages for the latency figures.
+    pub moves: usize,
+    /// Seconds of back-to-back frames for the throughput figure.
+    pub seconds: f64,
+    /// `interactive` camera messages: progressive methods answer with previews.
+    pub interactive: bool,
+}
+
+/// The camera looking where `c` looks (the target one unit ahead).
+fn pose_of_camera(c: &Camera) -> CameraPose {
+    let eye = Vec3::from(c.to_world.translation);
+    let f = -Vec3::from(c.to_world.matrix3.z_axis).normalize_or(Vec3::NEG_Z);
+    let up = Vec3::from(c.to_world.matrix3.y_axis).normalize_or(Vec3::Y);
+    CameraPose { eye: eye.into(), target: (eye + f).into(), up: up.into() }
+}
+
+/// Poses to visit: the world's camera path, or turns about the scene camera's axis.
+fn poses(world: &World, n: usize) -> Vec<CameraPose> {
+    if world.path.len() > 1 {
+        return world.path.iter().map(pose_of_camera).collect();
+    }
+    let p = pose_of_camera(&world.scene.camera);
+    let (eye, up) = (Vec3::from(p.eye), Vec3::from(p.up).normalize_or(Vec3::Y));
+    let f = Vec3::from(p.target) - eye;
+    (0..n.max(2))
+        .map(|k| {
+            let a = 0.02 * (k as f32 + 1.0) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let t = glam::Quat::from_axis_angle(up, a) * f;
+            CameraPose { eye: p.eye, target: (eye + t).into(), up: p.up }
+        })
+        .collect()
+}
+
+fn same_pose(h: &Value, p: &CameraPose) -> bool {
+    let v = |k: &str| -> Option<[f32; 3]> {
+        let a = h["camera"][k].as_array()?;
+        Some([a.first()?.as_f64()? as f32, a.get(1)?.as_f64()? as f32, a.get(2)?.as_f64()? as f32])
+    };
+    let close =
+        |a: [f32; 3], b: [f32; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-5 * (1.0 + y.abs()));
+    v("eye").is_some_and(|e| close(e, p.eye)) && v("target").is_some_and(|t| close(t, p.target))
+}
+
+async fn next_frame(s: &mut Socket) -> Result<(Value, usize), String> {
+    loop {
+        let m = tokio::time::timeout(FRAME_TIMEOUT, s.next())
+            .await
+            .map_err(|_| "no frame within a minute".to_string())?
+            .ok_or("the server closed the socket")?
+            .map_err(|e| format!("socket: {e}"))?;
+        if let Message::Binary(b) = m {
+            let (h, img) = unpack(&b).ok_or("a malformed frame")?;
+            if h["kind"] == "frame" {
+                return Ok((h, img.len()));
+            }
+        }
+    }
+}
+
+async fn send_pose(s: &mut Socket, p: &CameraPose, interactive: bool) -> Result<(), String> {
+    let m =
+        json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": interactive});
+    s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))
+}
+
+fn summary(mut v: Vec<f64>) -> Value {
+    if v.is_empty() {
+        return Value::Null;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    json!({"median": q(0.5), "p90": q(0.9), "min": v[0], "max": v[v.len() - 1], "count": v.len()})
+}
+
+/// Serve `world` and measure it as a client; the figures as one JSON object.
+pub fn run(world: World, r: &Run) -> Result<Value, String> {
+    let name = world.name.clone();
+    let poses = poses(&world, r.moves);
+    let o = Options {
+        method: Some(r.method),
+        width: Some(r.width),
+        height: Some(r.height),
+        spp: Some(1),
+        ..Options::default()
+    };
+    let t = Instant::now();
+    let viewer = start(world, &o).map_err(|e| e.to_string())?;
+    let setup_s = t.elapsed().as_secs_f64();
+    let url = viewer.ws_url();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| format!("a runtime for the client: {e}"))?;
+    let result = rt.block_on(async {
+        let (mut s, _) =
+            tokio_tungstenite::connect_async(url.as_str()).await.map_err(|e| format!("connect: {e}"))?;
+        // The first frame (structures built on first use are not part of the figures).
+        next_frame(&mut s).await?;
+        let mut latency = Vec::new();
+        let (mut render, mut encode, mut bytes) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..r.moves {
+            let p = &poses[k % poses.len()];
+            let t = Instant::now();
+            send_pose(&mut s, p, r.interactive).await?;
+            loop {
+                let (h, n) = next_frame(&mut s).await?;
+                if same_pose(&h, p) {
+                    latency.push(t.elapsed().as_secs_f64() * 1e3);
+                    render.push(h["render_ms"].as_f64().unwrap_or(0.0));
+                    encode.push(h["encode_ms"].as_f64().unwrap_or(0.0));
+                    bytes.push(n as f64);
+                    break;
+                }
+            }
+        }
+        // Throughput: cameras streamed at 60 per second, as the page sends them while the
+        // user drags (one per animation frame, not waiting for frames), for `seconds`.
+        let (mut tx, mut rx) = s.split();
+        let t = Instant::now();
+        let sender = async {
+            let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / SEND_RATE));
+            for k in 0.. {
+                tick.tick().await;
+                let p = &poses[k % poses.len()];
+                let m = json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": r.interactive});
+                if tx.send(Message::Text(m.to_string().into())).await.is_err() {
+                    break;
+                }
+            }
+        };
+        let receiver = async {
+            let mut frames = 0usize;
+            while t.elapsed().as_secs_f64() < r.seconds {
+                match tokio::time::timeout(FRAME_TIMEOUT, rx.next()).await {
+                    Ok(Some(Ok(Message::Binary(b)))) => {
+                        if unpack(&b).is_some_and(|(h, _)| h["kind"] == "frame") {
+                            frames += 1;
+                        }
+                    }
+                    Ok(Some(Ok(_))) => {}
+                    _ => return Err("the socket failed while streaming".to_string()),
+                }
+            }
+            Ok(frames)
+        };
+        let frames = tokio::select! {
+            f = receiver => f?,
+            _ = sender => return Err("the camera stream stopped".to_string()),
+        };
+        let secs = t.elapsed().as_secs_f64();
+        Ok::<Value, String>(json!({
+            "scene": name,
+            "method": r.method.name(),
+            "width": r.width, "height": r.height,
+            "setup_s": setup_s,
+            "frames": frames,
+            "seconds": secs,
+            "fps": frames as f64 / secs,
+            "latency_ms": summary(latency),
+            "render_ms": summary(render),
+            "encode_ms": summary(encode),
+            "frame_bytes": summary(bytes),
+        }))
+    });
+    drop(viewer);
+    result
+}
