@@ -79,7 +79,12 @@ mod tests {
         let t = table();
         // A dense sweep, both sides of every step, and what lies outside [0, 1].
         let mut xs: Vec<f32> = (0..=400_000).map(|i| i as f32 / 400_000.0).collect();
-        xs.extend(t.step_at.iter().filter(|x| x.is_finite()).flat_map(|&x| [x, f32::from_bits(x.to_bits() - 1), next_up(x)]));
+        xs.extend(
+            t.step_at
+                .iter()
+                .filter(|x| x.is_finite())
+                .flat_map(|&x| [x, f32::from_bits(x.to_bits() - 1), next_up(x)]),
+        );
         xs.extend([-1.0, 2.0, f32::INFINITY, 1e-9, f32::MIN_POSITIVE]);
         for x in xs {
             assert_eq!(encode8(x), exact(x), "x = {x:e}");
