@@ -799,14 +799,14 @@ mod interface_tests {
                 let n = 400_000;
                 let (mut ws, mut wf, mut pint, mut hits, mut bad) = (0.0f64, 0.0f64, 0.0f64, 0u32, 0u32);
                 for _ in 0..n {
-                    if let Some(x) = it.sample(wo, s.next_f32(), s.next_2d(), mode, Allow::All) {
-                        if x.pdf > 0.0 {
-                            ws += (x.f.x * x.wi.z.abs() / x.pdf) as f64;
-                            hits += 1;
-                            let p = it.pdf(wo, x.wi, Allow::All);
-                            if (p - x.pdf).abs() > 1e-3 * x.pdf.max(1e-3) {
-                                bad += 1;
-                            }
+                    if let Some(x) = it.sample(wo, s.next_f32(), s.next_2d(), mode, Allow::All)
+                        && x.pdf > 0.0
+                    {
+                        ws += (x.f.x * x.wi.z.abs() / x.pdf) as f64;
+                        hits += 1;
+                        let p = it.pdf(wo, x.wi, Allow::All);
+                        if (p - x.pdf).abs() > 1e-3 * x.pdf.max(1e-3) {
+                            bad += 1;
                         }
                     }
                     let u = s.next_2d();

@@ -32,6 +32,7 @@ pub fn render(scene: &Scene, opts: &RendererOptions) -> HdrImage {
 }
 
 /// A scene seen from +z with a white background, `fov` radians wide.
+#[allow(dead_code)] // (not every test binary that shares this module builds scenes by hand)
 pub fn empty(fov: f32, size: usize) -> Scene {
     let cam = Camera::look_at(
         CameraKind::Pinhole { fov },

@@ -1,0 +1,118 @@
+//! Bitterli's public pbrt-v4 scenes against their Tungsten reference renders: scenes nobody
+//! here wrote, compared as the issue on real scenes asks (the image mean's worst channel,
+//! and 8 x 8 block means after a box downsample of the reference).
+
+use prism_core::sampling::SamplerKind;
+use prism_core::{Filter, HdrImage, Rgb};
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{path_opts, render};
+
+/// (Worst-channel relative error of the image mean, 90th percentile of the blocks'
+/// worst-channel relative errors with a floor of 0.02 on the reference.)
+fn scene_errors(img: &HdrImage, reference: &HdrImage) -> (f32, f32) {
+    let (fx, fy) = (reference.width / img.width, reference.height / img.height);
+    let down = HdrImage::from_fn(img.width, img.height, |x, y| {
+        let mut s = Rgb::ZERO;
+        for j in 0..fy {
+            for i in 0..fx {
+                s += reference.get(x * fx + i, y * fy + j);
+            }
+        }
+        s / (fx * fy) as f32
+    });
+    let (m, r) = (img.mean(), down.mean());
+    let mean_err = ((m - r).abs() / r.max(Rgb::splat(1e-6))).max_element();
+    let n = 8;
+    let (bw, bh) = (img.width / n, img.height / n);
+    let block = |im: &HdrImage, bx: usize, by: usize| {
+        let mut s = Rgb::ZERO;
+        for y in by * bh..(by + 1) * bh {
+            for x in bx * bw..(bx + 1) * bw {
+                s += im.get(x, y);
+            }
+        }
+        s / (bw * bh) as f32
+    };
+    let mut rel: Vec<f32> = (0..n * n)
+        .map(|i| {
+            let (p, q) = (block(img, i % n, i / n), block(&down, i % n, i / n));
+            ((p - q).abs() / q.max(Rgb::splat(0.02))).max_element()
+        })
+        .collect();
+    rel.sort_by(f32::total_cmp);
+    (mean_err, rel[(rel.len() * 9).div_ceil(10) - 1])
+}
+
+/// The scene file and reference, or `None` (skipped, with the reason) without the data.
+fn bitterli(name: &str) -> Option<(PathBuf, HdrImage)> {
+    let scene = prism_core::test_data::data_file(&format!("scenes/{name}/pbrt-v4/scene-v4.pbrt"))?;
+    let reference = prism_core::test_data::data_file(&format!("scenes/{name}/reference/TungstenRender.exr"))?;
+    Some((scene, prism_core::image_io::read_image(&reference).unwrap()))
+}
+
+/// A copy of `file` under `target/` with `edit` applied to its text, its relative model
+/// paths made absolute (the data folder is read-only).
+fn edited(file: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/bitterli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let models = file.parent().unwrap().join("models/");
+    let text =
+        std::fs::read_to_string(file).unwrap().replace("\"models/", &format!("\"{}", models.display()));
+    let out = dir.join(name);
+    std::fs::write(&out, edit(&text)).unwrap();
+    out
+}
+
+fn render_file(file: &Path, width: u32, height: u32, spp: u32) -> HdrImage {
+    let mut scene = prism_scene::pbrt::load_pbrt(file).unwrap();
+    let i = scene.settings.integrator.clone().expect("pbrt files name an integrator");
+    assert_eq!(i.method, prism_scene::SceneMethod::Path);
+    scene.camera.width = width;
+    scene.camera.height = height;
+    let mut opts = path_opts(spp, 1, Filter::Box, scene.settings.max_depth);
+    opts.render.sampler = SamplerKind::Sobol;
+    render(&scene, &opts)
+}
+
+/// `coffee`: coated plastics, a silver conductor and glass. The coats are pbrt-v4's
+/// layered BSDF; Tungsten's `plastic` is a lossless smooth coat. Rendered as pbrt-v4
+/// defines the file's materials (a coat 0.01 mean free paths thick that absorbs, walks of at
+/// most 10 events) Prism measured the image 9.7% darker in red than Tungsten (`prism render
+/// scene-v4.pbrt --width 200 --height 250 --spp 64`); with the coats made lossless (thickness
+/// 1e-5, walks of 200 events) 0.8%. So this checks the second against the reference to the
+/// issue's bar (mean 3%, 90% of blocks 10%), and the first for the darkening that pbrt's
+/// definition predicts, at least 4% and at most 13%.
+#[test]
+fn coffee_matches_tungsten_with_lossless_coats_and_is_darker_as_pbrt_defines_them() {
+    let Some((file, reference)) = bitterli("bitterli_coffee") else { return };
+    let lossless = edited(&file, "coffee-lossless.pbrt", |t| {
+        t.replace(
+            "\"string type\" [ \"coateddiffuse\" ]",
+            "\"string type\" [ \"coateddiffuse\" ] \"float thickness\" [ 0.00001 ] \"integer maxdepth\" [ 200 ]",
+        )
+    });
+    let img = render_file(&lossless, 100, 125, 64);
+    let (mean, p90) = scene_errors(&img, &reference);
+    eprintln!("coffee, lossless coats: mean error {mean:.4}, p90 block error {p90:.4}");
+    assert!(mean < 0.03 && p90 < 0.10, "lossless coats: mean {mean}, p90 {p90}");
+    let as_written = render_file(&file, 100, 125, 64);
+    let (mean, _) = scene_errors(&as_written, &reference);
+    let darker = 1.0 - as_written.mean().x / img.mean().x;
+    eprintln!("coffee as pbrt-v4 defines it: mean error {mean:.4}, {darker:.4} darker in red");
+    assert!((0.04..0.13).contains(&darker), "pbrt's absorbing coats: {darker} darker");
+}
+
+/// `water-caustic` names `sppm`, which Prism lacks: it loads, falls back to the path
+/// tracer and renders (the caustic itself needs the bidirectional methods of the next
+/// issue). The pool's walls are lit directly, so the image is not black.
+#[test]
+fn water_caustic_loads_and_renders_with_the_path_tracer() {
+    let Some((file, _)) = bitterli("bitterli_water_caustic") else { return };
+    let scene = prism_scene::pbrt::load_pbrt(&file).unwrap();
+    let i = scene.settings.integrator.clone().unwrap();
+    assert_eq!(i.fallback_from.as_deref(), Some("sppm"));
+    let img = render_file(&file, 32, 32, 4);
+    assert!(img.mean().max_element() > 0.01 && img.mean().is_finite(), "{}", img.mean());
+}
