@@ -130,6 +130,12 @@ pub fn start(world: World, o: &Options) -> Result<Viewer, ViewError> {
         return Err(ViewError::Setup("no world to show".into()));
     };
     let pose = camera::pose_of(&w.scene.camera, &bounds);
+    // The world's camera path (city, rooms), for the page to play back.
+    let path: Vec<_> = if w.path.len() > 1 {
+        w.path.iter().map(|c| camera::pose_of(c, &bounds)).collect()
+    } else {
+        Vec::new()
+    };
     let hello = json!({
         "type": "hello",
         "scene": w.scene.name,
@@ -137,6 +143,7 @@ pub fn start(world: World, o: &Options) -> Result<Viewer, ViewError> {
         "triangles": w.scene.triangle_count(),
         "objects": w.scene.objects.len(),
         "default_camera": pose,
+        "path": path,
         "bounds": [bounds.min.to_array(), bounds.max.to_array()],
         "preview_divisor": tracer::PREVIEW_DIVISOR,
         "limits": {

@@ -129,3 +129,48 @@ async fn a_progressive_render_accumulates_to_its_target_and_saves_a_png() {
         }
     }
 }
+
+/// The saved PNG is what `prism render --method raster` writes for the same camera and
+/// settings, pixel for pixel (the viewer's tone and sRGB path against the CLI's writer).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_saved_raster_image_equals_the_renderers_own_png() {
+    let (w, h) = (96, 64);
+    let viewer = common::viewer("cornell", Method::Raster, w, h, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    let hello = next_text(&mut s).await;
+    send(&mut s, &json!({"type": "settings", "exposure": 0.5})).await;
+    next_frame(&mut s, |h| h["settings"]["exposure"] == 0.5).await;
+    send(&mut s, &json!({"type": "save"})).await;
+    let saved = loop {
+        let m =
+            tokio::time::timeout(WAIT, s.next()).await.expect("saved in time").expect("open").expect("ok");
+        if let Message::Binary(b) = m
+            && let Some((h, png)) = unpack(&b)
+            && h["kind"] == "save"
+        {
+            break image::load_from_memory(png).expect("decodes").to_rgb8();
+        }
+    };
+
+    let pose: prism_view::protocol::CameraPose =
+        serde_json::from_value(hello["camera"].clone()).expect("a pose");
+    let world = common::world("cornell");
+    let camera = prism_view::camera::camera_at(&world.scene.camera, &pose, w, h).expect("a camera");
+    let mut culler = prism_raster::cull::Culler::new(world);
+    let options = prism_raster::RasterOptions { shading: prism_raster::Shading::Phong, ..Default::default() };
+    let (out, _) =
+        culler.render(&camera, &options, &prism_raster::cull::CullOptions::conservative()).expect("drawn");
+    let path = std::env::temp_dir().join(format!("prism-view-save-{}.png", std::process::id()));
+    let tone = prism_core::tonemap::ToneSettings { exposure: 0.5, ..Default::default() };
+    prism_core::image_io::write_image(
+        &path,
+        &out.image,
+        &prism_core::image_io::WriteOptions { tone, ..Default::default() },
+    )
+    .expect("written");
+    let want = image::open(&path).expect("read back").to_rgb8();
+    let _ = std::fs::remove_file(&path);
+    assert_eq!((saved.width(), saved.height()), (w, h));
+    let differ = saved.pixels().zip(want.pixels()).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} pixels differ from prism render's PNG");
+}

@@ -57,6 +57,7 @@ function onText(m) {
     for (const name of m.methods) sel.add(new Option(name, name));
     showSettings(m.settings);
     showCamera(m.camera);
+    $('play').classList.toggle('hidden', !(m.path && m.path.length > 1));
   } else if (m.type === 'error') {
     state.errors.push(m.message);
     $('error').textContent = m.message;
@@ -326,6 +327,31 @@ function flyStep(now) {
   }
 }
 
+// ---- the world's camera path, played at 30 poses a second ----
+let playing = 0;
+function bindPath() {
+  $('play').addEventListener('click', () => {
+    if (playing) return stopPath();
+    let k = 0;
+    $('play').textContent = 'stop';
+    playing = setInterval(() => {
+      const path = state.hello.path;
+      if (k >= path.length) return stopPath();
+      state.pose = { ...path[k++] };
+      state.pathFrame = k;
+      send({ type: 'camera', ...state.pose, interactive: true });
+      showCamera(state.pose);
+    }, 33);
+  });
+}
+function stopPath() {
+  clearInterval(playing);
+  playing = 0;
+  $('play').textContent = 'play camera path';
+  poseChanged(false);
+}
+
 bindSettings();
 bindCamera();
+bindPath();
 connect();
