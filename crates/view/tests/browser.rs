@@ -100,6 +100,17 @@ async fn city_culling_stages_show_in_the_statistics() {
         .await;
     let canvas = b.eval(CANVAS).await;
     assert!(canvas["max"].as_f64() > Some(300.0), "blank canvas: {canvas}");
+    // A short orbit: the raster frame follows the camera.
+    let seq = b.eval("prism.header.seq").await;
+    b.drag((300.0, 180.0), (260.0, 180.0), 4).await;
+    b.wait_for(
+        &format!("prism.header.seq > {seq} && prism.frames > 1"),
+        30,
+        "a raster frame after the orbit",
+    )
+    .await;
+    let panned = b.eval(CANVAS).await;
+    assert!(difference(&canvas, &panned) > 0.01, "the city did not move");
     let frustum_culled =
         b.eval("prism.header.stats.stages.find(s => s.name === 'frustum').objects_culled").await;
     assert!(frustum_culled.as_u64() > Some(100), "frustum culling removed {frustum_culled} objects");
