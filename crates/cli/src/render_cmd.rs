@@ -8,6 +8,7 @@ use prism_core::image_io::{ExrPrecision, WriteOptions, write_image};
 use prism_core::sampling::SamplerKind;
 use prism_core::tonemap::{ToneMap, ToneSettings};
 use prism_core::{Filter, HdrImage};
+use prism_scene::{SceneMethod, SceneSampler};
 use prism_trace::local::{LightSampling, SpecularModel};
 use prism_trace::optics::FresnelMode;
 use prism_trace::whitted::WhittedOptions;
@@ -15,7 +16,6 @@ use prism_trace::{AccelKind, PixelSampling, RenderOptions, Renderer, RendererOpt
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use prism_scene::{SceneMethod, SceneSampler};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 

@@ -12,6 +12,19 @@ pub fn extension(path: &Path) -> String {
 
 /// Load `arg` as a scene. Files win over built-in names.
 pub fn load(arg: &str) -> Result<Scene> {
+    let scene = load_quietly(arg)?;
+    // What the loaders repaired, one line each, the first few of many.
+    const SHOWN: usize = 8;
+    for w in scene.warnings.iter().take(SHOWN) {
+        eprintln!("warning: {w}");
+    }
+    if scene.warnings.len() > SHOWN {
+        eprintln!("warning: ... and {} more repairs like these", scene.warnings.len() - SHOWN);
+    }
+    Ok(scene)
+}
+
+fn load_quietly(arg: &str) -> Result<Scene> {
     let path = Path::new(arg);
     if path.exists() {
         let ext = extension(path);
@@ -21,7 +34,7 @@ pub fn load(arg: &str) -> Result<Scene> {
             "xml" => return Ok(prism_scene::mitsuba_xml::load_mitsuba_xml(path)?),
             _ => {}
         }
-        if MESH_EXTENSIONS.contains(&ext.as_str()) {
+        if MESH_EXTENSIONS.contains(&ext.as_str()) || arg.to_ascii_lowercase().ends_with(".ply.gz") {
             let imported = prism_scene::mesh_io::load_mesh_file(path)?;
             if imported.mesh.indices.is_empty() {
                 bail!("{arg}: the mesh has no triangles, nothing to render");

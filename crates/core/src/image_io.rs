@@ -1,4 +1,4 @@
-//! Reading and writing image files: PNG, JPEG, Radiance HDR, OpenEXR and PFM.
+//! Reading and writing image files: PNG, JPEG, TGA, Radiance HDR, OpenEXR and PFM.
 //!
 //! The format is chosen by the file extension, ignoring ASCII case:
 //!
@@ -6,12 +6,13 @@
 //! | --- | --- | --- |
 //! | `.png` | 8- or 16-bit grey/RGB, with or without alpha (alpha dropped) | 8-bit RGB, tone mapped and sRGB-encoded |
 //! | `.jpg`, `.jpeg` | 8-bit grey/RGB | no |
+//! | `.tga` | Truevision TGA, 8-bit grey/RGB(A), RLE or not | no |
 //! | `.hdr` | Radiance RGBE (linear) | Radiance RGBE (linear, exposure applied) |
 //! | `.exr` | first layer: R, G, B, or Y alone (f16, f32 or u32 samples) | RGB, half or float, exposure applied, ZIP compression |
 //! | `.pfm` | `PF` colour or `Pf` grey, either endianness | `PF` colour, little-endian |
 //!
-//! Every [`HdrImage`] is linear RGB with row 0 at the top. Integer samples of PNG and JPEG
-//! files (8- *and* 16-bit) are taken to be sRGB-encoded and are decoded to linear by
+//! Every [`HdrImage`] is linear RGB with row 0 at the top. Integer samples of PNG, JPEG and
+//! TGA files (8- *and* 16-bit) are taken to be sRGB-encoded and are decoded to linear by
 //! [`read_image`]; [`read_image_raw`] instead returns them as stored, scaled to [0, 1], for
 //! masks and data textures. Float formats (HDR, EXR, PFM) are linear and read the same
 //! way by both.
@@ -55,7 +56,7 @@ const MAX_DECODER_ALLOC: u64 = 2 << 30;
 const PFM_MAX_HEADER: usize = 256;
 
 /// File extensions [`read_image`] understands (lower case, without the dot).
-pub const READ_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "hdr", "exr", "pfm"];
+pub const READ_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "tga", "hdr", "exr", "pfm"];
 /// File extensions [`write_image`] understands (lower case, without the dot).
 pub const WRITE_EXTENSIONS: &[&str] = &["png", "exr", "pfm", "hdr"];
 
@@ -85,6 +86,7 @@ pub struct WriteOptions {
 enum Kind {
     Png,
     Jpeg,
+    Tga,
     Hdr,
     Exr,
     Pfm,
@@ -103,6 +105,7 @@ fn kind_of(path: &Path, writing: bool) -> Result<Kind> {
     let kind = match ext.to_ascii_lowercase().as_str() {
         "png" => Some(Kind::Png),
         "jpg" | "jpeg" if !writing => Some(Kind::Jpeg),
+        "tga" if !writing => Some(Kind::Tga),
         "hdr" => Some(Kind::Hdr),
         "exr" => Some(Kind::Exr),
         "pfm" => Some(Kind::Pfm),
@@ -135,6 +138,7 @@ fn read_image_with(path: &Path, decode_srgb: bool) -> Result<HdrImage> {
     let img = match kind_of(path, false)? {
         Kind::Png => read_with_image_crate(path, image::ImageFormat::Png, "PNG", decode_srgb),
         Kind::Jpeg => read_with_image_crate(path, image::ImageFormat::Jpeg, "JPEG", decode_srgb),
+        Kind::Tga => read_with_image_crate(path, image::ImageFormat::Tga, "TGA", decode_srgb),
         Kind::Hdr => read_with_image_crate(path, image::ImageFormat::Hdr, "Radiance HDR", decode_srgb),
         Kind::Exr => read_exr(path),
         Kind::Pfm => read_pfm(path),
@@ -162,7 +166,7 @@ pub fn write_image(path: &Path, img: &HdrImage, opts: &WriteOptions) -> Result<(
         Kind::Exr => write_exr(path, img, opts.tone.scale(), opts.exr_precision),
         Kind::Pfm => write_pfm(path, img, opts.tone.scale()),
         Kind::Hdr => write_hdr(path, img, opts.tone.scale()),
-        Kind::Jpeg => unreachable!("kind_of rejects JPEG for writing"),
+        Kind::Jpeg | Kind::Tga => unreachable!("kind_of rejects JPEG and TGA for writing"),
     }
 }
 
@@ -773,6 +777,30 @@ mod tests {
         assert!(!jpeg_scan_is_complete(b"\xff\xd8 \xff\xda scan \xff"));
         // No scan at all: left to the decoder.
         assert!(jpeg_scan_is_complete(b"\xff\xd8"));
+    }
+
+    /// TGA textures (most of Bitterli's pbrt-v4 scenes use them) read like PNG: sRGB-decoded,
+    /// row 0 at the top, alpha dropped; a truncated file is a one-line error naming it.
+    #[test]
+    fn tga_reads_like_png_and_truncation_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("prism-tga-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("t.tga");
+        let mut img = image::RgbaImage::new(3, 2);
+        img.put_pixel(0, 0, image::Rgba([255, 0, 0, 255]));
+        img.put_pixel(2, 1, image::Rgba([0, 188, 255, 40]));
+        img.save_with_format(&p, image::ImageFormat::Tga).unwrap();
+        let got = read_image(&p).unwrap();
+        assert_eq!((got.width, got.height), (3, 2));
+        assert_eq!(got.get(0, 0), crate::Rgb::new(1.0, 0.0, 0.0));
+        let c = got.get(2, 1);
+        assert!((c.y - crate::color::srgb_decode(188.0 / 255.0)).abs() < 1e-6 && c.z == 1.0, "{c}");
+        assert_eq!(read_image_raw(&p).unwrap().get(2, 1).y, 188.0 / 255.0);
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() - 7]).unwrap();
+        let e = read_image(&p).unwrap_err().to_string();
+        assert!(e.contains("t.tga") && !e.contains('\n'), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -137,7 +137,7 @@ pub fn load_gltf(path: &Path) -> Result<Imported> {
         })
         .collect();
     let mesh = merge_parts(meshes);
-    finish(path, Imported { mesh, materials, textures: ctx.textures, lights })
+    finish(path, Imported { mesh, materials, textures: ctx.textures, lights, warnings: Vec::new() })
 }
 
 /// Write `mesh` as glTF 2.0: `.glb` when the extension is `.glb`, otherwise one `.gltf`

@@ -15,4 +15,6 @@ pub struct Imported {
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
+    /// What the loader repaired, one line each (see `mesh_repair`).
+    pub warnings: Vec<String>,
 }

@@ -7,6 +7,7 @@ pub mod imported;
 pub mod light;
 pub mod material;
 pub mod mesh_io;
+pub mod mesh_repair;
 pub mod mitsuba_xml;
 pub mod obj;
 pub mod pbrt;

@@ -21,6 +21,9 @@ pub fn load_mesh_file(path: &Path) -> Result<Imported> {
     match extension(path).as_str() {
         "obj" => crate::obj::load_obj(path),
         "ply" => crate::ply::load_ply(path),
+        "gz" if path.to_string_lossy().to_ascii_lowercase().ends_with(".ply.gz") => {
+            crate::ply::load_ply(path)
+        }
         "gltf" | "glb" => crate::gltf_io::load_gltf(path),
         "mtl" => Err(SceneError::invalid(
             path,
@@ -59,7 +62,7 @@ pub(crate) fn extension(path: &Path) -> String {
 fn unknown_extension(path: &Path, ext: &str) -> SceneError {
     let what =
         if ext.is_empty() { "no extension".to_string() } else { format!("unknown extension '.{ext}'") };
-    SceneError::invalid(path, format!("{what}: mesh files must be .obj, .ply, .gltf or .glb"))
+    SceneError::invalid(path, format!("{what}: mesh files must be .obj, .ply (or .ply.gz), .gltf or .glb"))
 }
 
 /// Collapse a (library) message onto one line: runs of whitespace, including newlines and

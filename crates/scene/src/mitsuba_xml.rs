@@ -843,7 +843,7 @@ impl Loader {
             (a, a)
         };
         if !(u >= 0.0 && v >= 0.0 && u.is_finite() && v.is_finite()) {
-            return Err(d.err(p.node, "alpha must be finite and >= 0"));
+            return Err(d.err(p.node, "alpha must be >= 0 (and finite)"));
         }
         Ok(Roughness { ax: u as f32, ay: v as f32 })
     }

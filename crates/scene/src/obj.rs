@@ -147,7 +147,7 @@ fn load(path: &Path, with_materials: bool) -> Result<Imported> {
         }
     }
     let mesh = merge_parts(parts);
-    finish(path, Imported { mesh, materials, textures, lights: Vec::new() })
+    finish(path, Imported { mesh, materials, textures, lights: Vec::new(), warnings: Vec::new() })
 }
 
 /// Write `mesh` as OBJ: `v` (with linear RGB when the mesh has colours), `vt`, `vn` and one

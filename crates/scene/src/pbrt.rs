@@ -107,6 +107,16 @@ struct GraphicsState {
     area: Option<AreaLight>,
     /// The named material in force, for object names.
     material_name: Option<String>,
+    /// The `MediumInterface` in force: (inside, outside) medium names, "" for none.
+    medium: (String, String),
+}
+
+/// A homogeneous medium from `MakeNamedMedium`.
+#[derive(Clone, Copy, Debug)]
+struct MediumDef {
+    sigma_a: Rgb,
+    sigma_s: Rgb,
+    g: f32,
 }
 
 /// A material as defined in the file; it enters the scene when a shape first uses it.
@@ -154,6 +164,10 @@ struct Loader {
     instances: HashMap<String, Vec<Object>>,
     building: Option<(String, Vec<Object>)>,
     anonymous: usize,
+    media: HashMap<String, MediumDef>,
+    /// Materials that bound a medium inside them, by (material, medium name): Prism keys a
+    /// closed surface's interior by its material.
+    interiors: HashMap<(u32, String), u32>,
 }
 
 fn is_word(t: &Token, w: &str) -> bool {
@@ -195,6 +209,7 @@ impl Loader {
                 material: MatRef::Def(0),
                 area: None,
                 material_name: None,
+                medium: (String::new(), String::new()),
             },
             stack: vec![],
             named_coords: HashMap::new(),
@@ -205,6 +220,8 @@ impl Loader {
             instances: HashMap::new(),
             building: None,
             anonymous: 0,
+            media: HashMap::new(),
+            interiors: HashMap::new(),
         }
     }
 
@@ -503,6 +520,9 @@ impl Loader {
                 self.options_only(d)?;
                 let ty = self.arg_string(d)?;
                 let p = self.params()?;
+                if !self.gs.medium.0.is_empty() || !self.gs.medium.1.is_empty() {
+                    return Err(self.fail("Camera: a camera inside a participating medium is not supported"));
+                }
                 self.camera_directive(&ty, &p)?;
             }
             "Film" => {
@@ -673,26 +693,35 @@ impl Loader {
                 self.scene.objects.extend(placed);
             }
 
-            // -- media: not supported
+            // -- media
             "MakeNamedMedium" => {
-                return Err(
-                    self.fail("MakeNamedMedium: participating media are not supported by the pbrt reader")
-                );
+                let name = self.arg_string(d)?;
+                let p = self.params()?;
+                self.named_medium(name, &p)?;
             }
             "MediumInterface" => {
                 let mut names = vec![];
                 while let Some(Token { tok: Tok::Str(_), .. }) = self.peek() {
                     names.push(self.arg_string(d)?);
                 }
-                if names.iter().any(|n| !n.is_empty()) {
-                    return Err(self
-                        .fail("MediumInterface: participating media are not supported by the pbrt reader"));
+                let (inside, outside) = match &names[..] {
+                    [one] => (one.clone(), one.clone()),
+                    [a, b] => (a.clone(), b.clone()),
+                    _ => return Err(self.fail("MediumInterface: expected one or two medium names")),
+                };
+                for n in [&inside, &outside] {
+                    if !n.is_empty() && !self.media.contains_key(n) {
+                        return Err(self.fail(format!("MediumInterface: no medium named \"{n}\"")));
+                    }
                 }
+                self.gs.medium = (inside, outside);
             }
             "Attribute" => {
                 return Err(self.fail("Attribute (default parameters) is not supported"));
             }
             "CameraMedium" | "Medium" => {
+                // (pbrt-v4 has no such directives: the camera's medium comes from the
+                // MediumInterface in force at `Camera`.)
                 return Err(self.fail(format!("{d}: participating media are not supported")));
             }
             other => return Err(self.fail(format!("unknown directive '{other}'"))),
@@ -1035,7 +1064,7 @@ impl Loader {
         let v = p.float_opt(&format!("{prefix}vroughness")).map_err(pe)?.or(r).unwrap_or(0.0);
         let remap = p.bool("remaproughness", true).map_err(pe)?;
         if !(u >= 0.0 && v >= 0.0 && u.is_finite() && v.is_finite()) {
-            return Err(self.fail("roughness must be finite and >= 0"));
+            return Err(self.fail("roughness must be >= 0 (and finite)"));
         }
         let a = |x: f64| (if remap { x.sqrt() } else { x }) as f32;
         Ok(Roughness { ax: a(u), ay: a(v) })
@@ -1258,29 +1287,52 @@ impl Loader {
                 let path = self.resolve(&f);
                 let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
                 let eight_bit = matches!(ext.as_str(), "png" | "jpg" | "jpeg" | "tga" | "bmp");
-                match p.string("encoding").map_err(pe)?.as_deref() {
-                    None | Some("sRGB") => {}
-                    Some("linear") if !eight_bit => {}
-                    Some(e) => {
-                        return Err(self.fail(format!("imagemap: encoding \"{e}\" is not supported here")));
-                    }
-                }
+                // pbrt-v4: 8-bit files are sRGB unless `encoding` says "linear" or "gamma G";
+                // float files are linear whatever it says.
+                let gamma = match p.string("encoding").map_err(pe)?.as_deref() {
+                    None | Some("sRGB") => None,
+                    Some("linear") => Some(1.0),
+                    Some(e) => match e.strip_prefix("gamma ").and_then(|g| g.trim().parse::<f32>().ok()) {
+                        Some(g) if g > 0.0 && g.is_finite() => Some(g),
+                        _ => {
+                            return Err(self.fail(format!(
+                                "imagemap: encoding \"{e}\" is not sRGB, linear or gamma G (G > 0)"
+                            )));
+                        }
+                    },
+                };
                 if let Some(w) = p.string("wrap").map_err(pe)?
                     && w != "repeat"
                 {
                     return Err(self.fail(format!("imagemap: wrap \"{w}\" is not supported (repeat)")));
                 }
-                if p.bool("invert", false).map_err(pe)? {
-                    return Err(self.fail("imagemap: invert is not supported"));
+                let invert = p.bool("invert", false).map_err(pe)?;
+                let scale = p.float("scale", 1.0).map_err(pe)? as f32;
+                if !scale.is_finite() {
+                    return Err(self.fail("imagemap: scale must be finite"));
                 }
-                let scale = p.float("scale", 1.0).map_err(pe)?;
                 // The lookup filter changes the sharpness only.
                 p.ignore(&["filter", "maxanisotropy"]);
-                let img = prism_core::image_io::read_image(&path)
-                    .map_err(|e| self.fail(format!("imagemap \"{f}\": {e}")))?;
+                let read = match gamma {
+                    Some(_) if eight_bit => prism_core::image_io::read_image_raw(&path),
+                    _ => prism_core::image_io::read_image(&path),
+                };
+                let mut img = read.map_err(|e| self.fail(format!("imagemap \"{f}\": {e}")))?;
+                // As pbrt-v4 looks a texel up: decode, scale, then invert, clamped at zero.
+                for px in &mut img.pixels {
+                    let mut c = *px;
+                    if let Some(g) = gamma.filter(|_| eight_bit) {
+                        c = Rgb::new(c.x.powf(g), c.y.powf(g), c.z.powf(g));
+                    }
+                    c *= scale;
+                    if invert {
+                        c = Rgb::ONE - c;
+                    }
+                    *px = c.max(Rgb::ZERO);
+                }
                 self.scene.textures.push(Texture::image(path, Arc::new(img)));
                 let i = self.scene.textures.len() as u32 - 1;
-                ColorSource { value: Rgb::splat(scale as f32), texture: Some(i) }
+                ColorSource { value: Rgb::ONE, texture: Some(i) }
             }
             "checkerboard" => {
                 let (u, v) = check_mapping(p)?;
@@ -1418,11 +1470,112 @@ impl Loader {
         Ok(())
     }
 
+    // ---- media --------------------------------------------------------------------------
+
+    /// `MakeNamedMedium`: `homogeneous` (`sigma_a`, `sigma_s` as rgb or spectra, `scale`, `g`);
+    /// the other kinds are refused by name.
+    fn named_medium(&mut self, name: String, p: &Params) -> Result<()> {
+        let pe = |e| self.perr(e);
+        let ty = p
+            .string("type")
+            .map_err(pe)?
+            .ok_or_else(|| self.fail("MakeNamedMedium: missing \"string type\""))?;
+        if ty != "homogeneous" {
+            p.ignore_all();
+            return Err(self.fail(format!(
+                "MakeNamedMedium \"{name}\": medium type \"{ty}\" is not supported (homogeneous)"
+            )));
+        }
+        if p.has("preset") {
+            return Err(
+                self.fail("MakeNamedMedium: named presets are not supported (give sigma_a and sigma_s)")
+            );
+        }
+        let coefficient = |n: &str, default: Rgb| -> Result<Rgb> {
+            let Some(param) = p.get(n) else { return Ok(default) };
+            match (param.ty.as_str(), &param.vals) {
+                ("rgb", _) => self.rgb3(param),
+                ("float", Vals::Nums(v)) if v.len() == 1 => Ok(Rgb::splat(v[0] as f32)),
+                ("spectrum", Vals::Nums(_)) => {
+                    let c = self.spectrum_curve(param, true)?;
+                    Ok(spectrum::reflectance_to_rgb(|l| c.eval(l)))
+                }
+                _ => Err(self.param_fail(param, "expected rgb, float or spectrum")),
+            }
+        };
+        let scale = p.float("scale", 1.0).map_err(pe)? as f32;
+        let sigma_a = coefficient("sigma_a", Rgb::ONE)? * scale;
+        let sigma_s = coefficient("sigma_s", Rgb::ONE)? * scale;
+        let g = p.float("g", 0.0).map_err(pe)? as f32;
+        let le = coefficient("Le", Rgb::ZERO)?;
+        p.ignore(&["Lescale"]);
+        if le.max_element() > 0.0 {
+            return Err(self.fail("MakeNamedMedium: emissive media (Le) are not supported"));
+        }
+        self.check_unused(p, &format!("MakeNamedMedium \"{name}\""))?;
+        let ok = |c: Rgb| c.is_finite() && c.min_element() >= 0.0;
+        if !ok(sigma_a) || !ok(sigma_s) {
+            return Err(self.fail("MakeNamedMedium: sigma_a and sigma_s must be finite and >= 0"));
+        }
+        if !(-1.0 < g && g < 1.0) {
+            return Err(self.fail("MakeNamedMedium: g must be in (-1, 1)"));
+        }
+        self.media.insert(name, MediumDef { sigma_a, sigma_s, g });
+        Ok(())
+    }
+
+    /// The material index for `material` bounding the medium `inside` (a name, "" for
+    /// vacuum): a copy of it that Prism's path tracer knows as the boundary of that medium,
+    /// made once per pair.
+    fn bounding(&mut self, material: u32, inside: &str) -> u32 {
+        let key = (material, inside.to_string());
+        if let Some(&i) = self.interiors.get(&key) {
+            return i;
+        }
+        let def = match inside {
+            "" => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0 },
+            n => self.media[n],
+        };
+        let m = self.scene.materials[material as usize].clone();
+        let i = self.scene.add_material(m);
+        self.scene.media.push(crate::Medium {
+            min: Vec3::ZERO,
+            max: Vec3::ZERO,
+            inside: Some(i),
+            sigma_a: def.sigma_a,
+            sigma_s: def.sigma_s,
+            g: def.g,
+        });
+        self.interiors.insert(key, i);
+        i
+    }
+
+    /// The index-matched pass-through material of pbrt's `interface` shapes.
+    fn interface_material(&mut self) -> u32 {
+        // (Cached under a key no real material has.)
+        let key = (u32::MAX, String::new());
+        if let Some(&i) = self.interiors.get(&key) {
+            return i;
+        }
+        let m = Material {
+            name: "interface".into(),
+            diffuse: ColorSource::constant(Rgb::ZERO),
+            transparency: 1.0,
+            ior: 1.0,
+            ..Default::default()
+        };
+        let i = self.scene.add_material(m);
+        self.interiors.insert(key, i);
+        i
+    }
+
     // ---- shapes -------------------------------------------------------------------------
 
     fn shape(&mut self, ty: &str, p: &Params) -> Result<()> {
         let pe = |e| self.perr(e);
-        if matches!(self.gs.material, MatRef::Interface) {
+        let (inside, outside) = self.gs.medium.clone();
+        let bounds_medium = inside != outside;
+        if matches!(self.gs.material, MatRef::Interface) && !bounds_medium {
             // pbrt does not draw shapes with the interface material (they only bound media).
             p.ignore_all();
             return Ok(());
@@ -1499,7 +1652,17 @@ impl Loader {
             }
         };
         self.check_unused(p, &format!("Shape \"{ty}\""))?;
-        let material = self.current_material().expect("not interface");
+        // A surface that light crosses (an interface, glass) and whose sides hold different
+        // media bounds the medium inside it; Prism tracks which medium a path is in by the
+        // closed surfaces it crosses, as pbrt does by their MediumInterface.
+        let material = match self.current_material() {
+            Some(m) if !bounds_medium || self.scene.materials[m as usize].transparency <= 0.0 => m,
+            Some(m) => self.bounding(m, &inside),
+            None => {
+                let i = self.interface_material();
+                self.bounding(i, &inside)
+            }
+        };
         let shape = match shape {
             Shape::Mesh(m) => {
                 let mut m = Arc::try_unwrap(m).unwrap_or_else(|a| (*a).clone());
@@ -1630,7 +1793,7 @@ impl Loader {
         self.finish_mesh(Mesh { positions, normals, uvs, indices, ..Default::default() }, xf)
     }
 
-    fn ply_mesh(&self, p: &Params, xf: Affine3A) -> Result<Mesh> {
+    fn ply_mesh(&mut self, p: &Params, xf: Affine3A) -> Result<Mesh> {
         let f = p
             .string("filename")
             .map_err(|e| self.perr(e))?
@@ -1641,6 +1804,7 @@ impl Loader {
         p.ignore(&["edgelength"]); // only used with displacement
         let path = self.resolve(&f);
         let imported = crate::ply::load_ply(&path).map_err(|e| self.fail(format!("plymesh: {e}")))?;
+        self.scene.warnings.extend(imported.warnings);
         let mut m = imported.mesh;
         m.colors.clear(); // pbrt does not use vertex colours
         m.material_ids.clear();

@@ -25,8 +25,15 @@ use std::path::Path;
 
 /// Load a PLY mesh.
 pub fn load_ply(path: &Path) -> Result<Imported> {
-    let bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
+    let mut bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
     let bad = |m: String| SceneError::invalid(path, m);
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        // A gzip-compressed PLY (`.ply.gz`, as pbrt-v4 scenes ship them).
+        let mut out = Vec::new();
+        std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut out)
+            .map_err(|e| bad(format!("bad gzip data: {}", one_line(&e.to_string()))))?;
+        bytes = out;
+    }
     if !bytes.starts_with(b"ply") {
         return Err(bad("not a PLY file (it does not start with 'ply')".into()));
     }
@@ -102,10 +109,13 @@ pub fn load_ply(path: &Path) -> Result<Imported> {
         }
     }
     drop(faces);
-    // Validate before normalising, so non-finite normals are reported, not replaced.
+    // Non-finite normals, degenerate triangles and unused vertices are repaired with a
+    // warning (real scenes have them); what cannot be repaired is refused.
+    let mut warnings = Vec::new();
+    crate::mesh_repair::repair(&mut mesh, &path.display().to_string(), &mut warnings);
     mesh.validate(&path.display().to_string())?;
     let mesh = merge_parts(vec![mesh]);
-    finish(path, Imported { mesh, ..Default::default() })
+    finish(path, Imported { mesh, warnings, ..Default::default() })
 }
 
 /// Write `mesh` as PLY, binary little-endian or ascii: `x y z`, then `nx ny nz`, `u v` and

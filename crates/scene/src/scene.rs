@@ -168,6 +168,9 @@ pub struct Scene {
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
     pub media: Vec<Medium>,
+    /// What the loaders repaired or approximated, one line each (non-finite normals
+    /// recomputed, degenerate triangles dropped, ...), for the command line to print.
+    pub warnings: Vec<String>,
 }
 
 impl Scene {
@@ -183,6 +186,7 @@ impl Scene {
             objects: vec![],
             lights: vec![],
             media: vec![],
+            warnings: vec![],
         }
     }
 
@@ -203,6 +207,7 @@ impl Scene {
     /// Bring an imported file's materials and textures into the scene, returning the mesh with
     /// its material ids rebased onto the scene's tables.
     pub fn absorb(&mut self, imported: crate::Imported) -> (Mesh, Vec<Light>) {
+        self.warnings.extend(imported.warnings);
         let tex_base = self.textures.len() as u32;
         let mat_base = self.materials.len() as u32;
         self.textures.extend(imported.textures);

@@ -330,7 +330,16 @@ fn handmade_scene_uses_every_supported_element() {
         .transform_vector3((vertices[1] - vertices[0]).cross(vertices[2] - vertices[0]));
     assert!(close(n.normalize(), Vec3::NEG_Y, 1e-6), "{n}");
     assert_eq!((mat(2).metallic, mat(2).emission), (1.0, Rgb::splat(7.0)));
-    assert_eq!(mat(2).diffuse.value, spectrum::metal_f0("Au").unwrap());
+    // Gold's complex index per channel (the table), with Mitsuba's separable masking.
+    let (eta, k) = spectrum::metal_eta_k("Au").unwrap();
+    match mat(2).bxdf {
+        Some(prism_scene::Bxdf::Conductor { eta: e, k: kk, separable: true, .. }) => {
+            assert_eq!((e, kk), (eta, k))
+        }
+        b => panic!("gold: {b:?}"),
+    }
+    let f0 = |i: usize| spectrum::conductor_f0(eta[i] as f64, k[i] as f64) as f32;
+    assert!(close(mat(2).diffuse.value, Rgb::new(f0(0), f0(1), f0(2)), 1e-6));
     // 3: cube moved to x = 10; a rough conductor from eta and k (roughness^2 = alpha).
     let m3 = mesh(&s, 3);
     assert_eq!(m3.triangle_count(), 12);

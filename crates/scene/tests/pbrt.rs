@@ -303,7 +303,8 @@ fn handmade_scene_uses_every_supported_directive() {
     assert_eq!(s.textures.len(), 2);
     let fm = mat(0);
     assert_eq!(fm.diffuse.texture, Some(1));
-    assert_eq!(fm.diffuse.value, Rgb::splat(0.5));
+    // pbrt's scale is baked into the texels (then `invert` would apply, as pbrt does).
+    assert_eq!(fm.diffuse.value, Rgb::ONE);
     assert!(matches!(&s.textures[1], prism_scene::Texture::Image { image, .. } if image.width == 2));
 
     // 1: gold sphere: metallic with gold's colour, alpha = sqrt(0.01) (remapped) = roughness^2.
@@ -311,7 +312,17 @@ fn handmade_scene_uses_every_supported_directive() {
     assert!(close(s.objects[1].transform.translation.into(), Vec3::new(-2.0, 0.0, 0.0), 1e-6));
     let gold = mat(1);
     assert_eq!((gold.name.as_str(), gold.metallic), ("Gold", 1.0));
-    assert_eq!(gold.diffuse.value, spectrum::metal_f0("Au").unwrap());
+    // The complex index per channel from the metal table, pbrt's height-correlated masking.
+    let (eta, k) = spectrum::metal_eta_k("Au").unwrap();
+    match gold.bxdf {
+        Some(prism_scene::Bxdf::Conductor { eta: e, k: kk, roughness, separable: false, .. }) => {
+            assert_eq!((e, kk), (eta, k));
+            assert!((roughness.ax - 0.1).abs() < 1e-6 && roughness.ax == roughness.ay, "{roughness:?}");
+        }
+        b => panic!("gold: {b:?}"),
+    }
+    let f0 = |i: usize| spectrum::conductor_f0(eta[i] as f64, k[i] as f64) as f32;
+    assert!(close(gold.diffuse.value, Rgb::new(f0(0), f0(1), f0(2)), 1e-6));
     assert!((gold.roughness * gold.roughness - 0.1).abs() < 1e-6);
 
     // 2: glass disk at z = 0.5, rotated 90 degrees about x: its centre lands at y = -0.5.
@@ -345,6 +356,14 @@ fn handmade_scene_uses_every_supported_directive() {
     assert_eq!(s.textures[0], prism_scene::Texture::Checker { a: Rgb::X, b: Rgb::Z, scale: 4.0 });
     assert!((coat.specular.x - 0.04).abs() < 1e-6);
     assert!((coat.shininess - 48.0).abs() < 1e-3, "alpha 0.2: 2 / 0.04 - 2 = 48, got {}", coat.shininess);
+    // ...which approximate pbrt-v4's layered BSDF, the path tracer's: pbrt's defaults.
+    match coat.bxdf {
+        Some(prism_scene::Bxdf::CoatedDiffuse(c)) => {
+            assert_eq!((c.eta, c.thickness, c.max_depth, c.n_samples, c.g), (1.5, 0.01, 10, 1, 0.0));
+            assert!((c.roughness.ax - 0.2).abs() < 1e-6 && c.albedo == Rgb::ZERO, "{c:?}");
+        }
+        b => panic!("coated diffuse: {b:?}"),
+    }
 
     // 5, 6: bilinear patches: planar as 2 triangles, curved as an 8 x 8 grid; one material.
     assert_eq!(mesh(&s, 5).triangle_count(), 2);
@@ -426,7 +445,22 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
         ),
         ("WorldBegin\nShape \"sphere\" \"integer radius\" 2", 2, "expected type float"),
         ("WorldBegin\nMaterial \"hair\"", 2, "material \"hair\" is not supported"),
-        ("WorldBegin\nMakeNamedMedium \"fog\" \"string type\" \"homogeneous\"", 2, "media"),
+        (
+            "WorldBegin\nMakeNamedMedium \"fog\" \"string type\" \"nanovdb\"",
+            2,
+            "medium type \"nanovdb\" is not supported",
+        ),
+        ("WorldBegin\nMediumInterface \"fog\" \"\"", 2, "no medium named \"fog\""),
+        (
+            "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\nMediumInterface \"fog\"\nCamera \"perspective\"",
+            3,
+            "camera inside a participating medium",
+        ),
+        (
+            "WorldBegin\nMakeNamedMedium \"fog\" \"string type\" \"homogeneous\" \"float g\" 1",
+            2,
+            "g must be in (-1, 1)",
+        ),
         ("Camera \"realistic\"", 1, "Camera \"realistic\" is not supported"),
         ("WorldBegin\nLightSource \"goniometric\"", 2, "goniometric"),
         ("WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"", 2, "environment maps"),
@@ -459,12 +493,14 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             3,
             "float texture",
         ),
+        ("WorldBegin\nMaterial \"conductor\" \"spectrum eta\" \"metal-Xy-eta\"", 2, "not a known metal"),
+        ("WorldBegin\nMaterial \"coateddiffuse\" \"float g\" 1", 2, "g must be in (-1, 1)"),
+        ("WorldBegin\nMaterial \"coateddiffuse\" \"float thickness\" 0", 2, "thickness must be > 0"),
         (
-            "WorldBegin\nMaterial \"conductor\" \"spectrum eta\" \"metal-Au-eta\" \"spectrum k\" \"metal-Ag-k\"",
+            "WorldBegin\nTexture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"t.png\" \"string encoding\" \"gamma -2\"",
             2,
-            "eta of Au with k of Ag",
+            "encoding",
         ),
-        ("WorldBegin\nMaterial \"coateddiffuse\" \"rgb albedo\" [ 0.5 0.5 0.5 ]", 2, "scattering coat"),
         ("WorldBegin\nScale 0 1 1\nShape \"sphere\"", 3, "singular"),
         ("LookAt 0 0 0  0 0 0  0 1 0", 1, "LookAt"),
         (

@@ -164,3 +164,46 @@ fn media_renders_are_deterministic_across_threads() {
     };
     assert_eq!(run(1).pixels, run(2).pixels);
 }
+
+/// A pbrt-v4 file's media reach the path tracer: a box of absorbing "ink" bounded by
+/// `interface` faces (`MediumInterface "ink" ""`), holding an interface ball whose inside is
+/// vacuum (`MediumInterface "" "ink"`). Straight down the middle a ray crosses 1 + 1 of ink
+/// and 2 of vacuum, so the sky shows through at exp(-2 sigma_a): without the ball's vacuum it
+/// would be exp(-4 sigma_a), and without the box's medium 1.
+#[test]
+fn pbrt_media_interfaces_carve_vacuum_out_of_a_medium() {
+    // A cube of half-size 2, each face wound counter-clockwise seen from outside.
+    let (mut p, mut idx) = (vec![], vec![]);
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let n = Vec3::from_array(std::array::from_fn(|i| if i == axis { sign } else { 0.0 }));
+            let (u, v) = (
+                Vec3::from_array(std::array::from_fn(|i| (i == (axis + 1) % 3) as u8 as f32)),
+                Vec3::from_array(std::array::from_fn(|i| (i == (axis + 2) % 3) as u8 as f32)),
+            );
+            let (u, v) = if sign > 0.0 { (u, v) } else { (v, u) };
+            let base = p.len() / 3;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                p.extend_from_slice(&(2.0 * (n + u * a + v * b)).to_array());
+            }
+            idx.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    let nums = |v: &[f32]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ");
+    let ints = |v: &[usize]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ");
+    let text = format!(
+        "LookAt 0 0 6  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [1]\nFilm \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\nWorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\nMakeNamedMedium \"ink\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [0.1 0.2 0.4] \"rgb sigma_s\" [0 0 0] \"float scale\" [2]\nMaterial \"interface\"\nAttributeBegin\nMediumInterface \"ink\" \"\"\nShape \"trianglemesh\" \"point3 P\" [{}] \"integer indices\" [{}]\nAttributeEnd\nAttributeBegin\nMediumInterface \"\" \"ink\"\nShape \"sphere\" \"float radius\" [1]\nAttributeEnd\n",
+        nums(&p),
+        ints(&idx)
+    );
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/media");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("ink.pbrt");
+    std::fs::write(&file, text).unwrap();
+    let s = prism_scene::pbrt::load_pbrt(&file).unwrap();
+    assert_eq!(s.media.len(), 2, "the box's ink and the ball's vacuum");
+    // (Free flights end in absorption at random: 32k samples leave about 0.6% noise.)
+    let mean = render(&s, &opts(512, 2, 16)).mean();
+    let want = (-Rgb::new(0.2, 0.4, 0.8) * 2.0).exp();
+    assert!(((mean - want) / want).abs().max_element() < 0.03, "{mean} vs {want}");
+}
