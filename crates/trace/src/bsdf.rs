@@ -45,6 +45,10 @@ pub enum Lobe {
     /// A dielectric coat over a diffuse or conductor base, evaluated stochastically
     /// (pbrt-v4's `coateddiffuse` and `coatedconductor`). Always a BSDF's only lobe.
     Layered(Layered),
+    /// Mitsuba 3's `plastic` (smooth: a delta reflection over a diffuse base) or
+    /// `roughplastic` (GGX), in closed form with Mitsuba's tables and sampling weights.
+    /// Always a BSDF's only lobe, as `Layered`.
+    Plastic(Plastic),
 }
 
 /// A direction sampled from a BSDF.
@@ -109,7 +113,8 @@ impl Bsdf {
     /// between reflection and refraction); callers draw none otherwise.
     #[inline]
     pub fn uses_lobe_sample(&self) -> bool {
-        self.len > 1 || matches!(self.lobes[0], Lobe::RoughDielectric { .. } | Lobe::Layered(_))
+        self.len > 1
+            || matches!(self.lobes[0], Lobe::RoughDielectric { .. } | Lobe::Layered(_) | Lobe::Plastic(_))
     }
 
     pub fn lobes(&self) -> &[Lobe] {
@@ -184,6 +189,11 @@ impl Bsdf {
             let ok = s.weight.is_finite() && (s.delta || (s.pdf > 0.0 && s.pdf.is_finite()));
             return ok.then_some(BsdfSample { wi: s.wi, weight: s.weight, pdf: s.pdf, delta: s.delta });
         }
+        if let Lobe::Plastic(p) = lobe {
+            // Alone in its BSDF too: its own choice between the specular and diffuse parts.
+            let (wi, weight, pdf, delta) = p.sample(wo, u_lobe, u)?;
+            return weight.is_finite().then_some(BsdfSample { wi, weight, pdf, delta });
+        }
         if lobe.is_delta() {
             let (wi, f_cos_over_pdf) = lobe.sample_delta(wo, u.x)?;
             return Some(BsdfSample { wi, weight: f_cos_over_pdf / self.prob[k], pdf: 0.0, delta: true });
@@ -255,9 +265,11 @@ fn ggx_sample_vndf(v: Vec3A, alpha: f32, u: Vec2) -> Vec3A {
 pub mod conductor;
 pub mod layered;
 pub mod microfacet;
+pub mod plastic;
 mod rough_dielectric;
 pub use layered::{Base, Layered};
 pub use microfacet::Ggx;
+pub use plastic::{Plastic, PlasticTable};
 use rough_dielectric::{rough_dielectric_f, rough_dielectric_pdf, rough_dielectric_sample};
 
 impl Lobe {
@@ -276,7 +288,7 @@ impl Lobe {
             Lobe::Conductor { eta, k, scale, .. } | Lobe::ConductorMirror { eta, k, scale } => {
                 luminance(conductor::fresnel_complex_rgb(1.0, eta, k) * scale).max(0.04)
             }
-            Lobe::Layered(_) => 1.0,
+            Lobe::Layered(_) | Lobe::Plastic(_) => 1.0,
         }
     }
 
@@ -286,6 +298,7 @@ impl Lobe {
                 return tint * rough_dielectric_f(wo, wi, eta, alpha);
             }
             Lobe::Layered(l) => return l.eval(wo, wi),
+            Lobe::Plastic(p) => return p.eval(wo, wi),
             _ => {}
         }
         if !same_side(wo, wi) {
@@ -312,7 +325,8 @@ impl Lobe {
             | Lobe::Dielectric { .. }
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
-            | Lobe::Layered(_) => Rgb::ZERO,
+            | Lobe::Layered(_)
+            | Lobe::Plastic(_) => Rgb::ZERO,
         }
     }
 
@@ -320,6 +334,7 @@ impl Lobe {
         match *self {
             Lobe::RoughDielectric { eta, alpha, .. } => return rough_dielectric_pdf(wo, wi, eta, alpha),
             Lobe::Layered(l) => return l.pdf(wo, wi),
+            Lobe::Plastic(p) => return p.pdf(wo, wi),
             _ => {}
         }
         if !same_side(wo, wi) {
@@ -345,7 +360,8 @@ impl Lobe {
             | Lobe::Dielectric { .. }
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
-            | Lobe::Layered(_) => 0.0,
+            | Lobe::Layered(_)
+            | Lobe::Plastic(_) => 0.0,
         }
     }
 
@@ -385,7 +401,8 @@ impl Lobe {
             | Lobe::Dielectric { .. }
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
-            | Lobe::Layered(_) => return None,
+            | Lobe::Layered(_)
+            | Lobe::Plastic(_) => return None,
         };
         (wi.z > 0.0).then_some(wi)
     }

@@ -5,7 +5,7 @@
 
 use glam::Vec3A;
 use prism_core::Rgb;
-use prism_trace::bsdf::{Bsdf, Ggx, Lobe};
+use prism_trace::bsdf::{Bsdf, Ggx, Lobe, Plastic, PlasticTable};
 use serde_json::Value;
 
 fn rgb(v: &Value) -> Rgb {
@@ -27,6 +27,17 @@ fn prism_bsdf(p: &Value) -> Option<Bsdf> {
         "roughdielectric" => {
             assert_eq!(f("alpha_u"), f("alpha_v"));
             Lobe::RoughDielectric { eta: f("int_ior") / f("ext_ior"), alpha: f("alpha_u"), tint: Rgb::ONE }
+        }
+        model @ ("roughplastic" | "plastic") => {
+            let eta = f("int_ior") / f("ext_ior");
+            let alpha = (model == "roughplastic").then(|| {
+                assert_eq!(f("alpha_u"), f("alpha_v"));
+                f("alpha_u")
+            });
+            let ks =
+                if p["specular_reflectance"].is_null() { Rgb::ONE } else { rgb(&p["specular_reflectance"]) };
+            let nonlinear = p["nonlinear"].as_bool().unwrap();
+            Lobe::Plastic(Plastic::new(rgb(&p["diffuse_reflectance"]), ks, eta, alpha, nonlinear))
         }
         _ => return None,
     };
@@ -82,5 +93,40 @@ fn bsdfs_match_mitsuba_3_pointwise() {
         checked += 1;
         assert_eq!(over, 0, "{name}: {over} pairs differ by more than 1e-3");
     }
-    assert!(checked >= 8, "only {checked} cases checked");
+    assert!(checked >= 11, "only {checked} cases checked");
+}
+
+/// Prism's own tables for a rough plastic (computed by quadrature when the material is
+/// built) against the constants recovered from Mitsuba's eval (T is the interface's
+/// transmission albedo, (1 - F) G1 of the refracted direction over visible normals: Mitsuba
+/// 3.9.1 tabulates that, not one minus the reflection albedo).
+#[test]
+fn rough_plastic_tables_match_mitsuba_3() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers/mitsuba_bsdf.json");
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut checked = 0;
+    for case in doc["cases"].as_array().unwrap() {
+        let (p, mi) = (&case["params"], &case["mitsuba_internals"]);
+        if p["model"] != "roughplastic" {
+            continue;
+        }
+        let eta = (p["int_ior"].as_f64().unwrap() / p["ext_ior"].as_f64().unwrap()) as f32;
+        let table = PlasticTable::new(p["alpha_u"].as_f64().unwrap() as f32, eta);
+        let want: Vec<f32> = mi["external_transmittance"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap() as f32)
+            .collect();
+        let worst = (0..want.len()).map(|j| (table.t[j] - want[j]).abs()).fold(0.0f32, f32::max);
+        let fdr = mi["internal_reflectance"].as_f64().unwrap() as f32;
+        eprintln!(
+            "{}: worst T error {worst:.2e}, internal reflectance {} vs {fdr}",
+            case["name"], table.fdr_int
+        );
+        assert!(worst < 1e-4, "{}: T differs by {worst}", case["name"]);
+        assert!((table.fdr_int - fdr).abs() < 1e-4, "{}: F_int {} vs {fdr}", case["name"], table.fdr_int);
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
 }

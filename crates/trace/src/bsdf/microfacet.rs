@@ -83,19 +83,27 @@ impl Ggx {
 
     /// A normal visible from `w` (either hemisphere; the normal is in the upper one).
     pub fn sample_wm(&self, w: Vec3A, u: Vec2) -> Vec3A {
+        // A uniform point on the disc.
+        let r = u.x.sqrt();
+        let phi = 2.0 * PI * u.y;
+        self.visible_normal(w, Vec2::new(r * phi.cos(), r * phi.sin()))
+    }
+
+    /// The visible normal that the point `p` of the unit disc maps to (the map of
+    /// [`Ggx::sample_wm`], which feeds it a uniform point; quadratures over the disc feed it
+    /// their own nodes).
+    pub fn visible_normal(&self, w: Vec3A, p: Vec2) -> Vec3A {
         let mut wh = Vec3A::new(self.ax * w.x, self.ay * w.y, w.z).normalize();
         if wh.z < 0.0 {
             wh = -wh;
         }
         let t1 = if wh.z < 0.99999 { Vec3A::Z.cross(wh).normalize() } else { Vec3A::X };
         let t2 = wh.cross(t1);
-        // A uniform point on the disc, its y squeezed onto the visible half.
-        let r = u.x.sqrt();
-        let phi = 2.0 * PI * u.y;
-        let px = r * phi.cos();
+        // The disc point, its y squeezed onto the visible half.
+        let px = p.x;
         let h = (1.0 - px * px).max(0.0).sqrt();
         let s = 0.5 * (1.0 + wh.z);
-        let py = (1.0 - s) * h + s * (r * phi.sin());
+        let py = (1.0 - s) * h + s * p.y;
         let pz = (1.0 - px * px - py * py).max(0.0).sqrt();
         let nh = t1 * px + t2 * py + wh * pz;
         Vec3A::new(self.ax * nh.x, self.ay * nh.y, nh.z.max(1e-6)).normalize()
