@@ -42,6 +42,7 @@
 //! anisotropic roughness is averaged; `coateddiffuse` ignores the coat's effect on the diffuse
 //! layer; vertex colours of PLY files are ignored (as pbrt does).
 
+pub mod envmap;
 mod lexer;
 mod params;
 pub mod spectrum;
@@ -1404,7 +1405,7 @@ impl Loader {
         if self.building.is_some() {
             return Err(self.fail("LightSource inside ObjectBegin is not supported"));
         }
-        if p.has("power") || p.has("illuminance") {
+        if p.has("power") || (p.has("illuminance") && ty != "infinite") {
             return Err(
                 self.fail(format!("LightSource \"{ty}\": power / illuminance are not supported (use scale)"))
             );
@@ -1450,13 +1451,19 @@ impl Loader {
                 Some(Light::Directional { direction, irradiance })
             }
             "infinite" => {
-                if p.has("filename") || p.has("portal") {
-                    return Err(self.fail(
-                        "LightSource \"infinite\": environment maps are not supported (only a constant L)",
-                    ));
+                if p.has("portal") {
+                    return Err(self.fail("LightSource \"infinite\": portals are not supported"));
                 }
-                let l = self.emission(p, "L", Rgb::ONE)? * scale;
-                self.scene.settings.background += l;
+                match p.string("filename").map_err(pe)? {
+                    None => {
+                        if p.has("illuminance") {
+                            return Err(self.fail("LightSource \"infinite\": illuminance needs an image map"));
+                        }
+                        let l = self.emission(p, "L", Rgb::ONE)? * scale;
+                        self.scene.settings.background += l;
+                    }
+                    Some(f) => self.environment_map(p, &f, scale, xf)?,
+                }
                 None
             }
             other => {
@@ -1467,6 +1474,38 @@ impl Loader {
         };
         self.check_unused(p, &format!("LightSource \"{ty}\""))?;
         self.scene.lights.extend(light);
+        Ok(())
+    }
+
+    /// An image infinite light: the map resampled into Prism's environment through the
+    /// light's transform (see [`envmap`]), scaled by `scale`, or to `illuminance` lux on a
+    /// surface facing the light's +z as pbrt-v4 defines it.
+    fn environment_map(&mut self, p: &Params, f: &str, scale: f32, xf: Affine3A) -> Result<()> {
+        let pe = |e| self.perr(e);
+        if self.scene.settings.environment.is_some() {
+            return Err(self.fail("LightSource \"infinite\": only one image map is supported"));
+        }
+        if p.has("L") {
+            return Err(self.fail("LightSource \"infinite\": give either L or filename, not both"));
+        }
+        let path = self.resolve(f);
+        let img = prism_core::image_io::read_image(&path)
+            .map_err(|e| self.fail(format!("LightSource \"infinite\": {e}")))?;
+        let layout = envmap::layout_of(&img)
+            .map_err(|e| self.fail(format!("LightSource \"infinite\" \"{f}\": {e}")))?;
+        let mut scale = scale;
+        if let Some(e) = p.float_opt("illuminance").map_err(pe)? {
+            let k = envmap::upper_illuminance(&img, layout);
+            if !(e >= 0.0 && k > 0.0) {
+                return Err(self.fail(
+                    "LightSource \"infinite\": illuminance needs a map that lights the +z hemisphere",
+                ));
+            }
+            scale *= (e / k) as f32;
+        }
+        let rows = img.height.clamp(64, 2048);
+        let env = envmap::to_prism_environment(&img, layout, xf, rows);
+        self.scene.settings.environment = Some((Arc::new(env), scale));
         Ok(())
     }
 

@@ -2,7 +2,7 @@
 //! supported directive, and one-line errors (naming file and line) for what is not supported.
 
 use glam::{Vec2, Vec3};
-use prism_core::{CameraKind, Filter, Mesh, Rgb};
+use prism_core::{CameraKind, Filter, HdrImage, Mesh, Rgb};
 use prism_scene::pbrt::{load_pbrt, spectrum};
 use prism_scene::{Light, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use std::path::PathBuf;
@@ -463,7 +463,12 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
         ),
         ("Camera \"realistic\"", 1, "Camera \"realistic\" is not supported"),
         ("WorldBegin\nLightSource \"goniometric\"", 2, "goniometric"),
-        ("WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"", 2, "environment maps"),
+        ("WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"", 2, "sky.exr"),
+        (
+            "WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\" \"point3 portal\" [0 0 0 1 0 0 1 1 0 0 1 0]",
+            2,
+            "portals are not supported",
+        ),
         ("WorldBegin\nAreaLightSource \"diffuse\" \"string filename\" \"x.exr\"", 2, "\"string filename\""),
         ("WorldBegin\nTexture \"t\" \"spectrum\" \"marble\"", 2, "Texture \"marble\" is not supported"),
         ("WorldBegin\nCamera \"perspective\"", 2, "must come before WorldBegin"),
@@ -571,4 +576,49 @@ fn bad_input_pbrt_files_are_refused_with_one_line_naming_them() {
         n += 1;
     }
     assert!(n >= 2, "only {n} pbrt cases found");
+}
+
+/// `LightSource "infinite"` with pbrt-v4's equal-area octahedral map: resampled through the
+/// light's transform into Prism's environment (a cap toward the light's +z, rotated by
+/// `Rotate -90 1 0 0`, is straight up, +y), and `illuminance` scales a constant map of 0.5 so
+/// that a surface facing +z receives pi lux: radiance 1.
+#[test]
+fn image_infinite_lights_are_resampled_and_scaled() {
+    use prism_scene::pbrt::envmap::equal_area_square_to_sphere;
+    let dir = scratch("envmap");
+    let cap = HdrImage::from_fn(32, 32, |x, y| {
+        let d = equal_area_square_to_sphere(Vec2::new((x as f32 + 0.5) / 32.0, (y as f32 + 0.5) / 32.0));
+        Rgb::splat(if d.z > 0.8 { 4.0 } else { 0.0 })
+    });
+    prism_core::image_io::write_image(&dir.join("cap.pfm"), &cap, &Default::default()).unwrap();
+    let flat = HdrImage::from_fn(16, 16, |_, _| Rgb::splat(0.5));
+    prism_core::image_io::write_image(&dir.join("flat.pfm"), &flat, &Default::default()).unwrap();
+    let p = write(
+        &dir,
+        "cap.pbrt",
+        "WorldBegin\nAttributeBegin\nRotate -90 1 0 0\nLightSource \"infinite\" \"string filename\" \"cap.pfm\" \"float scale\" 2\nAttributeEnd\n",
+    );
+    let s = load_pbrt(&p).unwrap();
+    let (env, scale) = s.settings.environment.clone().unwrap();
+    assert_eq!((env.width, env.height, scale), (128, 64, 2.0));
+    assert!(env.get(7, 0).x > 3.0, "the cap is at the top");
+    assert_eq!(env.get(7, 63).x, 0.0);
+    assert_eq!(env.get(7, 32).x, 0.0);
+    let p = write(
+        &dir,
+        "flat.pbrt",
+        "WorldBegin\nLightSource \"infinite\" \"string filename\" \"flat.pfm\" \"float illuminance\" 3.14159265\n",
+    );
+    let (env, scale) = load_pbrt(&p).unwrap().settings.environment.unwrap();
+    assert!((env.get(3, 3).x * scale - 1.0).abs() < 1e-3, "{} x {scale}", env.get(3, 3).x);
+    let p =
+        write(&dir, "wide.pbrt", "WorldBegin\nLightSource \"infinite\" \"string filename\" \"wide.pfm\"\n");
+    prism_core::image_io::write_image(
+        &dir.join("wide.pfm"),
+        &HdrImage::from_fn(30, 10, |_, _| Rgb::ONE),
+        &Default::default(),
+    )
+    .unwrap();
+    let e = load_pbrt(&p).unwrap_err().to_string();
+    assert!(e.contains("neither square") && e.contains("wide.pbrt"), "{e}");
 }
