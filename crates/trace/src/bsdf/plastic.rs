@@ -37,12 +37,20 @@ use std::sync::Mutex;
 pub const TABLE_SIZE: usize = 64;
 
 /// A rough interface's transmittance table and internal reflectance.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct PlasticTable {
     /// T(mu_j) at mu_j = max(1e-6, j / 63).
     pub t: [f32; TABLE_SIZE],
     /// The interface's hemispherical (cosine-weighted) reflectance from inside.
     pub fdr_int: f32,
+}
+
+impl std::fmt::Debug for PlasticTable {
+    /// The ends of the table only: BSDFs in assertion messages stay one line.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = TABLE_SIZE - 1;
+        write!(f, "PlasticTable {{ t[0] {}, t[{n}] {}, fdr_int {} }}", self.t[0], self.t[n], self.fdr_int)
+    }
 }
 
 /// Gauss-Legendre nodes and weights on [-1, 1] (Newton's method on P_n, in f64).

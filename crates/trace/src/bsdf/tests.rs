@@ -349,3 +349,76 @@ fn mixture_weights_are_unbiased() {
     }
     assert!((e - 1.0).abs() < 3e-3, "{e}");
 }
+
+// ---- plastic ------------------------------------------------------------------------------
+
+fn plastics() -> Vec<Plastic> {
+    let kd = Rgb::new(0.6, 0.3, 0.1);
+    vec![
+        Plastic::new(kd, Rgb::ONE, 1.5, Some(0.1), false),
+        Plastic::new(kd, Rgb::new(0.9, 0.7, 0.5), 1.5, Some(0.3), true),
+        Plastic::new(kd, Rgb::ONE, 1.5, None, false),
+        Plastic::new(Rgb::splat(0.9), Rgb::ONE, 1.33, None, true),
+    ]
+}
+
+/// The rough plastic's sampling (its own specular/diffuse choice) matches its pdf. The
+/// expected counts take 12 x 12 pdf midpoints per cell: the alpha 0.1 lobe seen at grazing
+/// angles is narrower than 4 x 4 of them resolve.
+#[test]
+fn plastic_sampling_matches_pdf_chi_square() {
+    for p in plastics().into_iter().filter(|p| p.table.is_some()) {
+        for wo in [Vec3A::new(0.5, 0.2, 0.84).normalize(), Vec3A::new(0.95, 0.0, 0.2).normalize()] {
+            let (chi2, dof, limit) =
+                chi_square(&Bsdf::new(&[Lobe::Plastic(p)]), wo, 0.0, (16, 32, 400_000, 12), 5);
+            assert!(chi2 < limit, "{p:?} from {wo}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})");
+        }
+    }
+}
+
+/// The mean sample weight is the directional albedo: the integral of f cos (uniform
+/// hemisphere quadrature of `eval`) plus, when smooth, the delta reflection's ks F(cos_o).
+#[test]
+fn plastic_sample_weights_are_unbiased() {
+    let n = 400_000;
+    for p in plastics() {
+        let b = Bsdf::new(&[Lobe::Plastic(p)]);
+        assert!(!b.is_delta() && b.uses_lobe_sample());
+        for theta in [0.2f32, 0.9, 1.35] {
+            let wo = Vec3A::new(theta.sin(), 0.0, theta.cos());
+            let mut s = Sampler::new(6, 0, 0);
+            let mut integral = Rgb::ZERO;
+            let mut pdf_sum = 0.0f64;
+            for _ in 0..n {
+                let wi = dir(&mut s);
+                integral += b.eval(wo, wi) * (wi.z * 2.0 * PI / n as f32);
+                pdf_sum += (b.pdf(wo, wi) * 2.0 * PI) as f64 / n as f64;
+            }
+            let (mut mean, mut deltas) = (Rgb::ZERO, 0);
+            for _ in 0..n {
+                if let Some(x) = b.sample(wo, s.next_f32(), s.next_2d()) {
+                    mean += x.weight / n as f32;
+                    deltas += x.delta as usize;
+                    assert!(x.delta || (x.pdf - b.pdf(wo, x.wi)).abs() <= 1e-4 * x.pdf, "{p:?}");
+                }
+            }
+            let mut want = integral;
+            if p.table.is_none() {
+                let f =
+                    crate::optics::fresnel_dielectric(wo.z, 1.0 / p.eta, crate::optics::FresnelMode::Exact);
+                want += p.ks * f;
+                assert!(deltas > 0, "{p:?}: no specular samples");
+                // The non-delta part's pdf integrates to the probability of the diffuse part.
+                assert!(pdf_sum < 0.999, "{p:?} at {theta}: {pdf_sum}");
+            } else {
+                assert_eq!(deltas, 0);
+            }
+            assert!(want.max_element() <= 1.0, "{p:?} at {theta}: albedo {want}");
+            let err = (mean - want).abs().max_element();
+            assert!(
+                err < 0.01 * want.max_element().max(0.1),
+                "{p:?} at {theta}: mean weight {mean} vs {want}"
+            );
+        }
+    }
+}
