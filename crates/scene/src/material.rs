@@ -96,6 +96,13 @@ pub enum Bxdf {
     CoatedDiffuse(Coat),
     /// pbrt-v4 `coatedconductor`: a dielectric coat over a conductor.
     CoatedConductor { coat: Coat, eta: Rgb, k: Rgb, roughness: Roughness },
+    /// Mitsuba 3 `plastic` (`alpha` 0: a smooth interface) or `roughplastic` (isotropic GGX
+    /// `alpha`): a dielectric interface of index `eta` (inside / outside) over a diffuse base
+    /// of the material's `diffuse` reflectance. `specular` multiplies the interface's
+    /// reflection (Mitsuba's `specular_reflectance`); `nonlinear` accounts for the colour
+    /// shift of internal scattering. The renderer tabulates the rough interface once per
+    /// (alpha, eta).
+    Plastic { eta: f32, alpha: f32, specular: Rgb, nonlinear: bool },
 }
 
 impl Default for Material {

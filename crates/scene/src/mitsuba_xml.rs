@@ -940,28 +940,38 @@ impl Loader {
                 }
             }
             "plastic" | "roughplastic" => {
-                let alpha = if p.ty == "roughplastic" { self.alpha(d, &p)? } else { 0.0 };
+                // Prism's plastic is GGX: a roughplastic of Mitsuba's default Beckmann
+                // distribution keeps the classic approximation only.
+                let ggx = p.ty == "roughplastic"
+                    && matches!(p.get("distribution"), Some(Prop { val: Val::Str(s), .. }) if s == "ggx");
+                let alpha = if p.ty == "roughplastic" {
+                    let r = self.roughness(d, &p)?;
+                    if r.ax != r.ay {
+                        return Err(d.err(n, "roughplastic does not support anisotropic roughness (alpha_u != alpha_v), as in Mitsuba"));
+                    }
+                    r.ax as f64
+                } else {
+                    0.0
+                };
                 let kd = self.reflectance(d, &p, "diffuse_reflectance", Rgb::splat(0.5))?;
                 let int = self.ior(d, &p, "int_ior", 1.49)?;
                 let ext = self.ior(d, &p, "ext_ior", 1.000277)?;
-                if self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)? != Rgb::ONE {
-                    return Err(d.err(n, "specular_reflectance other than 1 is not supported"));
-                }
-                if p.bool(d, "nonlinear", false)? {
-                    return Err(d.err(n, "nonlinear is not supported"));
-                }
+                let ks = self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)?;
+                let nonlinear = p.bool(d, "nonlinear", false)?;
                 let eta = int / ext;
-                let f0 = (((eta - 1.0) / (eta + 1.0)).powi(2)) as f32;
+                let f0 = ks * (((eta - 1.0) / (eta + 1.0)).powi(2)) as f32;
+                let bxdf = (p.ty == "plastic" || ggx).then(|| Bxdf::Plastic {
+                    eta: eta as f32,
+                    // Mitsuba clamps a microfacet alpha to 1e-4: a roughplastic is never a delta.
+                    alpha: if p.ty == "plastic" { 0.0 } else { (alpha as f32).max(1e-4) },
+                    specular: ks,
+                    nonlinear,
+                });
                 if alpha == 0.0 {
-                    Material { diffuse: ColorSource::constant(kd), mirror: Rgb::splat(f0), ..base }
+                    Material { diffuse: ColorSource::constant(kd), mirror: f0, bxdf, ..base }
                 } else {
                     let shininess = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 10_000.0) as f32;
-                    Material {
-                        diffuse: ColorSource::constant(kd),
-                        specular: Rgb::splat(f0),
-                        shininess,
-                        ..base
-                    }
+                    Material { diffuse: ColorSource::constant(kd), specular: f0, shininess, bxdf, ..base }
                 }
             }
             other => {

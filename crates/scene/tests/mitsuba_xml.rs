@@ -353,6 +353,10 @@ fn handmade_scene_uses_every_supported_element() {
     // 5: disk with a smooth plastic: diffuse under a Fresnel mirror.
     assert_eq!(s.objects[5].name, "the-disk");
     assert!((mat(5).mirror.x - 0.04).abs() < 1e-6 && mat(5).diffuse.value == Rgb::splat(0.5));
+    assert_eq!(
+        mat(5).bxdf,
+        Some(prism_scene::Bxdf::Plastic { eta: 1.5, alpha: 0.0, specular: Rgb::ONE, nonlinear: false })
+    );
     // 6: cylinder along +x of length 2: Prism's local +y axis maps onto it.
     let Shape::Cylinder(cyl) = &s.objects[6].shape else { panic!() };
     assert_eq!((cyl.radius, cyl.y_max, cyl.capped), (0.1, 2.0, false));
@@ -366,6 +370,8 @@ fn handmade_scene_uses_every_supported_element() {
     let eta = 1.49 / 1.000277f32;
     assert!((mat(6).specular.x - ((eta - 1.0) / (eta + 1.0)).powi(2)).abs() < 1e-6);
     assert!((mat(6).shininess - 48.0).abs() < 1e-3);
+    // Mitsuba's default distribution is Beckmann, which Prism's plastic (GGX) is not.
+    assert_eq!(mat(6).bxdf, None);
     // 7: the default BSDF.
     assert_eq!(mat(7).diffuse.value, Rgb::splat(0.5));
     assert!(!mat(7).two_sided);
@@ -533,4 +539,56 @@ fn bad_input_mitsuba_files_are_refused_with_one_line_naming_them() {
         n += 1;
     }
     assert!(n >= 2, "only {n} Mitsuba cases found");
+}
+
+/// A GGX roughplastic loads into Mitsuba's model (`Bxdf::Plastic`) with its specular factor
+/// and `nonlinear`, keeping the classic approximation beside it; anisotropic roughness is
+/// refused, as Mitsuba refuses it.
+#[test]
+fn roughplastic_loads_into_bxdf_plastic() {
+    let dir = scratch("roughplastic");
+    let scene = |bsdf: &str| {
+        format!("<scene version=\"3.0.0\">\n<shape type=\"sphere\">\n{bsdf}\n</shape>\n</scene>\n")
+    };
+    let path = write(
+        &dir,
+        "rough.xml",
+        &scene(
+            r#"<bsdf type="roughplastic">
+    <string name="distribution" value="ggx"/>
+    <float name="alpha" value="0.3"/>
+    <rgb name="diffuse_reflectance" value="0.6, 0.3, 0.1"/>
+    <rgb name="specular_reflectance" value="0.9, 0.7, 0.5"/>
+    <float name="int_ior" value="1.5"/>
+    <float name="ext_ior" value="1.0"/>
+    <boolean name="nonlinear" value="true"/>
+</bsdf>"#,
+        ),
+    );
+    let s = load_mitsuba_xml(&path).unwrap();
+    let m = &s.materials[s.objects[0].material as usize];
+    assert_eq!(
+        m.bxdf,
+        Some(prism_scene::Bxdf::Plastic {
+            eta: 1.5,
+            alpha: 0.3,
+            specular: Rgb::new(0.9, 0.7, 0.5),
+            nonlinear: true
+        })
+    );
+    assert_eq!(m.diffuse.value, Rgb::new(0.6, 0.3, 0.1));
+    assert!(close(m.specular, Rgb::new(0.9, 0.7, 0.5) * 0.04, 1e-6), "{}", m.specular);
+    let aniso = write(
+        &dir,
+        "aniso.xml",
+        &scene(
+            r#"<bsdf type="roughplastic">
+    <string name="distribution" value="ggx"/>
+    <float name="alpha_u" value="0.1"/>
+    <float name="alpha_v" value="0.3"/>
+</bsdf>"#,
+        ),
+    );
+    let err = load_mitsuba_xml(&aniso).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(err.contains("anisotropic") && err.contains("aniso.xml") && !err.contains('\n'), "{err}");
 }

@@ -1,6 +1,6 @@
 //! From a scene material to the BSDF a path tracer samples.
 
-use crate::bsdf::{Base, Bsdf, Ggx, Layered, Lobe};
+use crate::bsdf::{Base, Bsdf, Ggx, Layered, Lobe, Plastic};
 use prism_core::Rgb;
 use prism_scene::{Bxdf, Coat, Material};
 
@@ -91,6 +91,11 @@ fn physical(b: &Bxdf, kd: Rgb) -> Bsdf {
         Bxdf::CoatedConductor { coat, eta, k, roughness: r } => {
             layered(&coat, Base::Conductor { eta, k, ax: r.ax, ay: r.ay })
         }
+        Bxdf::Plastic { eta, alpha, specular, nonlinear } => {
+            // The rough interface's table is computed once per (alpha, eta) and shared.
+            let alpha = (alpha > 0.0).then_some(alpha);
+            Lobe::Plastic(Plastic::new(kd, specular, eta, alpha, nonlinear))
+        }
     };
     Bsdf::new(&[lobe])
 }
@@ -98,6 +103,19 @@ fn physical(b: &Bxdf, kd: Rgb) -> Bsdf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plastic_maps_to_mitsubas_model() {
+        let bxdf = |alpha| Bxdf::Plastic { eta: 1.5, alpha, specular: Rgb::ONE, nonlinear: false };
+        let kd = Rgb::new(0.6, 0.3, 0.1);
+        for (alpha, rough) in [(0.0, false), (0.2, true)] {
+            let m = Material { bxdf: Some(bxdf(alpha)), ..Material::diffuse("p", kd) };
+            match bsdf_for(&m, kd, false).lobes() {
+                [Lobe::Plastic(p)] => assert_eq!((p.kd, p.table.is_some()), (kd, rough)),
+                l => panic!("{l:?}"),
+            }
+        }
+    }
 
     #[test]
     fn transmission_roughness_picks_the_rough_dielectric() {
