@@ -422,3 +422,12 @@ fn plastic_sample_weights_are_unbiased() {
         }
     }
 }
+
+/// Lobes are copied per hit: a plastic (which holds its table by reference) must not make
+/// them any larger than the layered lobe already does.
+#[test]
+fn plastic_keeps_lobes_small() {
+    let layered = std::mem::size_of::<Layered>();
+    assert!(std::mem::size_of::<Plastic>() <= layered, "{} > {layered}", std::mem::size_of::<Plastic>());
+    eprintln!("Lobe {} bytes, Bsdf {} bytes", std::mem::size_of::<Lobe>(), std::mem::size_of::<Bsdf>());
+}
