@@ -1,4 +1,5 @@
-//! `prism view`: load TARGET as `prism render` does and serve it to the browser.
+//! `prism view`: load TARGET as `prism render` (or, for volumes, `prism volume render`)
+//! does and serve it to the browser.
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
@@ -13,11 +14,20 @@ pub enum ViewMethod {
     Path,
     Raster,
     Bsp,
+    /// Volumes: ray casting, composited and shaded.
+    Dvr,
+    /// Volumes: maximum intensity projection.
+    Mip,
+    ShearWarp,
+    Splat,
+    SlicesAxis,
+    SlicesView,
 }
 
 #[derive(Args, Debug)]
 pub struct ViewArgs {
-    /// A scene file (.toml .pbrt .xml), a mesh (.obj .ply .gltf .glb) or a built-in name.
+    /// A scene file (.toml .pbrt .xml), a mesh (.obj .ply .gltf .glb), a built-in name, or a
+    /// volume (as for `prism volume render`).
     pub target: String,
     /// Port to listen on (0: any free port).
     #[arg(long, default_value_t = 0)]
@@ -42,6 +52,11 @@ pub struct ViewArgs {
     /// Render threads (default: all cores).
     #[arg(long, value_parser = crate::threads::parse)]
     pub threads: Option<usize>,
+    /// Volumes: the starting transfer function (as `prism volume render --tf`; default auto).
+    #[arg(long)]
+    pub tf: Option<String>,
+    #[command(flatten)]
+    pub raw: crate::volume_cmd::RawArgs,
 }
 
 pub fn run(a: ViewArgs) -> Result<ExitCode> {
@@ -63,16 +78,26 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
     {
         bail!("--max-depth {n}: must be between 1 and {MAX_DEPTH}");
     }
-    let lower = a.target.to_ascii_lowercase();
-    if prism_volume::EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")))
-        && !crate::scene_arg::MESH_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")))
-    {
-        bail!("{}: volumes are not shown by prism view yet (use prism volume render)", a.target);
-    }
     if let Some(n) = a.threads {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
     }
-    let world = crate::raster_cmd::world_for(&a.target, None)?;
+    let path = std::path::Path::new(&a.target);
+    let lower = a.target.to_ascii_lowercase();
+    let is_volume = path.is_dir()
+        || prism_volume::EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")))
+            && !crate::scene_arg::MESH_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")));
+    let target: prism_view::Target = if is_volume {
+        let vol = prism_volume::load_volume(path, &a.raw.hint()?)?;
+        let volume = crate::volume_render::prepare(path, vol)?;
+        let transfer = crate::volume_render::transfer_function(a.tf.as_deref(), &volume)?;
+        let name = path.file_name().map_or(a.target.clone(), |n| n.to_string_lossy().into_owned());
+        prism_view::Target::Volume(Box::new(prism_view::volume::VolumeTarget { name, volume, transfer }))
+    } else {
+        if a.tf.is_some() {
+            bail!("--tf: only volumes take a transfer function");
+        }
+        crate::raster_cmd::world_for(&a.target, None)?.into()
+    };
     let options = prism_view::Options {
         host: a.host,
         port: a.port,
@@ -82,6 +107,12 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
             ViewMethod::Path => Method::Path,
             ViewMethod::Raster => Method::Raster,
             ViewMethod::Bsp => Method::Bsp,
+            ViewMethod::Dvr => Method::Dvr,
+            ViewMethod::Mip => Method::Mip,
+            ViewMethod::ShearWarp => Method::ShearWarp,
+            ViewMethod::Splat => Method::Splat,
+            ViewMethod::SlicesAxis => Method::SlicesAxis,
+            ViewMethod::SlicesView => Method::SlicesView,
         }),
         width: a.width,
         height: a.height,
@@ -89,7 +120,16 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
         max_depth: a.max_depth,
         token: None,
     };
-    let viewer = prism_view::start(world, &options)?;
+    if let Some(m) = options.method {
+        let (fits, kind) = match &target {
+            prism_view::Target::Volume(_) => (Method::VOLUME.contains(&m), "volumes"),
+            prism_view::Target::World(_) => (Method::SURFACE.contains(&m), "scenes and meshes"),
+        };
+        if !fits {
+            bail!("--method {}: not a method for {kind}", m.name().replace('_', "-"));
+        }
+    }
+    let viewer = prism_view::start(target, &options)?;
     if viewer.token.is_some() {
         println!("prism view: listening on {} (the token in the address is required)", viewer.addr);
     }

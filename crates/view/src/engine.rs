@@ -14,6 +14,7 @@ use crate::protocol::{CameraPose, Method};
 use crate::rasterize::{Painter, draw_culled};
 use crate::settings::{Invalidates, ViewState};
 use crate::tracer::{Accumulation, Pass, Tracer};
+use crate::volume::VolumeTarget;
 use prism_core::{Camera, HdrImage};
 use prism_raster::cull::Culler;
 use prism_raster::worlds::World;
@@ -74,6 +75,7 @@ pub struct Engine {
     culler: Option<Culler>,
     tracer: Option<Tracer>,
     painter: Option<Painter>,
+    volume: Option<VolumeTarget>,
     acc: Option<Accumulation>,
     acc_generation: u64,
     preview_shown: bool,
@@ -91,12 +93,18 @@ enum Next {
 }
 
 impl Engine {
-    /// `world` or `culler` (which holds the world) must be given.
-    pub fn new(shared: Arc<Shared>, world: Option<World>, culler: Option<Culler>) -> Option<Engine> {
-        let lens = match (&world, &culler) {
-            (Some(w), _) => w.scene.camera.clone(),
-            (None, Some(c)) => c.world().scene.camera.clone(),
-            (None, None) => return None,
+    /// `world`, `culler` (which holds the world) or `volume` must be given.
+    pub fn new(
+        shared: Arc<Shared>,
+        world: Option<World>,
+        culler: Option<Culler>,
+        volume: Option<VolumeTarget>,
+    ) -> Option<Engine> {
+        let lens = match (&world, &culler, &volume) {
+            (Some(w), _, _) => w.scene.camera.clone(),
+            (None, Some(c), _) => c.world().scene.camera.clone(),
+            (None, None, Some(v)) => v.camera(512, 512),
+            (None, None, None) => return None,
         };
         Some(Engine {
             shared,
@@ -105,6 +113,7 @@ impl Engine {
             culler,
             tracer: None,
             painter: None,
+            volume,
             acc: None,
             acc_generation: u64::MAX,
             preview_shown: false,
@@ -115,12 +124,9 @@ impl Engine {
         })
     }
 
-    fn world(&self) -> &World {
-        match (&self.world, &self.culler) {
-            (Some(w), _) => w,
-            (None, Some(c)) => c.world(),
-            (None, None) => unreachable!("the engine always holds the world or the culler"),
-        }
+    /// The surfaces' world (`None` for a volume).
+    fn world(&self) -> Option<&World> {
+        self.world.as_ref().or(self.culler.as_ref().map(|c| c.world()))
     }
 
     fn next(&self, st: &ViewState, now: Instant) -> Next {
@@ -186,9 +192,12 @@ impl Engine {
                     return self.encode_again(st);
                 }
                 if self.tracer.is_none() {
-                    let n = self.world().scene.triangle_count();
-                    self.status(&format!("building the ray tracer's BVH over {n} triangles"));
-                    self.tracer = Some(Tracer::new(self.world().scene.clone()));
+                    let Some(scene) = self.world().map(|w| w.scene.clone()) else { return self.refuse(st) };
+                    self.status(&format!(
+                        "building the ray tracer's BVH over {} triangles",
+                        scene.triangle_count()
+                    ));
+                    self.tracer = Some(Tracer::new(scene));
                 }
                 let Some(tracer) = self.tracer.as_mut() else { return };
                 let result = if preview {
@@ -217,6 +226,29 @@ impl Engine {
                 });
                 (image, stats, secs * 1e3, preview)
             }
+            Method::Dvr
+            | Method::Mip
+            | Method::ShearWarp
+            | Method::Splat
+            | Method::SlicesAxis
+            | Method::SlicesView => {
+                if !fresh {
+                    return self.encode_again(st);
+                }
+                let Some(v) = self.volume.as_ref() else { return self.refuse(st) };
+                let tf = match &st.opacity {
+                    None => v.transfer.clone(),
+                    Some(o) => match v.with_opacity(o) {
+                        Ok(tf) => tf,
+                        Err(e) => {
+                            self.rendered_generation = st.render_generation;
+                            return self.status(&format!("transfer function: {e}"));
+                        }
+                    },
+                };
+                let (image, stats, ms) = v.draw(s.method, &tf, &camera);
+                (image, stats, ms, false)
+            }
             Method::Raster | Method::Bsp => {
                 if !fresh {
                     return self.encode_again(st);
@@ -232,7 +264,8 @@ impl Engine {
                 } else {
                     if self.painter.is_none() {
                         self.status("building the BSP tree");
-                        self.painter = Some(Painter::new(self.world()));
+                        let Some(painter) = self.world().map(Painter::new) else { return self.refuse(st) };
+                        self.painter = Some(painter);
                     }
                     let Some(painter) = self.painter.as_ref() else { return };
                     painter.draw(&camera, s)
@@ -257,8 +290,20 @@ impl Engine {
             "settings": s,
             "stats": stats,
         });
+        let mut header = header;
+        if self.volume.is_some() {
+            // The opacity points drawn with, so a page knows when its edit is on screen.
+            header["opacity"] = json!(st.opacity);
+        }
         self.rendered_generation = st.render_generation;
         self.publish(Arc::new(image), header, st);
+    }
+
+    /// A method this target cannot draw (the server refuses those; nothing to do if one
+    /// got here).
+    fn refuse(&mut self, st: &ViewState) {
+        self.rendered_generation = st.render_generation;
+        self.status(&format!("{} cannot draw this target", st.settings.method.name()));
     }
 
     /// The same radiance with a new exposure, tone curve or format.

@@ -21,6 +21,7 @@ pub mod server;
 pub mod settings;
 pub mod srgb;
 pub mod tracer;
+pub mod volume;
 
 use engine::{Engine, Shared};
 use prism_raster::RasterScene;
@@ -33,6 +34,7 @@ use std::net::{IpAddr, SocketAddr};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Condvar, Mutex};
 use tokio::sync::watch;
+use volume::VolumeTarget;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
@@ -106,14 +108,44 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
     }
 }
 
-/// Start serving `world` (any scene becomes a world with one camera and no cells).
-pub fn start(world: World, o: &Options) -> Result<Viewer, ViewError> {
-    let settings = initial_settings(&world, o);
-    let token = match (&o.token, o.host.is_loopback()) {
-        (Some(t), _) => Some(t.clone()),
-        (None, true) => None,
-        (None, false) => Some(access::random_token().map_err(ViewError::Setup)?),
-    };
+/// What a viewer shows.
+pub enum Target {
+    /// A scene, mesh or built-in (any scene becomes a world with one camera and no cells).
+    World(Box<World>),
+    Volume(Box<VolumeTarget>),
+}
+
+impl From<World> for Target {
+    fn from(w: World) -> Target {
+        Target::World(Box::new(w))
+    }
+}
+
+/// A target made ready: its first settings and camera, the hello message, the renderers'
+/// inputs.
+struct Prepared {
+    settings: Settings,
+    pose: protocol::CameraPose,
+    hello: serde_json::Value,
+    methods: Vec<Method>,
+    world: Option<World>,
+    culler: Option<Culler>,
+    volume: Option<VolumeTarget>,
+}
+
+fn limits() -> serde_json::Value {
+    json!({
+        "min_size": protocol::MIN_SIZE, "max_size": protocol::MAX_SIZE,
+        "max_spp": protocol::MAX_SPP, "max_depth": protocol::MAX_DEPTH,
+        "max_transfer_points": protocol::MAX_TRANSFER_POINTS,
+    })
+}
+
+fn prepare_world(world: World, o: &Options) -> Result<Prepared, ViewError> {
+    let mut settings = initial_settings(&world, o);
+    if !Method::SURFACE.contains(&settings.method) {
+        settings.method = Method::Path;
+    }
     // The rasterizer's structures first when it draws the first frame (they also give the
     // bounds the orbit turns about); else only a tessellation for the bounds.
     let bounds =
@@ -139,24 +171,77 @@ pub fn start(world: World, o: &Options) -> Result<Viewer, ViewError> {
     let hello = json!({
         "type": "hello",
         "scene": w.scene.name,
-        "methods": Method::ALL.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "methods": Method::SURFACE.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "triangles": w.scene.triangle_count(),
         "objects": w.scene.objects.len(),
         "default_camera": pose,
         "path": path,
         "bounds": [bounds.min.to_array(), bounds.max.to_array()],
         "preview_divisor": tracer::PREVIEW_DIVISOR,
-        "limits": {
-            "min_size": protocol::MIN_SIZE, "max_size": protocol::MAX_SIZE,
-            "max_spp": protocol::MAX_SPP, "max_depth": protocol::MAX_DEPTH,
-        },
+        "limits": limits(),
     });
+    Ok(Prepared { settings, pose, hello, methods: Method::SURFACE.to_vec(), world, culler, volume: None })
+}
+
+fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
+    let clamp = |v: u32| v.clamp(protocol::MIN_SIZE, protocol::MAX_SIZE);
+    let (width, height) = (clamp(o.width.unwrap_or(512)), clamp(o.height.unwrap_or(512)));
+    let settings = Settings {
+        method: o.method.filter(|m| Method::VOLUME.contains(m)).unwrap_or(Method::Dvr),
+        spp: 1,
+        max_depth: 1,
+        exposure: 0.0,
+        tonemap: ToneCurve::Clamp,
+        cull: CullStages::default(),
+        shading: ShadingMode::Phong,
+        format: Format::Jpeg,
+        quality: 85,
+        width,
+        height,
+    };
+    let bounds = v.bounds();
+    let pose = camera::pose_of(&v.camera(width, height), &bounds);
+    let hello = json!({
+        "type": "hello",
+        "scene": v.name,
+        "methods": Method::VOLUME.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "triangles": 0,
+        "objects": 0,
+        "default_camera": pose,
+        "path": [],
+        "bounds": [bounds.min.to_array(), bounds.max.to_array()],
+        "volume": v.describe(),
+        "limits": limits(),
+    });
+    Prepared {
+        settings,
+        pose,
+        hello,
+        methods: Method::VOLUME.to_vec(),
+        world: None,
+        culler: None,
+        volume: Some(v),
+    }
+}
+
+/// Start serving `target`: bind, start the render thread, return at once.
+pub fn start(target: impl Into<Target>, o: &Options) -> Result<Viewer, ViewError> {
+    let token = match (&o.token, o.host.is_loopback()) {
+        (Some(t), _) => Some(t.clone()),
+        (None, true) => None,
+        (None, false) => Some(access::random_token().map_err(ViewError::Setup)?),
+    };
+    let Prepared { settings, pose, hello, methods, world, culler, volume } = match target.into() {
+        Target::World(w) => prepare_world(*w, o)?,
+        Target::Volume(v) => prepare_volume(*v, o),
+    };
     let (frames, _) = watch::channel(None);
     let shared = Arc::new(Shared {
         state: Mutex::new(ViewState {
             settings,
             pose,
             interactive_until: None,
+            opacity: None,
             render_generation: 0,
             encode_generation: 0,
         }),
@@ -187,10 +272,11 @@ pub fn start(world: World, o: &Options) -> Result<Viewer, ViewError> {
         shared: shared.clone(),
         access: access::Access { token: token.clone(), port: addr.port() },
         hello,
+        methods,
     });
     let server = runtime.spawn(async move { axum::serve(listener, server::router(app)).await });
-    let engine =
-        Engine::new(shared.clone(), world, culler).ok_or(ViewError::Setup("no world to show".into()))?;
+    let engine = Engine::new(shared.clone(), world, culler, volume)
+        .ok_or(ViewError::Setup("no world to show".into()))?;
     let engine = std::thread::Builder::new()
         .name("prism-view-render".into())
         .spawn(move || engine.run())

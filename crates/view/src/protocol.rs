@@ -20,6 +20,8 @@ pub const MAX_DEPTH: u32 = 64;
 pub const MAX_EXPOSURE: f32 = 24.0;
 /// Camera coordinates beyond this are refused (they only make NaNs further down).
 pub const MAX_COORDINATE: f32 = 1e7;
+/// Opacity control points of an edited transfer function.
+pub const MAX_TRANSFER_POINTS: usize = 256;
 
 /// Every rendering method the viewer drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -30,11 +32,23 @@ pub enum Method {
     Path,
     Raster,
     Bsp,
+    /// Volumes: ray casting with compositing and shading.
+    Dvr,
+    /// Volumes: maximum intensity projection.
+    Mip,
+    ShearWarp,
+    Splat,
+    SlicesAxis,
+    SlicesView,
 }
 
 impl Method {
-    pub const ALL: [Method; 5] =
+    /// The methods of scenes and meshes.
+    pub const SURFACE: [Method; 5] =
         [Method::Raycast, Method::Whitted, Method::Path, Method::Raster, Method::Bsp];
+    /// The methods of volumes.
+    pub const VOLUME: [Method; 6] =
+        [Method::Dvr, Method::Mip, Method::ShearWarp, Method::Splat, Method::SlicesAxis, Method::SlicesView];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -43,6 +57,12 @@ impl Method {
             Method::Path => "path",
             Method::Raster => "raster",
             Method::Bsp => "bsp",
+            Method::Dvr => "dvr",
+            Method::Mip => "mip",
+            Method::ShearWarp => "shear_warp",
+            Method::Splat => "splat",
+            Method::SlicesAxis => "slices_axis",
+            Method::SlicesView => "slices_view",
         }
     }
 
@@ -140,6 +160,10 @@ pub enum ClientMessage {
         interactive: bool,
     },
     Settings(SettingsChange),
+    /// Volumes: the transfer function's opacity as (value, opacity) points; its colours stay.
+    Transfer {
+        opacity: Vec<[f32; 2]>,
+    },
     /// Back to the scene's own camera.
     ResetCamera,
     /// Send this client the current image as a PNG.
@@ -164,6 +188,7 @@ impl ClientMessage {
                 validate_pose(&CameraPose { eye: *eye, target: *target, up: *up })
             }
             ClientMessage::Settings(s) => validate_settings(s),
+            ClientMessage::Transfer { opacity } => validate_opacity(opacity),
             ClientMessage::ResetCamera | ClientMessage::Save => Ok(()),
         }
     }
@@ -186,6 +211,21 @@ pub fn validate_pose(p: &CameraPose) -> Result<(), String> {
     }
     if up.length() < 1e-12 || dir.normalize().cross(up.normalize()).length() < 1e-4 {
         return Err("camera up must not be zero or along the view direction".into());
+    }
+    Ok(())
+}
+
+fn validate_opacity(points: &[[f32; 2]]) -> Result<(), String> {
+    if points.is_empty() || points.len() > MAX_TRANSFER_POINTS {
+        return Err(format!("transfer: 1 to {MAX_TRANSFER_POINTS} opacity points, not {}", points.len()));
+    }
+    for &[v, a] in points {
+        if !(v.is_finite() && v.abs() <= MAX_COORDINATE) {
+            return Err(format!("transfer: value {v} must be finite and within {MAX_COORDINATE}"));
+        }
+        if !(0.0..=1.0).contains(&a) {
+            return Err(format!("transfer: opacity {a} at value {v} must be within 0 to 1"));
+        }
     }
     Ok(())
 }
@@ -261,6 +301,9 @@ mod tests {
             (r#"{"type":"camera","eye":[0,0,1],"target":[0,0,0],"up":[0,0,1]}"#, "along the view"),
             (r#"{"type":"camera","eye":[1e9,0,1],"target":[0,0,0],"up":[0,1,0]}"#, "finite"),
             (r#"{"type":"camera","eye":[0,0],"target":[0,0,0],"up":[0,1,0]}"#, "invalid length"),
+            (r#"{"type":"transfer","opacity":[]}"#, "1 to 256"),
+            (r#"{"type":"transfer","opacity":[[0,2]]}"#, "opacity 2"),
+            (r#"{"type":"transfer","opacity":[[1e30,0.5]]}"#, "finite"),
             (&long, "refused"),
         ] {
             match ClientMessage::parse(text) {

@@ -11,7 +11,7 @@ use crate::access::Access;
 use crate::encode::encode;
 use crate::engine::Shared;
 use crate::frame::pack;
-use crate::protocol::{CameraPose, ClientMessage, Format, MAX_MESSAGE_BYTES};
+use crate::protocol::{CameraPose, ClientMessage, Format, MAX_MESSAGE_BYTES, Method};
 use crate::settings::Invalidates;
 use axum::Router;
 use axum::body::Bytes;
@@ -44,6 +44,8 @@ pub struct App {
     pub access: Access,
     /// Sent to every client when it connects: the scene, the methods, the camera.
     pub hello: Value,
+    /// The methods this target has (surfaces or volumes).
+    pub methods: Vec<crate::protocol::Method>,
 }
 
 pub fn router(app: Arc<App>) -> Router {
@@ -118,10 +120,11 @@ async fn client(socket: WebSocket, app: Arc<App>) {
         }
     };
     let shared = app.shared.clone();
+    let methods = app.methods.clone();
     let reader = async move {
         while let Some(Ok(m)) = rx.next().await {
             match m {
-                Message::Text(t) => handle(&shared, t.as_str(), &reply),
+                Message::Text(t) => handle(&shared, &methods, t.as_str(), &reply),
                 Message::Binary(_) => refuse(&reply, "binary messages are not understood (send JSON text)"),
                 Message::Close(_) => break,
                 Message::Ping(_) | Message::Pong(_) => {}
@@ -139,7 +142,7 @@ fn refuse(reply: &mpsc::Sender<Message>, why: &str) {
     let _ = reply.try_send(text(json!({"type": "error", "message": why})));
 }
 
-fn handle(shared: &Arc<Shared>, t: &str, reply: &mpsc::Sender<Message>) {
+fn handle(shared: &Arc<Shared>, methods: &[Method], t: &str, reply: &mpsc::Sender<Message>) {
     let msg = match ClientMessage::parse(t) {
         Ok(m) => m,
         Err(e) => return refuse(reply, &e),
@@ -158,7 +161,27 @@ fn handle(shared: &Arc<Shared>, t: &str, reply: &mpsc::Sender<Message>) {
                 Invalidates::Render
             })
         }
-        ClientMessage::Settings(c) => shared.change(|s| s.settings.apply(&c)),
+        ClientMessage::Settings(c) => {
+            if let Some(m) = c.method
+                && !methods.contains(&m)
+            {
+                let names: Vec<&str> = methods.iter().map(|m| m.name()).collect();
+                return refuse(
+                    reply,
+                    &format!("method {} is not for this target ({})", m.name(), names.join(", ")),
+                );
+            }
+            shared.change(|s| s.settings.apply(&c))
+        }
+        ClientMessage::Transfer { opacity } => {
+            if !methods.contains(&Method::Dvr) {
+                return refuse(reply, "transfer: this target is not a volume");
+            }
+            shared.change(|s| {
+                s.opacity = Some(opacity.iter().map(|&[v, a]| (v, a)).collect());
+                Invalidates::Render
+            })
+        }
         ClientMessage::Save => save(shared, reply),
     }
 }

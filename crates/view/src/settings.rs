@@ -99,6 +99,8 @@ pub struct ViewState {
     /// The user is dragging or flying until then: progressive methods preview. A deadline,
     /// not a flag, so a client that vanishes mid-drag does not leave previews forever.
     pub interactive_until: Option<std::time::Instant>,
+    /// Volumes: the page's opacity points (`None`: the transfer function the volume came with).
+    pub opacity: Option<Vec<(f32, f32)>>,
     /// Bumped by every change that needs a new render; the render thread compares.
     pub render_generation: u64,
     /// Bumped by changes that need only a new encoding.

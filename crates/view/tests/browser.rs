@@ -134,3 +134,76 @@ async fn city_culling_stages_show_in_the_statistics() {
     b.screenshot(&artefact("city_no_culling.png")).await;
     assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
 }
+
+/// A 48³ ball whose value falls from 255 at the centre to 0 at its surface.
+fn ball() -> prism_view::volume::VolumeTarget {
+    use prism_volume::transfer::{ControlPoint, TransferFunction};
+    let n = 48usize;
+    let c = (n as f32 - 1.0) / 2.0;
+    let v = prism_volume::Volume::<u8>::from_fn([n, n, n], |x, y, z| {
+        let r = ((x as f32 - c).powi(2) + (y as f32 - c).powi(2) + (z as f32 - c).powi(2)).sqrt();
+        (255.0 * (1.0 - r / c).clamp(0.0, 1.0)) as u8
+    });
+    let transfer = TransferFunction::from_points(&[
+        ControlPoint::new(0.0, [0.0, 0.0, 0.0], 0.0),
+        ControlPoint::new(100.0, [1.0, 0.5, 0.1], 0.02),
+        ControlPoint::new(150.0, [1.0, 1.0, 1.0], 0.6),
+        ControlPoint::new(240.0, [1.0, 1.0, 1.0], 0.02),
+    ])
+    .expect("a transfer function");
+    prism_view::volume::VolumeTarget {
+        name: "ball".into(),
+        volume: prism_volume::render::PreparedVolume::new(v),
+        transfer,
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn volume_follows_a_dragged_transfer_function_point() {
+    let Some(exe) = browser_or_skip("volume_follows_a_dragged_transfer_function_point") else { return };
+    let o = prism_view::Options { width: Some(256), height: Some(256), ..Default::default() };
+    let viewer =
+        prism_view::start(prism_view::Target::Volume(Box::new(ball())), &o).expect("the viewer starts");
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
+        .await;
+    let before = b.eval(CANVAS).await;
+    assert!(before["max"].as_f64() > Some(300.0), "blank canvas: {before}");
+    assert_eq!(b.eval("document.getElementById('transfer').classList.contains('hidden')").await, false);
+    // Drag the point at value 150 (opacity 0.6) to the bottom: opacity 0.
+    let at = b
+        .eval(
+            "(() => { const r = document.getElementById('tf').getBoundingClientRect(); \
+               const c = document.getElementById('tf'); \
+               const p = prism.tf.opacity.find(p => p[0] === 150); \
+               const [lo, hi] = prism.tf.range; \
+               const x = 6 + (p[0] - lo) / (hi - lo) * (c.width - 12), y = 6 + (1 - p[1]) * (c.height - 22); \
+               return [r.left + x * r.width / c.width, r.top + y * r.height / c.height, r.top + (c.height - 16) * r.height / c.height]; })()",
+        )
+        .await;
+    let xy = |i: usize| at[i].as_f64().expect("a coordinate");
+    b.drag((xy(0), xy(1)), (xy(0), xy(2)), 6).await;
+    // The frame drawn with the page's final points (not one from the middle of the drag).
+    b.wait_for(
+        "prism.header.opacity && prism.header.opacity.length === prism.tf.opacity.length && \
+         prism.header.opacity.every((p, i) => Math.abs(p[0] - prism.tf.opacity[i][0]) < 1e-3 \
+           && Math.abs(p[1] - prism.tf.opacity[i][1]) < 1e-3)",
+        30,
+        "a frame with the edited transfer function",
+    )
+    .await;
+    assert_eq!(b.eval("prism.header.stats.transfer").await, "edited");
+    let moved = b.eval("prism.tf.opacity.filter(p => p[1] < 0.05).length").await;
+    assert!(
+        moved.as_u64() >= Some(4),
+        "the point did not move down: {}",
+        b.eval("JSON.stringify(prism.tf.opacity)").await
+    );
+    let after = b.eval(CANVAS).await;
+    // (Frames are deterministic, so any difference is the edit; a small ball in a black
+    // frame changes a few percent of the total.)
+    let d = difference(&before, &after);
+    assert!(d > 0.01, "the volume hardly changed with its transfer function ({d})");
+    b.screenshot(&artefact("volume_transfer.png")).await;
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}

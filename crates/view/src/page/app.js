@@ -58,6 +58,14 @@ function onText(m) {
     showSettings(m.settings);
     showCamera(m.camera);
     $('play').classList.toggle('hidden', !(m.path && m.path.length > 1));
+    $('transfer').classList.toggle('hidden', !m.volume);
+    $('shading').parentElement.classList.toggle('hidden', !!m.volume);
+    $('spp').parentElement.classList.toggle('hidden', !!m.volume);
+    $('max_depth').parentElement.classList.toggle('hidden', !!m.volume);
+    if (m.volume) {
+      state.tf = { ...m.volume, opacity: m.volume.opacity.map((p) => [p[0], p[1]]) };
+      drawTransfer();
+    }
   } else if (m.type === 'error') {
     state.errors.push(m.message);
     $('error').textContent = m.message;
@@ -138,6 +146,12 @@ function showStats(h) {
     rows.push(['triangles set up', fmt(st.triangles_drawn)]);
     rows.push(['fragments', fmt(st.fragments)]);
     rows.push(['hierarchy nodes', fmt(st.nodes_visited)]);
+  } else if (st.kind === 'volume') {
+    rows.push(['rays', fmt(st.rays)]);
+    rows.push(['samples', fmt(st.samples)]);
+    rows.push(['skipped (empty space)', fmt(st.skipped_empty)]);
+    rows.push(['skipped (early termination)', fmt(st.skipped_early)]);
+    rows.push(['transfer function', st.transfer]);
   } else if (st.kind === 'bsp') {
     rows.push(['world triangles', fmt(st.world_triangles)]);
     rows.push(['BSP pieces', fmt(st.pieces)]);
@@ -327,6 +341,118 @@ function flyStep(now) {
   }
 }
 
+// ---- the transfer-function editor: opacity points over the log histogram ----
+const tfCanvas = $('tf');
+const tfCtx = tfCanvas.getContext('2d');
+let tfDrag = -1, tfPending = false;
+const PAD = 6;
+
+function tfToCanvas([v, a]) {
+  const [lo, hi] = state.tf.range;
+  const w = tfCanvas.width - 2 * PAD, h = tfCanvas.height - 2 * PAD - 10;
+  return [PAD + (hi > lo ? (v - lo) / (hi - lo) : 0.5) * w, PAD + (1 - a) * h];
+}
+
+function tfFromCanvas(x, y) {
+  const [lo, hi] = state.tf.range;
+  const w = tfCanvas.width - 2 * PAD, h = tfCanvas.height - 2 * PAD - 10;
+  const u = Math.min(1, Math.max(0, (x - PAD) / w));
+  const a = Math.min(1, Math.max(0, 1 - (y - PAD) / h));
+  return [lo + u * (hi - lo), a];
+}
+
+function colorAt(v) {
+  const c = state.tf.colors;
+  if (!c.length) return [1, 1, 1];
+  if (v <= c[0][0]) return c[0][1];
+  for (let i = 1; i < c.length; i++) {
+    if (v <= c[i][0]) {
+      const t = (v - c[i - 1][0]) / ((c[i][0] - c[i - 1][0]) || 1);
+      return c[i - 1][1].map((x, k) => x + t * (c[i][1][k] - x));
+    }
+  }
+  return c[c.length - 1][1];
+}
+
+function drawTransfer() {
+  const tf = state.tf, W = tfCanvas.width, H = tfCanvas.height;
+  tfCtx.clearRect(0, 0, W, H);
+  const hist = tf.histogram, n = hist.length;
+  const top = Math.log1p(Math.max(...hist, 1));
+  tfCtx.fillStyle = '#3a3f47';
+  for (let i = 0; i < n; i++) {
+    const h = (H - 2 * PAD - 10) * Math.log1p(hist[i]) / top;
+    tfCtx.fillRect(PAD + i * (W - 2 * PAD) / n, H - PAD - 10 - h, Math.max(1, (W - 2 * PAD) / n), h);
+  }
+  // The colour of each value along the bottom.
+  const [lo, hi] = tf.range;
+  for (let x = 0; x < W - 2 * PAD; x++) {
+    const c = colorAt(lo + (hi - lo) * x / (W - 2 * PAD)).map((v) => Math.round(255 * Math.min(1, Math.max(0, v))));
+    tfCtx.fillStyle = `rgb(${c[0]},${c[1]},${c[2]})`;
+    tfCtx.fillRect(PAD + x, H - PAD - 6, 1, 6);
+  }
+  tfCtx.strokeStyle = '#eee';
+  tfCtx.beginPath();
+  tf.opacity.forEach((p, i) => { const [x, y] = tfToCanvas(p); if (i) tfCtx.lineTo(x, y); else tfCtx.moveTo(x, y); });
+  tfCtx.stroke();
+  tfCtx.fillStyle = '#fc6';
+  for (const p of tf.opacity) { const [x, y] = tfToCanvas(p); tfCtx.fillRect(x - 3, y - 3, 7, 7); }
+  $('tf_info').textContent = `${tf.opacity.length} points · values ${fmt(lo, 2)} to ${fmt(hi, 2)}`;
+}
+
+function sendTransfer() {
+  drawTransfer();
+  if (tfPending) return;
+  tfPending = true;
+  requestAnimationFrame(() => { tfPending = false; send({ type: 'transfer', opacity: state.tf.opacity }); });
+}
+state.sendTransfer = sendTransfer;
+
+function tfEventPos(e) {
+  const r = tfCanvas.getBoundingClientRect();
+  return [(e.clientX - r.left) * tfCanvas.width / r.width, (e.clientY - r.top) * tfCanvas.height / r.height];
+}
+
+function tfNearest(x, y) {
+  let best = -1, bestD = 10;
+  state.tf.opacity.forEach((p, i) => {
+    const [px, py] = tfToCanvas(p);
+    const d = Math.hypot(px - x, py - y);
+    if (d < bestD) { best = i; bestD = d; }
+  });
+  return best;
+}
+
+function bindTransfer() {
+  tfCanvas.addEventListener('pointerdown', (e) => {
+    if (!state.tf) return;
+    const [x, y] = tfEventPos(e);
+    tfDrag = tfNearest(x, y);
+    if (tfDrag < 0) {
+      state.tf.opacity.push(tfFromCanvas(x, y));
+      state.tf.opacity.sort((a, b) => a[0] - b[0]);
+      tfDrag = tfNearest(x, y);
+      sendTransfer();
+    }
+    tfCanvas.setPointerCapture(e.pointerId);
+  });
+  tfCanvas.addEventListener('pointermove', (e) => {
+    if (tfDrag < 0) return;
+    const p = tfFromCanvas(...tfEventPos(e));
+    state.tf.opacity[tfDrag] = p;
+    state.tf.opacity.sort((a, b) => a[0] - b[0]);
+    tfDrag = state.tf.opacity.indexOf(p);
+    sendTransfer();
+  });
+  const end = () => { tfDrag = -1; };
+  tfCanvas.addEventListener('pointerup', end);
+  tfCanvas.addEventListener('pointercancel', end);
+  tfCanvas.addEventListener('dblclick', (e) => {
+    const i = tfNearest(...tfEventPos(e));
+    if (i >= 0 && state.tf.opacity.length > 1) { state.tf.opacity.splice(i, 1); sendTransfer(); }
+  });
+}
+
 // ---- the world's camera path, played at 30 poses a second ----
 let playing = 0;
 function bindPath() {
@@ -354,4 +480,5 @@ function stopPath() {
 bindSettings();
 bindCamera();
 bindPath();
+bindTransfer();
 connect();

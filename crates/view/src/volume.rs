@@ -1,0 +1,95 @@
+//! Volumes in the viewer: every direct volume renderer of `prism volume render`, with the
+//! transfer function's opacity edited on the page over the histogram.
+//!
+//! The volume is prepared once (bricks, and gradients on the first shaded frame); an edited
+//! transfer function or a moved camera only renders again.
+
+use crate::protocol::Method;
+use prism_core::{Aabb, Camera, HdrImage};
+use prism_volume::Histogram;
+use prism_volume::render::{
+    Mode, OrbitCamera, PreparedVolume, RayCastSettings, Shading, ShearWarpSettings, SliceOrientation,
+    SliceSettings, SplatSettings, raycast, shear_warp, slices, splat,
+};
+use prism_volume::transfer::TransferFunction;
+use serde_json::{Value, json};
+
+/// Histogram bins sent to the page.
+pub const HISTOGRAM_BINS: usize = 256;
+
+/// A volume ready to render, with the transfer function it started with.
+pub struct VolumeTarget {
+    pub name: String,
+    pub volume: PreparedVolume,
+    pub transfer: TransferFunction,
+}
+
+impl VolumeTarget {
+    /// `prism volume render`'s default view: azimuth 0, elevation 20, the volume in view.
+    pub fn camera(&self, width: u32, height: u32) -> Camera {
+        OrbitCamera::new(0.0, 20.0).camera(&self.volume, width, height)
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.volume.world_bounds()
+    }
+
+    /// What the page's editor draws: the histogram, the value range and the transfer
+    /// function's control points.
+    pub fn describe(&self) -> Value {
+        let h = Histogram::new(self.volume.volume(), HISTOGRAM_BINS);
+        let (lo, hi) = self.volume.value_range();
+        json!({
+            "dims": self.volume.dims(),
+            "range": [lo, hi],
+            "histogram": h.counts(),
+            "opacity": self.transfer.opacity_points(),
+            "colors": self.transfer.color_points(),
+            "transfer_name": self.transfer.name,
+        })
+    }
+
+    /// The transfer function with the page's opacity points (its colours kept).
+    pub fn with_opacity(&self, opacity: &[(f32, f32)]) -> Result<TransferFunction, String> {
+        TransferFunction::from_tables(self.transfer.color_points().to_vec(), opacity.to_vec())
+            .map(|t| t.named("edited").with_reference_step(self.transfer.reference_step))
+            .map_err(|e| e.to_string())
+    }
+
+    /// One frame with `method`; the statistics as the header's `stats`.
+    pub fn draw(&self, method: Method, tf: &TransferFunction, camera: &Camera) -> (HdrImage, Value, f64) {
+        let pv = &self.volume;
+        let shaded = RayCastSettings { shading: Some(Shading::default()), ..Default::default() };
+        let out = match method {
+            Method::Mip => {
+                raycast::render(pv, tf, camera, &RayCastSettings { mode: Mode::Mip, ..Default::default() })
+            }
+            Method::ShearWarp => shear_warp::render(pv, tf, camera, &ShearWarpSettings::default()),
+            Method::Splat => splat::render(pv, tf, camera, &SplatSettings::default()),
+            Method::SlicesAxis => slices::render(
+                pv,
+                tf,
+                camera,
+                &SliceSettings::default().with_orientation(SliceOrientation::Axis),
+            ),
+            Method::SlicesView => slices::render(
+                pv,
+                tf,
+                camera,
+                &SliceSettings::default().with_orientation(SliceOrientation::View),
+            ),
+            _ => raycast::render(pv, tf, camera, &shaded),
+        };
+        let s = &out.stats;
+        let stats = json!({
+            "kind": "volume",
+            "rays": s.rays,
+            "samples": s.samples,
+            "skipped_empty": s.skipped_empty,
+            "skipped_early": s.skipped_early,
+            "terminated_early": s.terminated_early,
+            "transfer": tf.name,
+        });
+        (out.image, stats, s.millis)
+    }
+}
