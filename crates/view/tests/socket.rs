@@ -77,6 +77,9 @@ async fn frames_flow_and_hostile_messages_get_errors_not_panics() {
         r#"{"type":"load","path":"/etc/passwd"}"#,
         r#"{"type":"camera","eye":[0,0,1],"target":[0,0,1],"up":[0,1,0]}"#,
         r#"[1,2,3]"#,
+        r#"{"type":"settings","method":"mip"}"#,
+        r#"{"type":"transfer","opacity":[[0,0.5]]}"#,
+        r#"{"type":"transfer","opacity":[[0,0.5]],"colors":[]}"#,
         r#"{"type":"camera","eye":[null,0,1],"target":[0,0,0],"up":[0,1,0]}"#,
     ];
     for text in hostile {
