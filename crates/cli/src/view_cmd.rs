@@ -87,11 +87,7 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
         || prism_volume::EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")))
             && !crate::scene_arg::MESH_EXTENSIONS.iter().any(|e| lower.ends_with(&format!(".{e}")));
     let target: prism_view::Target = if is_volume {
-        let vol = prism_volume::load_volume(path, &a.raw.hint()?)?;
-        let volume = crate::volume_render::prepare(path, vol)?;
-        let transfer = crate::volume_render::transfer_function(a.tf.as_deref(), &volume)?;
-        let name = path.file_name().map_or(a.target.clone(), |n| n.to_string_lossy().into_owned());
-        prism_view::Target::Volume(Box::new(prism_view::volume::VolumeTarget { name, volume, transfer }))
+        volume_target(path, &a.raw, a.tf.as_deref())?
     } else {
         if a.tf.is_some() {
             bail!("--tf: only volumes take a transfer function");
@@ -138,6 +134,20 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A volume file as `prism volume render` reads it, prepared, with its transfer function.
+fn volume_target(
+    path: &std::path::Path,
+    raw: &crate::volume_cmd::RawArgs,
+    tf: Option<&str>,
+) -> Result<prism_view::Target> {
+    let vol = prism_volume::load_volume(path, &raw.hint()?)?;
+    let volume = crate::volume_render::prepare(path, vol)?;
+    let transfer = crate::volume_render::transfer_function(tf, &volume)?;
+    let name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    Ok(prism_view::Target::Volume(Box::new(prism_view::volume::VolumeTarget { name, volume, transfer })))
+}
+
 #[derive(Args, Debug)]
 pub struct BenchViewArgs {
     /// The raster row's world, drawn with conservative culling.
@@ -154,6 +164,14 @@ pub struct BenchViewArgs {
     pub preview_width: u32,
     #[arg(long, default_value_t = 360)]
     pub preview_height: u32,
+    /// The volume row's volume (default: the engine in the data folder; the row is left out
+    /// when there is none), drawn by shaded ray casting at --volume-size squared.
+    #[arg(long)]
+    pub volume: Option<std::path::PathBuf>,
+    #[arg(long, default_value_t = 512)]
+    pub volume_size: u32,
+    #[command(flatten)]
+    pub raw: crate::volume_cmd::RawArgs,
     /// Camera messages timed for the latency figures, per row.
     #[arg(long, default_value_t = 30)]
     pub moves: usize,
@@ -173,6 +191,7 @@ pub fn bench(a: BenchViewArgs) -> Result<()> {
         ("--height", a.height),
         ("--preview-width", a.preview_width),
         ("--preview-height", a.preview_height),
+        ("--volume-size", a.volume_size),
     ] {
         if !(MIN_SIZE..=MAX_SIZE).contains(&v) {
             bail!("{name} {v}: must be between {MIN_SIZE} and {MAX_SIZE}");
@@ -195,6 +214,29 @@ pub fn bench(a: BenchViewArgs) -> Result<()> {
             prism_view::bench::run(world, &run).map_err(|e| anyhow::anyhow!("bench view {target}: {e}"))?,
         );
     }
+    let volume = a.volume.clone().or_else(|| {
+        let p = prism_core::test_data::data_dir()?.join("volumes/engine_256x256x128_uint8.raw");
+        p.exists().then_some(p)
+    });
+    match &volume {
+        Some(path) => {
+            let target = volume_target(path, &a.raw, None)?;
+            let (n, moves, seconds) = (a.volume_size, a.moves, a.seconds);
+            let run = prism_view::bench::Run {
+                method: Method::Dvr,
+                width: n,
+                height: n,
+                moves,
+                seconds,
+                interactive: false,
+            };
+            out.push(
+                prism_view::bench::run(target, &run)
+                    .map_err(|e| anyhow::anyhow!("bench view {}: {e}", path.display()))?,
+            );
+        }
+        None => eprintln!("bench view: no volume row (no --volume, and no engine in the data folder)"),
+    }
     if a.json {
         println!("{}", serde_json::json!({"bench": "view", "threads": a.threads, "rows": out}));
         return Ok(());
@@ -209,6 +251,7 @@ pub fn bench(a: BenchViewArgs) -> Result<()> {
         "render ms",
         "encode ms",
         "KB/frame",
+        "tf edit ms",
     ]);
     for r in &out {
         let f = |k: &str, q: &str| format!("{:.1}", r[k][q].as_f64().unwrap_or(f64::NAN));
@@ -217,7 +260,7 @@ pub fn bench(a: BenchViewArgs) -> Result<()> {
             format!(
                 "{}{}",
                 r["method"].as_str().unwrap_or_default(),
-                if r == &out[1] { " (preview)" } else { "" }
+                if r["method"] == "path" { " (preview)" } else { "" }
             ),
             format!("{}x{}", r["width"], r["height"]),
             format!("{:.1}", r["fps"].as_f64().unwrap_or(f64::NAN)),
@@ -226,11 +269,12 @@ pub fn bench(a: BenchViewArgs) -> Result<()> {
             f("render_ms", "median"),
             f("encode_ms", "median"),
             format!("{:.0}", r["frame_bytes"]["median"].as_f64().unwrap_or(f64::NAN) / 1024.0),
+            r["transfer_latency_ms"]["median"].as_f64().map_or("-".into(), |v| format!("{v:.1}")),
         ]);
     }
     t.print();
     println!(
-        "{} threads; fps: frames delivered to a headless client over loopback that streams 60 camera messages a second (interactive ones for the preview row); latency: from one camera message, waited for, to the first frame from that camera; render and encode: the server's ms per frame",
+        "{} threads; fps: frames delivered to a headless client over loopback that streams 60 camera messages a second (interactive ones for the preview row); latency: from one camera message, waited for, to the first frame from that camera; render and encode: the server's ms per frame; tf edit: from a transfer-function message to the frame drawn with it",
         a.threads
     );
     Ok(())

@@ -5,7 +5,7 @@
 
 use crate::frame::unpack;
 use crate::protocol::{CameraPose, Method};
-use crate::{Options, start};
+use crate::{Options, Target, start};
 use futures_util::{SinkExt, StreamExt};
 use glam::Vec3;
 use prism_core::Camera;
@@ -59,6 +59,27 @@ fn poses(world: &World, n: usize) -> Vec<CameraPose> {
         .collect()
 }
 
+/// Turns of the eye about the target, alternating sides, growing.
+fn orbit(p: &CameraPose, n: usize) -> Vec<CameraPose> {
+    let (target, up) = (Vec3::from(p.target), Vec3::from(p.up).normalize_or(Vec3::Y));
+    let off = Vec3::from(p.eye) - target;
+    (0..n.max(2))
+        .map(|k| {
+            let a = 0.02 * (k as f32 + 1.0) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            CameraPose { eye: (target + glam::Quat::from_axis_angle(up, a) * off).into(), ..*p }
+        })
+        .collect()
+}
+
+fn same_opacity(h: &Value, want: &[[f32; 2]]) -> bool {
+    let Some(got) = h["opacity"].as_array() else { return false };
+    got.len() == want.len()
+        && got.iter().zip(want).all(|(g, w)| {
+            (0..2)
+                .all(|i| g[i].as_f64().is_some_and(|x| (x as f32 - w[i]).abs() <= 1e-6 * (1.0 + w[i].abs())))
+        })
+}
+
 fn same_pose(h: &Value, p: &CameraPose) -> bool {
     let v = |k: &str| -> Option<[f32; 3]> {
         let a = h["camera"][k].as_array()?;
@@ -101,9 +122,17 @@ fn summary(mut v: Vec<f64>) -> Value {
 }
 
 /// Serve `world` and measure it as a client; the figures as one JSON object.
-pub fn run(world: World, r: &Run) -> Result<Value, String> {
-    let name = world.name.clone();
-    let poses = poses(&world, r.moves);
+pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
+    let target = target.into();
+    let (name, poses, opacity) = match &target {
+        Target::World(w) => (w.name.clone(), poses(w, r.moves), None),
+        Target::Volume(v) => {
+            let p = pose_of_camera(&v.camera(r.width, r.height));
+            let centre = Vec3::from((v.bounds().min + v.bounds().max) * 0.5);
+            let pose = CameraPose { target: centre.into(), ..p };
+            (v.name.clone(), orbit(&pose, r.moves), Some(v.transfer.opacity_points().to_vec()))
+        }
+    };
     let o = Options {
         method: Some(r.method),
         width: Some(r.width),
@@ -112,7 +141,7 @@ pub fn run(world: World, r: &Run) -> Result<Value, String> {
         ..Options::default()
     };
     let t = Instant::now();
-    let viewer = start(world, &o).map_err(|e| e.to_string())?;
+    let viewer = start(target, &o).map_err(|e| e.to_string())?;
     let setup_s = t.elapsed().as_secs_f64();
     let url = viewer.ws_url();
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -138,6 +167,25 @@ pub fn run(world: World, r: &Run) -> Result<Value, String> {
                     encode.push(h["encode_ms"].as_f64().unwrap_or(0.0));
                     bytes.push(n as f64);
                     break;
+                }
+            }
+        }
+        // Volumes: from a transfer-function edit (every opacity scaled) to the frame drawn
+        // with it.
+        let mut transfer = Vec::new();
+        if let Some(points) = &opacity {
+            for k in 0..r.moves {
+                let f = if k % 2 == 0 { 0.5 } else { 1.0 };
+                let edited: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a * f]).collect();
+                let t = Instant::now();
+                let m = json!({"type": "transfer", "opacity": edited});
+                s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))?;
+                loop {
+                    let (h, _) = next_frame(&mut s).await?;
+                    if same_opacity(&h, &edited) {
+                        transfer.push(t.elapsed().as_secs_f64() * 1e3);
+                        break;
+                    }
                 }
             }
         }
@@ -188,6 +236,7 @@ pub fn run(world: World, r: &Run) -> Result<Value, String> {
             "render_ms": summary(render),
             "encode_ms": summary(encode),
             "frame_bytes": summary(bytes),
+            "transfer_latency_ms": summary(transfer),
         }))
     });
     drop(viewer);
