@@ -1405,26 +1405,46 @@ impl Loader {
         if self.building.is_some() {
             return Err(self.fail("LightSource inside ObjectBegin is not supported"));
         }
-        if p.has("power") || (p.has("illuminance") && ty != "infinite") {
-            return Err(
-                self.fail(format!("LightSource \"{ty}\": power / illuminance are not supported (use scale)"))
-            );
+        match ty {
+            "point" | "spot" if p.has("illuminance") => {
+                return Err(self
+                    .fail(format!("LightSource \"{ty}\": illuminance is for distant and infinite lights")));
+            }
+            "distant" | "infinite" if p.has("power") => {
+                return Err(self.fail(format!("LightSource \"{ty}\": power is for point and spot lights")));
+            }
+            _ => {}
         }
         let scale = p.float("scale", 1.0).map_err(pe)? as f32;
+        // pbrt-v4's photometric settings: `power` (lumens) of a point or spot light and
+        // `illuminance` (lux) of a distant light replace the spectrum's own brightness,
+        // keeping its colour: the colour at luminance 1 times the value over the solid
+        // angle it spreads into (4 pi; a spot's 2 pi (1 - (cos_start + cos_end) / 2)).
+        let photometric = |c: Rgb, value: Option<f64>, k_e: f32| -> Result<Rgb> {
+            let Some(v) = value else { return Ok(c) };
+            let lum = prism_core::color::luminance(c);
+            if !(v >= 0.0 && v.is_finite() && lum > 0.0) {
+                return Err(self.fail(format!("LightSource \"{ty}\": power and illuminance must be >= 0")));
+            }
+            Ok(c / lum * (v as f32 / k_e))
+        };
+        let power = p.float_opt("power").map_err(pe)?;
         let xf = self.affine(self.gs.ctm)?;
         let point = |v: [f64; 3]| xf.transform_point3(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
         let vector = |v: [f64; 3]| xf.transform_vector3(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
         let from = p.vec3("from", &["point3"], [0.0; 3]).map_err(pe)?;
         let light = match ty {
             "point" => {
-                let intensity = self.emission(p, "I", Rgb::ONE)? * scale;
-                Some(Light::Point { position: point(from), intensity })
+                let i = photometric(self.emission(p, "I", Rgb::ONE)?, power, 4.0 * std::f32::consts::PI)?;
+                Some(Light::Point { position: point(from), intensity: i * scale })
             }
             "spot" => {
                 let to = p.vec3("to", &["point3"], [0.0, 0.0, 1.0]).map_err(pe)?;
-                let intensity = self.emission(p, "I", Rgb::ONE)? * scale;
                 let cone = p.float("coneangle", 30.0).map_err(pe)?;
                 let delta = p.float("conedelta", 5.0).map_err(pe)?;
+                let (c0, c1) = ((cone - delta).max(0.0).to_radians().cos(), cone.to_radians().cos());
+                let k_e = std::f32::consts::TAU * (1.0 - 0.5 * (c0 + c1)) as f32;
+                let intensity = photometric(self.emission(p, "I", Rgb::ONE)?, power, k_e)? * scale;
                 let dir = vector([to[0] - from[0], to[1] - from[1], to[2] - from[2]])
                     .try_normalize()
                     .ok_or_else(|| self.fail("LightSource \"spot\": from equals to"))?;
@@ -1444,7 +1464,8 @@ impl Loader {
             }
             "distant" => {
                 let to = p.vec3("to", &["point3"], [0.0, 0.0, 1.0]).map_err(pe)?;
-                let irradiance = self.emission(p, "L", Rgb::ONE)? * scale;
+                let e = p.float_opt("illuminance").map_err(pe)?;
+                let irradiance = photometric(self.emission(p, "L", Rgb::ONE)?, e, 1.0)? * scale;
                 let direction = vector([to[0] - from[0], to[1] - from[1], to[2] - from[2]])
                     .try_normalize()
                     .ok_or_else(|| self.fail("LightSource \"distant\": from equals to"))?;

@@ -622,3 +622,39 @@ fn image_infinite_lights_are_resampled_and_scaled() {
     let e = load_pbrt(&p).unwrap_err().to_string();
     assert!(e.contains("neither square") && e.contains("wide.pbrt"), "{e}");
 }
+
+/// Photometric light settings as pbrt-v4 defines them: a point light's `power` spreads over
+/// 4 pi, a spot's over 2 pi (1 - (cos start + cos end) / 2), a distant light's
+/// `illuminance` is its irradiance; each keeps the colour of `I` or `L` at luminance one.
+#[test]
+fn power_and_illuminance_set_a_lights_brightness() {
+    let dir = scratch("power");
+    let p = write(
+        &dir,
+        "p.pbrt",
+        "WorldBegin\nLightSource \"point\" \"rgb I\" [2 1 1] \"float power\" 100\nLightSource \"spot\" \"float power\" 50 \"float coneangle\" 60 \"float conedelta\" 20 \"float scale\" 2\nLightSource \"distant\" \"rgb L\" [1 1 3] \"float illuminance\" 7\n",
+    );
+    let s = load_pbrt(&p).unwrap();
+    let lum = |c: Rgb| prism_core::color::luminance(c);
+    let pi = std::f32::consts::PI;
+    match &s.lights[..] {
+        [
+            Light::Point { intensity: a, .. },
+            Light::Spot { intensity: b, .. },
+            Light::Directional { irradiance: c, .. },
+        ] => {
+            let want = Rgb::new(2.0, 1.0, 1.0) / lum(Rgb::new(2.0, 1.0, 1.0)) * (100.0 / (4.0 * pi));
+            assert!(close(*a, want, 1e-4), "{a} vs {want}");
+            let k = 2.0 * pi * (1.0 - 0.5 * (40f32.to_radians().cos() + 60f32.to_radians().cos()));
+            assert!(close(*b, Rgb::splat(2.0 * 50.0 / k), 1e-4), "{b}");
+            assert!((lum(*c) - 7.0).abs() < 1e-4 && (c.z / c.x - 3.0).abs() < 1e-4, "{c}");
+        }
+        l => panic!("{l:?}"),
+    }
+    let p = write(&dir, "bad.pbrt", "WorldBegin\nLightSource \"distant\" \"float power\" 3\n");
+    let e = load_pbrt(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.pbrt") && e.contains("line 2") && e.contains("power is for point and spot"),
+        "{e}"
+    );
+}
