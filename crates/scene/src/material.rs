@@ -90,19 +90,40 @@ pub enum Bxdf {
     /// A metal: complex index of refraction `eta + i k` per channel, smooth or GGX rough.
     /// `separable` picks Mitsuba's masking (G1 G1) over pbrt's height-correlated one;
     /// `scale` multiplies the reflectance (Mitsuba's `specular_reflectance`).
-    Conductor { eta: Rgb, k: Rgb, roughness: Roughness, separable: bool, scale: Rgb },
+    Conductor {
+        eta: Rgb,
+        k: Rgb,
+        roughness: Roughness,
+        separable: bool,
+        scale: Rgb,
+    },
     /// pbrt-v4 `coateddiffuse`: a dielectric coat over a diffuse base of the material's
     /// `diffuse` reflectance.
     CoatedDiffuse(Coat),
     /// pbrt-v4 `coatedconductor`: a dielectric coat over a conductor.
-    CoatedConductor { coat: Coat, eta: Rgb, k: Rgb, roughness: Roughness },
+    CoatedConductor {
+        coat: Coat,
+        eta: Rgb,
+        k: Rgb,
+        roughness: Roughness,
+    },
     /// Mitsuba 3 `plastic` (`alpha` 0: a smooth interface) or `roughplastic` (isotropic GGX
     /// `alpha`): a dielectric interface of index `eta` (inside / outside) over a diffuse base
     /// of the material's `diffuse` reflectance. `specular` multiplies the interface's
     /// reflection (Mitsuba's `specular_reflectance`); `nonlinear` accounts for the colour
     /// shift of internal scattering. The renderer tabulates the rough interface once per
     /// (alpha, eta).
-    Plastic { eta: f32, alpha: f32, specular: Rgb, nonlinear: bool },
+    /// pbrt-v4 `diffusetransmission`: Lambertian reflection of the material's `diffuse`
+    /// reflectance and Lambertian transmission of `t` through to the other side.
+    DiffuseTransmission {
+        t: Rgb,
+    },
+    Plastic {
+        eta: f32,
+        alpha: f32,
+        specular: Rgb,
+        nonlinear: bool,
+    },
 }
 
 impl Default for Material {

@@ -1162,6 +1162,20 @@ impl Loader {
                 });
                 Material { diffuse, metallic: 1.0, roughness: alpha.sqrt() as f32, bxdf, ..base }
             }
+            "diffusetransmission" => {
+                let pe = |e| self.perr(e);
+                let s = p.float("scale", 1.0).map_err(pe)? as f32;
+                let r = self.color(p, "reflectance", Rgb::splat(0.25))?;
+                let t = self.color(p, "transmittance", Rgb::splat(0.25))?;
+                if t.texture.is_some() {
+                    return Err(self.fail("diffusetransmission: a textured transmittance is not supported"));
+                }
+                if !(s >= 0.0 && s.is_finite()) {
+                    return Err(self.fail("diffusetransmission: scale must be >= 0"));
+                }
+                let diffuse = ColorSource { value: r.value * s, ..r };
+                Material { diffuse, bxdf: Some(Bxdf::DiffuseTransmission { t: t.value * s }), ..base }
+            }
             "dielectric" => {
                 // pbrt-v4 treats alpha below 1e-3 as smooth (EffectivelySmooth); above, a GGX
                 // (Trowbridge-Reitz) rough dielectric, Prism's `transmission_roughness` = sqrt(alpha).
@@ -1181,7 +1195,7 @@ impl Loader {
             }
             other => {
                 return Err(self.fail(format!(
-                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, interface)"
+                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, diffusetransmission, interface)"
                 )));
             }
         };

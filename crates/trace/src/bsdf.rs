@@ -49,6 +49,9 @@ pub enum Lobe {
     /// `roughplastic` (GGX), in closed form with Mitsuba's tables and sampling weights.
     /// Always a BSDF's only lobe, as `Layered`.
     Plastic(Plastic),
+    /// Lambertian reflection `r` on the viewer's side and Lambertian transmission `t` through
+    /// to the other (pbrt-v4's `diffusetransmission`: leaves, paper, lamp shades).
+    DiffuseTransmission { r: Rgb, t: Rgb },
 }
 
 /// A direction sampled from a BSDF.
@@ -106,7 +109,9 @@ impl Bsdf {
     /// light sampling must look at both sides: `eval` and `pdf` are non-zero for `wi` on
     /// the other side of `wo`.
     pub fn transmits_non_delta(&self) -> bool {
-        self.lobes[..self.len].iter().any(|l| matches!(l, Lobe::RoughDielectric { .. }))
+        self.lobes[..self.len]
+            .iter()
+            .any(|l| matches!(l, Lobe::RoughDielectric { .. } | Lobe::DiffuseTransmission { .. }))
     }
 
     /// Whether `sample` reads its `u_lobe` (to pick a lobe, or a rough dielectric's choice
@@ -114,7 +119,13 @@ impl Bsdf {
     #[inline]
     pub fn uses_lobe_sample(&self) -> bool {
         self.len > 1
-            || matches!(self.lobes[0], Lobe::RoughDielectric { .. } | Lobe::Layered(_) | Lobe::Plastic(_))
+            || matches!(
+                self.lobes[0],
+                Lobe::RoughDielectric { .. }
+                    | Lobe::Layered(_)
+                    | Lobe::Plastic(_)
+                    | Lobe::DiffuseTransmission { .. }
+            )
     }
 
     pub fn lobes(&self) -> &[Lobe] {
@@ -289,6 +300,7 @@ impl Lobe {
                 luminance(conductor::fresnel_complex_rgb(1.0, eta, k) * scale).max(0.04)
             }
             Lobe::Layered(_) | Lobe::Plastic(_) => 1.0,
+            Lobe::DiffuseTransmission { r, t } => luminance(r + t),
         }
     }
 
@@ -299,6 +311,9 @@ impl Lobe {
             }
             Lobe::Layered(l) => return l.eval(wo, wi),
             Lobe::Plastic(p) => return p.eval(wo, wi),
+            Lobe::DiffuseTransmission { r, t } => {
+                return if wo.z * wi.z > 0.0 { r * FRAC_1_PI } else { t * FRAC_1_PI };
+            }
             _ => {}
         }
         if !same_side(wo, wi) {
@@ -326,7 +341,8 @@ impl Lobe {
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
             | Lobe::Layered(_)
-            | Lobe::Plastic(_) => Rgb::ZERO,
+            | Lobe::Plastic(_)
+            | Lobe::DiffuseTransmission { .. } => Rgb::ZERO,
         }
     }
 
@@ -335,6 +351,11 @@ impl Lobe {
             Lobe::RoughDielectric { eta, alpha, .. } => return rough_dielectric_pdf(wo, wi, eta, alpha),
             Lobe::Layered(l) => return l.pdf(wo, wi),
             Lobe::Plastic(p) => return p.pdf(wo, wi),
+            Lobe::DiffuseTransmission { r, t } => {
+                let (pr, pt) = (r.max_element(), t.max_element());
+                let p = if wo.z * wi.z > 0.0 { pr } else { pt };
+                return if pr + pt > 0.0 { p / (pr + pt) * wi.z.abs() * FRAC_1_PI } else { 0.0 };
+            }
             _ => {}
         }
         if !same_side(wo, wi) {
@@ -361,15 +382,29 @@ impl Lobe {
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
             | Lobe::Layered(_)
-            | Lobe::Plastic(_) => 0.0,
+            | Lobe::Plastic(_)
+            | Lobe::DiffuseTransmission { .. } => 0.0,
         }
     }
 
     /// A direction from this lobe's own distribution (non-delta lobes). `uc` is a third
     /// uniform number for lobes that choose between reflection and refraction.
     fn sample_dir(&self, wo: Vec3A, u: Vec2, uc: f32) -> Option<Vec3A> {
-        if let Lobe::RoughDielectric { eta, alpha, .. } = *self {
-            return rough_dielectric_sample(wo, eta, alpha, u, uc);
+        match *self {
+            Lobe::RoughDielectric { eta, alpha, .. } => {
+                return rough_dielectric_sample(wo, eta, alpha, u, uc);
+            }
+            Lobe::DiffuseTransmission { r, t } => {
+                // Reflect or transmit in proportion to the two albedos, then cosine-weighted.
+                let (pr, pt) = (r.max_element(), t.max_element());
+                let mut wi = cosine_hemisphere(u);
+                let same = uc * (pr + pt) < pr;
+                if (wo.z < 0.0) == same {
+                    wi.z = -wi.z;
+                }
+                return (wi.z != 0.0 && pr + pt > 0.0).then_some(wi);
+            }
+            _ => {}
         }
         if wo.z <= 0.0 {
             return None;
@@ -402,7 +437,8 @@ impl Lobe {
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
             | Lobe::Layered(_)
-            | Lobe::Plastic(_) => return None,
+            | Lobe::Plastic(_)
+            | Lobe::DiffuseTransmission { .. } => return None,
         };
         (wi.z > 0.0).then_some(wi)
     }

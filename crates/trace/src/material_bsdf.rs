@@ -91,6 +91,7 @@ fn physical(b: &Bxdf, kd: Rgb) -> Bsdf {
         Bxdf::CoatedConductor { coat, eta, k, roughness: r } => {
             layered(&coat, Base::Conductor { eta, k, ax: r.ax, ay: r.ay })
         }
+        Bxdf::DiffuseTransmission { t } => Lobe::DiffuseTransmission { r: kd, t },
         Bxdf::Plastic { eta, alpha, specular, nonlinear } => {
             // The rough interface's table is computed once per (alpha, eta) and shared.
             let alpha = (alpha > 0.0).then_some(alpha);

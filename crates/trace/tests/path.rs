@@ -323,3 +323,27 @@ fn direct_light_from_near_lights_matches_the_closed_forms() {
         assert!(all.abs() < 0.006 && near.abs() < 0.006, "{light}: image {all:+.5}, near half {near:+.5}");
     }
 }
+
+/// pbrt-v4's `diffusetransmission` under a uniform sky: a quad facing the camera reflects
+/// the sky in front of it by r and lets the sky behind through by t, so it shows r + t
+/// (one scattering, nothing else in the scene). Light sampling has to look behind the
+/// surface too, or the transmitted half would come from BSDF samples alone (unbiased but
+/// noisy); the noise bound checks that it does.
+#[test]
+fn diffuse_transmission_shows_reflectance_plus_transmittance_under_a_uniform_sky() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/path");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("leaf.pbrt");
+    std::fs::write(
+        &file,
+        "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [10]\nFilm \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\nWorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\nMaterial \"diffusetransmission\" \"rgb reflectance\" [0.3 0.2 0.1] \"rgb transmittance\" [0.5 0.1 0.6]\nShape \"trianglemesh\" \"point3 P\" [-5 -5 0 5 -5 0 5 5 0 -5 5 0] \"integer indices\" [0 1 2 0 2 3]\n",
+    )
+    .unwrap();
+    let scene = prism_scene::pbrt::load_pbrt(&file).unwrap();
+    let img = render(&scene, &path_opts(256, 3, Filter::Box, 4));
+    let want = Rgb::new(0.8, 0.3, 0.7);
+    let mean = img.mean();
+    assert!((mean - want).abs().max_element() < 0.01, "{mean} vs {want}");
+    let worst = img.pixels.iter().map(|p| (*p - want).abs().max_element()).fold(0.0f32, f32::max);
+    assert!(worst < 0.08, "a pixel {worst} off: the light behind is not sampled?");
+}

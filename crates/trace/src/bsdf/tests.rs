@@ -431,3 +431,30 @@ fn plastic_keeps_lobes_small() {
     assert!(std::mem::size_of::<Plastic>() <= layered, "{} > {layered}", std::mem::size_of::<Plastic>());
     eprintln!("Lobe {} bytes, Bsdf {} bytes", std::mem::size_of::<Lobe>(), std::mem::size_of::<Bsdf>());
 }
+
+// ---- diffuse transmission ---------------------------------------------------------------
+
+/// pbrt-v4's `diffusetransmission`: sampling matches the pdf over the whole sphere (from
+/// either side), the pdf integrates to one, and the albedo splits into r on the viewer's
+/// side and t on the other: the integrals of f |cos| over each hemisphere.
+#[test]
+fn diffuse_transmission_reflects_r_transmits_t_and_samples_its_pdf() {
+    let (r, t) = (Rgb::new(0.5, 0.2, 0.1), Rgb::new(0.1, 0.4, 0.3));
+    let b = Bsdf::new(&[Lobe::DiffuseTransmission { r, t }]);
+    assert!(b.transmits_non_delta() && b.uses_lobe_sample() && !b.is_delta());
+    for wo in [Vec3A::new(0.3, 0.1, 0.95).normalize(), Vec3A::new(0.6, 0.0, -0.8)] {
+        let (chi2, dof, limit) = chi_square(&b, wo, -1.0, (16, 16, 200_000, 4), 4);
+        assert!(chi2 < limit, "from {wo}: chi2 {chi2:.1} with {dof} cells (limit {limit:.1})");
+        let pdf = integrate_sphere(|wi| b.pdf(wo, wi) as f64, 2);
+        assert!((pdf - 1.0).abs() < 2e-3, "pdf integrates to {pdf}");
+        let same = integrate_sphere(
+            |wi| if wi.z * wo.z > 0.0 { (b.eval(wo, wi).x * wi.z.abs()) as f64 } else { 0.0 },
+            3,
+        );
+        let other = integrate_sphere(
+            |wi| if wi.z * wo.z < 0.0 { (b.eval(wo, wi).y * wi.z.abs()) as f64 } else { 0.0 },
+            3,
+        );
+        assert!((same - 0.5).abs() < 2e-3 && (other - 0.4).abs() < 2e-3, "{same} {other}");
+    }
+}
