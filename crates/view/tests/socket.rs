@@ -177,3 +177,53 @@ async fn a_saved_raster_image_equals_the_renderers_own_png() {
     let differ = saved.pixels().zip(want.pixels()).filter(|(a, b)| a != b).count();
     assert_eq!(differ, 0, "{differ} pixels differ from prism render's PNG");
 }
+
+/// A client that reads nothing while another drives many frames is not queued every frame:
+/// when it reads again it gets what the socket buffers held and then the newest, far fewer
+/// than were made.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_slow_client_skips_frames_instead_of_queueing_them() {
+    // Large frames (2048 x 2048 JPEG at quality 100) and a small receive buffer, so the
+    // kernel's socket buffers hold only a few of them.
+    let viewer = common::viewer("cornell", Method::Raster, 2048, 2048, 1);
+    let url = viewer.ws_url();
+    let sock = tokio::net::TcpSocket::new_v4().expect("a socket");
+    sock.set_recv_buffer_size(16 * 1024).expect("a small receive buffer");
+    let stream = sock.connect(viewer.addr).await.expect("connected");
+    let (mut slow, _) =
+        tokio_tungstenite::client_async(url.as_str(), stream).await.expect("the socket opens");
+    let mut fast = connect(&url).await;
+    send(&mut fast, &json!({"type": "settings", "quality": 100})).await;
+    let (h, _) = next_frame(&mut fast, |h| h["settings"]["quality"] == 100).await;
+    let frame_bytes = h["bytes"].as_u64().unwrap_or(0);
+    // (The kernel buffers some 5 MB between the server and a client that does not read.)
+    let made = 40;
+    for k in 0..made {
+        let x = 0.01 * (k + 1) as f32;
+        send(&mut fast, &json!({"type": "camera", "eye": [x, 1.0, 3.9], "target": [0.0, 1.0, 0.0], "up": [0.0, 1.0, 0.0]}))
+            .await;
+        next_frame(&mut fast, |h| (h["camera"]["eye"][0].as_f64().unwrap_or(0.0) as f32 - x).abs() < 1e-6)
+            .await;
+    }
+    // Now drain the slow client: frames until none comes for a while.
+    let mut got = 0;
+    let mut last = Value::Null;
+    while let Ok(Some(Ok(m))) =
+        tokio::time::timeout(std::time::Duration::from_millis(1500), slow.next()).await
+    {
+        if let Message::Binary(b) = m
+            && let Some((h, _)) = unpack(&b)
+            && h["kind"] == "frame"
+        {
+            got += 1;
+            last = h;
+        }
+    }
+    assert!(
+        got < made / 2,
+        "the slow client got {got} of {made} frames of {frame_bytes} bytes: they were queued"
+    );
+    // And the last it got is the newest.
+    let x = 0.01 * made as f32;
+    assert!((last["camera"]["eye"][0].as_f64().unwrap_or(0.0) as f32 - x).abs() < 1e-6, "{last}");
+}
