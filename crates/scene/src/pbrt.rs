@@ -1162,6 +1162,45 @@ impl Loader {
                 });
                 Material { diffuse, metallic: 1.0, roughness: alpha.sqrt() as f32, bxdf, ..base }
             }
+            "mix" => {
+                let pe = |e| self.perr(e);
+                let Some(param) = p.get("materials") else {
+                    return Err(self.fail("mix: missing \"string materials\" (two material names)"));
+                };
+                let names = match param.strs() {
+                    Some([a, b]) if param.ty == "string" => [a.clone(), b.clone()],
+                    _ => return Err(self.param_fail(param, "expected two material names")),
+                };
+                let amount = match p.get("amount") {
+                    Some(a) if a.ty == "texture" => {
+                        return Err(self.param_fail(a, "a textured amount is not supported (give a float)"));
+                    }
+                    _ => p.float("amount", 0.5).map_err(pe)?,
+                };
+                if !(0.0..=1.0).contains(&amount) {
+                    return Err(self.fail("mix: amount must be in [0, 1]"));
+                }
+                let mut idx = [0u32; 2];
+                for (i, n) in names.iter().enumerate() {
+                    let d = match self.named_materials.get(n) {
+                        Some(MatRef::Def(d)) => *d,
+                        Some(MatRef::Interface) => {
+                            return Err(
+                                self.fail(format!("mix: \"{n}\" is an interface, which cannot be mixed"))
+                            );
+                        }
+                        None => return Err(self.fail(format!("mix: no material named \"{n}\""))),
+                    };
+                    idx[i] = self.def_index(d);
+                }
+                // The classic fields (for the renderers of local illumination): the likelier one's.
+                let like = self.scene.materials[idx[(amount >= 0.5) as usize] as usize].clone();
+                Material {
+                    name: base.name.clone(),
+                    bxdf: Some(Bxdf::Mix { a: idx[0], b: idx[1], amount: amount as f32 }),
+                    ..like
+                }
+            }
             "diffusetransmission" => {
                 let pe = |e| self.perr(e);
                 let s = p.float("scale", 1.0).map_err(pe)? as f32;
@@ -1195,7 +1234,7 @@ impl Loader {
             }
             other => {
                 return Err(self.fail(format!(
-                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, diffusetransmission, interface)"
+                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, diffusetransmission, mix, interface)"
                 )));
             }
         };
@@ -1388,10 +1427,24 @@ impl Loader {
     }
 
     /// The scene material for the shapes being defined now (with the area light, if any).
+    /// The scene's index of the material defined as `defs[d]`, entering it on first use.
+    fn def_index(&mut self, d: usize) -> u32 {
+        if let Some(i) = self.defs[d].index {
+            return i;
+        }
+        let i = self.scene.add_material(self.defs[d].material.clone());
+        self.defs[d].index = Some(i);
+        i
+    }
+
     fn current_material(&mut self) -> Option<u32> {
         let MatRef::Def(d) = self.gs.material else { return None };
         match self.gs.area {
             Some(a) if a.l.max_element() > 0.0 => {
+                if matches!(self.defs[d].material.bxdf, Some(Bxdf::Mix { .. })) {
+                    // (Checked in `shape`: an emitting mix is refused there.)
+                    return Some(self.def_index(d));
+                }
                 let key = (d, a.l.to_array().map(f32::to_bits), a.two_sided);
                 if let Some(&i) = self.emissive.get(&key) {
                     return Some(i);
@@ -1401,14 +1454,7 @@ impl Loader {
                 self.emissive.insert(key, i);
                 Some(i)
             }
-            _ => {
-                if let Some(i) = self.defs[d].index {
-                    return Some(i);
-                }
-                let i = self.scene.add_material(self.defs[d].material.clone());
-                self.defs[d].index = Some(i);
-                Some(i)
-            }
+            _ => Some(self.def_index(d)),
         }
     }
 
@@ -1726,6 +1772,12 @@ impl Loader {
             }
         };
         self.check_unused(p, &format!("Shape \"{ty}\""))?;
+        if let (MatRef::Def(d), Some(a)) = (self.gs.material, self.gs.area)
+            && a.l.max_element() > 0.0
+            && matches!(self.defs[d].material.bxdf, Some(Bxdf::Mix { .. }))
+        {
+            return Err(self.fail("AreaLightSource: an emitting shape with a mix material is not supported"));
+        }
         // A surface that light crosses (an interface, glass) and whose sides hold different
         // media bounds the medium inside it; Prism tracks which medium a path is in by the
         // closed surfaces it crosses, as pbrt does by their MediumInterface.

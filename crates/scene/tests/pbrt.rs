@@ -556,6 +556,12 @@ fn bad_input_pbrt_files_are_refused_with_one_line_naming_them() {
     let expected = |name: &str| match name {
         "pbrt-unsupported-shape.pbrt" => "line 5: Shape \"curve\" is not supported",
         "pbrt-index-out-of-range.pbrt" => "line 3: \"integer indices\": index 7 out of range (3 vertices)",
+        "pbrt-mix-unknown-material.pbrt" => "line 3: mix: no material named \"nowhere\"",
+        "pbrt-medium-grid.pbrt" => "medium type \"uniformgrid\" is not supported",
+        "pbrt-coat-negative-thickness.pbrt" => "line 2: thickness must be > 0",
+        "pbrt-envmap-missing.pbrt" => "missing-sky.exr",
+        "pbrt-unknown-metal.pbrt" => "\"metal-Unobtainium-eta\" is not a known metal spectrum",
+        "pbrt-bad-encoding.pbrt" => "encoding \"gamma zero\"",
         other => panic!("no expectation for {other}: add one"),
     };
     let mut n = 0;
@@ -575,7 +581,7 @@ fn bad_input_pbrt_files_are_refused_with_one_line_naming_them() {
         assert!(readme.contains(&format!("| {name} |")), "{name} has no row in tests/bad-input/README.md");
         n += 1;
     }
-    assert!(n >= 2, "only {n} pbrt cases found");
+    assert!(n >= 8, "only {n} pbrt cases found");
 }
 
 /// `LightSource "infinite"` with pbrt-v4's equal-area octahedral map: resampled through the

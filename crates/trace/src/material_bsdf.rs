@@ -92,6 +92,9 @@ fn physical(b: &Bxdf, kd: Rgb) -> Bsdf {
             layered(&coat, Base::Conductor { eta, k, ax: r.ax, ay: r.ay })
         }
         Bxdf::DiffuseTransmission { t } => Lobe::DiffuseTransmission { r: kd, t },
+        // (Resolved to one of its two materials at the hit, `World::resolve_mix`; never here
+        // but for a direct call.)
+        Bxdf::Mix { .. } => Lobe::Diffuse { albedo: kd },
         Bxdf::Plastic { eta, alpha, specular, nonlinear } => {
             // The rough interface's table is computed once per (alpha, eta) and shared.
             let alpha = (alpha > 0.0).then_some(alpha);

@@ -155,6 +155,8 @@ impl PathTracer<'_> {
                     };
                 break;
             };
+            let mut hit = hit;
+            hit.material = self.world.resolve_mix(hit.material, hit.point, ray.dir);
             travelled += hit.t;
             if self.media.is_interface(hit.material) {
                 // An interface is no scattering vertex: go straight through, into or out of

@@ -684,6 +684,27 @@ impl World {
     }
 
     /// The BSDF at `hit` when it does not depend on where the surface was hit (an
+    /// The material that scatters at `hit` seen along `dir`: the hit's own, or for a pbrt
+    /// `mix`, one of its two by a hash of the point and direction (nested mixes in turn), as
+    /// pbrt-v4 chooses: deterministic, so images do not depend on threads.
+    #[inline]
+    pub fn resolve_mix(&self, material: u32, point: Vec3A, dir: Vec3A) -> u32 {
+        let mut m = material;
+        for _ in 0..8 {
+            let Some(prism_scene::Bxdf::Mix { a, b, amount }) = self.materials[m as usize].bxdf else {
+                break;
+            };
+            let bits = |v: Vec3A| {
+                (v.x.to_bits() as u64) ^ ((v.y.to_bits() as u64) << 21) ^ ((v.z.to_bits() as u64) << 42)
+            };
+            let h =
+                prism_core::sampling::mix64(bits(point) ^ prism_core::sampling::mix64(bits(dir) ^ m as u64));
+            let u = (h >> 40) as f32 / (1u64 << 24) as f32;
+            m = if u < amount { b } else { a };
+        }
+        m
+    }
+
     /// untextured material, no vertex colour): `bsdf_for(material, diffuse(hit, _), blinn)`,
     /// built once per material.
     #[inline]

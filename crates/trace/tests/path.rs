@@ -347,3 +347,25 @@ fn diffuse_transmission_shows_reflectance_plus_transmittance_under_a_uniform_sky
     let worst = img.pixels.iter().map(|p| (*p - want).abs().max_element()).fold(0.0f32, f32::max);
     assert!(worst < 0.08, "a pixel {worst} off: the light behind is not sampled?");
 }
+
+/// pbrt-v4's `mix`: a floor that is white with probability `amount` and black otherwise,
+/// chosen per point, under a uniform sky looks `amount` grey (averaged over pixels); with
+/// amount 0 and 1 it is each material alone.
+#[test]
+fn mix_materials_blend_by_amount_over_the_surface() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/path");
+    std::fs::create_dir_all(&dir).unwrap();
+    for amount in [0.0f32, 0.3, 1.0] {
+        let file = dir.join(format!("mix{amount}.pbrt"));
+        std::fs::write(
+            &file,
+            format!(
+                "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [10]\nFilm \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\nWorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\nMakeNamedMaterial \"black\" \"string type\" \"diffuse\" \"rgb reflectance\" [0 0 0]\nMakeNamedMaterial \"white\" \"string type\" \"diffuse\" \"rgb reflectance\" [1 1 1]\nMakeNamedMaterial \"m\" \"string type\" \"mix\" \"string materials\" [\"black\" \"white\"] \"float amount\" {amount}\nNamedMaterial \"m\"\nShape \"trianglemesh\" \"point3 P\" [-5 -5 0 5 -5 0 5 5 0 -5 5 0] \"integer indices\" [0 1 2 0 2 3]\n"
+            ),
+        )
+        .unwrap();
+        let scene = prism_scene::pbrt::load_pbrt(&file).unwrap();
+        let mean = render(&scene, &path_opts(256, 3, Filter::Box, 2)).mean();
+        assert!((mean - Rgb::splat(amount)).abs().max_element() < 0.01, "amount {amount}: {mean}");
+    }
+}
