@@ -39,6 +39,7 @@
 
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
+use crate::pbrt::envmap;
 use crate::pbrt::spectrum::{self, Piecewise};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use crate::{Bxdf, ColorSource, Light, Material, Roughness};
@@ -1110,17 +1111,57 @@ impl Loader {
             "constant" => {
                 let l = self.radiance(d, &p, "radiance")?;
                 self.check_unused(d, &p)?;
+                if self.scene.settings.environment.is_some() {
+                    return Err(d.err(n, "a constant emitter together with an envmap is not supported"));
+                }
                 self.scene.settings.background += l;
             }
+            "envmap" => self.envmap(d, &p, xf)?,
             other => {
                 return Err(d.err(
                     n,
                     format!(
-                        "emitter \"{other}\" is not supported (area, point, spot, directional, constant)"
+                        "emitter \"{other}\" is not supported (area, point, spot, directional, constant, envmap)"
                     ),
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `<emitter type="envmap">`: the file's lat-long map (Mitsuba's layout, see
+    /// [`envmap::Layout::MitsubaLatLong`]) resampled once through `to_world` into Prism's
+    /// environment, so that the path tracer keeps its one convention and importance sampler.
+    /// Prism has one environment and it replaces the background: a second envmap, or a
+    /// `constant` emitter beside it, is refused rather than summed wrongly.
+    fn envmap(&mut self, d: &Doc, p: &Plugin, xf: Affine3A) -> Result<()> {
+        let n = p.node;
+        if self.scene.settings.environment.is_some() {
+            return Err(d.err(n, "only one envmap emitter is supported"));
+        }
+        if self.scene.settings.background != Rgb::ZERO {
+            return Err(d.err(n, "an envmap together with a constant emitter is not supported"));
+        }
+        let f = p.string(d, "filename", "")?;
+        if f.is_empty() {
+            return Err(d.err(n, "missing 'filename'"));
+        }
+        let scale = p.float(d, "scale", 1.0)?;
+        if !(scale >= 0.0 && scale.is_finite()) {
+            return Err(d.err(n, "scale must be >= 0 (and finite)"));
+        }
+        self.check_unused(d, p)?;
+        let path = self.find(&f);
+        // 8-bit files are sRGB-decoded to linear, as Mitsuba converts them.
+        let img = prism_core::image_io::read_image(&path).map_err(|e| d.err(n, e))?;
+        if img.width < 2 || img.height < 2 {
+            return Err(d.err(n, format!("{f}: a {} x {} map is too small", img.width, img.height)));
+        }
+        // Four rows per row of the file (at least 256): Prism's bilinear lookup of the
+        // resampled map then adds little blur to the file's own bilinear filtering.
+        let rows = (4 * img.height).clamp(256, 2048);
+        let env = envmap::to_prism_environment(&img, envmap::Layout::MitsubaLatLong, xf, rows);
+        self.scene.settings.environment = Some((Arc::new(env), scale as f32));
         Ok(())
     }
 

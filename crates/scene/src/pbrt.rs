@@ -98,6 +98,9 @@ enum MatRef {
 struct AreaLight {
     l: Rgb,
     two_sided: bool,
+    /// pbrt-v4's `power` in watts (lumens of the spectrum's colour): each shape's radiance
+    /// becomes L / lum(L) * power / (pi area), halved again when two-sided.
+    power: Option<f32>,
 }
 
 #[derive(Clone, Debug)]
@@ -640,11 +643,18 @@ impl Loader {
                 let l = self.emission(&p, "L", Rgb::ONE)?;
                 let scale = p.float("scale", 1.0).map_err(|e| self.perr(e))?;
                 let two_sided = p.bool("twosided", false).map_err(|e| self.perr(e))?;
+                let power = p.float_opt("power").map_err(|e| self.perr(e))?;
                 self.check_unused(&p, "AreaLightSource \"diffuse\"")?;
                 if scale < 0.0 {
                     return Err(self.fail("AreaLightSource: scale must be >= 0"));
                 }
-                self.gs.area = Some(AreaLight { l: l * scale as f32, two_sided });
+                if let Some(w) = power
+                    && !(w >= 0.0 && w.is_finite() && prism_core::color::luminance(l) > 0.0)
+                {
+                    return Err(self.fail("AreaLightSource: power must be >= 0 (and L visible)"));
+                }
+                let power = power.map(|w| w as f32);
+                self.gs.area = Some(AreaLight { l: l * scale as f32, two_sided, power });
             }
             "LightSource" => {
                 self.world_only(d)?;
@@ -1476,17 +1486,18 @@ impl Loader {
             _ => {}
         }
         let scale = p.float("scale", 1.0).map_err(pe)? as f32;
-        // pbrt-v4's photometric settings: `power` (lumens) of a point or spot light and
-        // `illuminance` (lux) of a distant light replace the spectrum's own brightness,
-        // keeping its colour: the colour at luminance 1 times the value over the solid
-        // angle it spreads into (4 pi; a spot's 2 pi (1 - (cos_start + cos_end) / 2)).
+        // pbrt-v4's photometric settings: `power` of a point or spot light and `illuminance`
+        // of a distant light over the solid angle it spreads into (4 pi; a spot's
+        // 2 pi (1 - (cos_start + cos_end) / 2)), in units of the light's spectrum normalised to
+        // luminance one. pbrt-v4 normalises only the illuminant of an RGB value, not the RGB
+        // itself ("we currently don't", its source says), so neither does Prism: `emission`
+        // already gives spectra unit luminance and RGB values stay as given.
         let photometric = |c: Rgb, value: Option<f64>, k_e: f32| -> Result<Rgb> {
             let Some(v) = value else { return Ok(c) };
-            let lum = prism_core::color::luminance(c);
-            if !(v >= 0.0 && v.is_finite() && lum > 0.0) {
+            if !(v >= 0.0 && v.is_finite()) {
                 return Err(self.fail(format!("LightSource \"{ty}\": power and illuminance must be >= 0")));
             }
-            Ok(c / lum * (v as f32 / k_e))
+            Ok(c * (v as f32 / k_e))
         };
         let power = p.float_opt("power").map_err(pe)?;
         let xf = self.affine(self.gs.ctm)?;
@@ -1778,10 +1789,21 @@ impl Loader {
         {
             return Err(self.fail("AreaLightSource: an emitting shape with a mix material is not supported"));
         }
+        // An area light given by its power: this shape's radiance from its area.
+        let area_light = self.gs.area;
+        if let Some(a) = area_light
+            && let Some(w) = a.power
+        {
+            let area = self.shape_area(&shape, transform, ty)?;
+            let k_e = std::f32::consts::PI * area * if a.two_sided { 2.0 } else { 1.0 };
+            self.gs.area = Some(AreaLight { l: a.l * (w / k_e), ..a });
+        }
         // A surface that light crosses (an interface, glass) and whose sides hold different
         // media bounds the medium inside it; Prism tracks which medium a path is in by the
         // closed surfaces it crosses, as pbrt does by their MediumInterface.
-        let material = match self.current_material() {
+        let chosen = self.current_material();
+        self.gs.area = area_light;
+        let material = match chosen {
             Some(m) if !bounds_medium || self.scene.materials[m as usize].transparency <= 0.0 => m,
             Some(m) => self.bounding(m, &inside),
             None => {
@@ -1804,6 +1826,26 @@ impl Loader {
             None => self.scene.objects.push(o),
         }
         Ok(())
+    }
+
+    /// The world-space area of a shape (for an area light's `power`): meshes are already in
+    /// world space; analytic shapes scale by the square of their transform's uniform scale.
+    fn shape_area(&self, shape: &Shape, xf: Affine3A, ty: &str) -> Result<f32> {
+        let local = match shape {
+            Shape::Mesh(m) => return Ok(m.area() as f32),
+            Shape::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
+            Shape::Disc { radius, .. } => std::f32::consts::PI * radius * radius,
+            Shape::Cylinder(c) => std::f32::consts::TAU * c.radius * (c.y_max - c.y_min).abs(),
+            _ => return Err(self.fail(format!("AreaLightSource: power on a {ty} is not supported"))),
+        };
+        let m = xf.matrix3;
+        let (a, b, c) = (m.x_axis.length(), m.y_axis.length(), m.z_axis.length());
+        if (a - b).abs() > 1e-4 * a || (a - c).abs() > 1e-4 * a {
+            return Err(self.fail(format!(
+                "AreaLightSource: power on a non-uniformly scaled {ty} is not supported (its area is not in closed form)"
+            )));
+        }
+        Ok(local * a * a)
     }
 
     fn finish_mesh(&self, mut m: Mesh, xf: Affine3A) -> Result<Mesh> {

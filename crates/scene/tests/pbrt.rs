@@ -631,7 +631,8 @@ fn image_infinite_lights_are_resampled_and_scaled() {
 
 /// Photometric light settings as pbrt-v4 defines them: a point light's `power` spreads over
 /// 4 pi, a spot's over 2 pi (1 - (cos start + cos end) / 2), a distant light's
-/// `illuminance` is its irradiance; each keeps the colour of `I` or `L` at luminance one.
+/// `illuminance` is its irradiance, in units of the spectrum at unit luminance (an RGB value
+/// as given: pbrt-v4 normalises only its illuminant).
 #[test]
 fn power_and_illuminance_set_a_lights_brightness() {
     let dir = scratch("power");
@@ -641,7 +642,6 @@ fn power_and_illuminance_set_a_lights_brightness() {
         "WorldBegin\nLightSource \"point\" \"rgb I\" [2 1 1] \"float power\" 100\nLightSource \"spot\" \"float power\" 50 \"float coneangle\" 60 \"float conedelta\" 20 \"float scale\" 2\nLightSource \"distant\" \"rgb L\" [1 1 3] \"float illuminance\" 7\n",
     );
     let s = load_pbrt(&p).unwrap();
-    let lum = |c: Rgb| prism_core::color::luminance(c);
     let pi = std::f32::consts::PI;
     match &s.lights[..] {
         [
@@ -649,11 +649,11 @@ fn power_and_illuminance_set_a_lights_brightness() {
             Light::Spot { intensity: b, .. },
             Light::Directional { irradiance: c, .. },
         ] => {
-            let want = Rgb::new(2.0, 1.0, 1.0) / lum(Rgb::new(2.0, 1.0, 1.0)) * (100.0 / (4.0 * pi));
+            let want = Rgb::new(2.0, 1.0, 1.0) * (100.0 / (4.0 * pi));
             assert!(close(*a, want, 1e-4), "{a} vs {want}");
             let k = 2.0 * pi * (1.0 - 0.5 * (40f32.to_radians().cos() + 60f32.to_radians().cos()));
             assert!(close(*b, Rgb::splat(2.0 * 50.0 / k), 1e-4), "{b}");
-            assert!((lum(*c) - 7.0).abs() < 1e-4 && (c.z / c.x - 3.0).abs() < 1e-4, "{c}");
+            assert!(close(*c, Rgb::new(7.0, 7.0, 21.0), 1e-4), "{c}");
         }
         l => panic!("{l:?}"),
     }
@@ -663,4 +663,29 @@ fn power_and_illuminance_set_a_lights_brightness() {
         e.contains("bad.pbrt") && e.contains("line 2") && e.contains("power is for point and spot"),
         "{e}"
     );
+}
+
+/// An area light's `power` as pbrt-v4 defines it: radiance power / (pi area), halved when
+/// two-sided, per shape (a 2 x 3 quad; a sphere of radius 0.5 scaled by 2).
+#[test]
+fn area_light_power_sets_radiance_from_each_shapes_area() {
+    let dir = scratch("area-power");
+    let p = write(
+        &dir,
+        "a.pbrt",
+        "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 2 3] \"float power\" 60\nShape \"trianglemesh\" \"point3 P\" [0 0 0 2 0 0 2 3 0 0 3 0] \"integer indices\" [0 1 2 0 2 3]\nScale 2 2 2\nShape \"sphere\" \"float radius\" 0.5\nAttributeEnd\nAttributeBegin\nAreaLightSource \"diffuse\" \"float power\" 10 \"bool twosided\" true\nScale 1 2 1\nShape \"sphere\"\nAttributeEnd\n",
+    );
+    let e = load_pbrt(&p).unwrap_err().to_string();
+    assert!(e.contains("non-uniformly scaled sphere") && e.contains("line 11"), "{e}");
+    let p = write(
+        &dir,
+        "b.pbrt",
+        "WorldBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 2 3] \"float power\" 60\nShape \"trianglemesh\" \"point3 P\" [0 0 0 2 0 0 2 3 0 0 3 0] \"integer indices\" [0 1 2 0 2 3]\nScale 2 2 2\nShape \"sphere\" \"float radius\" 0.5\nAreaLightSource \"diffuse\" \"float power\" 10 \"bool twosided\" true\nShape \"disk\"\n",
+    );
+    let s = load_pbrt(&p).unwrap();
+    let emission = |i: usize| s.materials[s.objects[i].material as usize].emission;
+    let pi = std::f32::consts::PI;
+    assert!(close(emission(0), Rgb::new(1.0, 2.0, 3.0) * (60.0 / (pi * 6.0)), 1e-4), "{}", emission(0));
+    assert!(close(emission(1), Rgb::new(1.0, 2.0, 3.0) * (60.0 / (pi * 4.0 * pi)), 1e-4), "{}", emission(1));
+    assert!(close(emission(2), Rgb::ONE * (10.0 / (pi * 4.0 * pi * 2.0)), 1e-4), "{}", emission(2));
 }

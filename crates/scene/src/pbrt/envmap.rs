@@ -16,6 +16,12 @@ pub enum Layout {
     EqualArea,
     /// Longitude around the light's z axis (u), colatitude from +z (v), as pbrt-v3 did.
     Equirect,
+    /// Mitsuba 3's `envmap`: colatitude from the emitter frame's +y, u = 0.5 looking down +z
+    /// and u = 0.25 down +x (Prism's convention turned half a turn about y). Columns are
+    /// texels centred at (x + 0.5) / width, wrapping; rows are samples at colatitude
+    /// pi y / (height - 1), row 0 exactly straight up (all measured with Mitsuba's `eval`).
+    /// Never chosen by [`layout_of`].
+    MitsubaLatLong,
 }
 
 /// The layout a map's shape implies, or why it has none.
@@ -94,6 +100,13 @@ pub fn lookup(img: &HdrImage, layout: Layout, d: Vec3) -> Rgb {
             let u = (d.y.atan2(d.x) / TAU).rem_euclid(1.0);
             let v = d.z.clamp(-1.0, 1.0).acos() / PI;
             bilinear(img, Vec2::new(u, v), true)
+        }
+        Layout::MitsubaLatLong => {
+            let u = (0.5 + (-d.x).atan2(d.z) / TAU).rem_euclid(1.0);
+            let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+            // Rows are samples at v = row / (height - 1), the first exactly at the pole.
+            let rows = img.height.saturating_sub(1) as f32;
+            bilinear(img, Vec2::new(u, (v * rows + 0.5) / img.height as f32), true)
         }
     }
 }
