@@ -18,7 +18,12 @@ type Socket = tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStre
 /// Chromium's executable, or why there is none (the browser tests then skip).
 pub fn chromium() -> Result<PathBuf, String> {
     if let Ok(p) = std::env::var("PRISM_CHROMIUM") {
-        return Ok(PathBuf::from(p));
+        let p = PathBuf::from(p);
+        return if p.exists() {
+            Ok(p)
+        } else {
+            Err(format!("PRISM_CHROMIUM={} does not exist", p.display()))
+        };
     }
     for p in ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"] {
         if Path::new(p).exists() {
