@@ -420,7 +420,33 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             2,
             "lanczos",
         ),
-        ("<emitter type=\"envmap\"/>", 2, "emitter \"envmap\" is not supported"),
+        ("<emitter type=\"projector\"/>", 2, "emitter \"projector\" is not supported"),
+        ("<emitter type=\"envmap\"/>", 2, "missing 'filename'"),
+        (
+            "<emitter type=\"envmap\"><string name=\"filename\" value=\"no-such-sky.exr\"/></emitter>",
+            2,
+            "no-such-sky.exr",
+        ),
+        (
+            "<emitter type=\"constant\"><rgb name=\"radiance\" value=\"1\"/></emitter>\n<emitter type=\"envmap\"><string name=\"filename\" value=\"sky.pfm\"/></emitter>",
+            3,
+            "together with a constant emitter",
+        ),
+        (
+            "<emitter type=\"envmap\"><string name=\"filename\" value=\"sky.pfm\"/></emitter>\n<emitter type=\"envmap\"><string name=\"filename\" value=\"sky.pfm\"/></emitter>",
+            3,
+            "only one envmap",
+        ),
+        (
+            "<emitter type=\"envmap\"><string name=\"filename\" value=\"sky.pfm\"/><float name=\"scale\" value=\"-1\"/></emitter>",
+            2,
+            "scale must be >= 0",
+        ),
+        (
+            "<emitter type=\"envmap\"><string name=\"filename\" value=\"sky.pfm\"/><float name=\"gamma\" value=\"2\"/></emitter>",
+            2,
+            "property 'gamma' is not supported",
+        ),
         (
             "<shape type=\"sphere\"><bsdf type=\"diffuse\"><texture type=\"bitmap\" name=\"reflectance\"/></bsdf></shape>",
             2,
@@ -483,6 +509,8 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
         ("<shape type=\"sphere\"><emitter type=\"point\"/></shape>", 2, "only area emitters"),
         ("<include filename=\"missing.xml\"/>", 2, "missing.xml"),
     ];
+    let sky = prism_core::HdrImage::from_fn(4, 2, |_, _| Rgb::ONE);
+    prism_core::image_io::write_image(&dir.join("sky.pfm"), &sky, &Default::default()).unwrap();
     for (i, (body, line, want)) in cases.iter().enumerate() {
         let name = format!("case{i}.xml");
         let p = write(&dir, &name, &wrap(body));
@@ -518,6 +546,7 @@ fn bad_input_mitsuba_files_are_refused_with_one_line_naming_them() {
     let expected = |name: &str| match name {
         "mitsuba-unknown-plugin.xml" => "line 5: <shape type=\"torus\">: shape \"torus\" is not supported",
         "mitsuba-malformed.xml" => "line 4: not valid XML",
+        "mitsuba-envmap-missing.xml" => "line 3: <emitter type=\"envmap\">: ",
         other => panic!("no expectation for {other}: add one"),
     };
     let mut n = 0;
@@ -591,4 +620,42 @@ fn roughplastic_loads_into_bxdf_plastic() {
     );
     let err = load_mitsuba_xml(&aniso).err().map(|e| e.to_string()).unwrap_or_default();
     assert!(err.contains("anisotropic") && err.contains("aniso.xml") && !err.contains('\n'), "{err}");
+}
+
+/// An `envmap` becomes Prism's environment: Mitsuba's map (u = 0.5 looking down +z, u = 0.25
+/// down +x) resampled into Prism's (u = 0.5 down -z, u = 0.75 down +x) through `to_world`,
+/// with `scale` as the environment's scale.
+#[test]
+fn envmap_is_resampled_into_prisms_environment() {
+    let dir = scratch("envmap");
+    // Red: the column (x + 1); green: the row (y + 1).
+    let map = prism_core::HdrImage::from_fn(8, 4, |x, y| Rgb::new(x as f32 + 1.0, y as f32 + 1.0, 0.0));
+    prism_core::image_io::write_image(&dir.join("sky.exr"), &map, &Default::default()).unwrap();
+    let scene_with = |xf: &str| {
+        let text = format!(
+            "<scene version=\"3.0.0\"><emitter type=\"envmap\"><string name=\"filename\" value=\"sky.exr\"/><float name=\"scale\" value=\"2\"/>{xf}</emitter></scene>"
+        );
+        load_mitsuba_xml(&write(&dir, "envmap.xml", &text)).unwrap()
+    };
+    // Prism's environment toward a world direction, by its own convention.
+    let toward = |s: &Scene, d: Vec3| {
+        let (env, scale) = s.settings.environment.as_ref().expect("an environment");
+        let u = 0.5 + d.x.atan2(-d.z) / std::f32::consts::TAU;
+        let v = d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
+        let x = ((u * env.width as f32) as usize).min(env.width - 1);
+        let y = ((v * env.height as f32) as usize).min(env.height - 1);
+        (env.get(x, y), *scale)
+    };
+    let s = scene_with("");
+    assert_eq!(s.settings.background, Rgb::ZERO);
+    let near = |a: Rgb, r: f32, g: f32| (a.x - r).abs() < 0.05 && (a.y - g).abs() < 0.05;
+    let (c, scale) = toward(&s, Vec3::X);
+    assert_eq!(scale, 2.0);
+    assert!(near(c, 2.5, 2.5), "+x: {c:?}");
+    assert!(near(toward(&s, Vec3::NEG_X).0, 6.5, 2.5), "-x: {:?}", toward(&s, Vec3::NEG_X).0);
+    assert!(near(toward(&s, Vec3::Z).0, 4.5, 2.5), "+z: {:?}", toward(&s, Vec3::Z).0);
+    assert!(near(toward(&s, Vec3::new(0.0, 1.0, 1.0).normalize()).0, 4.5, 1.75));
+    // Turned a quarter about y, the map's +z (u = 0.5) looks down world +x.
+    let s = scene_with("<transform name=\"to_world\"><rotate y=\"1\" angle=\"90\"/></transform>");
+    assert!(near(toward(&s, Vec3::X).0, 4.5, 2.5), "turned, +x: {:?}", toward(&s, Vec3::X).0);
 }

@@ -208,4 +208,19 @@ mod tests {
         assert!((upper_illuminance(&flat, Layout::EqualArea) - 2.0 * PI as f64).abs() < 1e-3);
         assert!((upper_illuminance(&flat, Layout::Equirect) - 2.0 * PI as f64).abs() < 1e-3);
     }
+
+    /// Mitsuba's layout, as measured with Mitsuba's `eval` on a map of x + 1 in red and
+    /// y + 1 in green (8 x 4): +z at u = 0.5 and the equator half-way down, +x at u = 0.25,
+    /// straight up exactly row 0, and 45 degrees up three quarters of a row down.
+    #[test]
+    fn mitsuba_lat_long_matches_mitsuba() {
+        let img = HdrImage::from_fn(8, 4, |x, y| Rgb::new(x as f32 + 1.0, y as f32 + 1.0, 0.0));
+        let at = |d: Vec3| lookup(&img, Layout::MitsubaLatLong, d.normalize());
+        let close = |a: Rgb, r: f32, g: f32| (a.x - r).abs() < 1e-4 && (a.y - g).abs() < 1e-4;
+        assert!(close(at(Vec3::Z), 4.5, 2.5), "{:?}", at(Vec3::Z));
+        assert!(close(at(Vec3::X), 2.5, 2.5), "{:?}", at(Vec3::X));
+        assert!(close(at(Vec3::NEG_X), 6.5, 2.5), "{:?}", at(Vec3::NEG_X));
+        assert!(close(at(Vec3::Y), 4.5, 1.0) && close(at(Vec3::NEG_Y), 4.5, 4.0));
+        assert!(close(at(Vec3::new(0.0, 1.0, 1.0)), 4.5, 1.75), "{:?}", at(Vec3::new(0.0, 1.0, 1.0)));
+    }
 }
