@@ -873,7 +873,40 @@ impl Loader {
                         return Err(d.err(n, "twosided with different front and back BSDFs is not supported"));
                     }
                 };
-                return Ok(Material { two_sided: true, ..inner });
+                return Ok(self.two_sided(inner));
+            }
+            "blendbsdf" => {
+                let weight = match p.get("weight") {
+                    None => {
+                        if let Some(&c) = p.children.iter().find(|c| c.attribute("name") == Some("weight")) {
+                            return Err(d.err(c, "blendbsdf: a textured weight is not supported"));
+                        }
+                        return Err(d.err(n, "blendbsdf: missing 'weight'"));
+                    }
+                    Some(Prop { val: Val::Float(v), .. }) => *v,
+                    Some(Prop { val: Val::Int(v), .. }) => *v as f64,
+                    Some(q) => return Err(d.err(q.node, format!("expected a float, not {}", q.val.kind()))),
+                };
+                if !(0.0..=1.0).contains(&weight) {
+                    return Err(d.err(n, format!("blendbsdf: weight {weight} is not in [0, 1]")));
+                }
+                self.check_unused(d, &p)?;
+                let [first, second] = p.children[..] else {
+                    return Err(d.err(n, "blendbsdf needs two nested <bsdf> (or <ref>) elements"));
+                };
+                // Each half becomes a scene material of its own, which the blend names; the
+                // path tracer picks the second with probability `weight` per point, the blend
+                // Mitsuba computes, in expectation.
+                let a = self.nested_bsdf(d, first, &format!("{name}.0"))?;
+                let b = self.nested_bsdf(d, second, &format!("{name}.1"))?;
+                let (ia, ib) = (self.bsdf_material(a, None), self.bsdf_material(b, None));
+                // Renderers of local illumination see the likelier half.
+                let like = self.defs[if weight >= 0.5 { b } else { a }].material.clone();
+                return Ok(Material {
+                    name: name.into(),
+                    bxdf: Some(Bxdf::Mix { a: ia, b: ib, amount: weight as f32 }),
+                    ..like
+                });
             }
             "diffuse" => Material {
                 diffuse: ColorSource::constant(self.reflectance(d, &p, "reflectance", Rgb::splat(0.5))?),
@@ -978,13 +1011,43 @@ impl Loader {
             other => {
                 return Err(d.err(
                     n,
-                    format!("bsdf \"{other}\" is not supported (diffuse, twosided, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
+                    format!("bsdf \"{other}\" is not supported (diffuse, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
                 ));
             }
         };
         self.check_unused(d, &p)?;
         self.no_children(d, &p)?;
         Ok(m)
+    }
+
+    /// `m` made two-sided. A blend is two-sided through its halves, since the renderer
+    /// shades with the half it picks: those enter the scene again as two-sided copies.
+    fn two_sided(&mut self, m: Material) -> Material {
+        let mut m = Material { two_sided: true, ..m };
+        if let Some(Bxdf::Mix { a, b, amount }) = m.bxdf {
+            let ha = self.two_sided(self.scene.materials[a as usize].clone());
+            let hb = self.two_sided(self.scene.materials[b as usize].clone());
+            let (a, b) = (self.scene.add_material(ha), self.scene.add_material(hb));
+            m.bxdf = Some(Bxdf::Mix { a, b, amount });
+        }
+        m
+    }
+
+    /// A BSDF nested in another (`<bsdf>` or `<ref id>`) as a definition of its own.
+    fn nested_bsdf(&mut self, d: &Doc, c: Node, name: &str) -> Result<usize> {
+        match c.tag_name().name() {
+            "bsdf" => {
+                let m = self.bsdf(d, c, name)?;
+                self.defs.push(BsdfDef { material: m, index: None });
+                Ok(self.defs.len() - 1)
+            }
+            "ref" => {
+                self.only_attrs(d, c, &["id", "name"])?;
+                let id = self.req_attr(d, c, "id")?;
+                self.bsdfs.get(&id).copied().ok_or_else(|| d.err(c, format!("no <bsdf> with id \"{id}\"")))
+            }
+            _ => Err(d.err(c, "expected a nested <bsdf> or <ref>")),
+        }
     }
 
     /// A conductor's complex index of refraction per channel: `eta` and `k` (rgb, float or
@@ -1326,6 +1389,9 @@ impl Loader {
             }
         };
         self.check_unused(d, &p)?;
+        if emission.is_some() && matches!(self.defs[def].material.bxdf, Some(Bxdf::Mix { .. })) {
+            return Err(d.err(n, "an emitting shape with a blendbsdf is not supported"));
+        }
         let material = self.bsdf_material(def, emission);
         let shape = match shape {
             Shape::Mesh(m) => {

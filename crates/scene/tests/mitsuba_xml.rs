@@ -506,6 +506,36 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             "'yes' is not true or false",
         ),
         ("<frobnicate/>", 2, "unknown element <frobnicate>"),
+        (
+            "<bsdf type=\"blendbsdf\" id=\"b\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf>",
+            2,
+            "missing 'weight'",
+        ),
+        (
+            "<bsdf type=\"blendbsdf\" id=\"b\"><float name=\"weight\" value=\"1.5\"/><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf>",
+            2,
+            "weight 1.5 is not in [0, 1]",
+        ),
+        (
+            "<bsdf type=\"blendbsdf\" id=\"b\"><float name=\"weight\" value=\"0.5\"/>\n<bsdf type=\"diffuse\"/></bsdf>",
+            2,
+            "needs two nested",
+        ),
+        (
+            "<bsdf type=\"blendbsdf\" id=\"b\"><texture type=\"bitmap\" name=\"weight\"/><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf>",
+            2,
+            "textured weight",
+        ),
+        (
+            "<bsdf type=\"blendbsdf\" id=\"b\"><float name=\"weight\" value=\"0.5\"/>\n<bsdf type=\"diffuse\"/><ref id=\"nope\"/></bsdf>",
+            3,
+            "no <bsdf> with id \"nope\"",
+        ),
+        (
+            "<shape type=\"sphere\">\n<bsdf type=\"blendbsdf\"><float name=\"weight\" value=\"0.5\"/><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf><emitter type=\"area\"><rgb name=\"radiance\" value=\"1\"/></emitter></shape>",
+            2,
+            "emitting shape with a blendbsdf",
+        ),
         ("<shape type=\"sphere\"><emitter type=\"point\"/></shape>", 2, "only area emitters"),
         ("<include filename=\"missing.xml\"/>", 2, "missing.xml"),
     ];
@@ -547,6 +577,7 @@ fn bad_input_mitsuba_files_are_refused_with_one_line_naming_them() {
         "mitsuba-unknown-plugin.xml" => "line 5: <shape type=\"torus\">: shape \"torus\" is not supported",
         "mitsuba-malformed.xml" => "line 4: not valid XML",
         "mitsuba-envmap-missing.xml" => "line 3: <emitter type=\"envmap\">: ",
+        "mitsuba-blendbsdf-one-bsdf.xml" => "line 3: <bsdf type=\"blendbsdf\">: blendbsdf needs two nested",
         other => panic!("no expectation for {other}: add one"),
     };
     let mut n = 0;
@@ -658,4 +689,45 @@ fn envmap_is_resampled_into_prisms_environment() {
     // Turned a quarter about y, the map's +z (u = 0.5) looks down world +x.
     let s = scene_with("<transform name=\"to_world\"><rotate y=\"1\" angle=\"90\"/></transform>");
     assert!(near(toward(&s, Vec3::X).0, 4.5, 2.5), "turned, +x: {:?}", toward(&s, Vec3::X).0);
+}
+
+/// `blendbsdf`: its two BSDFs become scene materials of their own and the blend a
+/// `Bxdf::Mix` choosing the second with probability `weight` (Mitsuba's `eval` at weight
+/// 0.25 of diffuse 0.2 and 0.8 gives 0.35 / pi: the weight is the second's); inside
+/// `twosided`, both halves are two-sided.
+#[test]
+fn blendbsdf_loads_into_a_mix_of_two_materials() {
+    let dir = scratch("blendbsdf");
+    let text = r#"<scene version="3.0.0">
+    <bsdf type="conductor" id="metal"/>
+    <bsdf type="blendbsdf" id="blend">
+        <float name="weight" value="0.25"/>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.2"/></bsdf>
+        <ref id="metal"/>
+    </bsdf>
+    <shape type="sphere" id="one"><ref id="blend"/></shape>
+    <shape type="sphere" id="two">
+        <bsdf type="twosided">
+            <bsdf type="blendbsdf">
+                <float name="weight" value="0.75"/>
+                <bsdf type="diffuse"><rgb name="reflectance" value="0.2"/></bsdf>
+                <bsdf type="diffuse"><rgb name="reflectance" value="0.8"/></bsdf>
+            </bsdf>
+        </bsdf>
+    </shape>
+</scene>"#;
+    let s = load_mitsuba_xml(&write(&dir, "blend.xml", text)).unwrap();
+    let m = material_of(&s, "one");
+    let Some(prism_scene::Bxdf::Mix { a, b, amount }) = m.bxdf else { panic!("{:?}", m.bxdf) };
+    assert_eq!(amount, 0.25);
+    let (ma, mb) = (&s.materials[a as usize], &s.materials[b as usize]);
+    assert_eq!(ma.diffuse.value, Rgb::splat(0.2));
+    assert!(matches!(mb.bxdf, Some(prism_scene::Bxdf::Conductor { .. })), "{:?}", mb.bxdf);
+    assert!(!m.two_sided && !ma.two_sided && !mb.two_sided);
+    let m = material_of(&s, "two");
+    let Some(prism_scene::Bxdf::Mix { a, b, amount }) = m.bxdf else { panic!("{:?}", m.bxdf) };
+    assert_eq!(amount, 0.75);
+    let (ma, mb) = (&s.materials[a as usize], &s.materials[b as usize]);
+    assert!(m.two_sided && ma.two_sided && mb.two_sided);
+    assert_eq!((ma.diffuse.value, mb.diffuse.value), (Rgb::splat(0.2), Rgb::splat(0.8)));
 }
