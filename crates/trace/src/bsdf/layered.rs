@@ -14,10 +14,10 @@
 
 use super::conductor::{fresnel_complex_rgb, rough_f, rough_pdf, rough_sample};
 use super::microfacet::{Ggx, reflect, refract};
+use crate::media::{henyey_greenstein, sample_henyey_greenstein};
 use glam::{Vec2, Vec3A};
 use prism_core::Rgb;
 use prism_core::sampling::{cosine_hemisphere, mix64};
-use prism_core::shape::orthonormal_basis;
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// The base under the coat.
@@ -342,27 +342,23 @@ fn power(f: f32, g: f32) -> f32 {
 }
 
 /// Henyey-Greenstein with pbrt's argument convention: both directions point away from the
-/// scattering point, so forward scattering is `dot(wo, wi) = -1`.
+/// scattering point, so forward scattering is `dot(wo, wi) = -1` (the media's function
+/// takes the cosine to the direction of travel, `-wo`).
 #[inline]
 fn hg(wo: Vec3A, wi: Vec3A, g: f32) -> f32 {
-    let denom = 1.0 + g * g + 2.0 * g * wo.dot(wi);
-    (1.0 - g * g) / (4.0 * PI * denom * denom.max(1e-12).sqrt())
+    henyey_greenstein(-wo.dot(wi), g)
 }
 
+/// A direction from the phase function seen from `wo` (pbrt's convention), and its density.
 fn hg_sample(wo: Vec3A, g: f32, u: Vec2) -> (Vec3A, f32) {
-    // mu: the cosine to the forward direction -wo.
-    let mu = if g.abs() < 1e-3 {
-        1.0 - 2.0 * u.x
-    } else {
-        let s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u.x);
-        ((1.0 + g * g - s * s) / (2.0 * g)).clamp(-1.0, 1.0)
-    };
-    let sin = (1.0 - mu * mu).max(0.0).sqrt();
-    let phi = 2.0 * PI * u.y;
-    let fwd = -wo;
-    let (a, b) = orthonormal_basis(fwd);
-    let wi = a * (sin * phi.cos()) + b * (sin * phi.sin()) + fwd * mu;
+    let wi = sample_henyey_greenstein(-wo, g, u);
     (wi, hg(wo, wi, g))
+}
+
+/// Two-sided stacks: the pair mirrored so that `wo` is on the coat's side.
+#[inline]
+fn coat_side(wo: Vec3A, wi: Vec3A) -> (Vec3A, Vec3A) {
+    if wo.z < 0.0 { (-wo, -wi) } else { (wo, wi) }
 }
 
 /// Random numbers for one walk, from a hash of what it depends on.
@@ -415,11 +411,7 @@ impl Layered {
 
     /// f(wo, wi), an unbiased estimate (two-sided: the stack is mirrored for `wo` below).
     pub fn eval(&self, wo: Vec3A, wi: Vec3A) -> Rgb {
-        let (mut wo, mut wi) = (wo, wi);
-        if wo.z < 0.0 {
-            wo = -wo;
-            wi = -wi;
-        }
+        let (wo, wi) = coat_side(wo, wi);
         let mode = Mode::Radiance;
         let (top, bottom) = (self.top(), self.bottom());
         // Light enters through the top (the stack is two-sided).
@@ -621,11 +613,7 @@ impl Layered {
     /// An estimate of the pdf of `sample`, mixed with a uniform density as pbrt-v4 does (so
     /// that it is never zero where the walk can go).
     pub fn pdf(&self, wo: Vec3A, wi: Vec3A) -> f32 {
-        let (mut wo, mut wi) = (wo, wi);
-        if wo.z < 0.0 {
-            wo = -wo;
-            wi = -wi;
-        }
+        let (wo, wi) = coat_side(wo, wi);
         let mode = Mode::Radiance;
         let (top, bottom) = (self.top(), self.bottom());
         let mut rng = WalkRng::new(wi, wo);
@@ -773,6 +761,23 @@ mod tests {
         }
         assert!((white[0] - 1.0).abs() < 0.005, "nearly smooth white furnace {white:?}");
         assert!(white[0] > white[1] && white[1] > white[2] && white[1] > 0.95, "{white:?}");
+    }
+
+    /// A scattering medium between coat and base (pbrt's `albedo`, `g`, `thickness`): the
+    /// two walks agree there too, and a medium that only scatters over a white base under a
+    /// nearly smooth coat loses nothing.
+    #[test]
+    fn scattering_coats_agree_between_eval_and_sample() {
+        for (alpha, albedo, r, g) in [(0.2f32, 0.8f32, 0.5f32, 0.3f32), (0.002, 1.0, 1.0, -0.4)] {
+            let l = Layered { thickness: 0.5, albedo: Rgb::splat(albedo), g, ..coated(r, 1.5, alpha) };
+            let wo = Vec3A::new(0.6, 0.0, 0.8);
+            let (s, e) = albedos(&l, wo, 200_000);
+            if alpha > 0.01 {
+                assert!((s - e).abs() < 0.02 * s, "alpha {alpha}: sample {s} vs eval {e}");
+            } else {
+                assert!((s - 1.0).abs() < 0.01, "white furnace through a scattering coat: {s}");
+            }
+        }
     }
 }
 
