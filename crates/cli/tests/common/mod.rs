@@ -24,6 +24,7 @@ pub fn assert_refused(args: &[&str], says: &str) {
 }
 
 /// `target/test-scratch/SUB/NAME` (the folder made).
+#[allow(dead_code)] // (not every test binary that shares this module writes files)
 pub fn scratch_in(sub: &str, name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch").join(sub);
     std::fs::create_dir_all(&d).unwrap();
