@@ -42,8 +42,8 @@ use crate::format::MAX_RESOLUTION;
 use crate::pbrt::envmap;
 use crate::pbrt::spectrum::{self, Piecewise};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{Bxdf, ColorSource, Light, Material, Roughness};
-use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec3};
+use crate::{Bxdf, ColorSource, Light, Material, Roughness, Texture};
+use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec2, Vec3};
 use prism_core::shape::{Cylinder, InsideTest};
 use prism_core::{Aperture, Camera, CameraKind, Filter, Mesh, Rgb};
 use roxmltree::Node;
@@ -169,6 +169,8 @@ struct Loader {
     defs: Vec<BsdfDef>,
     /// Area emitters defined at the top level with an id: their radiance.
     emitters: HashMap<String, Rgb>,
+    /// Textures defined at the top level with an id: their index in the scene's textures.
+    textures: HashMap<String, u32>,
     emissive: HashMap<(usize, [u32; 3]), u32>,
     /// Camera: to_world, kind parameters, and film.
     sensor_seen: bool,
@@ -209,6 +211,7 @@ impl Loader {
             bsdfs: HashMap::new(),
             defs: vec![],
             emitters: HashMap::new(),
+            textures: HashMap::new(),
             emissive: HashMap::new(),
             sensor_seen: false,
             camera: None,
@@ -347,7 +350,17 @@ impl Loader {
             }
             "emitter" => self.emitter(d, n)?,
             "shape" => self.shape(d, n)?,
-            "texture" => return Err(d.err(n, "textures are not supported by the Mitsuba reader")),
+            "texture" => {
+                let id = self.attr(d, n, "id")?;
+                let t = self.texture(d, n)?;
+                // Without an id nothing can use it: it is only checked.
+                if let Some(id) = id {
+                    if self.textures.contains_key(&id) {
+                        return Err(d.err(n, format!("id \"{id}\" is defined twice")));
+                    }
+                    self.textures.insert(id, t);
+                }
+            }
             "medium" | "phase" | "volume" => {
                 return Err(d.err(n, "participating media are not supported by the Mitsuba reader"));
             }
@@ -787,6 +800,99 @@ impl Loader {
         })
     }
 
+    /// A reflectance that may be textured: a nested `<texture name>` or a `<ref name id>` to
+    /// a top-level one (multiplied by 1), else as [`Self::reflectance`].
+    fn color_source(&mut self, d: &Doc, p: &Plugin, name: &str, default: Rgb) -> Result<ColorSource> {
+        let Some(&c) = p.children.iter().find(|c| c.attribute("name") == Some(name)) else {
+            return Ok(ColorSource::constant(self.reflectance(d, p, name, default)?));
+        };
+        if p.has(name) {
+            return Err(d.err(c, format!("'{name}' given twice")));
+        }
+        let t = match c.tag_name().name() {
+            "texture" => self.texture(d, c)?,
+            "ref" => {
+                self.only_attrs(d, c, &["id", "name"])?;
+                let id = self.req_attr(d, c, "id")?;
+                *self.textures.get(&id).ok_or_else(|| d.err(c, format!("no <texture> with id \"{id}\"")))?
+            }
+            _ => return Err(d.err(c, format!("not supported as '{name}'"))),
+        };
+        Ok(ColorSource { value: Rgb::ONE, texture: Some(t) })
+    }
+
+    /// A `<texture>`: `bitmap` or `checkerboard`, added to the scene's textures.
+    ///
+    /// Mitsuba looks a bitmap up with v = 0 at the image's top row (measured with its `eval`:
+    /// texel (x, y) is centred at ((x + 0.5) / w, (y + 0.5) / h)); Prism's textures put v = 0
+    /// at the bottom row. The image is kept as it is and the geometry carries Prism's v, which
+    /// is 1 - Mitsuba's: the mesh readers already flip to it (see `shape`), and a textured
+    /// `rectangle` becomes a mesh with those coordinates.
+    fn texture(&mut self, d: &Doc, n: Node) -> Result<u32> {
+        let p = self.plugin(d, n)?;
+        self.no_children(d, &p)?;
+        let to_uv = p.transform(d, "to_uv")?;
+        let t = match p.ty.as_str() {
+            "bitmap" => {
+                if to_uv != DMat4::IDENTITY {
+                    return Err(d.err(n, "bitmap: a to_uv other than the identity is not supported"));
+                }
+                let f = p.string(d, "filename", "")?;
+                if f.is_empty() {
+                    return Err(d.err(n, "missing 'filename'"));
+                }
+                let raw = p.bool(d, "raw", false)?;
+                // Prism's lookup is bilinear (with mip-maps where a footprint is wide):
+                // Mitsuba's default `bilinear` is what it does up close.
+                let filter = p.string(d, "filter_type", "bilinear")?;
+                if filter != "bilinear" {
+                    return Err(
+                        d.err(n, format!("bitmap: filter_type \"{filter}\" is not supported (bilinear)"))
+                    );
+                }
+                let wrap = p.string(d, "wrap_mode", "repeat")?;
+                if wrap != "repeat" {
+                    return Err(d.err(n, format!("bitmap: wrap_mode \"{wrap}\" is not supported (repeat)")));
+                }
+                self.check_unused(d, &p)?;
+                let path = self.find(&f);
+                // `raw` keeps 8-bit values as stored; otherwise they are sRGB, as in Mitsuba.
+                let img = if raw {
+                    prism_core::image_io::read_image_raw(&path)
+                } else {
+                    prism_core::image_io::read_image(&path)
+                }
+                .map_err(|e| d.err(n, e))?;
+                Texture::image(path, Arc::new(img))
+            }
+            "checkerboard" => {
+                let a = self.reflectance(d, &p, "color0", Rgb::splat(0.4))?;
+                let b = self.reflectance(d, &p, "color1", Rgb::splat(0.2))?;
+                self.check_unused(d, &p)?;
+                // Mitsuba: color0 where frac(u') and frac(v') are on the same side of 1/2, for
+                // (u', v') = to_uv (u, v); Prism's checker has squares of 1 / scale from its
+                // origin. In Prism's v (1 - Mitsuba's) the two agree for a scale s when 2 s is
+                // an integer, with the colours swapped when it is even.
+                let (sx, sy) = (to_uv.x_axis.x, to_uv.y_axis.y);
+                let mut rest = to_uv;
+                rest.x_axis.x = 1.0;
+                rest.y_axis.y = 1.0;
+                rest.z_axis.z = 1.0;
+                let two_s = 2.0 * sx;
+                if rest != DMat4::IDENTITY || sx != sy || !(two_s >= 1.0 && two_s == two_s.round()) {
+                    return Err(d.err(n, "checkerboard: to_uv must be a uniform scale by a multiple of 1/2"));
+                }
+                let (a, b) = if (two_s as i64) % 2 == 0 { (b, a) } else { (a, b) };
+                Texture::Checker { a, b, scale: two_s as f32 }
+            }
+            other => {
+                return Err(d.err(n, format!("texture \"{other}\" is not supported (bitmap, checkerboard)")));
+            }
+        };
+        self.scene.textures.push(t);
+        Ok(self.scene.textures.len() as u32 - 1)
+    }
+
     /// An emitted radiance or intensity: rgb, spectrum (projected, negatives cut) or float.
     fn radiance(&self, d: &Doc, p: &Plugin, name: &str) -> Result<Rgb> {
         let Some(q) = p.get(name) else {
@@ -908,10 +1014,9 @@ impl Loader {
                     ..like
                 });
             }
-            "diffuse" => Material {
-                diffuse: ColorSource::constant(self.reflectance(d, &p, "reflectance", Rgb::splat(0.5))?),
-                ..base
-            },
+            "diffuse" => {
+                Material { diffuse: self.color_source(d, &p, "reflectance", Rgb::splat(0.5))?, ..base }
+            }
             "conductor" | "roughconductor" => {
                 let roughness =
                     if p.ty == "roughconductor" { self.roughness(d, &p)? } else { Roughness::SMOOTH };
@@ -987,7 +1092,7 @@ impl Loader {
                 } else {
                     0.0
                 };
-                let kd = self.reflectance(d, &p, "diffuse_reflectance", Rgb::splat(0.5))?;
+                let kd = self.color_source(d, &p, "diffuse_reflectance", Rgb::splat(0.5))?;
                 let int = self.ior(d, &p, "int_ior", 1.49)?;
                 let ext = self.ior(d, &p, "ext_ior", 1.000277)?;
                 let ks = self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)?;
@@ -1002,10 +1107,10 @@ impl Loader {
                     nonlinear,
                 });
                 if alpha == 0.0 {
-                    Material { diffuse: ColorSource::constant(kd), mirror: f0, bxdf, ..base }
+                    Material { diffuse: kd, mirror: f0, bxdf, ..base }
                 } else {
                     let shininess = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 10_000.0) as f32;
-                    Material { diffuse: ColorSource::constant(kd), specular: f0, shininess, bxdf, ..base }
+                    Material { diffuse: kd, specular: f0, shininess, bxdf, ..base }
                 }
             }
             other => {
@@ -1016,8 +1121,29 @@ impl Loader {
             }
         };
         self.check_unused(d, &p)?;
-        self.no_children(d, &p)?;
+        // Textures read as a reflectance are used children; any other is not supported.
+        let textured = match p.ty.as_str() {
+            "diffuse" => "reflectance",
+            "plastic" | "roughplastic" => "diffuse_reflectance",
+            _ => "",
+        };
+        if let Some(&c) =
+            p.children.iter().find(|c| textured.is_empty() || c.attribute("name") != Some(textured))
+        {
+            return Err(d.err(c, format!("not supported inside {}", d.describe(p.node))));
+        }
         Ok(m)
+    }
+
+    /// Whether `m` (or a half of it, for a blend) has a textured reflectance.
+    fn textured(&self, m: &Material) -> bool {
+        m.diffuse.texture.is_some()
+            || match m.bxdf {
+                Some(Bxdf::Mix { a, b, .. }) => {
+                    [a, b].iter().any(|&i| self.textured(&self.scene.materials[i as usize]))
+                }
+                _ => false,
+            }
     }
 
     /// `m` made two-sided. A blend is two-sided through its halves, since the renderer
@@ -1307,7 +1433,36 @@ impl Loader {
             (None, Some(stem)) => stem,
             (None, None) => format!("{}{}", p.ty, self.scene.objects.len()),
         };
+        // Prism's analytic shapes have texture coordinates of their own, not Mitsuba's.
+        let textured = self.textured(&self.defs[def].material);
+        if textured && matches!(p.ty.as_str(), "cube" | "sphere" | "disk" | "cylinder") {
+            return Err(d.err(
+                n,
+                format!("a textured {} is not supported (textures on obj, ply and rectangle)", p.ty),
+            ));
+        }
         let (shape, transform) = match p.ty.as_str() {
+            "rectangle" if textured => {
+                // Mitsuba's uv is ((x + 1) / 2, (y + 1) / 2); Prism's v is 1 - Mitsuba's.
+                let m = Mesh {
+                    positions: vec![
+                        Vec3::new(-1.0, -1.0, 0.0),
+                        Vec3::new(1.0, -1.0, 0.0),
+                        Vec3::new(1.0, 1.0, 0.0),
+                        Vec3::new(-1.0, 1.0, 0.0),
+                    ],
+                    normals: vec![Vec3::Z; 4],
+                    uvs: vec![
+                        Vec2::new(0.0, 1.0),
+                        Vec2::new(1.0, 1.0),
+                        Vec2::new(1.0, 0.0),
+                        Vec2::new(0.0, 0.0),
+                    ],
+                    indices: vec![[0, 1, 2], [0, 2, 3]],
+                    ..Default::default()
+                };
+                mesh_shape(m, flip, xf)
+            }
             "obj" | "ply" => {
                 let f = p.string(d, "filename", "")?;
                 if f.is_empty() {

@@ -450,7 +450,7 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
         (
             "<shape type=\"sphere\"><bsdf type=\"diffuse\"><texture type=\"bitmap\" name=\"reflectance\"/></bsdf></shape>",
             2,
-            "textures are not supported",
+            "missing 'filename'",
         ),
         (
             "<bsdf type=\"diffuse\" id=\"s\"><spectrum name=\"reflectance\" filename=\"x.spd\"/></bsdf>",
@@ -506,6 +506,47 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             "'yes' is not true or false",
         ),
         ("<frobnicate/>", 2, "unknown element <frobnicate>"),
+        (
+            "<bsdf type=\"diffuse\" id=\"t\">\n<texture type=\"bitmap\" name=\"reflectance\"><string name=\"filename\" value=\"sky.pfm\"/><string name=\"wrap_mode\" value=\"mirror\"/></texture></bsdf>",
+            3,
+            "wrap_mode \"mirror\" is not supported",
+        ),
+        (
+            "<bsdf type=\"diffuse\" id=\"t\">\n<texture type=\"bitmap\" name=\"reflectance\"><string name=\"filename\" value=\"sky.pfm\"/><string name=\"filter_type\" value=\"nearest\"/></texture></bsdf>",
+            3,
+            "filter_type \"nearest\"",
+        ),
+        (
+            "<bsdf type=\"diffuse\" id=\"t\">\n<texture type=\"bitmap\" name=\"reflectance\"><string name=\"filename\" value=\"sky.pfm\"/><transform name=\"to_uv\"><scale x=\"2\"/></transform></texture></bsdf>",
+            3,
+            "to_uv other than the identity",
+        ),
+        (
+            "<bsdf type=\"diffuse\" id=\"t\"><texture type=\"bitmap\" name=\"reflectance\"><string name=\"filename\" value=\"no-such-tex.png\"/></texture></bsdf>",
+            2,
+            "no-such-tex.png",
+        ),
+        (
+            "<texture type=\"checkerboard\" id=\"c\"><transform name=\"to_uv\"><scale x=\"2\" y=\"3\"/></transform></texture>",
+            2,
+            "uniform scale",
+        ),
+        ("<texture type=\"noise\" id=\"c\"/>", 2, "texture \"noise\" is not supported"),
+        (
+            "<bsdf type=\"diffuse\" id=\"t\"><ref name=\"reflectance\" id=\"nope\"/></bsdf>",
+            2,
+            "no <texture> with id \"nope\"",
+        ),
+        (
+            "<bsdf type=\"conductor\" id=\"t\"><texture type=\"checkerboard\" name=\"specular_reflectance\"/></bsdf>",
+            2,
+            "textures are not supported",
+        ),
+        (
+            "<shape type=\"sphere\">\n<bsdf type=\"diffuse\"><texture type=\"checkerboard\" name=\"reflectance\"/></bsdf></shape>",
+            2,
+            "a textured sphere is not supported",
+        ),
         (
             "<bsdf type=\"blendbsdf\" id=\"b\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf>",
             2,
@@ -577,6 +618,9 @@ fn bad_input_mitsuba_files_are_refused_with_one_line_naming_them() {
         "mitsuba-unknown-plugin.xml" => "line 5: <shape type=\"torus\">: shape \"torus\" is not supported",
         "mitsuba-malformed.xml" => "line 4: not valid XML",
         "mitsuba-envmap-missing.xml" => "line 3: <emitter type=\"envmap\">: ",
+        "mitsuba-texture-clamp.xml" => {
+            "line 4: <texture type=\"bitmap\">: bitmap: wrap_mode \"clamp\" is not supported"
+        }
         "mitsuba-blendbsdf-one-bsdf.xml" => "line 3: <bsdf type=\"blendbsdf\">: blendbsdf needs two nested",
         other => panic!("no expectation for {other}: add one"),
     };
@@ -730,4 +774,70 @@ fn blendbsdf_loads_into_a_mix_of_two_materials() {
     let (ma, mb) = (&s.materials[a as usize], &s.materials[b as usize]);
     assert!(m.two_sided && ma.two_sided && mb.two_sided);
     assert_eq!((ma.diffuse.value, mb.diffuse.value), (Rgb::splat(0.2), Rgb::splat(0.8)));
+}
+
+/// `bitmap` and `checkerboard` textures: a diffuse `reflectance` (nested, or a `<ref>` to a
+/// top-level texture) and a plastic's `diffuse_reflectance` become image and checker
+/// textures; 8-bit files are sRGB unless `raw`; a textured `rectangle` becomes a mesh with
+/// Mitsuba's uv in Prism's orientation (v = 1 - Mitsuba's: Mitsuba's v = 0 is the image's top
+/// row, Prism's the bottom one), and a checker's colours follow Mitsuba's squares there.
+#[test]
+fn bitmap_and_checkerboard_textures_load() {
+    let dir = scratch("textures");
+    let png = prism_core::HdrImage::from_fn(2, 1, |x, _| Rgb::splat(if x == 0 { 0.0 } else { 0.5 }));
+    prism_core::image_io::write_image(&dir.join("tex.png"), &png, &Default::default()).unwrap();
+    let text = r#"<scene version="3.0.0">
+    <texture type="checkerboard" id="checks">
+        <rgb name="color0" value="1, 0, 0"/>
+        <rgb name="color1" value="0, 0, 1"/>
+        <transform name="to_uv"><scale x="2" y="2"/></transform>
+    </texture>
+    <shape type="rectangle" id="srgb">
+        <bsdf type="diffuse">
+            <texture type="bitmap" name="reflectance"><string name="filename" value="tex.png"/></texture>
+        </bsdf>
+    </shape>
+    <shape type="obj" id="raw">
+        <string name="filename" value="tri.obj"/>
+        <bsdf type="plastic">
+            <texture type="bitmap" name="diffuse_reflectance">
+                <string name="filename" value="tex.png"/>
+                <boolean name="raw" value="true"/>
+                <string name="filter_type" value="bilinear"/>
+                <string name="wrap_mode" value="repeat"/>
+            </texture>
+        </bsdf>
+    </shape>
+    <shape type="rectangle" id="checked"><bsdf type="diffuse"><ref name="reflectance" id="checks"/></bsdf></shape>
+    <shape type="rectangle" id="plain"/>
+</scene>"#;
+    write(&dir, "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+    let s = load_mitsuba_xml(&write(&dir, "tex.xml", text)).unwrap();
+    let texture = |object: &str| {
+        let m = material_of(&s, object);
+        assert_eq!(m.diffuse.value, Rgb::ONE);
+        &s.textures[m.diffuse.texture.unwrap_or_else(|| panic!("{object} is not textured")) as usize]
+    };
+    let pixel = |t: &prism_scene::Texture| match t {
+        prism_scene::Texture::Image { image, .. } => image.get(1, 0).x,
+        other => panic!("{other:?}"),
+    };
+    // Linear 0.5, written sRGB-encoded as 188 of 255: decoded back to 0.5, or raw 188 / 255.
+    assert!((pixel(texture("srgb")) - 0.5).abs() < 5e-3, "{}", pixel(texture("srgb")));
+    assert!((pixel(texture("raw")) - 188.0 / 255.0).abs() < 1e-6, "{}", pixel(texture("raw")));
+    assert!(matches!(material_of(&s, "raw").bxdf, Some(prism_scene::Bxdf::Plastic { .. })));
+    // The textured rectangle is a mesh; (x, y) = (1, 1), Mitsuba's uv (1, 1), has Prism's (1, 0).
+    let o = s.objects.iter().position(|o| o.name == "srgb").unwrap();
+    let m = mesh(&s, o);
+    let corner = m.positions.iter().position(|p| close(*p, Vec3::new(1.0, 1.0, 0.0), 1e-6)).unwrap();
+    assert_eq!(m.uvs[corner], Vec2::new(1.0, 0.0));
+    // Mitsuba's color0 at uv (0.1, 0.1) with to_uv scale 2 (squares of 0.25), which is
+    // Prism's (0.1, 0.9).
+    let t = texture("checked");
+    assert!(matches!(t, prism_scene::Texture::Checker { scale: 4.0, .. }), "{t:?}");
+    assert_eq!(t.eval(Vec2::new(0.1, 0.9)), Rgb::new(1.0, 0.0, 0.0));
+    assert_eq!(t.eval(Vec2::new(0.35, 0.9)), Rgb::new(0.0, 0.0, 1.0));
+    // An untextured rectangle stays a polygon.
+    let o = s.objects.iter().position(|o| o.name == "plain").unwrap();
+    assert!(matches!(s.objects[o].shape, Shape::Polygon { .. }));
 }
