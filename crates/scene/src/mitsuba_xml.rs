@@ -16,7 +16,10 @@
 //!   planes (they rarely cut anything; the Cornell box's 10 and 2800 cut nothing).
 //! - `<transform>` with `<lookat origin target up>`, `<matrix value>` (row-major, 4x4 or 3x3),
 //!   `<translate>`, `<rotate>` (axis and `angle` in degrees) and `<scale>`, applied in order.
-//! - `<bsdf>` `diffuse` (`reflectance`), `twosided` (one nested BSDF), `conductor` /
+//! - `<bsdf>` `diffuse` (`reflectance`), `twosided` (one nested BSDF; different front and
+//!   back BSDFs are refused), `blendbsdf` (a float `weight`, two nested or referenced BSDFs:
+//!   each becomes a scene material and the blend a [`Bxdf::Mix`] that picks the second with
+//!   probability `weight` per point, as Mitsuba's weight is the second's), `conductor` /
 //!   `roughconductor` (`material` presets, `eta`/`k`, `specular_reflectance`, `alpha`),
 //!   `dielectric` (`int_ior`/`ext_ior`, numbers or Mitsuba's named media) and `plastic` /
 //!   `roughplastic` (diffuse under a Phong coat of Fresnel reflectance). Mitsuba's BSDFs are
@@ -25,7 +28,22 @@
 //!   `ply`, `rectangle`, `cube`, `sphere`, `disk`, `cylinder`, with `to_world`,
 //!   `flip_normals`, `face_normals`, a nested or referenced `<bsdf>` and `<emitter
 //!   type="area">` (`radiance`), nested or referenced.
-//! - `<emitter>` `point`, `spot`, `directional` and `constant` (the background).
+//! - `<emitter>` `point`, `spot`, `directional`, `constant` (the background) and `envmap`
+//!   (`filename` of an EXR, HDR, PFM or PNG lat-long map, `scale`, `to_world`): resampled
+//!   once through `to_world` into Prism's environment (`RenderSettings::environment`). Mitsuba's
+//!   layout, measured with its `eval`: u = 0.5 looks down the emitter's +z and u = 0.25 down
+//!   +x (Prism's turned half a turn about y); columns are texels, rows are samples from the
+//!   pole (row 0, straight up +y) to the other pole (the last row). One envmap, and not with a
+//!   `constant` emitter (Prism's environment replaces the background).
+//! - `<texture>` `bitmap` (`filename`, `raw` for linear 8-bit values, else sRGB; `filter_type`
+//!   bilinear, `wrap_mode` repeat, `to_uv` the identity) and `checkerboard` (`color0`,
+//!   `color1`, `to_uv` a uniform scale by a multiple of 1/2) as a diffuse `reflectance` or a
+//!   plastic's `diffuse_reflectance`, nested or a `<ref name id>` to a top-level texture.
+//!   Mitsuba's v = 0 is a bitmap's top row, Prism's its bottom row (both measured): the images
+//!   are kept as stored and Prism's geometry carries v = 1 - Mitsuba's v (the OBJ and PLY
+//!   readers flip to it; a textured `rectangle` becomes a mesh with Mitsuba's uv so flipped).
+//!   Textured `cube`, `sphere`, `disk` and `cylinder` are refused: Prism's analytic shapes have
+//!   texture coordinates of their own. Other textured properties are refused.
 //!
 //! Colours: `<rgb>` values are linear sRGB as given. `<spectrum value="λ:v, ...">` is reduced
 //! to RGB as Mitsuba 3's RGB variants do: the equal-energy CIE 1931 projection of
