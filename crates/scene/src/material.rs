@@ -113,6 +113,11 @@ pub enum Bxdf {
     /// reflection (Mitsuba's `specular_reflectance`); `nonlinear` accounts for the colour
     /// shift of internal scattering. The renderer tabulates the rough interface once per
     /// (alpha, eta).
+    /// pbrt-v4 `thindielectric`: a thin sheet of index `eta` that reflects with its
+    /// internal bounces summed and transmits undeflected.
+    ThinDielectric {
+        eta: f32,
+    },
     /// pbrt-v4 `mix`: at each surface point one of two materials (indices into the scene's
     /// materials), `b` with probability `amount`, chosen by a hash of the point and the
     /// incoming direction as pbrt-v4 does, so the picture converges to the blend.

@@ -1211,6 +1211,19 @@ impl Loader {
                     ..like
                 }
             }
+            "thindielectric" => {
+                let eta = self.dielectric_eta(p, "eta")?;
+                Material {
+                    diffuse: ColorSource::constant(Rgb::ZERO),
+                    transparency: 1.0,
+                    // (For the renderers of local illumination: refraction of a thin sheet
+                    // leaves directions unchanged, which index 1 says, but an index-matched
+                    // boundary would be taken for an interface.)
+                    ior: 1.0 + 1e-3,
+                    bxdf: Some(Bxdf::ThinDielectric { eta: eta as f32 }),
+                    ..base
+                }
+            }
             "diffusetransmission" => {
                 let pe = |e| self.perr(e);
                 let s = p.float("scale", 1.0).map_err(pe)? as f32;
@@ -1244,7 +1257,7 @@ impl Loader {
             }
             other => {
                 return Err(self.fail(format!(
-                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, diffusetransmission, mix, interface)"
+                    "material \"{other}\" is not supported (diffuse, coateddiffuse, coatedconductor, conductor, dielectric, thindielectric, diffusetransmission, mix, interface)"
                 )));
             }
         };

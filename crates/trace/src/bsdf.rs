@@ -29,6 +29,10 @@ pub enum Lobe {
     /// A smooth dielectric boundary (glass): Fresnel-weighted reflection and refraction,
     /// `eta` = inside / outside index.
     Dielectric { eta: f32, tint: Rgb },
+    /// A thin dielectric sheet (pbrt-v4's `thindielectric`: a window pane, a soap film): the
+    /// light bounces inside it, leaving by reflection R' = R + T^2 R / (1 - R^2) and otherwise
+    /// straight through, undeflected.
+    ThinDielectric { eta: f32 },
     /// A rough dielectric boundary (frosted glass): GGX microfacet reflection and refraction
     /// (Walter et al. 2007) with the exact Fresnel equations, Smith masking G1(wo) G1(wi),
     /// sampled by visible normals (Heitz 2018). `eta` = inside / outside index as for
@@ -285,7 +289,13 @@ use rough_dielectric::{rough_dielectric_f, rough_dielectric_pdf, rough_dielectri
 
 impl Lobe {
     pub fn is_delta(&self) -> bool {
-        matches!(self, Lobe::Mirror { .. } | Lobe::Dielectric { .. } | Lobe::ConductorMirror { .. })
+        matches!(
+            self,
+            Lobe::Mirror { .. }
+                | Lobe::Dielectric { .. }
+                | Lobe::ThinDielectric { .. }
+                | Lobe::ConductorMirror { .. }
+        )
     }
 
     /// How often this lobe is chosen when sampling: its reflectance, roughly.
@@ -299,7 +309,7 @@ impl Lobe {
             Lobe::Conductor { eta, k, scale, .. } | Lobe::ConductorMirror { eta, k, scale } => {
                 luminance(conductor::fresnel_complex_rgb(1.0, eta, k) * scale).max(0.04)
             }
-            Lobe::Layered(_) | Lobe::Plastic(_) => 1.0,
+            Lobe::Layered(_) | Lobe::Plastic(_) | Lobe::ThinDielectric { .. } => 1.0,
             Lobe::DiffuseTransmission { r, t } => luminance(r + t),
         }
     }
@@ -338,6 +348,7 @@ impl Lobe {
             Lobe::Conductor { eta, k, ggx, scale } => scale * conductor::rough_f(wo, wi, eta, k, &ggx),
             Lobe::Mirror { .. }
             | Lobe::Dielectric { .. }
+            | Lobe::ThinDielectric { .. }
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
             | Lobe::Layered(_)
@@ -379,6 +390,7 @@ impl Lobe {
             Lobe::Conductor { ggx, .. } => conductor::rough_pdf(wo, wi, &ggx),
             Lobe::Mirror { .. }
             | Lobe::Dielectric { .. }
+            | Lobe::ThinDielectric { .. }
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
             | Lobe::Layered(_)
@@ -434,6 +446,7 @@ impl Lobe {
             Lobe::Conductor { ggx, .. } => conductor::rough_sample(wo, u, &ggx)?,
             Lobe::Mirror { .. }
             | Lobe::Dielectric { .. }
+            | Lobe::ThinDielectric { .. }
             | Lobe::RoughDielectric { .. }
             | Lobe::ConductorMirror { .. }
             | Lobe::Layered(_)
@@ -449,6 +462,15 @@ impl Lobe {
             Lobe::Mirror { r } => (wo.z > 0.0).then(|| (reflect_z(wo), r)),
             Lobe::ConductorMirror { eta, k, scale } => {
                 (wo.z > 0.0).then(|| (reflect_z(wo), scale * conductor::fresnel_complex_rgb(wo.z, eta, k)))
+            }
+            Lobe::ThinDielectric { eta } => {
+                let c = wo.z.abs();
+                let r = crate::optics::fresnel_dielectric(c, 1.0 / eta, crate::optics::FresnelMode::Exact);
+                let t = 1.0 - r;
+                // Every internal round trip: the sum of the geometric series of reflections.
+                let r_all = if r < 1.0 { r + t * t * r / (1.0 - r * r) } else { 1.0 };
+                // Each outcome drawn with its own probability: the weight is one.
+                Some(if u < r_all { (reflect_z(wo), Rgb::ONE) } else { (-wo, Rgb::ONE) })
             }
             Lobe::Dielectric { eta, tint } => {
                 // Entering when wo is above the surface.

@@ -92,6 +92,7 @@ fn physical(b: &Bxdf, kd: Rgb) -> Bsdf {
             layered(&coat, Base::Conductor { eta, k, ax: r.ax, ay: r.ay })
         }
         Bxdf::DiffuseTransmission { t } => Lobe::DiffuseTransmission { r: kd, t },
+        Bxdf::ThinDielectric { eta } => Lobe::ThinDielectric { eta },
         // (Resolved to one of its two materials at the hit, `World::resolve_mix`; never here
         // but for a direct call.)
         Bxdf::Mix { .. } => Lobe::Diffuse { albedo: kd },

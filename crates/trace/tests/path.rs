@@ -369,3 +369,23 @@ fn mix_materials_blend_by_amount_over_the_surface() {
         assert!((mean - Rgb::splat(amount)).abs().max_element() < 0.01, "amount {amount}: {mean}");
     }
 }
+
+/// pbrt-v4's `thindielectric`: a pane of index 1.5 seen straight on, a black wall behind it
+/// and the sky behind the camera, shows its reflectance with the internal bounces summed,
+/// R + T^2 R / (1 - R^2) = 0.0769 for R = 0.04 (a single surface would show 0.04).
+#[test]
+fn thin_dielectric_reflects_with_its_internal_bounces_summed() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-scratch/path");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("pane.pbrt");
+    std::fs::write(
+        &file,
+        "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [10]\nFilm \"rgb\" \"integer xresolution\" [8] \"integer yresolution\" [8]\nWorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\nMaterial \"thindielectric\" \"float eta\" 1.5\nShape \"trianglemesh\" \"point3 P\" [-5 -5 0 5 -5 0 5 5 0 -5 5 0] \"integer indices\" [0 1 2 0 2 3]\nMaterial \"diffuse\" \"rgb reflectance\" [0 0 0]\nShape \"trianglemesh\" \"point3 P\" [-9 -9 -1 9 -9 -1 9 9 -1 -9 9 -1] \"integer indices\" [0 1 2 0 2 3]\n",
+    )
+    .unwrap();
+    let scene = prism_scene::pbrt::load_pbrt(&file).unwrap();
+    let mean = render(&scene, &path_opts(256, 3, Filter::Box, 8)).mean();
+    let (r, t) = (0.04f32, 0.96f32);
+    let want = r + t * t * r / (1.0 - r * r);
+    assert!((mean - Rgb::splat(want)).abs().max_element() < 0.008, "{mean} vs {want}");
+}
