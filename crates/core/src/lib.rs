@@ -13,6 +13,7 @@ pub mod error;
 pub mod film;
 pub mod hdr_image;
 pub mod image_io;
+pub mod latlong;
 pub mod mesh;
 pub mod ray;
 pub mod sampling;

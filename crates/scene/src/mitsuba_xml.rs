@@ -1040,11 +1040,7 @@ impl Loader {
                     if p.ty == "roughconductor" { self.roughness(d, &p)? } else { Roughness::SMOOTH };
                 let alpha = 0.5 * (roughness.ax + roughness.ay);
                 let (eta, k) = self.conductor_eta_k(d, &p)?;
-                let f0 = Rgb::new(
-                    spectrum::conductor_f0(eta.x as f64, k.x as f64) as f32,
-                    spectrum::conductor_f0(eta.y as f64, k.y as f64) as f32,
-                    spectrum::conductor_f0(eta.z as f64, k.z as f64) as f32,
-                );
+                let f0 = spectrum::conductor_f0_rgb(eta, k);
                 let tint = self.reflectance(d, &p, "specular_reflectance", Rgb::ONE)?;
                 Material {
                     diffuse: ColorSource::constant(f0 * tint),

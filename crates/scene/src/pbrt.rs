@@ -1143,7 +1143,7 @@ impl Loader {
                 let coat = self.coat(p, "interface.")?;
                 let roughness = self.roughness(p, "conductor.")?;
                 let (eta, k) = self.conductor_eta_k(p, "conductor.")?;
-                let f0 = fresnel_f0(eta, k);
+                let f0 = spectrum::conductor_f0_rgb(eta, k);
                 Material {
                     diffuse: ColorSource::constant(f0),
                     metallic: 1.0,
@@ -1157,7 +1157,7 @@ impl Loader {
                 let roughness = self.roughness(p, "")?;
                 let textured = p.get("reflectance").is_some_and(|r| r.ty == "texture");
                 let (eta, k) = self.conductor_eta_k(p, "")?;
-                let f0 = fresnel_f0(eta, k);
+                let f0 = spectrum::conductor_f0_rgb(eta, k);
                 let diffuse = if textured {
                     self.color(p, "reflectance", Rgb::ONE)?
                 } else {
@@ -1215,11 +1215,10 @@ impl Loader {
                 let eta = self.dielectric_eta(p, "eta")?;
                 Material {
                     diffuse: ColorSource::constant(Rgb::ZERO),
+                    // (For the renderers of local illumination: a thin sheet leaves
+                    // directions unchanged, as index 1 does.)
                     transparency: 1.0,
-                    // (For the renderers of local illumination: refraction of a thin sheet
-                    // leaves directions unchanged, which index 1 says, but an index-matched
-                    // boundary would be taken for an interface.)
-                    ior: 1.0 + 1e-3,
+                    ior: 1.0,
                     bxdf: Some(Bxdf::ThinDielectric { eta: eta as f32 }),
                     ..base
                 }
@@ -2074,12 +2073,6 @@ fn look_at(eye: DVec3, target: DVec3, up: DVec3) -> Option<DMat4> {
 
 /// A Phong exponent with about the lobe width of microfacet roughness `alpha`
 /// (Walter et al. 2007: n = 2 / alpha^2 - 2).
-/// A conductor's reflectance at normal incidence per channel.
-fn fresnel_f0(eta: Rgb, k: Rgb) -> Rgb {
-    let f = |e: f32, k: f32| spectrum::conductor_f0(e as f64, k as f64) as f32;
-    Rgb::new(f(eta.x, k.x), f(eta.y, k.y), f(eta.z, k.z))
-}
-
 fn phong_exponent(alpha: f64) -> f32 {
     (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 10_000.0) as f32
 }

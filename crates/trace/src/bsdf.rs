@@ -229,6 +229,14 @@ fn same_side(wo: Vec3A, wi: Vec3A) -> bool {
     wo.z > 0.0 && wi.z > 0.0
 }
 
+/// The probability that diffuse transmission samples its reflection, from the two albedos'
+/// largest channels; `None` when it scatters nothing.
+#[inline]
+fn reflect_share(r: Rgb, t: Rgb) -> Option<f32> {
+    let (pr, pt) = (r.max_element(), t.max_element());
+    (pr + pt > 0.0).then(|| pr / (pr + pt))
+}
+
 #[inline]
 fn reflect_z(w: Vec3A) -> Vec3A {
     Vec3A::new(-w.x, -w.y, w.z)
@@ -363,9 +371,9 @@ impl Lobe {
             Lobe::Layered(l) => return l.pdf(wo, wi),
             Lobe::Plastic(p) => return p.pdf(wo, wi),
             Lobe::DiffuseTransmission { r, t } => {
-                let (pr, pt) = (r.max_element(), t.max_element());
-                let p = if wo.z * wi.z > 0.0 { pr } else { pt };
-                return if pr + pt > 0.0 { p / (pr + pt) * wi.z.abs() * FRAC_1_PI } else { 0.0 };
+                let Some(pr) = reflect_share(r, t) else { return 0.0 };
+                let p = if wo.z * wi.z > 0.0 { pr } else { 1.0 - pr };
+                return p * wi.z.abs() * FRAC_1_PI;
             }
             _ => {}
         }
@@ -408,13 +416,12 @@ impl Lobe {
             }
             Lobe::DiffuseTransmission { r, t } => {
                 // Reflect or transmit in proportion to the two albedos, then cosine-weighted.
-                let (pr, pt) = (r.max_element(), t.max_element());
+                let pr = reflect_share(r, t)?;
                 let mut wi = cosine_hemisphere(u);
-                let same = uc * (pr + pt) < pr;
-                if (wo.z < 0.0) == same {
+                if (wo.z < 0.0) == (uc < pr) {
                     wi.z = -wi.z;
                 }
-                return (wi.z != 0.0 && pr + pt > 0.0).then_some(wi);
+                return (wi.z != 0.0).then_some(wi);
             }
             _ => {}
         }

@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3A};
 use prism_core::color::luminance;
 use prism_core::{HdrImage, Rgb};
-use std::f32::consts::{PI, TAU};
+use std::f32::consts::PI;
 use std::sync::Arc;
 
 pub struct EnvMap {
@@ -14,21 +14,7 @@ pub struct EnvMap {
     cdf: Vec<f32>,
 }
 
-/// Direction (unit) to image coordinates in [0, 1)^2: u around (0.5 = -z), v from +y down.
-#[inline]
-pub fn dir_to_uv(d: Vec3A) -> Vec2 {
-    let u = 0.5 + d.x.atan2(-d.z) / TAU;
-    let v = d.y.clamp(-1.0, 1.0).acos() / PI;
-    Vec2::new(u.rem_euclid(1.0), v.min(1.0 - 1e-7))
-}
-
-#[inline]
-pub fn uv_to_dir(uv: Vec2) -> Vec3A {
-    let phi = (uv.x - 0.5) * TAU;
-    let theta = uv.y * PI;
-    let s = theta.sin();
-    Vec3A::new(s * phi.sin(), theta.cos(), -s * phi.cos())
-}
+pub use prism_core::latlong::{dir_to_uv, uv_to_dir};
 
 impl EnvMap {
     pub fn new(image: Arc<HdrImage>, scale: f32) -> Self {

@@ -99,7 +99,10 @@ impl Media {
     /// as pbrt does with its `interface` material: a bare cloud is a closed surface of one.
     pub fn with_interfaces(mut self, materials: &[prism_scene::Material]) -> Self {
         let is = |m: &prism_scene::Material| {
-            m.transparency >= 1.0
+            // (A physically modelled material, a thin pane say, scatters whatever its
+            // classic fields, which only approximate it for other renderers.)
+            m.bxdf.is_none()
+                && m.transparency >= 1.0
                 && (m.ior - 1.0).abs() < 1e-4
                 && m.mirror.max_element() <= 0.0
                 && m.specular.max_element() <= 0.0

@@ -683,7 +683,6 @@ impl World {
         }
     }
 
-    /// The BSDF at `hit` when it does not depend on where the surface was hit (an
     /// The material that scatters at `hit` seen along `dir`: the hit's own, or for a pbrt
     /// `mix`, one of its two by a hash of the point and direction (nested mixes in turn), as
     /// pbrt-v4 chooses: deterministic, so images do not depend on threads.
@@ -705,6 +704,7 @@ impl World {
         m
     }
 
+    /// The BSDF at `hit` when it does not depend on where the surface was hit (an
     /// untextured material, no vertex colour): `bsdf_for(material, diffuse(hit, _), blinn)`,
     /// built once per material.
     #[inline]

@@ -111,15 +111,6 @@ pub fn lookup(img: &HdrImage, layout: Layout, d: Vec3) -> Rgb {
     }
 }
 
-/// Prism's environment convention (see `RenderSettings::environment`): row 0 straight up
-/// (+y), u = 0.5 looking down -z.
-fn prism_dir(uv: Vec2) -> Vec3 {
-    let phi = (uv.x - 0.5) * TAU;
-    let theta = uv.y * PI;
-    let s = theta.sin();
-    Vec3::new(s * phi.sin(), theta.cos(), -s * phi.cos())
-}
-
 /// Resample `img` (in `layout`, in the frame `light_to_world`) into Prism's equirectangular
 /// environment of `height` rows (and twice as many columns), 2 x 2 samples per texel.
 pub fn to_prism_environment(
@@ -134,7 +125,9 @@ pub fn to_prism_environment(
         let mut s = Rgb::ZERO;
         for (i, j) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
             let uv = Vec2::new((x as f32 + i) / w as f32, (y as f32 + j) / h as f32);
-            let d = world_to_light.transform_vector3(prism_dir(uv)).normalize_or_zero();
+            let d = world_to_light
+                .transform_vector3(Vec3::from(prism_core::latlong::uv_to_dir(uv)))
+                .normalize_or_zero();
             s += lookup(img, layout, d);
         }
         s * 0.25

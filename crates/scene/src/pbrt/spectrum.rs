@@ -157,6 +157,12 @@ pub fn conductor_f0(eta: f64, k: f64) -> f64 {
     ((eta - 1.0).powi(2) + k * k) / ((eta + 1.0).powi(2) + k * k)
 }
 
+/// [`conductor_f0`] per channel.
+pub fn conductor_f0_rgb(eta: Rgb, k: Rgb) -> Rgb {
+    let f = |e: f32, k: f32| conductor_f0(e as f64, k as f64) as f32;
+    Rgb::new(f(eta.x, k.x), f(eta.y, k.y), f(eta.z, k.z))
+}
+
 /// Approximate linear sRGB reflectance at normal incidence of common metals, by chemical
 /// symbol (as in pbrt-v4's `metal-Au-eta` and Mitsuba's `material` presets). These are the
 /// usual published F0 values of the real-time rendering literature, not integrals of the

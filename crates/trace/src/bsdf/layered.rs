@@ -14,10 +14,12 @@
 
 use super::conductor::{fresnel_complex_rgb, rough_f, rough_pdf, rough_sample};
 use super::microfacet::{Ggx, reflect, refract};
+use super::rough_dielectric::rough_dielectric_half;
 use crate::media::{henyey_greenstein, sample_henyey_greenstein};
+use crate::optics::{FresnelMode, fresnel_dielectric};
 use glam::{Vec2, Vec3A};
 use prism_core::Rgb;
-use prism_core::sampling::{cosine_hemisphere, mix64};
+use prism_core::sampling::{Sampler, cosine_hemisphere, mix64};
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// The base under the coat.
@@ -95,21 +97,12 @@ enum Interface {
     Conductor { eta: Rgb, k: Rgb, ggx: Option<Ggx> },
 }
 
-/// pbrt's dielectric Fresnel for a cosine on either side (negative: from inside).
+/// The dielectric's Fresnel reflectance for a cosine on either side (negative: from
+/// inside), `eta` = inside / outside: the optics' equations with the ratio for that side.
+#[inline]
 fn fr_dielectric(cos_i: f32, eta: f32) -> f32 {
-    let (mut c, mut eta) = (cos_i.clamp(-1.0, 1.0), eta);
-    if c < 0.0 {
-        eta = 1.0 / eta;
-        c = -c;
-    }
-    let sin2_t = (1.0 - c * c) / (eta * eta);
-    if sin2_t >= 1.0 {
-        return 1.0;
-    }
-    let ct = (1.0 - sin2_t).max(0.0).sqrt();
-    let parl = (eta * c - ct) / (eta * c + ct);
-    let perp = (c - eta * ct) / (c + eta * ct);
-    0.5 * (parl * parl + perp * perp)
+    let (c, ratio) = if cos_i < 0.0 { (-cos_i, eta) } else { (cos_i, 1.0 / eta) };
+    fresnel_dielectric(c.min(1.0), ratio, FresnelMode::Exact)
 }
 
 fn ggx_of(ax: f32, ay: f32) -> Option<Ggx> {
@@ -123,34 +116,6 @@ impl Interface {
             Interface::Dielectric { ggx, .. } | Interface::Conductor { ggx, .. } => ggx.is_none(),
             Interface::Diffuse { .. } => false,
         }
-    }
-
-    /// The rough dielectric's half vector for (wo, wi), facing +z, and the index ratio on
-    /// the transmitted side; `None` where the pair cannot scatter.
-    fn dielectric_half(wo: Vec3A, wi: Vec3A, eta: f32) -> Option<(Vec3A, f32, bool)> {
-        let (co, ci) = (wo.z, wi.z);
-        if co == 0.0 || ci == 0.0 {
-            return None;
-        }
-        let reflect = co * ci > 0.0;
-        let etap = if reflect {
-            1.0
-        } else if co > 0.0 {
-            eta
-        } else {
-            1.0 / eta
-        };
-        let wm = wi * etap + wo;
-        if wm.length_squared() == 0.0 {
-            return None;
-        }
-        let wm = wm.normalize();
-        let wm = if wm.z < 0.0 { -wm } else { wm };
-        // Microfacets seen from behind scatter nothing.
-        if wm.dot(wi) * ci < 0.0 || wm.dot(wo) * co < 0.0 {
-            return None;
-        }
-        Some((wm, etap, reflect))
     }
 
     fn f(&self, wo: Vec3A, wi: Vec3A, mode: Mode) -> Rgb {
@@ -168,7 +133,7 @@ impl Interface {
             },
             Interface::Dielectric { eta, ggx } => {
                 let Some(g) = ggx else { return Rgb::ZERO };
-                let Some((wm, etap, refl)) = Self::dielectric_half(wo, wi, eta) else { return Rgb::ZERO };
+                let Some((wm, etap, refl)) = rough_dielectric_half(wo, wi, eta) else { return Rgb::ZERO };
                 let fr = fr_dielectric(wo.dot(wm), eta);
                 let v = if refl {
                     g.d(wm) * g.g(wo, wi) * fr / (4.0 * wi.z * wo.z).abs()
@@ -200,7 +165,7 @@ impl Interface {
             },
             Interface::Dielectric { eta, ggx } => {
                 let Some(g) = ggx else { return 0.0 };
-                let Some((wm, etap, refl)) = Self::dielectric_half(wo, wi, eta) else { return 0.0 };
+                let Some((wm, etap, refl)) = rough_dielectric_half(wo, wi, eta) else { return 0.0 };
                 let r = fr_dielectric(wo.dot(wm), eta);
                 let (pr, pt) = split(r, 1.0 - r, allow);
                 if pr + pt == 0.0 {
@@ -361,28 +326,14 @@ fn coat_side(wo: Vec3A, wi: Vec3A) -> (Vec3A, Vec3A) {
     if wo.z < 0.0 { (-wo, -wi) } else { (wo, wi) }
 }
 
-/// Random numbers for one walk, from a hash of what it depends on.
-struct WalkRng(u64);
-
-impl WalkRng {
-    fn new(a: Vec3A, b: Vec3A) -> Self {
-        let bits = |v: Vec3A| {
-            ((v.x.to_bits() as u64) << 32 | v.y.to_bits() as u64) ^ mix64(v.z.to_bits() as u64 ^ 0x9e37_79b9)
-        };
-        WalkRng(mix64(bits(a)) ^ mix64(bits(b).wrapping_add(0x632b_e59b_d9b4_e019)))
-    }
-
-    #[inline]
-    fn f(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let x = mix64(self.0);
-        ((x >> 40) as f32 * (1.0 / (1u64 << 24) as f32)).min(1.0 - f32::EPSILON / 2.0)
-    }
-
-    #[inline]
-    fn f2(&mut self) -> Vec2 {
-        Vec2::new(self.f(), self.f())
-    }
+/// Random numbers for one walk: the project's counter-based sampler keyed by the bits of
+/// what the walk depends on, so the estimate is a function of its arguments (no state
+/// shared between threads, no draws taken from the path's own sampler).
+fn walk_rng(a: Vec3A, b: Vec3A) -> Sampler {
+    let bits = |v: Vec3A| {
+        ((v.x.to_bits() as u64) << 32 | v.y.to_bits() as u64) ^ mix64(v.z.to_bits() as u64 ^ 0x9e37_79b9)
+    };
+    Sampler::new(bits(a), bits(b), 0)
 }
 
 /// A sample of the layered BSDF.
@@ -421,15 +372,15 @@ impl Layered {
         let exit_z = if same { self.thickness } else { 0.0 };
         let ns = self.n_samples.max(1);
         let mut f = if same { enter.f(wo, wi, mode) * ns as f32 } else { Rgb::ZERO };
-        let mut rng = WalkRng::new(wo, wi);
+        let mut rng = walk_rng(wo, wi);
         let has_medium = self.albedo.max_element() > 0.0;
         for _ in 0..ns {
             // Into the layers through the entrance, and the path the light leaves by.
-            let (uc, u) = (rng.f(), rng.f2());
+            let (uc, u) = (rng.next_f32(), rng.next_2d());
             let Some(wos) = enter.sample(wo, uc, u, mode, Allow::Transmission).filter(Sample::ok) else {
                 continue;
             };
-            let (uc, u) = (rng.f(), rng.f2());
+            let (uc, u) = (rng.next_f32(), rng.next_2d());
             let Some(wis) = exit.sample(wi, uc, u, mode.flip(), Allow::Transmission).filter(Sample::ok)
             else {
                 continue;
@@ -440,7 +391,7 @@ impl Layered {
             for depth in 0..self.max_depth {
                 if depth > 3 && beta.max_element() < 0.25 {
                     let q = (1.0 - beta.max_element()).max(0.0);
-                    if rng.f() < q {
+                    if rng.next_f32() < q {
                         break;
                     }
                     beta /= 1.0 - q;
@@ -449,7 +400,7 @@ impl Layered {
                     z = if z == self.thickness { 0.0 } else { self.thickness };
                     beta *= tr(self.thickness, w);
                 } else {
-                    let dz = -(1.0 - rng.f()).ln() * w.z.abs();
+                    let dz = -(1.0 - rng.next_f32()).ln() * w.z.abs();
                     let zp = if w.z > 0.0 { z + dz } else { z - dz };
                     if zp == z {
                         continue;
@@ -465,7 +416,7 @@ impl Layered {
                             * wis.f
                             / wis.pdf;
                         // ...then a new direction from the phase function.
-                        let (wn, p) = hg_sample(-w, self.g, rng.f2());
+                        let (wn, p) = hg_sample(-w, self.g, rng.next_2d());
                         if p <= 0.0 || wn.z == 0.0 {
                             continue;
                         }
@@ -486,7 +437,7 @@ impl Layered {
                 }
                 if z == exit_z {
                     // Reflection back into the layers at the exit interface.
-                    let (uc, u) = (rng.f(), rng.f2());
+                    let (uc, u) = (rng.next_f32(), rng.next_2d());
                     let Some(bs) = exit.sample(-w, uc, u, mode, Allow::Reflection).filter(Sample::ok) else {
                         break;
                     };
@@ -508,7 +459,7 @@ impl Layered {
                             * wis.f
                             / wis.pdf;
                     }
-                    let (uc, u) = (rng.f(), rng.f2());
+                    let (uc, u) = (rng.next_f32(), rng.next_2d());
                     let Some(bs) = non_exit.sample(-w, uc, u, mode, Allow::Reflection).filter(Sample::ok)
                     else {
                         break;
@@ -548,7 +499,7 @@ impl Layered {
         }
         let mut w = bs.wi;
         let mut specular = bs.specular;
-        let mut rng = WalkRng::new(wo, Vec3A::new(uc, u.x, u.y));
+        let mut rng = walk_rng(wo, Vec3A::new(uc, u.x, u.y));
         // f / pdf along the walk (pbrt keeps both, which overflow together on smooth-ish
         // coats; only their ratio is used).
         let mut beta = bs.f * bs.wi.z.abs() / bs.pdf;
@@ -558,7 +509,7 @@ impl Layered {
             let rr = beta.max_element();
             if depth > 3 && rr < 0.25 {
                 let q = (1.0 - rr).max(0.0);
-                if rng.f() < q {
+                if rng.next_f32() < q {
                     return None;
                 }
                 beta /= 1.0 - q;
@@ -567,13 +518,13 @@ impl Layered {
                 return None;
             }
             if has_medium {
-                let dz = -(1.0 - rng.f()).ln() * w.z.abs();
+                let dz = -(1.0 - rng.next_f32()).ln() * w.z.abs();
                 let zp = if w.z > 0.0 { z + dz } else { z - dz };
                 if zp == z {
                     return None;
                 }
                 if 0.0 < zp && zp < self.thickness {
-                    let (wn, p) = hg_sample(-w, self.g, rng.f2());
+                    let (wn, p) = hg_sample(-w, self.g, rng.next_2d());
                     if p <= 0.0 || wn.z == 0.0 {
                         return None;
                     }
@@ -589,7 +540,7 @@ impl Layered {
                 beta *= tr(self.thickness, w);
             }
             let interface = if z == 0.0 { bottom } else { top };
-            let (uc, u) = (rng.f(), rng.f2());
+            let (uc, u) = (rng.next_f32(), rng.next_2d());
             let bs = interface.sample(-w, uc, u, mode, Allow::All).filter(Sample::ok)?;
             beta *= bs.f / bs.pdf;
             specular &= bs.specular;
@@ -616,7 +567,7 @@ impl Layered {
         let (wo, wi) = coat_side(wo, wi);
         let mode = Mode::Radiance;
         let (top, bottom) = (self.top(), self.bottom());
-        let mut rng = WalkRng::new(wi, wo);
+        let mut rng = walk_rng(wi, wo);
         let ns = self.n_samples.max(1);
         let mut sum = 0.0;
         if wo.z * wi.z > 0.0 {
@@ -624,9 +575,9 @@ impl Layered {
             for _ in 0..ns {
                 // Transmission through the top, reflection at the base, transmission out.
                 let (r_i, t_i) = (bottom, top);
-                let (uc, u) = (rng.f(), rng.f2());
+                let (uc, u) = (rng.next_f32(), rng.next_2d());
                 let wos = t_i.sample(wo, uc, u, mode, Allow::Transmission);
-                let (uc, u) = (rng.f(), rng.f2());
+                let (uc, u) = (rng.next_f32(), rng.next_2d());
                 let wis = t_i.sample(wi, uc, u, mode.flip(), Allow::Transmission);
                 let (Some(wos), Some(wis)) = (wos.filter(Sample::ok), wis.filter(Sample::ok)) else {
                     continue;
@@ -634,7 +585,7 @@ impl Layered {
                 if t_i.specular() {
                     sum += r_i.pdf(-wos.wi, -wis.wi, Allow::All);
                 } else {
-                    let (uc, u) = (rng.f(), rng.f2());
+                    let (uc, u) = (rng.next_f32(), rng.next_2d());
                     let Some(rs) = r_i.sample(-wos.wi, uc, u, mode, Allow::All).filter(Sample::ok) else {
                         continue;
                     };

@@ -122,16 +122,7 @@ pub fn reflect(w: Vec3A, n: Vec3A) -> Vec3A {
 /// internal reflection.
 #[inline]
 pub fn refract(w: Vec3A, n: Vec3A, eta: f32) -> Option<(Vec3A, f32)> {
-    let (mut n, mut eta, mut cos_i) = (n, eta, n.dot(w));
-    if cos_i < 0.0 {
-        eta = 1.0 / eta;
-        cos_i = -cos_i;
-        n = -n;
-    }
-    let sin2_t = (1.0 - cos_i * cos_i).max(0.0) / (eta * eta);
-    if sin2_t >= 1.0 {
-        return None;
-    }
-    let cos_t = (1.0 - sin2_t).sqrt();
-    Some((-w / eta + (cos_i / eta - cos_t) * n, eta))
+    // The optics' Snell's law, for the incident direction -w and the normal on w's side.
+    let (n, eta) = if n.dot(w) < 0.0 { (-n, 1.0 / eta) } else { (n, eta) };
+    crate::optics::refract(-w, n, 1.0 / eta).map(|t| (t, eta))
 }
