@@ -6,7 +6,6 @@
 //! the `image` crate's encoder at 1280 x 720.
 
 use crate::protocol::Format;
-use crate::srgb::encode8;
 use image::ImageEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use prism_core::HdrImage;
@@ -15,14 +14,14 @@ use rayon::prelude::*;
 
 /// 8-bit sRGB, three bytes a pixel, exactly as `prism render` writes PNGs.
 pub fn to_srgb8(img: &HdrImage, tone: &ToneSettings) -> Vec<u8> {
-    let (scale, curve) = (tone.scale(), tone.tonemap);
+    let (scale, curve, srgb) = (tone.scale(), tone.tonemap, crate::srgb::table());
     let mut out = vec![0u8; img.pixels.len() * 3];
     // Rows in parallel: at 1280 x 720 the tone curve alone is milliseconds on one core.
     out.par_chunks_mut(3 * img.width.max(1)).zip(img.pixels.par_chunks(img.width.max(1))).for_each(
         |(row, px)| {
+            // `tone.apply(c)`, with 2^exposure and the table taken once rather than per pixel.
+            let f = |v: f32| srgb.encode8(curve.curve(v * scale));
             for (o, &c) in row.chunks_exact_mut(3).zip(px) {
-                // `tone.apply(c)`, with 2^exposure taken once rather than per pixel.
-                let f = |v: f32| encode8(curve.curve(v * scale));
                 o.copy_from_slice(&[f(c.x), f(c.y), f(c.z)]);
             }
         },

@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 const BINS: usize = 8192;
 
 /// Per bin: the value at the bin's start, and the first input of the bin with the next value.
-struct Table {
+pub struct Table {
     start: Vec<u8>,
     step_at: Vec<f32>,
 }
@@ -51,7 +51,7 @@ fn next_up(x: f32) -> f32 {
     f32::from_bits(x.to_bits() + 1)
 }
 
-fn table() -> &'static Table {
+pub fn table() -> &'static Table {
     static T: OnceLock<Table> = OnceLock::new();
     T.get_or_init(Table::new)
 }
@@ -59,15 +59,23 @@ fn table() -> &'static Table {
 /// `to_u8(srgb_encode(x))` for a display-linear `x` (NaN and negatives give 0).
 #[inline]
 pub fn encode8(x: f32) -> u8 {
-    if x.is_nan() || x <= 0.0 {
-        return 0;
+    table().encode8(x)
+}
+
+impl Table {
+    /// [`encode8`] with the table in hand: callers encoding a frame fetch it once, not per
+    /// channel.
+    #[inline]
+    pub fn encode8(&self, x: f32) -> u8 {
+        if x.is_nan() || x <= 0.0 {
+            return 0;
+        }
+        if x >= 1.0 {
+            return 255;
+        }
+        let b = ((x * BINS as f32) as usize).min(BINS - 1);
+        self.start[b] + u8::from(x >= self.step_at[b])
     }
-    if x >= 1.0 {
-        return 255;
-    }
-    let t = table();
-    let b = ((x * BINS as f32) as usize).min(BINS - 1);
-    t.start[b] + u8::from(x >= t.step_at[b])
 }
 
 #[cfg(test)]

@@ -24,9 +24,15 @@ const CANVAS: &str = r#"(() => {
   return { min, max, cells, width: c.width, height: c.height };
 })()"#;
 
+/// Chromium, or `None` with the reason printed on a machine without it. Under CI (`CI` set,
+/// as `.ci/run` runs) its absence is a failure: `.ci/run` installs it, and a browser test that
+/// skips there would pass without testing anything.
 fn browser_or_skip(test: &str) -> Option<std::path::PathBuf> {
     match chromium() {
         Ok(p) => Some(p),
+        Err(why) if std::env::var("CI").is_ok_and(|v| !v.is_empty()) => {
+            panic!("{test}: no browser under CI: {why}")
+        }
         Err(why) => {
             eprintln!("{test}: skipped: {why}");
             None

@@ -209,7 +209,8 @@ function bindSettings() {
   for (const c of cullIds) $('cull_' + c).addEventListener('change', () => send({ type: 'settings', cull: cull() }));
   $('save').addEventListener('click', () => send({ type: 'save' }));
   $('reset').addEventListener('click', () => {
-    if (state.hello) state.pose = state.hello.default_camera;
+    // A copy: orbit, pan and zoom change the pose in place.
+    if (state.hello) state.pose = structuredClone(state.hello.default_camera);
     send({ type: 'reset_camera' });
     showCamera(state.pose);
   });
