@@ -16,6 +16,8 @@ enum Storage<T> {
     /// Samples borrowed from a memory-mapped file: `len` samples from byte `offset`, which is
     /// aligned for `T` (checked when the volume is made).
     Mapped { map: Arc<Mmap>, offset: usize, len: usize },
+    /// Samples owned by someone else (a Python array, say) and shared, not copied.
+    Shared(Arc<dyn AsRef<[T]> + Send + Sync>),
 }
 
 impl<T: Sample> Clone for Storage<T> {
@@ -25,6 +27,7 @@ impl<T: Sample> Clone for Storage<T> {
             Storage::Mapped { map, offset, len } => {
                 Storage::Mapped { map: Arc::clone(map), offset: *offset, len: *len }
             }
+            Storage::Shared(s) => Storage::Shared(Arc::clone(s)),
         }
     }
 }
@@ -158,6 +161,20 @@ impl<T: Sample> Volume<T> {
         Some(Self::from_storage(dims, Storage::Mapped { map, offset, len }))
     }
 
+    /// A volume sharing samples that something else owns (a numpy array in the Python
+    /// bindings), without copying them. Fails as [`Volume::new`] does when the count is wrong.
+    pub fn from_shared(dims: [usize; 3], samples: Arc<dyn AsRef<[T]> + Send + Sync>) -> Result<Self> {
+        let n = checked_count(dims)?;
+        let len = (*samples).as_ref().len();
+        if len != n {
+            return Err(VolumeError::Invalid(format!(
+                "volume {}x{}x{} needs {n} samples but {len} were given",
+                dims[0], dims[1], dims[2]
+            )));
+        }
+        Ok(Self::from_storage(dims, Storage::Shared(samples)))
+    }
+
     fn from_storage(dims: [usize; 3], storage: Storage<T>) -> Self {
         Volume {
             dims,
@@ -216,6 +233,7 @@ impl<T: Sample> Volume<T> {
             Storage::Mapped { map, offset, len } => {
                 bytemuck::cast_slice(&map[*offset..*offset + *len * size_of::<T>()])
             }
+            Storage::Shared(s) => (**s).as_ref(),
         }
     }
 
@@ -229,11 +247,11 @@ impl<T: Sample> Volume<T> {
         matches!(self.storage, Storage::Mapped { .. })
     }
 
-    /// Bytes of samples held in this process's heap (0 for a mapped volume).
+    /// Bytes of samples held in this process's heap (0 for a mapped or shared volume).
     pub fn heap_bytes(&self) -> usize {
         match &self.storage {
             Storage::Owned(v) => v.len() * size_of::<T>(),
-            Storage::Mapped { .. } => 0,
+            Storage::Mapped { .. } | Storage::Shared(_) => 0,
         }
     }
 
@@ -242,28 +260,28 @@ impl<T: Sample> Volume<T> {
         self.voxel_count() * size_of::<T>()
     }
 
-    /// The same volume with owned samples (copies a mapped one).
+    /// The same volume with owned samples (copies a mapped or shared one).
     pub fn into_owned(self) -> Self {
         match self.storage {
             Storage::Owned(_) => self,
-            Storage::Mapped { .. } => {
+            Storage::Mapped { .. } | Storage::Shared(_) => {
                 let v = self.as_slice().to_vec();
                 Volume { storage: Storage::Owned(v), ..self }
             }
         }
     }
 
-    /// Mutable samples (copies a mapped volume into memory first). Clears the cached value
-    /// range.
+    /// Mutable samples (copies a mapped or shared volume into memory first). Clears the
+    /// cached value range.
     pub fn as_mut_slice(&mut self) -> &mut [T] {
-        if self.is_mapped() {
+        if !matches!(self.storage, Storage::Owned(_)) {
             let v = self.as_slice().to_vec();
             self.storage = Storage::Owned(v);
         }
         self.range = OnceLock::new();
         match &mut self.storage {
             Storage::Owned(v) => v,
-            Storage::Mapped { .. } => unreachable!("copied above"),
+            Storage::Mapped { .. } | Storage::Shared(_) => unreachable!("copied above"),
         }
     }
 
