@@ -2,7 +2,9 @@
 
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
-use prism_volume::{AnyVolume, Classification, Endian, Histogram, PeakOptions, RawHint, ScalarType, Scale};
+use prism_volume::{
+    AnyVolume, Classification, Endian, Histogram, PeakOptions, RawHint, ScalarType, Scale, VolumeFormat,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -90,6 +92,10 @@ pub struct RawArgs {
     /// Raw data: voxel spacing X,Y,Z.
     #[arg(long)]
     pub spacing: Option<String>,
+    /// DICOM: the SeriesInstanceUID to read from a folder of several series
+    /// (`prism volume info FOLDER` lists them).
+    #[arg(long, value_name = "UID")]
+    pub series: Option<String>,
 }
 
 impl RawArgs {
@@ -128,6 +134,14 @@ impl RawArgs {
                 bail!("--spacing {s}: expected three positive numbers X,Y,Z");
             }
             hint.spacing = Some(prism_core::Vec3::new(v[0], v[1], v[2]));
+        }
+        if let Some(uid) = &self.series {
+            let ok =
+                !uid.is_empty() && uid.len() <= 64 && uid.chars().all(|c| c.is_ascii_digit() || c == '.');
+            if !ok {
+                bail!("--series {uid}: a SeriesInstanceUID is digits and dots, at most 64 characters");
+            }
+            hint.series = Some(uid.clone());
         }
         Ok(hint)
     }
@@ -205,6 +219,19 @@ pub fn run(cmd: VolumeCommand) -> Result<()> {
             println!("wrote {}", output.display());
         }
         VolumeCommand::Info(f) => {
+            let hint = f.raw.hint()?;
+            let format = prism_volume::detect_format(&f.file, &hint)?;
+            if matches!(format, VolumeFormat::Dicom | VolumeFormat::DicomSeries) {
+                let series = prism_volume::formats::dicom::list_dicom_series(&f.file)?;
+                println!("DICOM {}: {} series", f.file.display(), series.len());
+                for s in &series {
+                    println!("  {}", s.line());
+                }
+                if series.len() > 1 && f.raw.series.is_none() {
+                    println!("choose one with --series UID");
+                    return Ok(());
+                }
+            }
             let t = Instant::now();
             let v = f.load()?;
             let secs = t.elapsed().as_secs_f64();

@@ -117,8 +117,8 @@ pub fn detect_format(path: &Path, hint: &RawHint) -> Result<VolumeFormat> {
 }
 
 /// Loads a volume from a file or a folder of DICOM slices; see [`detect_format`]. `hint`
-/// is only used for raw files (dimensions, type, byte order, spacing); elsewhere the file's
-/// header says all.
+/// is used for raw files (dimensions, type, byte order, spacing) and, for DICOM, to pick a
+/// series; elsewhere the file's header says all.
 pub fn load_volume(path: &Path, hint: &RawHint) -> Result<AnyVolume> {
     Ok(match detect_format(path, hint)? {
         VolumeFormat::Raw => formats::raw::read_raw(path, hint)?,
@@ -126,7 +126,7 @@ pub fn load_volume(path: &Path, hint: &RawHint) -> Result<AnyVolume> {
         VolumeFormat::MetaImage => formats::metaimage::read_metaimage(path)?,
         VolumeFormat::Nifti => formats::nifti::read_nifti(path)?,
         VolumeFormat::Vtk => formats::vtk::read_vtk(path)?,
-        VolumeFormat::Dicom => formats::dicom::read_dicom_file(path)?,
-        VolumeFormat::DicomSeries => formats::dicom::read_dicom_series(path)?,
+        VolumeFormat::Dicom => formats::dicom::read_dicom_file_of(path, hint.series.as_deref())?,
+        VolumeFormat::DicomSeries => formats::dicom::read_dicom_series_of(path, hint.series.as_deref())?,
     })
 }

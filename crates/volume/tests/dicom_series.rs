@@ -164,13 +164,21 @@ fn bad_series_are_refused_with_clear_messages() {
     let e = read_dicom_series(&dir).unwrap_err().to_string();
     assert!(e.contains("same position"), "{e}");
 
-    // A compressed transfer syntax.
+    // A compressed transfer syntax whose pixel data is not compressed.
     let dir = scratch("dicom-jpeg");
     let mut jpeg = el.clone();
     set_element(&mut jpeg, 0x0002, 0x0010, *b"UI", text_value(b"UI", "1.2.840.10008.1.2.4.70"));
     write_dicom(&dir.join("j.dcm"), &pre, &jpeg, false);
     let e = read_dicom_series(&dir).unwrap_err().to_string();
-    assert!(e.contains("j.dcm") && e.contains("JPEG lossless") && e.contains("not supported"), "{e}");
+    assert!(e.contains("j.dcm") && e.contains("JPEG lossless") && e.contains("cannot decode"), "{e}");
+
+    // A transfer syntax with no pure-Rust decoder.
+    let dir = scratch("dicom-jpeg-ls");
+    let mut jls = el.clone();
+    set_element(&mut jls, 0x0002, 0x0010, *b"UI", text_value(b"UI", "1.2.840.10008.1.2.4.81"));
+    write_dicom(&dir.join("j.dcm"), &pre, &jls, false);
+    let e = read_dicom_series(&dir).unwrap_err().to_string();
+    assert!(e.contains("j.dcm") && e.contains("JPEG-LS") && e.contains("not supported"), "{e}");
 
     // No slices at all.
     let dir = scratch("dicom-empty");

@@ -1,12 +1,17 @@
-//! DICOM CT (or MR) series: a folder of single-frame slices, read by a small reader of our own.
+//! DICOM CT (or MR) series: a folder of slices, or multi-frame objects.
 //!
-//! Each slice is parsed as explicit- or implicit-VR little endian (transfer syntaxes
-//! 1.2.840.10008.1.2 and 1.2.840.10008.1.2.1; files without the `DICM` preamble are tried as
-//! implicit VR). Compressed and big-endian transfer syntaxes are refused with a clear
-//! error. Read: Rows, Columns, SamplesPerPixel (must be 1), NumberOfFrames (must be 1),
+//! Plain single-frame slices are parsed by a small reader of our own as explicit- or
+//! implicit-VR little endian (transfer syntaxes 1.2.840.10008.1.2 and 1.2.840.10008.1.2.1;
+//! files without the `DICM` preamble are tried as implicit VR). Everything else that the
+//! file meta names (compressed, deflated and big-endian syntaxes) and multi-frame objects
+//! go through dicom-rs ([`dicom_codec`](super::dicom_codec), which lists the syntaxes it
+//! decodes); what neither reads is refused with a clear error. The own reader reads: Rows, Columns, SamplesPerPixel (must be 1), NumberOfFrames (must be 1),
 //! BitsAllocated (8 or 16), BitsStored, PixelRepresentation, RescaleSlope/Intercept,
 //! PixelSpacing, ImagePositionPatient, ImageOrientationPatient, SliceThickness,
-//! InstanceNumber, SeriesInstanceUID and PixelData. Sequences are skipped.
+//! InstanceNumber, SeriesInstanceUID, SeriesDescription and PixelData. Sequences are skipped.
+//!
+//! A folder holding several series needs one chosen by its SeriesInstanceUID
+//! ([`read_dicom_series_of`]); [`list_dicom_series`] tells what a folder holds.
 //!
 //! Slices are sorted by their position along the slice normal (the z of Image Position for
 //! axial slices), must be evenly spaced and of one series, and are rescaled to Hounsfield
@@ -26,7 +31,7 @@ use crate::volume::{AnyVolume, Volume};
 
 const UNDEFINED: u32 = 0xFFFF_FFFF;
 /// Slices bigger than this are refused before being read (1 GiB).
-const MAX_SLICE_FILE: u64 = 1 << 30;
+pub(crate) const MAX_SLICE_FILE: u64 = 1 << 30;
 
 const IMPLICIT_LE: &str = "1.2.840.10008.1.2";
 const EXPLICIT_LE: &str = "1.2.840.10008.1.2.1";
@@ -36,6 +41,8 @@ const EXPLICIT_LE: &str = "1.2.840.10008.1.2.1";
 pub struct DicomSlice {
     pub path: PathBuf,
     pub transfer_syntax: String,
+    /// The frame (from 1) of a multi-frame object; `None` for a single-frame file.
+    pub frame: Option<usize>,
     pub rows: usize,
     pub columns: usize,
     pub bits_allocated: u16,
@@ -52,11 +59,20 @@ pub struct DicomSlice {
     pub slice_thickness: Option<f64>,
     pub instance_number: Option<i64>,
     pub series_uid: Option<String>,
+    pub series_description: Option<String>,
     /// The stored pixel bytes (little endian), `rows * columns * bits_allocated / 8`.
     pub pixels: Vec<u8>,
 }
 
 impl DicomSlice {
+    /// The file, and the frame of a multi-frame object, for messages.
+    pub fn label(&self) -> String {
+        match self.frame {
+            Some(f) => format!("{} frame {f}", self.path.display()),
+            None => self.path.display().to_string(),
+        }
+    }
+
     /// Stored value of pixel `i` as an integer (masked to BitsStored, sign-extended when
     /// signed).
     pub fn stored(&self, i: usize) -> i32 {
@@ -82,6 +98,14 @@ fn decode(raw: u32, bits: u32, signed: bool) -> i32 {
     let mask = if bits >= 32 { u32::MAX } else { (1u32 << bits) - 1 };
     let v = raw & mask;
     if signed && bits > 0 && v & (1 << (bits - 1)) != 0 { (v | !mask) as i32 } else { v as i32 }
+}
+
+/// A transfer syntax for messages: its name and UID.
+pub(crate) fn describe(uid: &str) -> String {
+    match super::dicom_codec::decoded_name(uid).or_else(|| describe_syntax(uid)) {
+        Some(name) => format!("{name} ({uid})"),
+        None => format!("transfer syntax {uid}"),
+    }
 }
 
 fn describe_syntax(uid: &str) -> Option<&'static str> {
@@ -283,8 +307,36 @@ pub fn looks_like_dicom(prefix: &[u8]) -> bool {
     prefix.len() >= 8 && matches!(u16::from_le_bytes([prefix[0], prefix[1]]), 0x0002 | 0x0008)
 }
 
-/// Parses one slice file.
+/// What the own parser makes of a file.
+enum Parsed {
+    Slice(DicomSlice),
+    /// A file for dicom-rs: its transfer syntax (multi-frame, or not plain little endian).
+    Other(String),
+}
+
+/// Parses one single-frame slice file (any transfer syntax that is read); a multi-frame
+/// object is refused here (see [`read_dicom_frames`]).
 pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
+    let mut frames = read_dicom_frames(path)?;
+    if frames.len() != 1 {
+        return Err(DicomError::unsupported(
+            path,
+            format!("{} frames where one slice was asked for (read it as a volume)", frames.len()),
+        ));
+    }
+    Ok(frames.remove(0))
+}
+
+/// Reads every frame of a DICOM file as a slice: one for a single-frame file.
+pub fn read_dicom_frames(path: &Path) -> Result<Vec<DicomSlice>, DicomError> {
+    match parse_own(path)? {
+        Parsed::Slice(s) => Ok(vec![s]),
+        Parsed::Other(ts) => super::dicom_codec::read_frames(path, &ts),
+    }
+}
+
+/// The own parser: plain little-endian single-frame slices.
+fn parse_own(path: &Path) -> Result<Parsed, DicomError> {
     let len = fs::metadata(path).map_err(|e| DicomError::io(path, e))?.len();
     if len > MAX_SLICE_FILE {
         return Err(DicomError::invalid(path, format!("{len} bytes is too big for one slice")));
@@ -323,15 +375,19 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
     let explicit = match ts.as_str() {
         IMPLICIT_LE => false,
         EXPLICIT_LE => true,
+        other if super::dicom_codec::decoded_name(other).is_some() => {
+            return Ok(Parsed::Other(other.to_owned()));
+        }
         other => {
-            return Err(match describe_syntax(other) {
-                Some(what) => DicomError::unsupported(
+            return Err(match (super::dicom_codec::refusal(other), describe_syntax(other)) {
+                (Some(why), _) => DicomError::unsupported(path, format!("transfer syntax {other}: {why}")),
+                (None, Some(what)) => DicomError::unsupported(
                     path,
-                    format!(
-                        "transfer syntax {other} ({what}): only uncompressed little-endian files can be read"
-                    ),
+                    format!("transfer syntax {other} ({what}) cannot be decoded"),
                 ),
-                None => DicomError::unsupported(path, format!("unknown transfer syntax '{}'", clip(other))),
+                (None, None) => {
+                    DicomError::unsupported(path, format!("unknown transfer syntax '{}'", clip(other)))
+                }
             });
         }
     };
@@ -339,6 +395,7 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
     let mut s = DicomSlice {
         path: path.to_path_buf(),
         transfer_syntax: ts,
+        frame: None,
         rows: 0,
         columns: 0,
         bits_allocated: 0,
@@ -352,6 +409,7 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
         slice_thickness: None,
         instance_number: None,
         series_uid: None,
+        series_description: None,
         pixels: Vec::new(),
     };
     let (mut rows, mut cols, mut samples, mut frames) = (None, None, 1u16, 1i64);
@@ -399,6 +457,7 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
             (0x0018, 0x0050) => s.slice_thickness = decimals(path, "SliceThickness", v, 1).ok().map(|d| d[0]),
             (0x0020, 0x0013) => s.instance_number = text(v).parse().ok(),
             (0x0020, 0x000E) => s.series_uid = Some(text(v)),
+            (0x0008, 0x103E) => s.series_description = Some(text(v)).filter(|t| !t.is_empty()),
             _ => {}
         }
     }
@@ -414,10 +473,10 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
         return Err(DicomError::unsupported(path, format!("SamplesPerPixel {samples} (only grey images)")));
     }
     if frames != 1 {
-        return Err(DicomError::unsupported(
-            path,
-            format!("NumberOfFrames {frames} (only single-frame slices)"),
-        ));
+        if frames < 1 {
+            return Err(DicomError::invalid(path, format!("NumberOfFrames {frames}")));
+        }
+        return Ok(Parsed::Other(s.transfer_syntax));
     }
     if !matches!(s.bits_allocated, 8 | 16) {
         return Err(DicomError::unsupported(
@@ -445,12 +504,11 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
         ));
     }
     s.pixels = pixels[..need].to_vec();
-    Ok(s)
+    Ok(Parsed::Slice(s))
 }
 
-/// Reads every DICOM slice in `dir` (files that are not DICOM, and DICOM files without
-/// pixel data such as a DICOMDIR, are skipped) as one volume.
-pub fn read_dicom_series(dir: &Path) -> Result<AnyVolume, DicomError> {
+/// The DICOM files of a folder (files that are not DICOM are skipped), sorted by name.
+fn dicom_files(dir: &Path) -> Result<Vec<PathBuf>, DicomError> {
     let entries = fs::read_dir(dir).map_err(|e| DicomError::io(dir, e))?;
     let mut files = Vec::new();
     for entry in entries {
@@ -467,10 +525,16 @@ pub fn read_dicom_series(dir: &Path) -> Result<AnyVolume, DicomError> {
         }
     }
     files.sort();
-    let mut slices = Vec::with_capacity(files.len());
-    for f in &files {
-        match read_dicom_slice(f) {
-            Ok(s) => slices.push(s),
+    Ok(files)
+}
+
+/// Every frame of every DICOM file in `dir` (DICOM files without pixel data, such as a
+/// DICOMDIR, are skipped).
+fn read_folder(dir: &Path) -> Result<Vec<DicomSlice>, DicomError> {
+    let mut slices = Vec::new();
+    for f in &dicom_files(dir)? {
+        match read_dicom_frames(f) {
+            Ok(s) => slices.extend(s),
             Err(DicomError::MissingField { field, .. }) if field.starts_with("PixelData") => {}
             Err(e) => return Err(e),
         }
@@ -478,12 +542,128 @@ pub fn read_dicom_series(dir: &Path) -> Result<AnyVolume, DicomError> {
     if slices.is_empty() {
         return Err(DicomError::invalid(dir, "the folder holds no DICOM slices with pixel data"));
     }
+    Ok(slices)
+}
+
+/// One series of a folder, as [`list_dicom_series`] tells it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeriesSummary {
+    /// SeriesInstanceUID (`None` for slices without one).
+    pub uid: Option<String>,
+    pub description: Option<String>,
+    /// Slices (frames) in the series.
+    pub slices: usize,
+    pub rows: usize,
+    pub columns: usize,
+    /// The transfer syntaxes of its files, each once.
+    pub transfer_syntaxes: Vec<String>,
+}
+
+impl SeriesSummary {
+    /// One line: UID, slice count, size, description and syntaxes.
+    pub fn line(&self) -> String {
+        let syntaxes: Vec<String> = self.transfer_syntaxes.iter().map(|t| describe(t)).collect();
+        let mut s = format!(
+            "{} ({} slices of {}x{}",
+            self.uid.as_deref().unwrap_or("(no SeriesInstanceUID)"),
+            self.slices,
+            self.columns,
+            self.rows
+        );
+        if let Some(d) = &self.description {
+            s += &format!(", '{}'", clip(d));
+        }
+        s + &format!(", {})", syntaxes.join(", "))
+    }
+}
+
+/// Groups slices by series, in order of first appearance.
+fn by_series(slices: Vec<DicomSlice>) -> Vec<Vec<DicomSlice>> {
+    let mut groups: Vec<Vec<DicomSlice>> = Vec::new();
+    for s in slices {
+        match groups.iter_mut().find(|g| g[0].series_uid == s.series_uid) {
+            Some(g) => g.push(s),
+            None => groups.push(vec![s]),
+        }
+    }
+    groups
+}
+
+fn summary(g: &[DicomSlice]) -> SeriesSummary {
+    let mut transfer_syntaxes: Vec<String> = Vec::new();
+    for s in g {
+        if !transfer_syntaxes.contains(&s.transfer_syntax) {
+            transfer_syntaxes.push(s.transfer_syntax.clone());
+        }
+    }
+    SeriesSummary {
+        uid: g[0].series_uid.clone(),
+        description: g.iter().find_map(|s| s.series_description.clone()),
+        slices: g.len(),
+        rows: g[0].rows,
+        columns: g[0].columns,
+        transfer_syntaxes,
+    }
+}
+
+/// The series that the DICOM files of `dir` (or one file) hold.
+pub fn list_dicom_series(path: &Path) -> Result<Vec<SeriesSummary>, DicomError> {
+    let slices = if path.is_dir() { read_folder(path)? } else { read_dicom_frames(path)? };
+    Ok(by_series(slices).iter().map(|g| summary(g)).collect())
+}
+
+/// Reads the one series in `dir` as one volume; a folder of several series is refused,
+/// listing them (see [`read_dicom_series_of`]).
+pub fn read_dicom_series(dir: &Path) -> Result<AnyVolume, DicomError> {
+    read_dicom_series_of(dir, None)
+}
+
+/// Picks the series whose SeriesInstanceUID is `series` (or the only one) from `slices`.
+fn choose(
+    label: &Path,
+    slices: Vec<DicomSlice>,
+    series: Option<&str>,
+) -> Result<Vec<DicomSlice>, DicomError> {
+    let mut groups = by_series(slices);
+    match series {
+        Some(uid) => match groups.iter().position(|g| g[0].series_uid.as_deref() == Some(uid)) {
+            Some(i) => Ok(groups.swap_remove(i)),
+            None => {
+                let have: Vec<String> = groups.iter().map(|g| summary(g).line()).collect();
+                Err(DicomError::invalid(
+                    label,
+                    format!("no series {} here; found {}", clip(uid), have.join("; ")),
+                ))
+            }
+        },
+        None if groups.len() == 1 => Ok(groups.remove(0)),
+        None => {
+            let have: Vec<String> = groups.iter().map(|g| summary(g).line()).collect();
+            Err(DicomError::invalid(
+                label,
+                format!("{} series here, choose one with --series UID: {}", groups.len(), have.join("; ")),
+            ))
+        }
+    }
+}
+
+/// Reads one series of `dir` (every frame of every DICOM file whose SeriesInstanceUID is
+/// `series`; with `None`, the folder must hold one series) as one volume.
+pub fn read_dicom_series_of(dir: &Path, series: Option<&str>) -> Result<AnyVolume, DicomError> {
+    let slices = choose(dir, read_folder(dir)?, series)?;
     assemble(dir, slices)
 }
 
-/// Reads a single slice file as a volume one sample deep.
+/// Reads a DICOM file as a volume: one sample deep for a slice, a frame per z for a
+/// multi-frame object. With `series`, the file must belong to it.
+pub fn read_dicom_file_of(path: &Path, series: Option<&str>) -> Result<AnyVolume, DicomError> {
+    let slices = choose(path, read_dicom_frames(path)?, series)?;
+    assemble(path, slices)
+}
+
+/// Reads a single DICOM file (a slice, or every frame of a multi-frame object) as a volume.
 pub fn read_dicom_file(path: &Path) -> Result<AnyVolume, DicomError> {
-    assemble(path, vec![read_dicom_slice(path)?])
+    read_dicom_file_of(path, None)
 }
 
 /// Sorts, checks and stacks slices into a Hounsfield-unit volume.
@@ -503,7 +683,7 @@ pub fn assemble(label: &Path, mut slices: Vec<DicomSlice>) -> Result<AnyVolume, 
                     s.columns,
                     s.rows,
                     s.bits_allocated,
-                    first.path.display(),
+                    first.label(),
                     first.columns,
                     first.rows,
                     first.bits_allocated
@@ -513,7 +693,7 @@ pub fn assemble(label: &Path, mut slices: Vec<DicomSlice>) -> Result<AnyVolume, 
         if s.series_uid != first.series_uid {
             return Err(DicomError::invalid(
                 label,
-                format!("{} and {} belong to different series", first.path.display(), s.path.display()),
+                format!("{} and {} belong to different series", first.label(), s.label()),
             ));
         }
     }
@@ -539,8 +719,8 @@ pub fn assemble(label: &Path, mut slices: Vec<DicomSlice>) -> Result<AnyVolume, 
                         label,
                         format!(
                             "{} and {} are at the same position ({:.3})",
-                            slices[i - 1].path.display(),
-                            slices[i].path.display(),
+                            slices[i - 1].label(),
+                            slices[i].label(),
                             keys[i]
                         ),
                     ));
@@ -551,8 +731,8 @@ pub fn assemble(label: &Path, mut slices: Vec<DicomSlice>) -> Result<AnyVolume, 
                         format!(
                             "slices are not evenly spaced: {:.4} between {} and {}, {:.4} on average",
                             d,
-                            slices[i - 1].path.display(),
-                            slices[i].path.display(),
+                            slices[i - 1].label(),
+                            slices[i].label(),
                             step
                         ),
                     ));

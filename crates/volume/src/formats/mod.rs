@@ -1,6 +1,7 @@
 //! One module per file format, each with its own reader and error type.
 
 pub mod dicom;
+pub mod dicom_codec;
 pub mod metaimage;
 pub mod nifti;
 pub mod nrrd;

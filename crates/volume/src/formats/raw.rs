@@ -29,6 +29,9 @@ pub struct RawHint {
     pub origin: Option<Vec3>,
     /// Bytes to skip at the start of the file.
     pub header_bytes: u64,
+    /// DICOM: the SeriesInstanceUID to read from a folder of several series (not a raw
+    /// setting, but carried with the other reading hints).
+    pub series: Option<String>,
 }
 
 impl RawHint {
