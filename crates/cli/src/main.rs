@@ -8,18 +8,20 @@ mod bench_radiosity;
 mod bench_volume;
 mod bench_whitted;
 mod info;
-mod npy;
 mod outputs;
-mod progressive;
 mod radiosity_cmd;
 mod raster_cmd;
 mod render_cmd;
 mod report;
 mod scene_arg;
+mod strategies_out;
 mod threads;
 mod view_cmd;
 mod volume_cmd;
 mod volume_render;
+
+// The readers the fuzz targets call too (src/lib.rs).
+use prism::{npy, progressive};
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -27,6 +27,9 @@ pub enum Method {
     Whitted,
     /// Monte Carlo path tracing (next-event estimation, MIS, Russian roulette).
     Path,
+    /// Bidirectional path tracing: light and camera subpaths joined at every vertex pair,
+    /// weighted by MIS (finds caustics and light through small openings).
+    Bdpt,
     /// Radiosity (diffuse interreflection solved on patches), displayed from the camera with
     /// mirrors and glass ray traced on top; see `prism radiosity` for every option.
     Radiosity,
@@ -193,6 +196,15 @@ pub struct RenderArgs {
     /// Also write first-hit albedo, normal and depth images (OUTPUT.albedo.exr, ...).
     #[arg(long)]
     pub aux: bool,
+    /// With `--method bdpt`: also write each strategy (s light vertices, t camera vertices)
+    /// of paths up to `--strategy-depth` segments into this folder, as `s{s}_t{t}.exr`
+    /// (MIS-weighted: the strategies of one length sum to its light) and
+    /// `s{s}_t{t}_unweighted.exr`, with both as one contact sheet, `strategies.png`.
+    #[arg(long, value_name = "DIR")]
+    pub strategies: Option<PathBuf>,
+    /// Longest path, in segments, that `--strategies` writes images for.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=8))]
+    pub strategy_depth: u32,
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -338,6 +350,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             Method::Raycast => prism_trace::Method::Raycast,
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
+            Method::Bdpt => prism_trace::Method::Bdpt,
             Method::Radiosity | Method::Raster | Method::Bsp => unreachable!("handled above"),
         },
         render: RenderOptions {
@@ -364,6 +377,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             },
         },
         media_steps: args.media_steps,
+        strategy_images: if args.strategies.is_some() { args.strategy_depth as usize } else { 0 },
         path: prism_trace::path::PathOptions {
             max_depth: args.max_depth.unwrap_or(scene.settings.max_depth).max(1),
             rr_depth: 5,
@@ -420,6 +434,31 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         && !(t.is_finite() && t > 0.0)
     {
         bail!("--time must be a positive number of seconds");
+    }
+    if let Some(dir) = &args.strategies {
+        if !matches!(method, Method::Bdpt) {
+            bail!("--strategies needs --method bdpt");
+        }
+        if progressive {
+            bail!("--strategies renders in one pass: drop --time, --checkpoint, --resume and --pass-spp");
+        }
+        let out = renderer.render(&opts, &cancel, &progress);
+        bar.finish_and_clear();
+        write(&out.film)?;
+        crate::strategies_out::write(dir, &out.strategies, &wopts)?;
+        if !args.quiet {
+            eprintln!(
+                "{}: bdpt, {}x{} {} spp -> {} and {} strategy images in {}",
+                scene.name,
+                w,
+                h,
+                spp,
+                args.output.display(),
+                out.strategies.len(),
+                dir.display()
+            );
+        }
+        return Ok(if out.complete { ExitCode::SUCCESS } else { ExitCode::from(130) });
     }
     let id = plan.identity.clone();
     let mut acc = if args.resume {
@@ -517,6 +556,7 @@ fn scene_method(args: &RenderArgs, scene: &prism_scene::Scene) -> Method {
         SceneMethod::Raycast => Method::Raycast,
         SceneMethod::Whitted => Method::Whitted,
         SceneMethod::Path => Method::Path,
+        SceneMethod::Bdpt => Method::Bdpt,
         SceneMethod::Radiosity => Method::Radiosity,
         SceneMethod::Raster => Method::Raster,
     }

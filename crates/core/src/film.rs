@@ -111,6 +111,12 @@ pub struct Film {
     cut: f32,
     sum: Vec<[f32; 3]>,
     weight: Vec<f32>,
+    /// Light splatted onto the whole image by light paths (bidirectional methods' light
+    /// tracing), summed over `splat_spp` samples per pixel; empty when nothing splats. It is
+    /// kept apart from `sum` because it is normalised by the number of light paths, not by
+    /// filter weights: a pixel's splat sum over its samples per pixel is its estimate.
+    splat: Vec<[f32; 3]>,
+    splat_spp: u32,
 }
 
 impl Film {
@@ -122,7 +128,46 @@ impl Film {
     pub fn tile(x0: i64, y0: i64, width: usize, height: usize, full: (usize, usize), filter: Filter) -> Self {
         let n = width * height;
         let cut = filter.cutoff();
-        Film { width, height, x0, y0, full, filter, cut, sum: vec![[0.0; 3]; n], weight: vec![0.0; n] }
+        Film {
+            width,
+            height,
+            x0,
+            y0,
+            full,
+            filter,
+            cut,
+            sum: vec![[0.0; 3]; n],
+            weight: vec![0.0; n],
+            splat: Vec::new(),
+            splat_spp: 0,
+        }
+    }
+
+    /// Add a whole image of splatted light, the sum over `spp` light paths per pixel (row
+    /// by row, `width * height` values). Only a full-image film takes splats; `false` when
+    /// this one is a tile or the size differs.
+    pub fn add_splats(&mut self, splat: &[[f32; 3]], spp: u32) -> bool {
+        if (self.x0, self.y0) != (0, 0)
+            || (self.width, self.height) != self.full
+            || splat.len() != self.sum.len()
+        {
+            return false;
+        }
+        if self.splat.is_empty() {
+            self.splat = vec![[0.0; 3]; self.sum.len()];
+        }
+        for (a, b) in self.splat.iter_mut().zip(splat) {
+            for c in 0..3 {
+                a[c] += b[c];
+            }
+        }
+        self.splat_spp += spp;
+        true
+    }
+
+    /// The splatted light and the samples per pixel it sums (empty and 0 without splats).
+    pub fn splats(&self) -> (&[[f32; 3]], u32) {
+        (&self.splat, self.splat_spp)
     }
 
     /// A tile for rendering samples with film positions in `[x0, x1) x [y0, y1)`: it also
@@ -204,8 +249,12 @@ impl Film {
         }
     }
 
-    /// Add another film's sums into this one where they overlap.
+    /// Add another film's sums into this one where they overlap (and its splats, when both
+    /// cover the whole image).
     pub fn merge(&mut self, other: &Film) {
+        if !other.splat.is_empty() {
+            self.add_splats(&other.splat, other.splat_spp);
+        }
         for oy in 0..other.height {
             let y = other.y0 + oy as i64 - self.y0;
             if y < 0 || y >= self.height as i64 {
@@ -230,14 +279,21 @@ impl Film {
         self.weight[y * self.width + x]
     }
 
-    /// The image: weighted sums divided by weights (pixels with no weight are black).
+    /// The image: weighted sums divided by weights (pixels with no weight are black), plus
+    /// the splatted light over its samples per pixel.
     pub fn resolve(&self) -> HdrImage {
-        let pixels = self
+        let mut pixels: Vec<Rgb> = self
             .sum
             .iter()
             .zip(&self.weight)
             .map(|(s, &w)| if w > 0.0 { Rgb::new(s[0], s[1], s[2]) / w } else { Rgb::ZERO })
             .collect();
+        if self.splat_spp > 0 {
+            let k = 1.0 / self.splat_spp as f32;
+            for (p, s) in pixels.iter_mut().zip(&self.splat) {
+                *p += Rgb::new(s[0], s[1], s[2]) * k;
+            }
+        }
         HdrImage { width: self.width, height: self.height, pixels }
     }
 
@@ -260,6 +316,8 @@ impl Film {
             cut: filter.cutoff(),
             sum,
             weight,
+            splat: Vec::new(),
+            splat_spp: 0,
         })
     }
 

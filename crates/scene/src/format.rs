@@ -359,11 +359,12 @@ impl Builder<'_> {
                 "raycast" => SceneMethod::Raycast,
                 "whitted" => SceneMethod::Whitted,
                 "path" => SceneMethod::Path,
+                "bdpt" => SceneMethod::Bdpt,
                 "radiosity" => SceneMethod::Radiosity,
                 "raster" => SceneMethod::Raster,
                 other => {
                     return Err(self.err(format!(
-                        "render.method: unknown method '{other}' (raycast, whitted, path, radiosity, raster)"
+                        "render.method: unknown method '{other}' (raycast, whitted, path, bdpt, radiosity, raster)"
                     )));
                 }
             })),

@@ -651,9 +651,14 @@ impl Loader {
                 ));
             }
         };
+        // Mitsuba's particle tracer (light tracing) renders what bidirectional path tracing does.
         self.scene.settings.integrator = Some(SceneIntegrator {
-            method: SceneMethod::Path,
-            fallback_from: matches!(p.ty.as_str(), "bdpt" | "ptracer").then(|| p.ty.clone()),
+            method: if matches!(p.ty.as_str(), "bdpt" | "ptracer") {
+                SceneMethod::Bdpt
+            } else {
+                SceneMethod::Path
+            },
+            fallback_from: (p.ty == "ptracer").then(|| p.ty.clone()),
         });
         if p.bool(d, "hide_emitters", false)? {
             return Err(d.err(n, "hide_emitters is not supported"));

@@ -912,14 +912,18 @@ impl Loader {
         self.check_unused(p, &format!("Integrator \"{ty}\""))?;
         // pbrt counts bounces (0: emitters only); Prism counts path segments (1: emitters only).
         self.scene.settings.max_depth = depth as u32 + 1;
-        // Prism's path tracer solves what pbrt's path tracers solve; the others (bidirectional,
-        // photon mapping, Metropolis, light tracing) converge to the same image, which the
-        // path tracer renders too, only slower where light is hard to find.
-        let exact = matches!(ty, "path" | "volpath" | "simplepath" | "simplevolpath");
-        self.scene.settings.integrator = Some(SceneIntegrator {
-            method: SceneMethod::Path,
-            fallback_from: (!exact).then(|| ty.to_string()),
-        });
+        // Prism's path tracer solves what pbrt's path tracers solve, and its bidirectional path
+        // tracer what pbrt's does. Photon mapping, Metropolis and light tracing converge to the
+        // same image, which bidirectional path tracing renders too (the nearest kin: it finds
+        // light through caustics and openings as they do); random walks to the path tracer.
+        let (method, exact) = match ty {
+            "path" | "volpath" | "simplepath" | "simplevolpath" => (SceneMethod::Path, true),
+            "bdpt" => (SceneMethod::Bdpt, true),
+            "mlt" | "sppm" | "lightpath" => (SceneMethod::Bdpt, false),
+            _ => (SceneMethod::Path, false),
+        };
+        self.scene.settings.integrator =
+            Some(SceneIntegrator { method, fallback_from: (!exact).then(|| ty.to_string()) });
 
         Ok(())
     }

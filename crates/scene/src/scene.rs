@@ -113,6 +113,8 @@ pub enum SceneMethod {
     Raycast,
     Whitted,
     Path,
+    /// Bidirectional path tracing.
+    Bdpt,
     Radiosity,
     Raster,
 }

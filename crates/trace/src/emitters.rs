@@ -89,6 +89,25 @@ pub struct LightSample {
     /// Density of having drawn this direction, per unit solid angle at the shading point
     /// (the pick of the light included).
     pub pdf: f32,
+    /// The light's unit normal at the point (for bidirectional methods' densities).
+    pub normal: Vec3A,
+    /// The density per unit area with which [`Emitters::sample_emission`] starts a light
+    /// path at this point (the pick included): bidirectional methods weight by it.
+    pub pdf_area: f32,
+    /// Whether the light emits from both sides.
+    pub two_sided: bool,
+}
+
+/// A point drawn on the lights to start a light path from (bidirectional methods).
+#[derive(Clone, Copy, Debug)]
+pub struct EmissionPoint {
+    pub point: Vec3A,
+    pub normal: Vec3A,
+    pub radiance: Rgb,
+    /// Density per unit area, the pick of the light included.
+    pub pdf_area: f32,
+    /// Whether both sides emit.
+    pub two_sided: bool,
 }
 
 /// Whether a flat light of this area and normal, its centre at `d` from the shading point,
@@ -256,6 +275,12 @@ impl Emitters {
         self.list.len()
     }
 
+    /// The lights' power up to a constant: pi times the sum of area times luminance (the
+    /// flux of one-sided Lambertian emitters).
+    pub fn power(&self) -> f32 {
+        std::f32::consts::PI * self.total
+    }
+
     /// Pick an emitter (by `u_pick`) and a point on it (by `u`) for the shading point `p`.
     /// `None` when the point drawn does not light `p` (its emitting side faces away).
     #[inline(always)]
@@ -334,13 +359,55 @@ impl Emitters {
             target: offset_toward(point, normal, wi),
             radiance: e.radiance,
             pdf,
+            normal,
+            pdf_area: e.pdf_area,
+            two_sided: e.two_sided,
         })
     }
 
-    /// The density per solid angle at `p` with which [`Self::sample`] draws the point of a
-    /// light that a ray from `p` hit, or `None` if that surface is not sampled as a light.
+    /// The emitter `u_pick` chooses (in proportion to power, as [`Self::sample`] does).
     #[inline]
-    pub fn pdf(&self, p: Vec3A, hit: &Hit) -> Option<f32> {
+    fn pick(&self, u_pick: f32) -> usize {
+        let target = u_pick * self.total;
+        self.cdf.partition_point(|&c| c <= target).min(self.list.len() - 1)
+    }
+
+    /// A point drawn uniformly by area on an emitter picked in proportion to its power:
+    /// where a light path starts. `None` without emitters.
+    pub fn sample_emission(&self, u_pick: f32, u: Vec2) -> Option<EmissionPoint> {
+        if self.list.is_empty() {
+            return None;
+        }
+        let e = &self.list[self.pick(u_pick)];
+        let (point, normal) = match e.piece {
+            Piece::Triangle { p0, e1, e2, normal, .. } => {
+                let b = uniform_triangle(u);
+                (p0 + e1 * b.x + e2 * b.y, normal)
+            }
+            Piece::Parallelogram { p0, e1, e2, normal } => (p0 + e1 * u.x + e2 * u.y, normal),
+            Piece::Rectangle { p0, x, lx, y, ly, normal } => (p0 + x * (lx * u.x) + y * (ly * u.y), normal),
+            Piece::Sphere { center, radius } => {
+                let n = uniform_sphere(u);
+                (center + n * radius, n)
+            }
+            Piece::Disc { center, normal, radius } => {
+                let (a, b) = orthonormal_basis(normal);
+                let d = concentric_disc(u) * radius;
+                (center + a * d.x + b * d.y, normal)
+            }
+        };
+        Some(EmissionPoint {
+            point,
+            normal,
+            radiance: e.radiance,
+            pdf_area: e.pdf_area,
+            two_sided: e.two_sided,
+        })
+    }
+
+    /// The emitter a hit is on.
+    #[inline]
+    fn emitter_of(&self, hit: &Hit) -> Option<&Emitter> {
         let i = match hit.prim {
             HitPrim::Triangle(t) => {
                 let k = self.by_triangle.binary_search_by_key(&t, |&(t, _)| t).ok()?;
@@ -348,7 +415,22 @@ impl Emitters {
             }
             HitPrim::Analytic(a) => *self.by_analytic.get(a as usize)?,
         };
-        let e = self.list.get(i as usize)?;
+        self.list.get(i as usize)
+    }
+
+    /// The density per unit area with which [`Self::sample_emission`] draws the point of a
+    /// hit, and whether the light emits from both sides; `None` if that surface is not
+    /// sampled as a light.
+    #[inline]
+    pub fn emission_pdf(&self, hit: &Hit) -> Option<(f32, bool)> {
+        self.emitter_of(hit).map(|e| (e.pdf_area, e.two_sided))
+    }
+
+    /// The density per solid angle at `p` with which [`Self::sample`] draws the point of a
+    /// light that a ray from `p` hit, or `None` if that surface is not sampled as a light.
+    #[inline]
+    pub fn pdf(&self, p: Vec3A, hit: &Hit) -> Option<f32> {
+        let e = self.emitter_of(hit)?;
         let pick = e.pdf_area * e.area;
         match e.piece {
             Piece::Sphere { center, radius } => {

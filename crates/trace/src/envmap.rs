@@ -12,6 +12,9 @@ pub struct EnvMap {
     scale: f32,
     /// Cumulative distribution over pixels (row-major), ending at 1.
     cdf: Vec<f32>,
+    /// The integral of luminance over the sphere: how bright the map is as a light, for
+    /// choosing between it and other lights by power.
+    power: f32,
 }
 
 pub use prism_core::latlong::{dir_to_uv, uv_to_dir};
@@ -33,7 +36,15 @@ impl EnvMap {
         for c in &mut cdf {
             *c /= total;
         }
-        EnvMap { image, scale, cdf }
+        // Each pixel subtends (2 pi / w) (pi / h) sin theta steradians.
+        let power = (acc * 2.0 * (PI as f64).powi(2) / (w * h).max(1) as f64) as f32 * scale;
+        EnvMap { image, scale, cdf, power }
+    }
+
+    /// The integral of the map's luminance over all directions (W / m^2 of a surface
+    /// facing every way, for choosing lights by power).
+    pub fn power(&self) -> f32 {
+        self.power
     }
 
     /// Radiance arriving from direction `d` (nearest pixel).

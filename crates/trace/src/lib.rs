@@ -2,6 +2,7 @@
 //! tiled, deterministic render loop ([`render`]), and the integrators: `raycast` (primary
 //! rays and local illumination) and `whitted` (recursive reflection and refraction).
 
+pub mod bdpt;
 pub mod bsdf;
 pub mod emitters;
 pub mod envmap;

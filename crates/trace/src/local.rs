@@ -140,7 +140,7 @@ impl Local<'_> {
             } else {
                 r.next_2d()
             };
-            let LightSample { wi, target, radiance, pdf } = self.emitters.sample(p, u_pick, u)?;
+            let LightSample { wi, target, radiance, pdf, .. } = self.emitters.sample(p, u_pick, u)?;
             let cos = ns.dot(wi);
             if cos <= 0.0 || ng.dot(wi) <= 0.0 {
                 return None;

@@ -328,7 +328,7 @@ impl PathTracer<'_> {
                     l += f * le * (w / light_pdf) * tr;
                 }
             }
-        } else if let Some(LightSample { wi, target, radiance, pdf }) =
+        } else if let Some(LightSample { wi, target, radiance, pdf, .. }) =
             self.emitters.sample(p, (u_pick - p_env) / (1.0 - p_env), u)
             && let Some((f, scatter_pdf)) = scatter(wi)
             && f.max_element() > 0.0
@@ -365,7 +365,7 @@ impl PathTracer<'_> {
     /// `None` if a surface blocks it, else the media's transmittance, through any interfaces
     /// on the way (which switch the medium).
     #[inline]
-    fn feeler(&self, feeler: &Ray, media_in: MediumStack) -> Option<Rgb> {
+    pub(crate) fn feeler(&self, feeler: &Ray, media_in: MediumStack) -> Option<Rgb> {
         if !self.media.has_interfaces() {
             if self.world.occluded(feeler) {
                 return None;

@@ -62,6 +62,8 @@ pub struct RenderOutput {
     pub complete: bool,
     pub tiles_done: usize,
     pub tiles_total: usize,
+    /// `bdpt` with strategy images asked for: each strategy's images.
+    pub strategies: Vec<crate::bdpt::strategies::StrategyImage>,
 }
 
 /// Most levels of adaptive refinement (a 9 x 9 lattice of samples per pixel).
@@ -151,7 +153,14 @@ where
         stats += *s;
         tiles_done += 1;
     }
-    RenderOutput { film, stats, complete: tiles_done == tiles.len(), tiles_done, tiles_total: tiles.len() }
+    RenderOutput {
+        film,
+        stats,
+        complete: tiles_done == tiles.len(),
+        tiles_done,
+        tiles_total: tiles.len(),
+        strategies: Vec::new(),
+    }
 }
 
 /// Position of sample `s` of `n` inside the unit pixel.

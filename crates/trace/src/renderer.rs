@@ -1,12 +1,19 @@
 //! One entry point for every ray-tracing method: build the world once, pick the integrator
 //! once per render (a `match`, not a virtual call per ray), run the render loop.
 
+use crate::bdpt::camera::CameraImportance;
+use crate::bdpt::lights::LightSet;
+use crate::bdpt::splat::SplatBuffer;
+use crate::bdpt::strategies::StrategyImages;
+use crate::bdpt::{Bdpt, BdptOptions};
 use crate::emitters::Emitters;
 use crate::envmap::EnvMap;
 use crate::local::{LightSampling, Local, SpecularModel};
 use crate::media::Media;
+use crate::path::PathTracer as Tracer;
 use crate::path::{PathOptions, PathTracer};
 use crate::raycast::Raycast;
+use crate::render::PixelSampling;
 use crate::render::{RenderOptions, RenderOutput, render};
 use crate::whitted::{Whitted, WhittedOptions};
 use crate::world::{AccelKind, World};
@@ -23,6 +30,9 @@ pub enum Method {
     Whitted,
     /// Monte Carlo path tracing of the rendering equation (Kajiya 1986).
     Path,
+    /// Bidirectional path tracing (Veach 1997): light and camera subpaths joined at every
+    /// pair of vertices, weighted by multiple importance sampling.
+    Bdpt,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -35,6 +45,9 @@ pub struct RendererOptions {
     pub path: PathOptions,
     /// Ray-marching steps through participating media.
     pub media_steps: u32,
+    /// `bdpt`: also keep each strategy (s, t) of paths up to this many segments as its own
+    /// image (0: none).
+    pub strategy_images: usize,
 }
 
 /// A scene made ready for ray tracing.
@@ -91,6 +104,19 @@ impl<'a> Renderer<'a> {
                 };
                 render(camera, &opts.render, cancel, progress, |r, s, st| pt.radiance(r, s, st))
             }
+            Method::Bdpt => {
+                let pt = PathTracer {
+                    world: &self.world,
+                    emitters: &self.emitters,
+                    lights: &self.scene.lights,
+                    media: &media,
+                    background,
+                    env: env.as_ref(),
+                    footprint: camera.pixel_footprint(),
+                    opts: opts.path,
+                };
+                self.render_bdpt(pt, opts, cancel, progress)
+            }
             Method::Whitted => {
                 let wt = Whitted {
                     local,
@@ -103,5 +129,54 @@ impl<'a> Renderer<'a> {
                 render(camera, &opts.render, cancel, progress, |r, s, st| wt.radiance(r, s, st))
             }
         }
+    }
+}
+
+impl Renderer<'_> {
+    /// Bidirectional path tracing: the camera strategies go through the tiled render loop,
+    /// light tracing's splats into one buffer that joins the film at the end.
+    fn render_bdpt(
+        &self,
+        pt: Tracer<'_>,
+        opts: &RendererOptions,
+        cancel: &AtomicBool,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> RenderOutput {
+        let camera = &self.scene.camera;
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let splats = SplatBuffer::new(w, h);
+        let images = (opts.strategy_images > 0).then(|| StrategyImages::new(w, h, opts.strategy_images));
+        let bounds = self.world.bounds;
+        let lights = LightSet::new(&self.emitters, pt.env, &self.scene.lights, (bounds.min, bounds.max));
+        let bdpt = Bdpt {
+            pt,
+            lights,
+            camera: CameraImportance::new(camera),
+            splats: &splats,
+            strategies: images.as_ref(),
+            opts: BdptOptions { max_depth: opts.path.max_depth, blinn: opts.path.blinn },
+        };
+        // Splats are normalised by the samples per pixel, which adaptive sampling lacks.
+        let mut render_opts = opts.render.clone();
+        if matches!(render_opts.sampling, PixelSampling::Adaptive { .. }) {
+            render_opts.sampling = PixelSampling::Jittered;
+        }
+        let mut out = render(camera, &render_opts, cancel, progress, |r, s, st| bdpt.radiance(r, s, st));
+        // A cancelled pass traced light paths from the finished tiles only.
+        let share = out.tiles_done as f64 / out.tiles_total.max(1) as f64;
+        if share > 0.0 {
+            let mut layer = splats.to_rgb();
+            if !out.complete {
+                let k = (1.0 / share) as f32;
+                for c in layer.iter_mut().flatten() {
+                    *c *= k;
+                }
+            }
+            out.film.add_splats(&layer, render_opts.spp);
+        }
+        if let Some(images) = images {
+            out.strategies = images.images(render_opts.spp);
+        }
+        out
     }
 }
