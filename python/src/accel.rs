@@ -7,7 +7,7 @@
 //! length (o + t d), and a hit counts for tmin <= t <= tmax. Prism traces unit directions,
 //! so the bounds are scaled by |d| on the way in and t divided by it on the way out.
 
-use crate::arrays::{Floats, describe, floats, vec3_rows};
+use crate::arrays::{F32Array1, F32Array2, Floats, I32Array1, describe, floats, vec3_rows};
 use crate::errors::value_error;
 use glam::Vec3A;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -87,7 +87,10 @@ fn per_ray<'py>(obj: &Bound<'py, PyAny>, what: &str, n: usize) -> PyResult<PerRa
         return Ok(PerRay::All(v));
     }
     let f = floats(obj, what, 0).map_err(|_| {
-        value_error(format!("{what}: expected a number or a float array of shape ({n},), got {}", describe(obj)))
+        value_error(format!(
+            "{what}: expected a number or a float array of shape ({n},), got {}",
+            describe(obj)
+        ))
     })?;
     if f.as_slice().len() != n {
         return Err(value_error(format!("{what}: expected shape ({n},), got {}", describe(obj))));
@@ -192,7 +195,12 @@ impl AccelScene {
     /// (N, 3)). Triangle ids in results are rows of `faces`.
     #[new]
     #[pyo3(signature = (vertices, faces, structure="bvh"))]
-    fn new(py: Python<'_>, vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>, structure: &str) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        vertices: &Bound<'_, PyAny>,
+        faces: &Bound<'_, PyAny>,
+        structure: &str,
+    ) -> PyResult<Self> {
         let v = vec3_rows(vertices, "vertices")?;
         let f = crate::arrays::faces(faces, "faces", v.len())?;
         let tris = Triangles(
@@ -213,7 +221,11 @@ impl AccelScene {
                 "bvh-spatial" => Index::Wide(WideTriangleBvh8::build_spatial(&tris.0)),
                 "bvh-sphere" => Index::Sphere(SphereBvh::build(&bounds())),
                 "grid" => Index::Grid(Grid::build(&tris, Grid::DEFAULT_DENSITY)),
-                "octree" => Index::Octree(Octree::build(&tris, Octree::DEFAULT_MAX_PER_LEAF, Octree::DEFAULT_MAX_DEPTH)),
+                "octree" => Index::Octree(Octree::build(
+                    &tris,
+                    Octree::DEFAULT_MAX_PER_LEAF,
+                    Octree::DEFAULT_MAX_DEPTH,
+                )),
                 "kdtree" => Index::Kd(KdTree::build(&tris)),
                 _ => Index::Brute,
             }
@@ -246,11 +258,16 @@ impl AccelScene {
         directions: &Bound<'py, PyAny>,
         tmin: Option<&Bound<'py, PyAny>>,
         tmax: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<i32>>, Bound<'py, PyArray2<f32>>)> {
+    ) -> PyResult<(F32Array1<'py>, I32Array1<'py>, F32Array2<'py>)> {
         let zero = 0.0f32.into_pyobject(py)?.into_any();
         let inf = f32::INFINITY.into_pyobject(py)?.into_any();
         let (o, d, t0, t1) = self.rays(origins, directions, tmin.unwrap_or(&zero), tmax.unwrap_or(&inf))?;
-        let rays = Rays { origins: o.as_slice(), dirs: d.as_slice(), tmin: bound_parts(&t0), tmax: bound_parts(&t1) };
+        let rays = Rays {
+            origins: o.as_slice(),
+            dirs: d.as_slice(),
+            tmin: bound_parts(&t0),
+            tmax: bound_parts(&t1),
+        };
         let n = rays.len();
         let t_arr = PyArray1::<f32>::zeros(py, n, false);
         let id_arr = PyArray1::<i32>::zeros(py, n, false);
@@ -311,7 +328,12 @@ impl AccelScene {
         let zero = 0.0f32.into_pyobject(py)?.into_any();
         let inf = f32::INFINITY.into_pyobject(py)?.into_any();
         let (o, d, t0, t1) = self.rays(origins, directions, tmin.unwrap_or(&zero), tmax.unwrap_or(&inf))?;
-        let rays = Rays { origins: o.as_slice(), dirs: d.as_slice(), tmin: bound_parts(&t0), tmax: bound_parts(&t1) };
+        let rays = Rays {
+            origins: o.as_slice(),
+            dirs: d.as_slice(),
+            tmin: bound_parts(&t0),
+            tmax: bound_parts(&t1),
+        };
         let out = PyArray1::<bool>::zeros(py, rays.len(), false);
         {
             let mut rw = out.readwrite();
@@ -340,4 +362,3 @@ impl AccelScene {
         format!("prism.accel.Scene({} triangles, structure={:?})", self.tris.0.len(), self.structure)
     }
 }
-

@@ -10,12 +10,19 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
+/// Result arrays, by dtype and rank.
+pub type F32Array1<'py> = Bound<'py, numpy::PyArray1<f32>>;
+pub type F32Array2<'py> = Bound<'py, PyArray2<f32>>;
+pub type I32Array1<'py> = Bound<'py, numpy::PyArray1<i32>>;
+pub type I32Array2<'py> = Bound<'py, PyArray2<i32>>;
+
 /// "float64 array of shape (3, 2)", or the Python type name of something that is no array.
 pub fn describe(obj: &Bound<'_, PyAny>) -> String {
     match obj.cast::<PyUntypedArray>() {
         Ok(a) => {
             let shape: Vec<String> = a.shape().iter().map(|n| n.to_string()).collect();
-            let shape = if shape.len() == 1 { format!("({},)", shape[0]) } else { format!("({})", shape.join(", ")) };
+            let shape =
+                if shape.len() == 1 { format!("({},)", shape[0]) } else { format!("({})", shape.join(", ")) };
             format!("{} array of shape {shape}", a.dtype())
         }
         Err(_) => obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into()),
@@ -53,7 +60,12 @@ impl Floats<'_> {
 /// `expected` describes it for the error message.
 pub fn floats<'py>(obj: &Bound<'py, PyAny>, what: &str, cols: usize) -> PyResult<Floats<'py>> {
     let expected = if cols == 0 { "(N,)".to_string() } else { format!("(N, {cols})") };
-    let refuse = || value_error(format!("{what}: expected a float32 or float64 array of shape {expected}, got {}", describe(obj)));
+    let refuse = || {
+        value_error(format!(
+            "{what}: expected a float32 or float64 array of shape {expected}, got {}",
+            describe(obj)
+        ))
+    };
     let shape = shape_of(obj).ok_or_else(refuse)?;
     let ok = if cols == 0 { shape.len() == 1 } else { shape.len() == 2 && shape[1] == cols };
     if !ok {
@@ -134,9 +146,14 @@ pub fn vec3_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec3> {
 }
 
 /// A new `(rows, cols)` float32 array holding `data` (row-major), owned by numpy.
-pub fn new_f32_2d<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+pub fn new_f32_2d<'py>(
+    py: Python<'py>,
+    data: &[f32],
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let a = PyArray1::from_slice(py, data);
-    Ok(a.reshape([rows, cols])?)
+    a.reshape([rows, cols])
 }
 
 /// Points as a new `(N, 3)` float32 array.
@@ -148,5 +165,5 @@ pub fn vec3_array<'py>(py: Python<'py>, v: &[Vec3]) -> PyResult<Bound<'py, PyArr
 pub fn faces_array<'py>(py: Python<'py>, f: &[[u32; 3]]) -> PyResult<Bound<'py, PyArray2<i32>>> {
     // (Indices stay below 2^31: no mesh that large fits in memory.)
     let flat: &[i32] = bytemuck::cast_slice(f);
-    Ok(PyArray1::from_slice(py, flat).reshape([f.len(), 3])?)
+    PyArray1::from_slice(py, flat).reshape([f.len(), 3])
 }

@@ -18,15 +18,26 @@ pub fn image_read<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, Py
     require_exists(&path)?;
     let img = py.detach(|| read_image(&path)).map_err(to_py)?;
     let flat: &[f32] = bytemuck::cast_slice(&img.pixels);
-    Ok(PyArray1::from_slice(py, flat).reshape([img.height, img.width, 3])?)
+    PyArray1::from_slice(py, flat).reshape([img.height, img.width, 3])
 }
 
 /// Writes a linear (H, W, 3) or (H, W, 4) (alpha dropped) float array by extension:
 /// `.png` (tone mapped, sRGB 8-bit), `.exr`, `.pfm`, `.hdr`.
 #[pyfunction]
 #[pyo3(signature = (path, image, exposure=0.0, tonemap="clamp"))]
-pub fn image_write(py: Python<'_>, path: PathBuf, image: &Bound<'_, PyAny>, exposure: f32, tonemap: &str) -> PyResult<()> {
-    let refuse = || value_error(format!("image: expected a float array of shape (H, W, 3) or (H, W, 4), got {}", describe(image)));
+pub fn image_write(
+    py: Python<'_>,
+    path: PathBuf,
+    image: &Bound<'_, PyAny>,
+    exposure: f32,
+    tonemap: &str,
+) -> PyResult<()> {
+    let refuse = || {
+        value_error(format!(
+            "image: expected a float array of shape (H, W, 3) or (H, W, 4), got {}",
+            describe(image)
+        ))
+    };
     let shape = crate::arrays::shape_of(image).ok_or_else(refuse)?;
     if shape.len() != 3 || !(shape[2] == 3 || shape[2] == 4) {
         return Err(refuse());

@@ -2,7 +2,7 @@
 //! with scikit-image's signature, axis order and return values (a drop-in replacement),
 //! and `isolines` on 2-D arrays.
 
-use crate::arrays::{describe, faces_array, shape_of, vec3_array};
+use crate::arrays::{F32Array1, F32Array2, I32Array2, describe, faces_array, shape_of, vec3_array};
 use crate::errors::{to_py, value_error};
 use crate::volume::{PyVolume, from_array, volume_arg};
 use glam::Vec3;
@@ -12,14 +12,15 @@ use prism_volume::iso::{Field2, IsoOptions, extract_any};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
-
 fn check_level(vol: &PyVolume, level: f32) -> PyResult<()> {
     let (lo, hi) = vol.prepared.value_range();
     if !level.is_finite() {
         return Err(value_error(format!("level {level}: must be a finite number")));
     }
     if level < lo || level > hi {
-        return Err(value_error(format!("level {level}: surface level must be within the volume's value range {lo} .. {hi}")));
+        return Err(value_error(format!(
+            "level {level}: surface level must be within the volume's value range {lo} .. {hi}"
+        )));
     }
     Ok(())
 }
@@ -27,7 +28,7 @@ fn check_level(vol: &PyVolume, level: f32) -> PyResult<()> {
 fn extract(py: Python<'_>, vol: &PyVolume, level: f32, normals: bool) -> PyResult<prism_core::Mesh> {
     check_level(vol, level)?;
     let v = vol.volume();
-    let out = py.detach(|| extract_any(v, &[level], &IsoOptions { normals, color: None })).map_err(to_py)?;
+    let out = py.detach(|| extract_any(v, &[level], &IsoOptions { normals, color: None }).map_err(to_py))?;
     Ok(out.mesh)
 }
 
@@ -43,7 +44,7 @@ pub fn isosurface<'py>(
     volume: &Bound<'py, PyAny>,
     level: Option<f32>,
     normals: bool,
-) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<i32>>, Option<Bound<'py, PyArray2<f32>>>)> {
+) -> PyResult<(F32Array2<'py>, I32Array2<'py>, Option<F32Array2<'py>>)> {
     let vol = volume_arg(volume)?;
     let vol = vol.get();
     let level = level.unwrap_or_else(|| {
@@ -72,7 +73,7 @@ pub fn marching_cubes<'py>(
     allow_degenerate: bool,
     method: &str,
     mask: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<i32>>, Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f32>>)> {
+) -> PyResult<(F32Array2<'py>, I32Array2<'py>, F32Array2<'py>, F32Array1<'py>)> {
     let _ = allow_degenerate;
     if !matches!(method, "lewiner" | "lorensen") {
         return Err(value_error(format!("method {method:?}: expected \"lewiner\" or \"lorensen\"")));
@@ -86,7 +87,9 @@ pub fn marching_cubes<'py>(
     let flip = match gradient_direction {
         "descent" => false,
         "ascent" => true,
-        g => return Err(value_error(format!("gradient_direction {g:?}: expected \"descent\" or \"ascent\""))),
+        g => {
+            return Err(value_error(format!("gradient_direction {g:?}: expected \"descent\" or \"ascent\"")));
+        }
     };
     let (s0, s1, s2) = spacing;
     if ![s0, s1, s2].iter().all(|s| s.is_finite() && *s > 0.0) {
@@ -113,13 +116,19 @@ pub fn marching_cubes<'py>(
             .iter()
             .map(|p| v.sample_trilinear(Vec3::new(p.x / s2, p.y / s1, p.z / s0)))
             .collect();
-        // Reversing the axes mirrors the mesh; swapping two corners keeps each triangle's
-        // orientation relative to its normals (and "ascent" flips both).
+        // Reversing the axes mirrors the mesh, which turns Prism's counter-clockwise
+        // triangles clockwise seen from the lower values: scikit-image's winding (measured:
+        // its face normals point against its vertex normals). "ascent" flips both.
         let faces: Vec<[u32; 3]> =
-            mesh.indices.iter().map(|t| if flip { *t } else { [t[0], t[2], t[1]] }).collect();
+            mesh.indices.iter().map(|t| if flip { [t[0], t[2], t[1]] } else { *t }).collect();
         (verts, normals, values, faces)
     });
-    Ok((vec3_array(py, &verts)?, faces_array(py, &faces)?, vec3_array(py, &normals)?, PyArray1::from_vec(py, values)))
+    Ok((
+        vec3_array(py, &verts)?,
+        faces_array(py, &faces)?,
+        vec3_array(py, &normals)?,
+        PyArray1::from_vec(py, values),
+    ))
 }
 
 /// The isolines of a 2-D array (indexed [y, x]) at `level`: a list of float32 (M, 2)
@@ -127,13 +136,22 @@ pub fn marching_cubes<'py>(
 /// its first point at the end. With a sequence of levels, a list of such lists.
 #[pyfunction]
 #[pyo3(signature = (field, level))]
-pub fn isolines<'py>(py: Python<'py>, field: &Bound<'py, PyAny>, level: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
+pub fn isolines<'py>(
+    py: Python<'py>,
+    field: &Bound<'py, PyAny>,
+    level: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyList>> {
     let shape = shape_of(field).filter(|s| s.len() == 2).ok_or_else(|| {
         value_error(format!("field: expected a 2-D array of shape (H, W), got {}", describe(field)))
     })?;
     let np = py.import("numpy")?;
     let data = np.call_method1("ascontiguousarray", (field, "float32"))?;
-    let data: Vec<f32> = data.cast::<PyArrayDyn<f32>>()?.readonly().as_slice().map_err(|e| value_error(e.to_string()))?.to_vec();
+    let data: Vec<f32> = data
+        .cast::<PyArrayDyn<f32>>()?
+        .readonly()
+        .as_slice()
+        .map_err(|e| value_error(e.to_string()))?
+        .to_vec();
     let f = Field2::new(shape[1], shape[0], data).map_err(to_py)?;
     let one = |py: Python<'py>, value: f32| -> PyResult<Bound<'py, PyList>> {
         if !value.is_finite() {
@@ -162,4 +180,3 @@ pub fn isolines<'py>(py: Python<'py>, field: &Bound<'py, PyAny>, level: &Bound<'
     let all: Vec<Bound<'py, PyList>> = levels.into_iter().map(|v| one(py, v)).collect::<PyResult<_>>()?;
     PyList::new(py, all)
 }
-

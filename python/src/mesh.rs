@@ -17,10 +17,20 @@ use std::path::PathBuf;
 pub fn mesh_load<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
     require_exists(&path)?;
     let imported = py.detach(|| prism_scene::mesh_io::load_mesh_file(&path)).map_err(to_py)?;
-    mesh_dict(py, &imported.mesh, imported.materials.iter().map(|m| m.name.clone()).collect(), imported.warnings)
+    mesh_dict(
+        py,
+        &imported.mesh,
+        imported.materials.iter().map(|m| m.name.clone()).collect(),
+        imported.warnings,
+    )
 }
 
-pub fn mesh_dict<'py>(py: Python<'py>, m: &Mesh, materials: Vec<String>, warnings: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
+pub fn mesh_dict<'py>(
+    py: Python<'py>,
+    m: &Mesh,
+    materials: Vec<String>,
+    warnings: Vec<String>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("vertices", vec3_array(py, &m.positions)?)?;
     d.set_item("faces", faces_array(py, &m.indices)?)?;
@@ -86,4 +96,3 @@ pub fn mesh_save(
     mesh.validate(&path.display().to_string()).map_err(to_py)?;
     py.detach(|| prism_scene::mesh_io::write_mesh_file(&path, &mesh)).map_err(to_py)
 }
-

@@ -13,7 +13,9 @@ use prism_trace::local::{LightSampling, SpecularModel};
 use prism_trace::optics::FresnelMode;
 use prism_trace::path::PathOptions;
 use prism_trace::whitted::WhittedOptions;
-use prism_trace::{AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions, render as trace};
+use prism_trace::{
+    AccelKind, Method, PixelSampling, RenderOptions, Renderer, RendererOptions, render as trace,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::AtomicBool;
@@ -22,7 +24,7 @@ const MAX_SPP: u32 = 1 << 20;
 
 fn image_array<'py>(py: Python<'py>, img: &HdrImage) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let flat: &[f32] = bytemuck::cast_slice(&img.pixels);
-    Ok(PyArray1::from_slice(py, flat).reshape([img.height, img.width, 3])?)
+    PyArray1::from_slice(py, flat).reshape([img.height, img.width, 3])
 }
 
 fn method_of(method: Option<&str>, scene: &prism_scene::Scene) -> PyResult<Method> {
@@ -52,7 +54,9 @@ fn sampler_of(sampler: Option<&str>, scene: &prism_scene::Scene) -> PyResult<Sam
         Some("halton") => SamplerKind::Halton,
         Some("sobol") => SamplerKind::Sobol,
         Some(s) => {
-            return Err(value_error(format!("sampler {s:?}: expected independent, stratified, halton or sobol")));
+            return Err(value_error(format!(
+                "sampler {s:?}: expected independent, stratified, halton or sobol"
+            )));
         }
         None => match scene.settings.sampler {
             None | Some(SceneSampler::Independent) => SamplerKind::Independent,
@@ -178,8 +182,8 @@ fn aux_buffers(renderer: &Renderer, opts: &RendererOptions) -> (HdrImage, HdrIma
             Vec3::from(n)
         })
     });
-    let depth =
-        trace(camera, &ro, &cancel, &none, |r, _, _| world.intersect(r).map_or(Rgb::ZERO, |h| Rgb::splat(h.t)));
+    let depth = trace(camera, &ro, &cancel, &none, |r, _, _| {
+        world.intersect(r).map_or(Rgb::ZERO, |h| Rgb::splat(h.t))
+    });
     (albedo.film.resolve(), normal.film.resolve(), depth.film.resolve())
 }
-

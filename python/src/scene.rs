@@ -36,7 +36,11 @@ fn rgb_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Rgb> {
 }
 
 fn unit(v: f32, what: &str) -> PyResult<f32> {
-    if (0.0..=1.0).contains(&v) { Ok(v) } else { Err(value_error(format!("{what} {v}: must be between 0 and 1"))) }
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(value_error(format!("{what} {v}: must be between 0 and 1")))
+    }
 }
 
 /// A material from keyword arguments: `diffuse`, `specular`, `shininess`, `mirror`,
@@ -200,7 +204,14 @@ impl PyScene {
     #[new]
     #[pyo3(signature = (name="scene", width=256, height=256))]
     fn new(name: &str, width: u32, height: u32) -> PyResult<Self> {
-        let cam = pinhole(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 40.0, check_size(width, "width")?, check_size(height, "height")?)?;
+        let cam = pinhole(
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::ZERO,
+            Vec3::Y,
+            40.0,
+            check_size(width, "width")?,
+            check_size(height, "height")?,
+        )?;
         Ok(PyScene { scene: Scene::new(name, cam) })
     }
 
@@ -209,7 +220,8 @@ impl PyScene {
     /// `shininess`, `transparency`, `ior`, `roughness`, `metallic`, `two_sided`.
     #[pyo3(signature = (name=None, **properties))]
     fn add_material(&mut self, name: Option<&str>, properties: Option<&Bound<'_, PyDict>>) -> PyResult<u32> {
-        let name = name.map(str::to_string).unwrap_or_else(|| format!("material {}", self.scene.materials.len()));
+        let name =
+            name.map(str::to_string).unwrap_or_else(|| format!("material {}", self.scene.materials.len()));
         Ok(self.scene.add_material(material_from(&name, properties)?))
     }
 
@@ -244,7 +256,13 @@ impl PyScene {
 
     /// Adds a sphere.
     #[pyo3(signature = (center, radius, material=None, name="sphere"))]
-    fn add_sphere(&mut self, center: &Bound<'_, PyAny>, radius: f32, material: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<()> {
+    fn add_sphere(
+        &mut self,
+        center: &Bound<'_, PyAny>,
+        radius: f32,
+        material: Option<&Bound<'_, PyAny>>,
+        name: &str,
+    ) -> PyResult<()> {
         let c = vec3_arg(center, "center")?;
         if !(radius.is_finite() && radius > 0.0) {
             return Err(value_error(format!("radius {radius}: must be a positive number")));
@@ -263,11 +281,17 @@ impl PyScene {
 
     /// Adds a directional light: `irradiance` (W/m^2) arriving along `direction` (the way
     /// the light travels).
-    fn add_directional_light(&mut self, direction: &Bound<'_, PyAny>, irradiance: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn add_directional_light(
+        &mut self,
+        direction: &Bound<'_, PyAny>,
+        irradiance: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
         let d = vec3_arg(direction, "direction")?
             .try_normalize()
             .ok_or_else(|| value_error("direction: must not be zero"))?;
-        self.scene.lights.push(Light::Directional { direction: d, irradiance: rgb_arg(irradiance, "irradiance")? });
+        self.scene
+            .lights
+            .push(Light::Directional { direction: d, irradiance: rgb_arg(irradiance, "irradiance")? });
         Ok(())
     }
 
@@ -287,7 +311,9 @@ impl PyScene {
             .try_normalize()
             .ok_or_else(|| value_error("direction: must not be zero"))?;
         if !(0.0 <= inner && inner <= outer && outer < 180.0) {
-            return Err(value_error(format!("inner {inner}, outer {outer}: need 0 <= inner <= outer < 180 degrees")));
+            return Err(value_error(format!(
+                "inner {inner}, outer {outer}: need 0 <= inner <= outer < 180 degrees"
+            )));
         }
         self.scene.lights.push(Light::Spot {
             position: p,
@@ -405,4 +431,3 @@ impl PyScene {
         self.scene.summary()
     }
 }
-

@@ -9,7 +9,9 @@
 use crate::arrays::{describe, shape_of, vec3_arg};
 use crate::errors::{require_exists, to_py, value_error};
 use glam::Vec3;
-use numpy::{Element, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods, PyArrayDescrMethods};
+use numpy::{
+    Element, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+};
 use prism_volume::render::PreparedVolume;
 use prism_volume::{
     AnyVolume, Classification, Endian, Histogram, PeakOptions, RawHint, Sample, ScalarType, Volume,
@@ -42,6 +44,9 @@ impl<T> AsRef<[T]> for NumpySamples<T> {
         unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
     }
 }
+
+/// A histogram's counts and bin edges.
+type Histogram1d<'py> = (Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<f64>>);
 
 /// A voxel grid ready for rendering, isosurfaces, isolines and histograms.
 #[pyclass(name = "Volume", module = "prism.volume", frozen)]
@@ -76,7 +81,10 @@ fn share<T: Sample + Element>(array: &Bound<'_, PyAny>, dims: [usize; 3]) -> PyR
 pub fn from_array(array: &Bound<'_, PyAny>, spacing: Vec3, origin: Vec3) -> PyResult<PyVolume> {
     let py = array.py();
     let shape = shape_of(array).ok_or_else(|| {
-        value_error(format!("volume: expected a 3-D numpy array of shape (nz, ny, nx), got {}", describe(array)))
+        value_error(format!(
+            "volume: expected a 3-D numpy array of shape (nz, ny, nx), got {}",
+            describe(array)
+        ))
     })?;
     if shape.len() != 3 {
         return Err(value_error(format!(
@@ -121,7 +129,8 @@ pub fn from_array(array: &Bound<'_, PyAny>, spacing: Vec3, origin: Vec3) -> PyRe
             break;
         }
     }
-    let (mut vol, a) = shared.ok_or_else(|| value_error(format!("volume: cannot use {}", describe(array))))?;
+    let (mut vol, a) =
+        shared.ok_or_else(|| value_error(format!("volume: cannot use {}", describe(array))))?;
     vol.set_geometry(spacing, origin, glam::Mat3::IDENTITY);
     Ok(PyVolume::new(vol, Some(a.unbind())))
 }
@@ -135,7 +144,10 @@ pub fn spacing_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
     let Some(o) = obj else { return Ok(Vec3::ONE) };
     let s = vec3_arg(o, "spacing")?;
     if s.min_element() <= 0.0 {
-        return Err(value_error(format!("spacing: every component must be positive, got {:?}", s.to_array())));
+        return Err(value_error(format!(
+            "spacing: every component must be positive, got {:?}",
+            s.to_array()
+        )));
     }
     Ok(s)
 }
@@ -159,6 +171,7 @@ pub fn from_numpy(
 /// Loads a volume file (raw, NRRD, MetaImage, NIfTI, VTK, DICOM file or folder).
 #[pyfunction]
 #[pyo3(signature = (path, dims=None, dtype=None, endian="little", spacing=None, origin=None, header_bytes=0))]
+#[allow(clippy::too_many_arguments)]
 pub fn load(
     py: Python<'_>,
     path: PathBuf,
@@ -170,12 +183,13 @@ pub fn load(
     header_bytes: u64,
 ) -> PyResult<PyVolume> {
     require_exists(&path)?;
-    let scalar = match dtype {
-        None => None,
-        Some(d) => Some(ScalarType::from_name(d).ok_or_else(|| {
-            value_error(format!("dtype {d:?}: expected uint8, uint16, int16 or float32"))
-        })?),
-    };
+    let scalar =
+        match dtype {
+            None => None,
+            Some(d) => Some(ScalarType::from_name(d).ok_or_else(|| {
+                value_error(format!("dtype {d:?}: expected uint8, uint16, int16 or float32"))
+            })?),
+        };
     let endian = match endian {
         "little" => Endian::Little,
         "big" => Endian::Big,
@@ -190,7 +204,7 @@ pub fn load(
         header_bytes,
         series: None,
     };
-    let vol = py.detach(|| prism_volume::load_volume(&path, &hint)).map_err(to_py)?;
+    let vol = py.detach(|| prism_volume::load_volume(&path, &hint).map_err(to_py))?;
     Ok(py.detach(|| PyVolume::new(vol, None)))
 }
 
@@ -280,15 +294,12 @@ impl PyVolume {
     /// and `bins + 1` bin edges (float64). Integer volumes with `bins` at least their
     /// value span get one bin per value.
     #[pyo3(signature = (bins=256))]
-    fn histogram<'py>(
-        &self,
-        py: Python<'py>,
-        bins: usize,
-    ) -> PyResult<(Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<f64>>)> {
+    fn histogram<'py>(&self, py: Python<'py>, bins: usize) -> PyResult<Histogram1d<'py>> {
         let h = self.histogram_of(py, bins)?;
         let (lo, hi) = h.range();
         let n = h.bins();
-        let edges: Vec<f64> = (0..=n).map(|i| lo as f64 + (hi as f64 - lo as f64) * i as f64 / n as f64).collect();
+        let edges: Vec<f64> =
+            (0..=n).map(|i| lo as f64 + (hi as f64 - lo as f64) * i as f64 / n as f64).collect();
         Ok((PyArray1::from_slice(py, h.counts()), PyArray1::from_vec(py, edges)))
     }
 
@@ -299,7 +310,13 @@ impl PyVolume {
     /// With `labels=True` also returns an array shaped like the volume (uint8) holding
     /// each voxel's material index (255 where none holds it, e.g. NaN).
     #[pyo3(signature = (bins=256, preset="peaks", labels=false))]
-    fn classify<'py>(&self, py: Python<'py>, bins: usize, preset: &str, labels: bool) -> PyResult<Bound<'py, PyAny>> {
+    fn classify<'py>(
+        &self,
+        py: Python<'py>,
+        bins: usize,
+        preset: &str,
+        labels: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let c = match preset {
             "ct" => Classification::ct_hounsfield(),
             "peaks" | "quantiles" => {
@@ -310,9 +327,14 @@ impl PyVolume {
                     Classification::quantile_preset(&h)
                 }
             }
-            p => return Err(value_error(format!("preset {p:?}: expected \"peaks\", \"quantiles\" or \"ct\""))),
+            p => {
+                return Err(value_error(format!(
+                    "preset {p:?}: expected \"peaks\", \"quantiles\" or \"ct\""
+                )));
+            }
         };
-        let list: Vec<Bound<'py, PyDict>> = c.materials.iter().map(|m| material_dict(py, m)).collect::<PyResult<_>>()?;
+        let list: Vec<Bound<'py, PyDict>> =
+            c.materials.iter().map(|m| material_dict(py, m)).collect::<PyResult<_>>()?;
         let list = pyo3::types::PyList::new(py, list)?;
         if !labels {
             return Ok(list.into_any());
@@ -368,5 +390,8 @@ pub fn volume_arg(obj: &Bound<'_, PyAny>) -> PyResult<Py<PyVolume>> {
     if shape_of(obj).is_some() {
         return Py::new(obj.py(), from_array(obj, Vec3::ONE, Vec3::ZERO)?);
     }
-    Err(value_error(format!("volume: expected a prism.volume.Volume or a 3-D numpy array, got {}", describe(obj))))
+    Err(value_error(format!(
+        "volume: expected a prism.volume.Volume or a 3-D numpy array, got {}",
+        describe(obj)
+    )))
 }

@@ -68,8 +68,11 @@ fn transfer_function(tf: &Bound<'_, PyAny>, pv: &PreparedVolume) -> PyResult<Tra
             describe(tf)
         ))
     })?;
-    let cps: Vec<ControlPoint> =
-        points.as_slice().chunks_exact(5).map(|c| ControlPoint::new(c[0], [c[1], c[2], c[3]], c[4])).collect();
+    let cps: Vec<ControlPoint> = points
+        .as_slice()
+        .chunks_exact(5)
+        .map(|c| ControlPoint::new(c[0], [c[1], c[2], c[3]], c[4]))
+        .collect();
     TransferFunction::from_points(&cps).map_err(to_py)
 }
 
@@ -81,8 +84,14 @@ fn orbit(camera: Option<&Bound<'_, PyDict>>) -> PyResult<OrbitCamera> {
     for (k, v) in d.iter() {
         let key: String = k.extract()?;
         let num = |what: &str| -> PyResult<f32> {
-            let x: f32 = v.extract().map_err(|_| value_error(format!("camera[{what:?}]: expected a number, got {}", describe(&v))))?;
-            if x.is_finite() { Ok(x) } else { Err(value_error(format!("camera[{what:?}] {x}: must be finite"))) }
+            let x: f32 = v.extract().map_err(|_| {
+                value_error(format!("camera[{what:?}]: expected a number, got {}", describe(&v)))
+            })?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(value_error(format!("camera[{what:?}] {x}: must be finite")))
+            }
         };
         match key.as_str() {
             "azimuth" => o.azimuth = num("azimuth")?,
@@ -97,7 +106,9 @@ fn orbit(camera: Option<&Bound<'_, PyDict>>) -> PyResult<OrbitCamera> {
             "fov" => {
                 let x = num("fov")?;
                 if !(x > 0.0 && x < 180.0) {
-                    return Err(value_error(format!("camera[\"fov\"] {x}: must be between 0 and 180 degrees")));
+                    return Err(value_error(format!(
+                        "camera[\"fov\"] {x}: must be between 0 and 180 degrees"
+                    )));
                 }
                 o.fov = x;
             }
@@ -160,7 +171,9 @@ pub fn render<'py>(
     }
     let bg = Rgb::new(background.0, background.1, background.2);
     if !(bg.is_finite() && bg.min_element() >= 0.0) {
-        return Err(value_error(format!("background {background:?}: expected three finite numbers, none negative")));
+        return Err(value_error(format!(
+            "background {background:?}: expected three finite numbers, none negative"
+        )));
     }
     let tf = match tf {
         None => automatic_tf(pv),
@@ -170,7 +183,9 @@ pub fn render<'py>(
     let cam = orbit.camera(pv, w, h);
     if method != "raycast" {
         if mode != "composite" || iso_level.is_some() {
-            return Err(value_error(format!("mode and iso_level need method=\"raycast\" ({method} composites only)")));
+            return Err(value_error(format!(
+                "mode and iso_level need method=\"raycast\" ({method} composites only)"
+            )));
         }
         if shade == Some(true) {
             return Err(value_error(format!("shade needs method=\"raycast\" ({method} is unshaded)")));
@@ -208,7 +223,9 @@ pub fn render<'py>(
             py.detach(|| raycast::render(pv, &tf, &cam, &s))
         }
         "shear-warp" | "splat" if step.is_some() => {
-            return Err(value_error(format!("step applies to raycast and slices; {method} samples each voxel (slice) once")));
+            return Err(value_error(format!(
+                "step applies to raycast and slices; {method} samples each voxel (slice) once"
+            )));
         }
         "shear-warp" => {
             let s = ShearWarpSettings { background: bg, ..Default::default() };
@@ -234,5 +251,5 @@ pub fn render<'py>(
         }
     };
     let flat: &[f32] = bytemuck::cast_slice(&out.rgba);
-    Ok(PyArray1::from_slice(py, flat).reshape([out.height, out.width, 4])?)
+    PyArray1::from_slice(py, flat).reshape([out.height, out.width, 4])
 }

@@ -39,7 +39,7 @@ def brute_force(verts, faces, o, d):
 
 def random_mesh(rng, n_tris=300):
     centers = rng.uniform(-1, 1, (n_tris, 3))
-    verts = (centers[:, None, :] + rng.normal(0, 0.15, (n_tris, 3, 3))).reshape(-1, 3).astype(np.float32)
+    verts = (centers[:, None, :] + rng.normal(0, 0.4, (n_tris, 3, 3))).reshape(-1, 3).astype(np.float32)
     faces = np.arange(3 * n_tris, dtype=np.int64).reshape(-1, 3)
     return verts, faces
 

@@ -20,12 +20,14 @@ def test_mesh_round_trip(tmp_path, ext):
     path = tmp_path / f"ml.{ext}"
     prism.mesh.save(path, v, f, normals=n)
     m = prism.mesh.load(path)
-    assert np.array_equal(m.faces, f)
-    np.testing.assert_allclose(m.vertices, v, atol=1e-5)
-    np.testing.assert_allclose(m.normals, n, atol=1e-3)
+    # Triangles in the same order with the same corners (OBJ readers may renumber vertices).
+    assert m.faces.shape == f.shape
+    np.testing.assert_allclose(m.vertices[m.faces], v[f], atol=1e-5)
+    np.testing.assert_allclose(m.normals[m.faces], n[f], atol=1e-3)
     again = tmp_path / f"again.{ext}"
     prism.mesh.save(again, m)  # anything with vertices and faces
-    assert np.array_equal(prism.mesh.load(again).faces, f)
+    m2 = prism.mesh.load(again)
+    np.testing.assert_allclose(m2.vertices[m2.faces], v[f], atol=1e-5)
 
 
 def test_mesh_errors(tmp_path):

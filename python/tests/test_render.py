@@ -43,12 +43,16 @@ def test_same_image_as_the_command_line(tmp_path):
 
 
 def test_aux_buffers():
-    img, aux = prism.render("cornell", "raycast", width=32, height=32, spp=1, aux=True)
+    img, aux = prism.render("cornell", "raycast", width=32, height=32, spp=1, filter="box", aux=True)
     assert img.shape == (32, 32, 3)
     assert aux["albedo"].shape == (32, 32, 3) and aux["normal"].shape == (32, 32, 3)
     assert aux["depth"].shape == (32, 32)
-    # The back wall at z = -1 seen from z = 3.9: the centre pixel is about 4.9 away.
-    assert abs(aux["depth"][16, 16] - 4.9) < 0.3
+    # Inside the box ([-1, 1]^3) seen from z = 3.9 (box filter: one sample's depth per
+    # pixel): the middle of the image hits walls or boxes from 2.9 (the front edge) to the
+    # back corners; only misses at the rim are 0.
+    depth = aux["depth"]
+    assert np.all((depth[6:26, 6:26] > 2.85) & (depth[6:26, 6:26] < 6.0))
+    assert np.all((depth == 0) | ((depth > 2.85) & (depth < 6.0)))
     n = np.linalg.norm(aux["normal"], axis=2)
     assert np.all(np.abs(n[aux["depth"] > 0] - 1) < 0.05)
 
