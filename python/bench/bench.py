@@ -69,7 +69,7 @@ def main():
     vol = prism.volume.from_numpy(marschner_lobb(n), spacing=(h, h, h), origin=(-1, -1, -1))
     py_s = median_time(lambda: prism.volume.isosurface(vol, 0.5, normals=False), args.repeats)
     cli = last_json([args.prism, "bench", "iso", "--ml", str(n), "--repeats", str(args.repeats), "--json"])
-    cli_s = cli["median_ms"] / 1e3 if "median_ms" in cli else cli["results"][0]["median_ms"] / 1e3
+    cli_s = cli["median_s"]
     iso = {"python_median_s": py_s, "cli_median_s": cli_s, "python_over_cli": py_s / cli_s}
     try:
         from skimage import measure
