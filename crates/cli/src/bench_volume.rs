@@ -10,7 +10,7 @@ use crate::volume_render::{
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use prism_core::image_io::{WriteOptions, write_image};
-use prism_volume::render::{Mode, OrbitCamera, PreparedVolume, RenderStats};
+use prism_volume::render::{Mode, OrbitCamera, PreparedVolume, RenderStats, Simd};
 use prism_volume::transfer::TransferFunction;
 use serde_json::json;
 use std::path::PathBuf;
@@ -51,6 +51,28 @@ pub struct BenchVolumeArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Ray casting: packets of 8 rays in SIMD lanes (auto: AVX2 where the CPU has it),
+    /// the baseline-instruction packets (portable), or one ray at a time (off, the reference).
+    #[arg(long, value_enum, default_value_t = SimdArg::Auto)]
+    pub simd: SimdArg,
+}
+
+/// `--simd`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SimdArg {
+    Auto,
+    Portable,
+    Off,
+}
+
+impl SimdArg {
+    pub fn simd(self) -> Simd {
+        match self {
+            SimdArg::Auto => Simd::Auto,
+            SimdArg::Portable => Simd::Portable,
+            SimdArg::Off => Simd::Off,
+        }
+    }
 }
 
 /// One row: a renderer with its transfer function.
@@ -137,9 +159,12 @@ pub fn run(args: BenchVolumeArgs) -> Result<()> {
     let size = (args.size, args.size);
     let orbit = OrbitCamera::vtk();
     let mut rows = Vec::new();
-    for s in setups(&pv, &tf, &ramp, args.step) {
+    for mut s in setups(&pv, &tf, &ramp, args.step) {
         if args.only.as_deref().is_some_and(|o| !s.name.contains(o)) {
             continue;
+        }
+        if let Renderer::Raycast(r) = &mut s.renderer {
+            r.simd = args.simd.simd();
         }
         let render = |f: usize| {
             let camera = frame_camera(&orbit, &pv, f, args.frames, size);
@@ -193,7 +218,7 @@ pub fn run(args: BenchVolumeArgs) -> Result<()> {
         let out = json!({
             "bench": "volume", "volume": name, "dims": dims, "type": scalar.to_string(),
             "value_range": [lo, hi], "size": [args.size, args.size], "threads": args.threads,
-            "frames": args.frames, "step": args.step, "tf": tf.name,
+            "frames": args.frames, "step": args.step, "tf": tf.name, "simd": format!("{:?}", args.simd).to_lowercase(),
             "prepare_ms": {"bricks": bricks_ms, "gradients": gradients_ms},
             "methods": methods,
         });

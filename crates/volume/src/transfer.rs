@@ -599,6 +599,12 @@ impl Lut {
         self.base.is_empty()
     }
 
+    /// Entries per unit value: `index(v)` is `(v - lo) * scale() + 0.5`, clamped, truncated.
+    #[inline(always)]
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+
     /// The entry of value `v` (NaN maps to entry 0).
     #[inline(always)]
     pub fn index(&self, v: f32) -> usize {

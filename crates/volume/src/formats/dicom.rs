@@ -309,7 +309,7 @@ pub fn looks_like_dicom(prefix: &[u8]) -> bool {
 
 /// What the own parser makes of a file.
 enum Parsed {
-    Slice(DicomSlice),
+    Slice(Box<DicomSlice>),
     /// A file for dicom-rs: its transfer syntax (multi-frame, or not plain little endian).
     Other(String),
 }
@@ -330,7 +330,7 @@ pub fn read_dicom_slice(path: &Path) -> Result<DicomSlice, DicomError> {
 /// Reads every frame of a DICOM file as a slice: one for a single-frame file.
 pub fn read_dicom_frames(path: &Path) -> Result<Vec<DicomSlice>, DicomError> {
     match parse_own(path)? {
-        Parsed::Slice(s) => Ok(vec![s]),
+        Parsed::Slice(s) => Ok(vec![*s]),
         Parsed::Other(ts) => super::dicom_codec::read_frames(path, &ts),
     }
 }
@@ -504,7 +504,7 @@ fn parse_own(path: &Path) -> Result<Parsed, DicomError> {
         ));
     }
     s.pixels = pixels[..need].to_vec();
-    Ok(Parsed::Slice(s))
+    Ok(Parsed::Slice(Box::new(s)))
 }
 
 /// The DICOM files of a folder (files that are not DICOM are skipped), sorted by name.

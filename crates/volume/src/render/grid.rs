@@ -33,6 +33,19 @@ pub(crate) struct Cell {
     pub f: Vec3,
 }
 
+impl Cell {
+    /// A cell from its parts, for the packet renderer, which computes `base` and `f` for
+    /// eight rays at once exactly as [`Grid::cell`] does.
+    ///
+    /// # Safety
+    /// `base` must be what [`Grid::cell`] would give for some point: the lowest corner of a
+    /// cell whose corners are all inside the grid.
+    #[inline(always)]
+    pub(crate) unsafe fn from_parts(base: usize, f: Vec3) -> Cell {
+        Cell { base, f }
+    }
+}
+
 #[inline(always)]
 fn lerp(a: f32, b: f32, t: f32) -> f32 {
     a + (b - a) * t
@@ -57,6 +70,18 @@ impl<'a, T: Sample> Grid<'a, T> {
             top: Vec3::new((nx - 1) as f32, (ny - 1) as f32, (nz - 1) as f32),
             cell_top: [nx.saturating_sub(2), ny.saturating_sub(2), nz.saturating_sub(2)],
         }
+    }
+
+    /// The samples, x fastest.
+    #[inline(always)]
+    pub fn data(&self) -> &'a [T] {
+        self.data
+    }
+
+    /// The largest cell index per axis (`n - 2`, or 0 along an axis of one sample).
+    #[inline(always)]
+    pub fn cell_top(&self) -> [usize; 3] {
+        self.cell_top
     }
 
     /// The cell of `p` (voxel coordinates, clamped to the grid; NaN counts as 0).

@@ -64,7 +64,7 @@ pub mod splat;
 
 pub use camera::{OrbitCamera, Projection};
 pub use grid::BrickGrid;
-pub use raycast::{Classify, Mode, RayCastSettings};
+pub use raycast::{Classify, Mode, RayCastSettings, Simd};
 pub use shear_warp::{Factorization, ShearWarpSettings, factorize};
 pub use slices::{SliceOrientation, SlicePlane, SliceSettings, SliceStack, slice_polygon};
 pub use splat::SplatSettings;
@@ -537,6 +537,51 @@ pub(crate) fn render_pixels(
     height: usize,
     f: impl Fn(usize, usize, &mut RenderStats) -> Vec4 + Sync,
 ) -> (Vec<Vec4>, RenderStats) {
+    render_tiles(width, height, |(x0, y0, x1, y1), px, stats| {
+        for y in y0..y1 {
+            for x in x0..x1 {
+                px[(y - y0) * (x1 - x0) + x - x0] = f(x, y, stats);
+            }
+        }
+    })
+}
+
+/// Columns and rows of the pixel packets of [`render_packets`]: 4 x 2, so that the eight
+/// rays of a packet stay close through the volume and read the same bricks.
+pub(crate) const PACKET: (usize, usize) = (4, 2);
+
+/// Renders packets of 4 x 2 pixels with `f(x, y, stats)`, which returns the pixels from
+/// `(x, y)` row by row (lane `l` is pixel `(x + l % 4, y + l / 4)`; lanes off the image are
+/// dropped), in parallel over the same square tiles as [`render_pixels`].
+pub(crate) fn render_packets(
+    width: usize,
+    height: usize,
+    f: impl Fn(usize, usize, &mut RenderStats) -> [Vec4; 8] + Sync,
+) -> (Vec<Vec4>, RenderStats) {
+    let (pw, ph) = PACKET;
+    render_tiles(width, height, |(x0, y0, x1, y1), px, stats| {
+        for y in (y0..y1).step_by(ph) {
+            for x in (x0..x1).step_by(pw) {
+                let lanes = f(x, y, stats);
+                for (l, v) in lanes.iter().enumerate() {
+                    let (xx, yy) = (x + l % pw, y + l / pw);
+                    if xx < x1 && yy < y1 {
+                        px[(yy - y0) * (x1 - x0) + xx - x0] = *v;
+                    }
+                }
+            }
+        }
+    })
+}
+
+/// Splits the image into square tiles of [`TILE`] pixels (a multiple of the packet size),
+/// fills each with `fill((x0, y0, x1, y1), pixels, stats)` in parallel and stitches them:
+/// the same tiles whatever the thread count, so images and counters are deterministic.
+fn render_tiles(
+    width: usize,
+    height: usize,
+    fill: impl Fn((usize, usize, usize, usize), &mut [Vec4], &mut RenderStats) + Sync,
+) -> (Vec<Vec4>, RenderStats) {
     let tx = width.div_ceil(TILE);
     let ty = height.div_ceil(TILE);
     let tiles: Vec<(Vec<Vec4>, RenderStats)> = (0..tx * ty)
@@ -545,12 +590,8 @@ pub(crate) fn render_pixels(
             let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
             let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
             let mut stats = RenderStats::default();
-            let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    px.push(f(x, y, &mut stats));
-                }
-            }
+            let mut px = vec![Vec4::ZERO; (x1 - x0) * (y1 - y0)];
+            fill((x0, y0, x1, y1), &mut px, &mut stats);
             (px, stats)
         })
         .collect();

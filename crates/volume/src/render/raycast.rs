@@ -30,10 +30,13 @@ use std::time::Instant;
 use glam::{Affine3A, Mat3A, Vec3, Vec3A, Vec4};
 use prism_core::{Camera, Rgb};
 
+mod lanes;
+mod packet;
+
 use super::grid::{Cell, Grid};
 use super::{
-    BrickGrid, PreparedVolume, RayGen, RenderOutput, RenderStats, Shading, VoxelRay, millis_since,
-    render_pixels,
+    BrickGrid, PACKET, PreparedVolume, RayGen, RenderOutput, RenderStats, Shading, VoxelRay, millis_since,
+    render_packets, render_pixels,
 };
 use crate::sample::Sample;
 use crate::transfer::{Lut, PreIntegrated, TransferFunction, correct_opacity};
@@ -66,6 +69,41 @@ pub enum Classify {
     PrePremultiplied,
 }
 
+/// Which ray caster runs composite rendering (with post-classification and no
+/// pre-integrated table; the other cases always run the scalar one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Simd {
+    /// Eight rays a packet in SIMD lanes: AVX2 where the CPU has it (detected when a render
+    /// starts), else the baseline instructions (SSE2 on x86-64).
+    #[default]
+    Auto,
+    /// One ray at a time: the reference the packets are tested against.
+    Off,
+    /// Packets on the baseline instructions, whatever the CPU has.
+    Portable,
+}
+
+/// The instructions a render runs on, resolved from [`Simd`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Isa {
+    Scalar,
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Simd {
+    fn isa(self) -> Isa {
+        match self {
+            Simd::Off => Isa::Scalar,
+            Simd::Portable => Isa::Portable,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Auto if std::arch::is_x86_feature_detected!("avx2") => Isa::Avx2,
+            Simd::Auto => Isa::Portable,
+        }
+    }
+}
+
 /// Settings of [`render`].
 #[derive(Clone, Debug)]
 pub struct RayCastSettings {
@@ -86,6 +124,8 @@ pub struct RayCastSettings {
     pub iso_refine: u32,
     /// Colour of the iso surface; `None` takes the transfer function's colour at the value.
     pub iso_color: Option<Rgb>,
+    /// Packets of rays in SIMD lanes, or one ray at a time.
+    pub simd: Simd,
 }
 
 impl Default for RayCastSettings {
@@ -101,6 +141,7 @@ impl Default for RayCastSettings {
             background: Rgb::ZERO,
             iso_refine: 10,
             iso_color: None,
+            simd: Simd::Auto,
         }
     }
 }
@@ -132,6 +173,10 @@ impl RayCastSettings {
     }
     pub fn with_background(mut self, bg: Rgb) -> Self {
         self.background = bg;
+        self
+    }
+    pub fn with_simd(mut self, simd: Simd) -> Self {
+        self.simd = simd;
         self
     }
 }
@@ -204,7 +249,24 @@ fn render_typed<T: Sample>(
         iso_rgb,
     };
     let rays = RayGen::new(camera, pv);
-    render_pixels(camera.width as usize, camera.height as usize, |x, y, st| {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let isa = s.simd.isa();
+    let packets = isa != Isa::Scalar
+        && s.mode == Mode::Composite
+        && ctx.pi.is_none()
+        && ctx.pre.is_none()
+        && v.as_slice().len() < i32::MAX as usize;
+    if packets {
+        return render_packets(w, h, |x0, y0, st| {
+            let lane_rays: [Option<VoxelRay>; lanes::W] = std::array::from_fn(|l| {
+                let (x, y) = (x0 + l % PACKET.0, y0 + l / PACKET.0);
+                if x < w && y < h { rays.ray(x, y) } else { None }
+            });
+            st.rays += lane_rays.iter().filter(|r| r.is_some()).count() as u64;
+            packet::composite(&ctx, &lane_rays, st, isa)
+        });
+    }
+    render_pixels(w, h, |x, y, st| {
         let Some(r) = rays.ray(x, y) else {
             return Vec4::ZERO;
         };
