@@ -85,6 +85,19 @@ pub fn save(path: &Path, id: &Value, acc: &Accumulation) -> Result<()> {
             f.write_all(&w.to_le_bytes())?;
         }
     }
+    // Light splatted by bidirectional methods: per film its samples per pixel, then (when
+    // not 0) its sums.
+    for film in [&acc.even, &acc.odd] {
+        let (splat, spp) = film.splats();
+        f.write_all(&spp.to_le_bytes())?;
+        if spp > 0 {
+            for s in splat {
+                for c in s {
+                    f.write_all(&c.to_le_bytes())?;
+                }
+            }
+        }
+    }
     f.flush()?;
     drop(f);
     std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
@@ -111,7 +124,7 @@ pub fn load(path: &Path, id: &Value, w: usize, h: usize, filter: Filter) -> Resu
     }
     let n = w * h;
     let mut data = &bytes[12 + hl..];
-    if data.len() != 2 * n * 16 {
+    if data.len() < 2 * n * 16 {
         return Err(bad("truncated pixel data"));
     }
     let mut take = || {
@@ -125,8 +138,33 @@ pub fn load(path: &Path, id: &Value, w: usize, h: usize, filter: Filter) -> Resu
         let weight: Vec<f32> = (0..n).map(|_| take()).collect();
         films.push(Film::from_raw(w, h, filter, sum, weight).ok_or_else(|| bad("size mismatch"))?);
     }
-    let odd = films.pop().expect("two films");
-    let even = films.pop().expect("two films");
+    // The splat layers (absent from checkpoints of methods that do not splat).
+    for film in films.iter_mut() {
+        if data.is_empty() {
+            break;
+        }
+        if data.len() < 4 {
+            return Err(bad("truncated splat data"));
+        }
+        let spp = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+        data = &data[4..];
+        if spp > 0 {
+            if data.len() < n * 12 {
+                return Err(bad("truncated splat data"));
+            }
+            let mut take = || {
+                let v = f32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+                data = &data[4..];
+                v
+            };
+            let splat: Vec<[f32; 3]> = (0..n).map(|_| [take(), take(), take()]).collect();
+            film.add_splats(&splat, spp);
+        }
+    }
+    if !data.is_empty() {
+        return Err(bad("unexpected data after the pixels"));
+    }
+    let (Some(odd), Some(even)) = (films.pop(), films.pop()) else { return Err(bad("missing films")) };
     Ok(Accumulation {
         even,
         odd,

@@ -88,6 +88,13 @@ impl Filter {
         }
     }
 
+    /// `out[k]`: the filter's weight along one axis at `x0 - k` (a row of taps one pixel
+    /// apart, as the film splats a sample with).
+    #[inline]
+    pub fn row(&self, x0: f32, out: &mut [f32]) {
+        self.taps(x0, self.cutoff(), out);
+    }
+
     #[inline]
     pub fn eval(&self, d: Vec2) -> f32 {
         self.eval_1d(d.x) * self.eval_1d(d.y)

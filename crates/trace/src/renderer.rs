@@ -144,7 +144,7 @@ impl Renderer<'_> {
     ) -> RenderOutput {
         let camera = &self.scene.camera;
         let (w, h) = (camera.width as usize, camera.height as usize);
-        let splats = SplatBuffer::new(w, h);
+        let splats = SplatBuffer::new(w, h, opts.render.filter);
         let images = (opts.strategy_images > 0).then(|| StrategyImages::new(w, h, opts.strategy_images));
         let bounds = self.world.bounds;
         let lights = LightSet::new(&self.emitters, pt.env, &self.scene.lights, (bounds.min, bounds.max));
@@ -154,7 +154,7 @@ impl Renderer<'_> {
             camera: CameraImportance::new(camera),
             splats: &splats,
             strategies: images.as_ref(),
-            opts: BdptOptions { max_depth: opts.path.max_depth, blinn: opts.path.blinn },
+            opts: BdptOptions { max_depth: opts.path.max_depth, blinn: opts.path.blinn, rr_depth: opts.path.rr_depth },
         };
         // Splats are normalised by the samples per pixel, which adaptive sampling lacks.
         let mut render_opts = opts.render.clone();

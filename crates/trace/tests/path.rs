@@ -7,7 +7,7 @@ use prism_scene::{Material, Scene, Shape};
 use prism_trace::Method;
 
 mod common;
-use common::{empty, path_opts, render};
+use common::{blocks, empty, path_opts, render};
 
 /// relMSE as `../shared/peers/image_diff.py` computes it.
 fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
@@ -207,18 +207,6 @@ fn rough_glass_is_the_same_with_and_without_light_sampling() {
     s.settings.background = Rgb::ZERO;
     let lit = median(&render(&s, &path_opts(512, 3, Filter::Box, 100)));
     assert!((plain - lit).abs() < 0.008, "background {plain} vs environment {lit}");
-}
-
-/// Block means of an image, `n` x `n` blocks.
-fn blocks(img: &HdrImage, n: usize) -> Vec<Rgb> {
-    let (bw, bh) = (img.width / n, img.height / n);
-    let mut out = vec![Rgb::ZERO; n * n];
-    for y in 0..bh * n {
-        for x in 0..bw * n {
-            out[(y / bh) * n + x / bw] += img.get(x, y) / (bw * bh) as f32;
-        }
-    }
-    out
 }
 
 /// Bitterli's pbrt-v4 Cornell box, rendered by Prism, against its shipped Tungsten reference

@@ -5,7 +5,7 @@
 
 use super::splat::SplatBuffer;
 use glam::Vec2;
-use prism_core::{HdrImage, Rgb};
+use prism_core::{Filter, HdrImage, Rgb};
 
 pub struct StrategyImages {
     width: usize,
@@ -35,7 +35,7 @@ fn index(s: usize, t: usize) -> usize {
 impl StrategyImages {
     pub fn new(width: usize, height: usize, max_len: usize) -> Self {
         let count = index(max_len, 1) + 1;
-        let make = || (0..count).map(|_| SplatBuffer::new(width, height)).collect();
+        let make = || (0..count).map(|_| SplatBuffer::new(width, height, Filter::Box)).collect();
         StrategyImages { width, height, max_len, weighted: make(), unweighted: make() }
     }
 

@@ -48,3 +48,16 @@ pub fn empty(fov: f32, size: usize) -> Scene {
         ..Scene::new("white-sky", cam)
     }
 }
+
+/// Block means of an image, `n` x `n` blocks.
+#[allow(dead_code)]
+pub fn blocks(img: &HdrImage, n: usize) -> Vec<Rgb> {
+    let (bw, bh) = (img.width / n, img.height / n);
+    let mut out = vec![Rgb::ZERO; n * n];
+    for y in 0..bh * n {
+        for x in 0..bw * n {
+            out[(y / bh) * n + x / bw] += img.get(x, y) / (bw * bh) as f32;
+        }
+    }
+    out
+}
