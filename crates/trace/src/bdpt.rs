@@ -13,8 +13,12 @@
 //! fixed point, so the image does not depend on the thread count.
 //!
 //! Participating media give medium vertices, sampled by free-flight distance; connections
-//! carry the transmittance through media and media interfaces. Russian roulette is not
-//! used: subpaths end at the depth limit, as in pbrt, which keeps the densities simple.
+//! carry the transmittance through media and media interfaces. Past a few vertices both
+//! subpaths end by Russian roulette on their throughput (relative to the light's for light
+//! paths), as Mitsuba's BDPT does: the MIS weights leave the survival probabilities out,
+//! which keeps them a partition of unity, and each strategy stays unbiased. Without it a
+//! scene with a high depth limit (the smoke box's 64) joins thousands of vertex pairs per
+//! sample for almost no light.
 
 pub mod camera;
 pub mod lights;
@@ -48,11 +52,13 @@ pub struct BdptOptions {
     pub max_depth: u32,
     /// Blinn-Phong instead of Phong for glossy lobes.
     pub blinn: bool,
+    /// Russian roulette starts past this many segments of a subpath.
+    pub rr_depth: u32,
 }
 
 impl Default for BdptOptions {
     fn default() -> Self {
-        BdptOptions { max_depth: 8, blinn: false }
+        BdptOptions { max_depth: 8, blinn: false, rr_depth: 5 }
     }
 }
 
@@ -171,6 +177,19 @@ impl Bdpt<'_> {
     ) {
         let pt = &self.pt;
         let world = pt.world;
+        // Roulette weighs the throughput against the subpath's start.
+        let start = beta.max_element();
+        let roulette = |beta: &mut Rgb, vertices: usize, sampler: &mut Sampler| -> bool {
+            if vertices <= self.opts.rr_depth as usize {
+                return true;
+            }
+            let q = (beta.max_element() / start).min(0.95);
+            if sampler.next_f32() >= q {
+                return false;
+            }
+            *beta /= q;
+            true
+        };
         let mut media_in = MediumStack::VACUUM;
         let mut crossings = 0u32;
         let mut travelled = 0.0f32;
@@ -204,6 +223,9 @@ impl Bdpt<'_> {
                     path[prev].pdf_rev = to_area(pdf, x, &path[prev], prev_inf);
                     pdf_dir = pdf;
                     stats.reflection += 1;
+                    if !roulette(&mut beta, path.len(), sampler) {
+                        return;
+                    }
                     ray = Ray { origin: x, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time: ray.time };
                     continue;
                 }
@@ -323,6 +345,9 @@ impl Bdpt<'_> {
                 stats.reflection += 1;
             }
             stats.max_depth = stats.max_depth.max(path.len() as u32);
+            if !roulette(&mut beta, path.len(), sampler) {
+                return;
+            }
             let origin = offset_origin(hit.point, if wi.dot(ng) > 0.0 { ng } else { -ng });
             ray = Ray { origin, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time: ray.time };
         }
