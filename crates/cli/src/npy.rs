@@ -11,14 +11,15 @@ pub fn read_rays(path: &Path) -> Result<Vec<Ray>> {
     let (descr, shape, data) =
         parse(&bytes).with_context(|| format!("{}: not a valid .npy file", path.display()))?;
     if descr != "<f4" || shape.len() != 2 || shape[1] != 8 {
-        bail!("{}: RAYS must be float32 (<f4) of shape (N, 8), found {descr} {shape:?}", path.display());
+        bail!("{}: RAYS must be float32 (<f4) of shape (N, 8), found {descr:?} {shape:?}", path.display());
     }
     let n = shape[0];
-    if data.len() != n * 32 {
+    // A lying shape can make n * 32 overflow: compare without multiplying.
+    if data.len() % 32 != 0 || data.len() / 32 != n {
         bail!(
             "{}: header says {n} rays ({} bytes), the file holds {} bytes of data",
             path.display(),
-            n * 32,
+            n.checked_mul(32).map_or_else(|| "more than 2^64".to_string(), |b| b.to_string()),
             data.len()
         );
     }
@@ -101,7 +102,7 @@ fn parse(bytes: &[u8]) -> Result<(String, Vec<usize>, &[u8])> {
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse::<usize>().with_context(|| format!("bad shape entry '{s}'")))
+        .map(|s| s.parse::<usize>().with_context(|| format!("bad shape entry {s:?}")))
         .collect::<Result<Vec<_>>>()?;
     Ok((descr, shape, &bytes[10 + hlen..]))
 }
@@ -128,6 +129,10 @@ mod tests {
         assert!(read_rays(&dir.join("cut.npy")).unwrap_err().to_string().contains("cut.npy"));
         std::fs::write(dir.join("junk.npy"), b"hello").unwrap();
         assert!(read_rays(&dir.join("junk.npy")).is_err());
+        // A shape whose byte count overflows (2^59 + 1 rays of 32 bytes wrap to 32 bytes).
+        write(&dir.join("lie.npy"), "<f4", (1 << 59) + 1, 8, &[0; 32]).unwrap();
+        let e = read_rays(&dir.join("lie.npy")).unwrap_err().to_string();
+        assert!(e.contains("576460752303423489 rays"), "{e}");
         write_hits(&dir.join("h.npy"), &[Some((3, 1.5)), None]).unwrap();
         let h = std::fs::read(dir.join("h.npy")).unwrap();
         assert!(std::str::from_utf8(&h[10..80]).unwrap().contains("'<f8'"));

@@ -325,8 +325,18 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
         // No vertices: frame the unit box (callers refuse meshes with nothing to draw).
         b = prism_core::Aabb::new(glam::Vec3A::splat(-1.0), glam::Vec3A::ONE);
     }
-    let (c, r) = (Vec3::from(b.center()), (Vec3::from(b.extent()).length() * 0.5).max(1e-6));
-    let eye = c + Vec3::new(0.0, 0.35 * r, 3.2 * r);
+    let frame = |b: &prism_core::Aabb| {
+        let (c, r) = (Vec3::from(b.center()), (Vec3::from(b.extent()).length() * 0.5).max(1e-6));
+        (c, r, c + Vec3::new(0.0, 0.35 * r, 3.2 * r))
+    };
+    let (mut c, mut r, mut eye) = frame(&b);
+    let fov = CameraKind::Pinhole { fov: 35f32.to_radians() };
+    if !r.is_finite() || Camera::look_at(fov, eye, c, Vec3::Y, 512, 512).is_err() {
+        // Coordinates so large (or so far from the origin for their size) that no f32 camera
+        // frames them: frame the unit box instead of failing.
+        b = prism_core::Aabb::new(glam::Vec3A::splat(-1.0), glam::Vec3A::ONE);
+        (c, r, eye) = frame(&b);
+    }
     let mut s = empty(name, pinhole(35.0, eye, c, 512, 512));
     s.settings.ambient = Rgb::splat(0.05);
     s.settings.background = Rgb::new(0.05, 0.05, 0.08);

@@ -23,8 +23,19 @@ pub enum SceneError {
 pub type Result<T, E = SceneError> = std::result::Result<T, E>;
 
 impl SceneError {
+    /// A refusal of `path`. Control characters in `message` (a line break quoted from the
+    /// file) are escaped, so the error stays one line.
     pub fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        SceneError::Invalid { path: path.into(), message: message.into() }
+        let message: String = message.into();
+        let message = if message.contains(char::is_control) {
+            message
+                .chars()
+                .map(|c| if c.is_control() { c.escape_debug().to_string() } else { c.to_string() })
+                .collect()
+        } else {
+            message
+        };
+        SceneError::Invalid { path: path.into(), message }
     }
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         SceneError::Io { path: path.into(), source }

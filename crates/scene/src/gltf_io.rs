@@ -51,6 +51,19 @@ pub fn load_gltf(path: &Path) -> Result<Imported> {
     };
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(json).map_err(|e| bad(format!("invalid glTF JSON: {e}")))?;
+    // The gltf crate's validation indexes a primitive's POSITION accessor before checking
+    // that it exists (and panics): check every attribute's accessor first.
+    for (mi, m) in root.meshes.iter().enumerate() {
+        for a in m.primitives.iter().flat_map(|p| p.attributes.values()) {
+            if a.value() >= root.accessors.len() {
+                let n = root.accessors.len();
+                return Err(bad(format!(
+                    "mesh {mi}: attribute accessor {} out of range ({n} accessors)",
+                    a.value()
+                )));
+            }
+        }
+    }
     let doc = gltf::Document::from_json(root).map_err(|e| bad(describe(&e)))?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     let buffers = load_buffers(path, &dir, &doc, blob)?;
