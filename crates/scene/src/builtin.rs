@@ -331,7 +331,7 @@ pub fn scene_from_mesh(name: &str, imported: crate::Imported) -> Scene {
     };
     let (mut c, mut r, mut eye) = frame(&b);
     let fov = CameraKind::Pinhole { fov: 35f32.to_radians() };
-    if !r.is_finite() || Camera::look_at(fov, eye, c, Vec3::Y, 512, 512).is_err() {
+    if !r.is_finite() || Camera::look_at(fov, eye, c, Vec3::Y, 512, 512).is_none() {
         // Coordinates so large (or so far from the origin for their size) that no f32 camera
         // frames them: frame the unit box instead of failing.
         b = prism_core::Aabb::new(glam::Vec3A::splat(-1.0), glam::Vec3A::ONE);
