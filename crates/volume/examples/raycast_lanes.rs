@@ -3,7 +3,7 @@
 //! busy machine slows both alike. `prism bench volume` is the benchmark of record; this
 //! builds in a fraction of its time, for trying changes to the kernel.
 //!
-//!     cargo run --release -p prism-volume --example raycast_lanes -- [FRAMES] [THREADS]
+//!     cargo run --release -p prism-volume --example raycast_lanes -- [FRAMES] [THREADS] [ROW]
 
 use std::time::Instant;
 
@@ -21,6 +21,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let frames: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(10);
     let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(2);
+    let only = args.next().unwrap_or_default();
     let Some(path) = prism_core::test_data::data_file("volumes/engine_256x256x128_uint8.raw") else {
         eprintln!("the engine is not in the data folder (PRISM_DATA)");
         std::process::exit(1);
@@ -39,6 +40,9 @@ fn main() {
     let ramp = TransferFunction::ramp(lo, hi, 0.05);
     let auto = TransferFunction::preset("ct", lo, hi).unwrap_or_else(|| ramp.clone());
     for (name, tf, shaded) in [("vtk-ramp", &ramp, false), ("shaded", &auto, true)] {
+        if !name.contains(only.as_str()) {
+            continue;
+        }
         let mut times = [Vec::new(), Vec::new()];
         for f in 0..=frames {
             let cam = OrbitCamera::new(360.0 * f as f32 / frames as f32, 20.0).camera(&pv, 512, 512);

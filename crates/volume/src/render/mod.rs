@@ -229,6 +229,10 @@ pub(crate) struct VoxelRay {
 }
 
 impl VoxelRay {
+    /// A placeholder that no renderer marches (zero length).
+    pub const NONE: VoxelRay =
+        VoxelRay { o: Vec3::ZERO, d: Vec3::ZERO, t0: 0.0, t1: 0.0, world_dir: Vec3::ZERO };
+
     #[inline(always)]
     pub fn at(&self, t: f32) -> Vec3 {
         self.o + self.d * t
@@ -546,38 +550,14 @@ pub(crate) fn render_pixels(
     })
 }
 
-/// Columns and rows of the pixel packets of [`render_packets`]: 4 x 2, so that the eight
+/// Columns and rows of the ray packets of the SIMD ray caster: 4 x 2, so that the eight
 /// rays of a packet stay close through the volume and read the same bricks.
 pub(crate) const PACKET: (usize, usize) = (4, 2);
-
-/// Renders packets of 4 x 2 pixels with `f(x, y, stats)`, which returns the pixels from
-/// `(x, y)` row by row (lane `l` is pixel `(x + l % 4, y + l / 4)`; lanes off the image are
-/// dropped), in parallel over the same square tiles as [`render_pixels`].
-pub(crate) fn render_packets(
-    width: usize,
-    height: usize,
-    f: impl Fn(usize, usize, &mut RenderStats) -> [Vec4; 8] + Sync,
-) -> (Vec<Vec4>, RenderStats) {
-    let (pw, ph) = PACKET;
-    render_tiles(width, height, |(x0, y0, x1, y1), px, stats| {
-        for y in (y0..y1).step_by(ph) {
-            for x in (x0..x1).step_by(pw) {
-                let lanes = f(x, y, stats);
-                for (l, v) in lanes.iter().enumerate() {
-                    let (xx, yy) = (x + l % pw, y + l / pw);
-                    if xx < x1 && yy < y1 {
-                        px[(yy - y0) * (x1 - x0) + xx - x0] = *v;
-                    }
-                }
-            }
-        }
-    })
-}
 
 /// Splits the image into square tiles of [`TILE`] pixels (a multiple of the packet size),
 /// fills each with `fill((x0, y0, x1, y1), pixels, stats)` in parallel and stitches them:
 /// the same tiles whatever the thread count, so images and counters are deterministic.
-fn render_tiles(
+pub(crate) fn render_tiles(
     width: usize,
     height: usize,
     fill: impl Fn((usize, usize, usize, usize), &mut [Vec4], &mut RenderStats) + Sync,

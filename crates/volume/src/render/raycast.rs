@@ -30,13 +30,14 @@ use std::time::Instant;
 use glam::{Affine3A, Mat3A, Vec3, Vec3A, Vec4};
 use prism_core::{Camera, Rgb};
 
+mod gathers;
 mod lanes;
 mod packet;
 
 use super::grid::{Cell, Grid};
 use super::{
-    BrickGrid, PACKET, PreparedVolume, RayGen, RenderOutput, RenderStats, Shading, VoxelRay, millis_since,
-    render_packets, render_pixels,
+    BrickGrid, PACKET, PreparedVolume, RayGen, RenderOutput, RenderStats, Shading, TILE, VoxelRay,
+    millis_since, render_pixels, render_tiles,
 };
 use crate::sample::Sample;
 use crate::transfer::{Lut, PreIntegrated, TransferFunction, correct_opacity};
@@ -224,6 +225,8 @@ fn render_typed<T: Sample>(
         _ => None,
     };
     let empty = (s.empty_space_skipping && s.mode == Mode::Composite).then(|| pv.bricks().transparent(lut));
+    // The same flags as lanes (0 or -1) for the packets' 32-bit gathers.
+    let empty_lanes: Option<Vec<i32>> = empty.as_ref().map(|e| e.iter().map(|&t| -(t as i32)).collect());
     let (lo, hi) = tf.domain();
     let iso_rgb = match s.mode {
         Mode::Iso { value } => s.iso_color.unwrap_or_else(|| Vec3::from(tf.color(value))),
@@ -237,6 +240,7 @@ fn render_typed<T: Sample>(
         pre_premult: s.classify == Classify::PrePremultiplied,
         pi: if s.classify == Classify::Post { s.preintegrated.as_deref() } else { None },
         empty: empty.as_deref(),
+        empty_lanes: empty_lanes.as_deref(),
         bricks: pv.bricks(),
         s,
         dt: s.step * pv.voxel_length(),
@@ -257,13 +261,29 @@ fn render_typed<T: Sample>(
         && ctx.pre.is_none()
         && v.as_slice().len() < i32::MAX as usize;
     if packets {
-        return render_packets(w, h, |x0, y0, st| {
-            let lane_rays: [Option<VoxelRay>; lanes::W] = std::array::from_fn(|l| {
-                let (x, y) = (x0 + l % PACKET.0, y0 + l / PACKET.0);
-                if x < w && y < h { rays.ray(x, y) } else { None }
+        return render_tiles(w, h, |(x0, y0, x1, y1), px, st| {
+            // The tile's rays in 4 x 2 packets, each with its pixel in the tile.
+            let mut tile_rays = [None; TILE * TILE];
+            let mut n = 0;
+            for py in (y0..y1).step_by(PACKET.1) {
+                for pxl in (x0..x1).step_by(PACKET.0) {
+                    for l in 0..lanes::W {
+                        let (x, y) = (pxl + l % PACKET.0, py + l / PACKET.0);
+                        if x < x1 && y < y1 {
+                            if let Some(r) = rays.ray(x, y) {
+                                tile_rays[n] = Some(((y - y0) * (x1 - x0) + x - x0, r));
+                                n += 1;
+                            }
+                        }
+                    }
+                }
+            }
+            let list: [(u32, VoxelRay); TILE * TILE] = std::array::from_fn(|i| match tile_rays[i] {
+                Some((p, r)) => (p as u32, r),
+                None => (0, VoxelRay::NONE),
             });
-            st.rays += lane_rays.iter().filter(|r| r.is_some()).count() as u64;
-            packet::composite(&ctx, &lane_rays, st, isa)
+            st.rays += n as u64;
+            packet::composite(&ctx, &list[..n], px, st, isa);
         });
     }
     render_pixels(w, h, |x, y, st| {
@@ -420,6 +440,7 @@ struct Ctx<'a, T> {
     pre_premult: bool,
     pi: Option<&'a PreIntegrated>,
     empty: Option<&'a [bool]>,
+    empty_lanes: Option<&'a [i32]>,
     bricks: &'a BrickGrid,
     s: &'a RayCastSettings,
     /// World distance between samples.

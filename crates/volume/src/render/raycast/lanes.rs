@@ -73,6 +73,28 @@ impl F8 {
         F8([x; W])
     }
 
+    /// `if self < o { self } else { o }` per lane: one `minps`. Where `o` is a number (a
+    /// clamp bound) this is `f32::min`, NaN giving `o`, as the scalar code.
+    #[inline(always)]
+    pub fn min_num(self, o: F8) -> F8 {
+        let mut r = self;
+        for i in 0..W {
+            r.0[i] = if self.0[i] < o.0[i] { self.0[i] } else { o.0[i] };
+        }
+        r
+    }
+
+    /// `if self > o { self } else { o }` per lane: one `maxps`; `f32::max` where `o` is a
+    /// number.
+    #[inline(always)]
+    pub fn max_num(self, o: F8) -> F8 {
+        let mut r = self;
+        for i in 0..W {
+            r.0[i] = if self.0[i] > o.0[i] { self.0[i] } else { o.0[i] };
+        }
+        r
+    }
+
     /// `f32::min` per lane (the other operand where one is NaN), as the scalar code.
     #[inline(always)]
     pub fn min(self, o: F8) -> F8 {
@@ -170,6 +192,28 @@ impl I8 {
     }
 
     #[inline(always)]
+    pub fn and(self, m: i32) -> I8 {
+        I8(self.0.map(|a| a & m))
+    }
+
+    /// Logical shift right.
+    #[inline(always)]
+    pub fn shr(self, n: u32) -> I8 {
+        I8(self.0.map(|a| ((a as u32) >> n) as i32))
+    }
+
+    /// Arithmetic shift right.
+    #[inline(always)]
+    pub fn sar(self, n: u32) -> I8 {
+        I8(self.0.map(|a| a >> n))
+    }
+
+    #[inline(always)]
+    pub fn shl(self, n: u32) -> I8 {
+        I8(self.0.map(|a| a << n))
+    }
+
+    #[inline(always)]
     pub fn min(self, o: I8) -> I8 {
         let mut r = self;
         for i in 0..W {
@@ -197,15 +241,6 @@ impl I8 {
 impl M8 {
     pub const NONE: M8 = M8([0; W]);
 
-    #[inline(always)]
-    pub fn from_fn(f: impl Fn(usize) -> bool) -> M8 {
-        let mut r = M8::NONE;
-        for i in 0..W {
-            r.0[i] = -(f(i) as i32);
-        }
-        r
-    }
-
     /// Whether any lane is set (an OR of the lanes, which vectorises to one test).
     #[inline(always)]
     pub fn any(self) -> bool {
@@ -232,13 +267,6 @@ impl M8 {
     }
 }
 
-/// `s[i]` for each lane's index. The caller guarantees every index is within `s`.
-#[inline(always)]
-pub(crate) unsafe fn gather<T: Copy>(s: &[T], idx: I8) -> [T; W] {
-    // SAFETY: the caller guarantees 0 <= idx[i] < s.len() for every lane.
-    unsafe { std::array::from_fn(|i| *s.get_unchecked(idx.0[i] as usize)) }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -247,11 +275,14 @@ mod tests {
     fn lanes_follow_scalar_semantics() {
         let a = F8([0.0, -1.0, f32::NAN, 3.5, 2.0, 1e9, -0.0, 7.0]);
         let b = F8::splat(1.0);
-        let mn = a.min(b);
-        let mx = a.max(b);
+        let (mn, mx, mn2, mx2) = (a.min(b), a.max(b), a.min_num(b), a.max_num(b));
         for i in 0..W {
             assert_eq!(mn.0[i].to_bits(), a.0[i].min(1.0).to_bits());
             assert_eq!(mx.0[i].to_bits(), a.0[i].max(1.0).to_bits());
+            if !(a.0[i] == 0.0 && a.0[i].is_sign_negative()) {
+                assert_eq!(mn2.0[i].to_bits(), a.0[i].min(1.0).to_bits());
+                assert_eq!(mx2.0[i].to_bits(), a.0[i].max(1.0).to_bits());
+            }
         }
         let m = a.lt(b);
         assert_eq!(m.0, [-1, -1, 0, 0, 0, 0, -1, 0]);
@@ -264,8 +295,5 @@ mod tests {
         assert_eq!(t.0, [1, -1, 0, 5, 0, 2, 3, 8]);
         assert_eq!(m.count(), 3);
         assert!(m.any() && !M8::NONE.any());
-        let data = [10u8, 11, 12, 13];
-        // SAFETY: every index is below 4.
-        assert_eq!(unsafe { gather(&data, I8([3, 0, 1, 2, 3, 3, 0, 0])) }, [13, 10, 11, 12, 13, 13, 10, 10]);
     }
 }

@@ -21,9 +21,13 @@
 //! * Shading runs per lane on the scalar shader (the same code, so the same numbers) where
 //!   a sample is visible; the last, shortened sample of a ray is corrected per lane too.
 
+// Lane loops index several per-lane arrays at once (a lane's ray, pixel and SoA values).
+#![allow(clippy::needless_range_loop)]
+
 use glam::{Vec3, Vec4};
 
-use super::lanes::{F8, I8, M8, W, gather};
+use super::gathers::{Gathers, Portable};
+use super::lanes::{F8, I8, M8, W};
 use super::{Ctx, Isa, Positions};
 use crate::render::grid::Cell;
 use crate::render::{RenderStats, VoxelRay};
@@ -32,7 +36,6 @@ use crate::transfer::correct_opacity;
 
 /// What is known of each lane's ray before marching.
 struct Packet {
-    alive: M8,
     entry: [F8; 3],
     /// Position change per sample.
     step: [F8; 3],
@@ -45,40 +48,81 @@ struct Packet {
 }
 
 impl Packet {
-    fn new(rays: &[Option<VoxelRay>; W], dt: f32) -> Packet {
-        let mut p = Packet {
-            alive: M8::NONE,
+    fn empty() -> Packet {
+        Packet {
             entry: [F8::ZERO; 3],
             step: [F8::ZERO; 3],
             last: [F8::ZERO; 3],
             last_frac: F8::splat(1.0),
             regular: F8::ZERO,
             n: [0; W],
-        };
-        for (l, r) in rays.iter().enumerate() {
-            let Some(r) = r else { continue };
-            let pos = Positions::new(r.t0, r.t1, dt);
-            let (entry, step, last) = (r.at(r.t0), r.d * dt, r.at(pos.pos(pos.n - 1)));
-            for a in 0..3 {
-                p.entry[a].0[l] = entry[a];
-                p.step[a].0[l] = step[a];
-                p.last[a].0[l] = last[a];
-            }
-            p.last_frac.0[l] = pos.frac(pos.n - 1);
-            p.regular.0[l] = (pos.n - 1) as f32;
-            p.n[l] = pos.n;
-            p.alive.0[l] = -1;
         }
-        p
+    }
+
+    /// Puts ray `r` in lane `l`.
+    #[inline]
+    fn load(&mut self, l: usize, r: &VoxelRay, dt: f32) {
+        let pos = Positions::new(r.t0, r.t1, dt);
+        let (entry, step, last) = (r.at(r.t0), r.d * dt, r.at(pos.pos(pos.n - 1)));
+        for a in 0..3 {
+            self.entry[a].0[l] = entry[a];
+            self.step[a].0[l] = step[a];
+            self.last[a].0[l] = last[a];
+        }
+        self.last_frac.0[l] = pos.frac(pos.n - 1);
+        self.regular.0[l] = (pos.n - 1) as f32;
+        self.n[l] = pos.n;
     }
 
     /// Each lane's sample position for counter `fi`, and whether it is a regular sample.
     #[inline(always)]
     fn position(&self, fi: F8) -> ([F8; 3], M8) {
         let reg = fi.lt(self.regular);
-        let p = [0, 1, 2].map(|a| F8::select(reg, self.entry[a] + self.step[a] * fi, self.last[a]));
+        let (e, s, l) = (&self.entry, &self.step, &self.last);
+        let p = [
+            F8::select(reg, e[0] + s[0] * fi, l[0]),
+            F8::select(reg, e[1] + s[1] * fi, l[1]),
+            F8::select(reg, e[2] + s[2] * fi, l[2]),
+        ];
         (p, reg)
     }
+}
+
+/// One axis of [`Grid::cell`](crate::render::grid::Grid::cell): the coordinate clamped to
+/// `[0, top]`, its cell clamped to `cell_top`, and the weight of the upper corner.
+#[inline(always)]
+fn axis_cell(p: F8, top: f32, cell_top: usize) -> (I8, F8) {
+    let x = p.max_num(F8::ZERO).min_num(F8::splat(top));
+    // SAFETY: x is finite and within [0, n - 1] <= 2^24 (NaN gives the bound).
+    let i = unsafe { x.trunc_i32() }.min(I8::splat(cell_top as i32));
+    (i, x - i.to_f32())
+}
+
+#[inline(always)]
+fn lerp(a: F8, b: F8, t: F8) -> F8 {
+    a + (b - a) * t
+}
+
+/// The corners at `base + off` and their +x neighbours (`sx` is 1, or 0 on an axis of one
+/// sample), interpolated along x. A plain function, not a closure: closures do not inherit
+/// the AVX2 target feature, so the gathers inside one would not be inlined.
+///
+/// # Safety
+/// `base + off + sx` within `data` for every lane.
+#[inline(always)]
+unsafe fn lerp_x<G: Gathers, T: Sample>(data: &[T], base: I8, off: i32, sx: i32, fx: F8) -> F8 {
+    let (a, b) = if sx == 1 {
+        // SAFETY: the caller's guarantee.
+        unsafe { G::pairs(data, base + I8::splat(off)) }
+    } else {
+        let mut v = F8::ZERO;
+        for l in 0..W {
+            // SAFETY: the caller's guarantee.
+            v.0[l] = unsafe { data.get_unchecked((base.0[l] + off) as usize).to_f32() };
+        }
+        (v, v)
+    };
+    lerp(a, b, fx)
 }
 
 /// Eight cells: their lowest corners and the weights of the upper ones, as [`Grid::cell`]
@@ -95,41 +139,35 @@ impl<T: Sample> Ctx<'_, T> {
     #[inline(always)]
     fn cells(&self, p: &[F8; 3]) -> Cells {
         let g = &self.grid;
-        let top = [g.top.x, g.top.y, g.top.z];
         let ctop = g.cell_top();
-        let mut index = [I8::splat(0); 3];
-        let mut f = [F8::ZERO; 3];
-        for a in 0..3 {
-            let x = p[a].max(F8::ZERO).min(F8::splat(top[a]));
-            // SAFETY: x is finite and within [0, n - 1] <= 2^24 (f32::max/min drop NaN).
-            let i = unsafe { x.trunc_i32() }.min(I8::splat(ctop[a] as i32));
-            f[a] = x - i.to_f32();
-            index[a] = i;
-        }
+        let (ix, fx) = axis_cell(p[0], g.top.x, ctop[0]);
+        let (iy, fy) = axis_cell(p[1], g.top.y, ctop[1]);
+        let (iz, fz) = axis_cell(p[2], g.top.z, ctop[2]);
         let (nx, ny) = (I8::splat(g.dims[0] as i32), I8::splat(g.dims[1] as i32));
-        Cells { base: index[0] + nx * (index[1] + ny * index[2]), index, f }
+        Cells { base: ix + nx * (iy + ny * iz), index: [ix, iy, iz], f: [fx, fy, fz] }
     }
 
     /// Trilinear interpolation in eight cells, in the order of [`Grid::value`].
     ///
     /// [`Grid::value`]: crate::render::grid::Grid::value
     #[inline(always)]
-    fn values(&self, c: &Cells) -> F8 {
+    fn values<G: Gathers>(&self, c: &Cells) -> F8 {
         let data = self.grid.data();
         let [sx, sy, sz] = self.grid.stride.map(|s| s as i32);
-        let corner = |off: i32| {
-            // SAFETY: `cells` clamps each index to the largest cell (stride 0 on axes of one
-            // sample), so base + any corner offset is at most len - 1 (see `Grid::corners`),
-            // and `render_typed` only takes this path for grids of fewer than 2^31 samples.
-            let s = unsafe { gather(data, c.base + I8::splat(off)) };
-            F8(s.map(|v| v.to_f32()))
-        };
-        let lerp = |a: F8, b: F8, t: F8| a + (b - a) * t;
+        // SAFETY (the corner loads): `cells` clamps each index to the largest cell (stride 0 on
+        // axes of one sample), so base + any corner offset is at most len - 1 (see
+        // `Grid::corners`), and `render_typed` only takes this path for grids of fewer than
+        // 2^31 samples. With sx = 1 the +x neighbour of every corner read is a corner too.
         let [fx, fy, fz] = c.f;
-        let c00 = lerp(corner(0), corner(sx), fx);
-        let c10 = lerp(corner(sy), corner(sy + sx), fx);
-        let c01 = lerp(corner(sz), corner(sz + sx), fx);
-        let c11 = lerp(corner(sz + sy), corner(sz + sy + sx), fx);
+        // SAFETY: as above.
+        let (c00, c10, c01, c11) = unsafe {
+            (
+                lerp_x::<G, T>(data, c.base, 0, sx, fx),
+                lerp_x::<G, T>(data, c.base, sy, sx, fx),
+                lerp_x::<G, T>(data, c.base, sz, sx, fx),
+                lerp_x::<G, T>(data, c.base, sz + sy, sx, fx),
+            )
+        };
         lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz)
     }
 
@@ -139,10 +177,17 @@ impl<T: Sample> Ctx<'_, T> {
         let b = self.bricks;
         let inv = F8::splat(1.0 / b.size as f32);
         // (i + 0.5) / size never rounds across a whole number, so this is i / size.
+        let half = F8::splat(0.5);
         // SAFETY: cell indices are within [0, 2^24].
-        let bk = c.index.map(|i| unsafe { ((i.to_f32() + F8::splat(0.5)) * inv).trunc_i32() });
+        let (bx, by, bz) = unsafe {
+            (
+                ((c.index[0].to_f32() + half) * inv).trunc_i32(),
+                ((c.index[1].to_f32() + half) * inv).trunc_i32(),
+                ((c.index[2].to_f32() + half) * inv).trunc_i32(),
+            )
+        };
         let (cx, cy) = (I8::splat(b.counts[0] as i32), I8::splat(b.counts[1] as i32));
-        (bk.map(I8::to_f32), bk[0] + cx * (bk[1] + cy * bk[2]))
+        ([bx.to_f32(), by.to_f32(), bz.to_f32()], bx + cx * (by + cy * bz))
     }
 
     /// For lanes `m`, the counter of the first sample past brick `bk` (brick coordinates), at
@@ -172,51 +217,68 @@ impl<T: Sample> Ctx<'_, T> {
         F8::select(m, next.max(k + F8::splat(0.5)), next)
     }
 
-    /// Composites eight rays (post-classification, unshaded or shaded).
+    /// Composites `rays` (post-classification, unshaded or shaded), each `(pixel, ray)`,
+    /// into `out[pixel]`. The first eight rays fill the lanes; a lane whose ray is done
+    /// takes the next one, so lanes stay busy until the last rays (a packet that waited for
+    /// its longest ray would idle lanes at every silhouette and skipped brick).
     #[inline(always)]
-    pub(super) fn composite_packet(&self, rays: &[Option<VoxelRay>; W], st: &mut RenderStats) -> [Vec4; W] {
-        let pk = Packet::new(rays, self.dt);
+    pub(super) fn composite_rays<G: Gathers>(
+        &self,
+        rays: &[(u32, VoxelRay)],
+        out: &mut [Vec4],
+        st: &mut RenderStats,
+    ) {
+        let mut pk = Packet::empty();
+        let mut lane_ray: [Option<&VoxelRay>; W] = [None; W];
+        let mut pixel = [0u32; W];
+        let mut queue = rays.iter();
+        let mut alive = M8::NONE;
+        for l in 0..W {
+            if let Some((px, r)) = queue.next() {
+                pk.load(l, r, self.dt);
+                (lane_ray[l], pixel[l], alive.0[l]) = (Some(r), *px, -1);
+            }
+        }
         let lut = self.lut;
         let (lo, scale, last) =
             (F8::splat(lut.lo), F8::splat(lut.scale()), F8::splat((lut.len() - 1) as f32));
         let (one, half, thr) = (F8::splat(1.0), F8::splat(0.5), F8::splat(self.thr));
-        let mut alive = pk.alive;
         let mut fi = half;
+        // Positions skipped per lane (exact in f32 below 2^24 per lane and tile).
+        let mut skipped = F8::ZERO;
         let mut acc = [F8::ZERO; 4];
         while alive.any() {
             let (p, reg) = pk.position(fi);
             let c = self.cells(&p);
             let mut next = fi + one;
-            if let Some(empty) = self.empty {
+            if let Some(empty) = self.empty_lanes {
                 let (bk, bi) = self.bricks_of(&c);
                 // SAFETY: brick coordinates of clamped cells are within the grid's counts.
-                let flags = unsafe { gather(empty, bi) };
-                let skip = M8::from_fn(|l| flags[l]) & alive & reg;
+                let skip = M8(unsafe { G::i32s(empty, bi) }.0) & alive & reg;
                 if skip.any() {
                     next = self.next_after_bricks(&pk, fi, &bk, skip);
-                    for l in 0..W {
-                        st.skipped_empty += (next.0[l] - fi.0[l] - 1.0) as u64 * skip.test(l) as u64;
-                    }
+                    skipped = skipped + F8::select(skip, next - fi - one, F8::ZERO);
                 }
             }
-            let v = self.values(&c);
+            let v = self.values::<G>(&c);
             // SAFETY: clamped to the table (f32::max/min drop NaN).
-            let idx = unsafe { ((v - lo) * scale + half).max(F8::ZERO).min(last).trunc_i32() };
+            let idx = unsafe { ((v - lo) * scale + half).max_num(F8::ZERO).min_num(last).trunc_i32() };
             // SAFETY: idx is clamped to the table.
-            let mut e = unsafe { gather(&lut.rgba, idx) };
+            let mut e = unsafe { G::rgba(&lut.rgba, idx) };
             let special = !reg & alive;
             if self.grads.is_some() || special.any() {
                 for l in 0..W {
-                    if !alive.test(l) || e[l].w <= 0.0 {
+                    if !alive.test(l) || e[3].0[l] <= 0.0 {
                         continue;
                     }
+                    let mut el = Vec4::new(e[0].0[l], e[1].0[l], e[2].0[l], e[3].0[l]);
                     if special.test(l) {
                         let frac = pk.last_frac.0[l];
                         if frac != 1.0 {
-                            e[l] *= correct_opacity(e[l].w, frac) / e[l].w;
+                            el *= correct_opacity(el.w, frac) / el.w;
                         }
                     }
-                    if let Some(r) = &rays[l] {
+                    if let Some(r) = lane_ray[l] {
                         if self.grads.is_some() {
                             let pl = Vec3::new(p[0].0[l], p[1].0[l], p[2].0[l]);
                             // SAFETY: the base comes from `cells`, which clamps as `Grid::cell`.
@@ -226,16 +288,19 @@ impl<T: Sample> Ctx<'_, T> {
                                     Vec3::new(c.f[0].0[l], c.f[1].0[l], c.f[2].0[l]),
                                 )
                             };
-                            e[l] = self.shade(e[l], pl, cell, r);
+                            el = self.shade(el, pl, cell, r);
                         }
+                    }
+                    for (ch, v) in e.iter_mut().enumerate() {
+                        v.0[l] = el[ch];
                     }
                 }
             }
             let t = one - acc[3];
-            for (ch, a) in acc.iter_mut().enumerate() {
-                let ec = F8(std::array::from_fn(|l| e[l][ch]));
-                *a = F8::select(alive, *a + t * ec, *a);
-            }
+            acc[0] = F8::select(alive, acc[0] + t * e[0], acc[0]);
+            acc[1] = F8::select(alive, acc[1] + t * e[1], acc[1]);
+            acc[2] = F8::select(alive, acc[2] + t * e[2], acc[2]);
+            acc[3] = F8::select(alive, acc[3] + t * e[3], acc[3]);
             st.samples += alive.count() as u64;
             let opaque = acc[3].ge(thr) & alive;
             if opaque.any() {
@@ -246,26 +311,44 @@ impl<T: Sample> Ctx<'_, T> {
                     }
                 }
             }
-            alive = alive & !(opaque | !reg);
+            let done = alive & (opaque | !reg);
+            alive = alive & !done;
             fi = next;
+            if done.any() {
+                for l in 0..W {
+                    if !done.test(l) {
+                        continue;
+                    }
+                    out[pixel[l] as usize] = Vec4::new(acc[0].0[l], acc[1].0[l], acc[2].0[l], acc[3].0[l]);
+                    for a in &mut acc {
+                        a.0[l] = 0.0;
+                    }
+                    fi.0[l] = 0.5;
+                    if let Some((px, r)) = queue.next() {
+                        pk.load(l, r, self.dt);
+                        (lane_ray[l], pixel[l], alive.0[l]) = (Some(r), *px, -1);
+                    }
+                }
+            }
         }
-        std::array::from_fn(|l| Vec4::new(acc[0].0[l], acc[1].0[l], acc[2].0[l], acc[3].0[l]))
+        st.skipped_empty += skipped.0.iter().map(|&k| k as u64).sum::<u64>();
     }
 }
 
-/// Composites eight rays on the instructions `isa` names.
+/// Composites `rays` into `out` on the instructions `isa` names.
 #[inline]
 pub(super) fn composite<T: Sample>(
     ctx: &Ctx<T>,
-    rays: &[Option<VoxelRay>; W],
+    rays: &[(u32, VoxelRay)],
+    out: &mut [Vec4],
     st: &mut RenderStats,
     isa: Isa,
-) -> [Vec4; W] {
+) {
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Simd::isa` picks `Isa::Avx2` only when the CPU reports AVX2.
-        Isa::Avx2 => unsafe { composite_avx2(ctx, rays, st) },
-        _ => ctx.composite_packet(rays, st),
+        Isa::Avx2 => unsafe { composite_avx2(ctx, rays, out, st) },
+        _ => ctx.composite_rays::<Portable>(rays, out, st),
     }
 }
 
@@ -277,8 +360,9 @@ pub(super) fn composite<T: Sample>(
 #[target_feature(enable = "avx2")]
 unsafe fn composite_avx2<T: Sample>(
     ctx: &Ctx<T>,
-    rays: &[Option<VoxelRay>; W],
+    rays: &[(u32, VoxelRay)],
+    out: &mut [Vec4],
     st: &mut RenderStats,
-) -> [Vec4; W] {
-    ctx.composite_packet(rays, st)
+) {
+    ctx.composite_rays::<super::gathers::Avx2>(rays, out, st)
 }
