@@ -1,5 +1,6 @@
 //! Every light of a scene as a place where light paths start: area lights, the
-//! environment, point, spot and directional lights, chosen in proportion to their power.
+//! environment, point, spot and directional lights, chosen half in proportion to their
+//! power and half uniformly.
 //!
 //! Lights at infinity (the environment, directional lights) shoot their paths from a disc
 //! that covers the scene's bounding sphere, as in pbrt: the light vertex then stands for a
@@ -96,8 +97,13 @@ impl<'a> LightSet<'a> {
         let total: f32 = power.iter().sum();
         let mut cdf = Vec::with_capacity(power.len());
         let mut acc = 0.0;
+        // Half in proportion to power, half uniformly: power alone starves a dim light that
+        // lights much of what the camera sees (a spot beside an environment map got 1% of
+        // the picks, and its light came out in rare bright samples, 9% low in some blocks
+        // at 256 spp).
+        let uniform = 1.0 / power.len().max(1) as f32;
         for &p in &power {
-            acc += if total > 0.0 { p / total } else { 1.0 / power.len() as f32 };
+            acc += if total > 0.0 { 0.5 * p / total + 0.5 * uniform } else { uniform };
             cdf.push(acc);
         }
         let prob = |s: Source| {
