@@ -13,7 +13,7 @@ use prism_volume::render::{
     Mode, OrbitCamera, PreparedVolume, RayCastSettings, RenderOutput, RenderStats, Shading,
     ShearWarpSettings, SliceOrientation, SliceSettings, SplatSettings, raycast, shear_warp, slices, splat,
 };
-use prism_volume::transfer::TransferFunction;
+use prism_volume::transfer::{PreIntegrated, TransferFunction};
 use prism_volume::{AnyVolume, Classification, Histogram, PeakOptions};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -83,6 +83,10 @@ pub struct VolumeRenderArgs {
     /// No shading: the transfer function's colours as they are.
     #[arg(long, overrides_with = "shade")]
     pub no_shade: bool,
+    /// Raycast composite: pre-integrated transfer function (a 256 x 256 table of whole
+    /// segments between two samples, Engel et al. 2001) instead of a lookup per sample.
+    #[arg(long)]
+    pub preintegrate: bool,
     /// Degrees about the up axis (+z); 0 looks along +y.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub azimuth: f32,
@@ -344,6 +348,9 @@ fn renderer(args: &VolumeRenderArgs, pv: &PreparedVolume) -> Result<(Renderer, S
         if args.shade {
             bail!("--shade needs --method raycast ({method_name} is unshaded)");
         }
+        if args.preintegrate {
+            bail!("--preintegrate needs --method raycast ({method_name} has no ray segments)");
+        }
         if step.is_some() && matches!(args.method, MethodArg::ShearWarp | MethodArg::Splat) {
             bail!("--step applies to raycast and slices; {method_name} samples each voxel (slice) once");
         }
@@ -354,6 +361,9 @@ fn renderer(args: &VolumeRenderArgs, pv: &PreparedVolume) -> Result<(Renderer, S
         bail!("--shade: only the composite and iso modes are shaded");
     }
     let shade = shadeable && !args.no_shade;
+    if args.preintegrate && mode != ModeArg::Composite {
+        bail!("--preintegrate: only the composite mode composites ray segments");
+    }
     let m = match mode {
         ModeArg::Composite => Mode::Composite,
         ModeArg::Mip => Mode::Mip,
@@ -460,7 +470,14 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
     let vol = args.file.load()?;
     let pv = pool.install(|| prepare(file, vol))?;
     let tf = transfer_function(args.tf.as_deref(), &pv)?;
-    let (renderer, what) = renderer(&args, &pv)?;
+    let (mut renderer, mut what) = renderer(&args, &pv)?;
+    if args.preintegrate
+        && let Renderer::Raycast(s) = &mut renderer
+    {
+        let table = pool.install(|| PreIntegrated::new(&tf, 256, s.step));
+        s.preintegrated = Some(std::sync::Arc::new(table));
+        what += " pre-integrated";
+    }
     let renderer = renderer.with_background(background);
     let mut orbit = OrbitCamera::new(args.azimuth, args.elevation);
     if let Some(d) = args.distance {

@@ -195,6 +195,10 @@ fn bad_options_give_one_line_and_exit_1() {
         (vec!["volume", "render", vol, "-o", "out.gif"], "out.gif"),
         (vec!["bench", "volume", missing, "--frames", "1"], "no-such-volume.nrrd"),
         (vec!["bench", "volume", vol, "--frames", "0"], "--frames"),
+        (vec!["bench", "volume", vol, "--frames", "1", "--simd", "sse9"], "--simd"),
+        (vec!["volume", "render", vol, "-o", out, "--preintegrate", "--mode", "mip"], "--preintegrate"),
+        (vec!["volume", "render", vol, "-o", out, "--preintegrate", "--method", "splat"], "--preintegrate"),
+        (vec!["volume", "render", vol, "-o", out, "--series", "1.2;rm"], "--series"),
     ] {
         common::assert_refused(&args, says);
     }
@@ -234,4 +238,52 @@ fn bench_volume_prints_its_rows_as_json() {
     // The ball is mostly empty space around it: the composite rows skip some of it.
     let composite = rows.iter().find(|r| r["name"] == "raycast composite").unwrap();
     assert!(composite["empty_space_share"].as_f64().unwrap() > 0.0, "{composite}");
+}
+
+#[test]
+fn pre_integration_and_the_scalar_reference_draw_the_same_blob() {
+    let plain = render(&scratch("plain.png"), &["--step", "1", "--no-shade"]);
+    let pre = render(&scratch("pre.png"), &["--step", "1", "--no-shade", "--preintegrate"]);
+    assert!(covered(&pre) > 0.05, "nothing drawn");
+    let d = mean_abs_diff(&plain, &pre);
+    assert!(d < 0.02, "pre-integrated differs by {d}");
+    // The bench's scalar reference and SIMD packets agree on samples per frame to a few %.
+    let rows = |simd: &str| {
+        let o = prism(&[
+            "bench",
+            "volume",
+            volume().to_str().unwrap(),
+            "--frames",
+            "1",
+            "--size",
+            "48",
+            "--json",
+            "--only",
+            "vtk-ramp",
+            "--simd",
+            simd,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+        assert_eq!(v["simd"], simd);
+        v["methods"][0]["rays_per_frame"].as_f64().unwrap()
+    };
+    assert_eq!(rows("off"), rows("auto"));
+}
+
+#[test]
+fn dicom_info_lists_the_series_of_a_folder() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../volume/tests/dicom/two_series");
+    let dir = dir.to_str().unwrap();
+    let o = prism(&["volume", "info", dir]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("2 series") && text.contains(".24.7") && text.contains(".24.8"), "{text}");
+    let o = prism(&["volume", "info", dir, "--series", "1.2.826.0.1.3680043.8.498.24.8"]);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("64 x 64 x 2"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    common::assert_refused(&["volume", "render", dir, "-o", "x.png"], "--series");
 }

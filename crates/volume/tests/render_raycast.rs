@@ -497,3 +497,46 @@ fn fast_pinhole_rays_match_the_camera() {
     assert!(a.max_abs_diff(&b) < 2e-3, "{}", a.max_abs_diff(&b));
     assert!(a.mean_abs_diff(&b) < 1e-5, "{}", a.mean_abs_diff(&b));
 }
+
+#[test]
+fn pre_integration_at_step_1_against_sampling_at_step_a_quarter() {
+    // The measurement: a sharp transfer function (an opaque band 4 values wide on
+    // the engine's 0..255), rendered by post-classified sampling at step 0.25 (4x the
+    // samples) and, at step 1, by point sampling and by the pre-integrated table. Both are
+    // compared with a step of 1/16 as the truth.
+    let Some(path) = prism_core::test_data::data_file("volumes/engine_256x256x128_uint8.raw") else { return };
+    let pv =
+        PreparedVolume::new(prism_volume::load_volume(&path, &prism_volume::RawHint::default()).unwrap());
+    let tf = TransferFunction::from_tables(
+        vec![(0.0, [0.9, 0.7, 0.4]), (255.0, [0.9, 0.7, 0.4])],
+        vec![(0.0, 0.0), (178.0, 0.0), (180.0, 0.6), (182.0, 0.0), (255.0, 0.0)],
+    )
+    .unwrap();
+    let cam = OrbitCamera::vtk().camera(&pv, 128, 128);
+    let render = |step: f32, pi: bool| {
+        let mut s = RayCastSettings::default().with_step(step);
+        if pi {
+            s.preintegrated = Some(std::sync::Arc::new(PreIntegrated::new(&tf, 256, step)));
+        }
+        raycast::render(&pv, &tf, &cam, &s)
+    };
+    let truth = render(1.0 / 16.0, false);
+    let quarter = render(0.25, false);
+    let point = render(1.0, false);
+    let pre = render(1.0, true);
+    let e = |o: &prism_volume::render::RenderOutput| (o.mean_abs_diff(&truth), o.max_abs_diff(&truth));
+    let (eq, ep, epi) = (e(&quarter), e(&point), e(&pre));
+    eprintln!(
+        "engine, band 178..182: mean/max |RGBA - step 1/16|: step 0.25 {:.5}/{:.3} ({} samples), step 1 {:.5}/{:.3} ({}), pre-integrated step 1 {:.5}/{:.3} ({})",
+        eq.0, eq.1, quarter.stats.samples, ep.0, ep.1, point.stats.samples, epi.0, epi.1, pre.stats.samples
+    );
+    eprintln!(
+        "pre-integrated step 1 against step 0.25: mean {:.5}, max {:.3}",
+        pre.mean_abs_diff(&quarter),
+        pre.max_abs_diff(&quarter)
+    );
+    // Pre-integration at step 1 is far closer than point sampling at step 1, and as close as
+    // sampling at 0.25 to within a factor 2, with a quarter of the positions.
+    assert!(epi.0 * 3.0 < ep.0, "pre-integrated {epi:?} vs point sampling {ep:?}");
+    assert!(epi.0 < 2.0 * eq.0 + 1e-3, "pre-integrated {epi:?} vs step 0.25 {eq:?}");
+}

@@ -102,7 +102,12 @@ fn decode(raw: u32, bits: u32, signed: bool) -> i32 {
 
 /// A transfer syntax for messages: its name and UID.
 pub(crate) fn describe(uid: &str) -> String {
-    match super::dicom_codec::decoded_name(uid).or_else(|| describe_syntax(uid)) {
+    let plain = match uid {
+        IMPLICIT_LE => Some("implicit VR little endian"),
+        EXPLICIT_LE => Some("explicit VR little endian"),
+        _ => None,
+    };
+    match plain.or_else(|| super::dicom_codec::decoded_name(uid)).or_else(|| describe_syntax(uid)) {
         Some(name) => format!("{name} ({uid})"),
         None => format!("transfer syntax {uid}"),
     }
