@@ -88,7 +88,7 @@ fn cameras(pv: &PreparedVolume) -> Vec<prism_core::Camera> {
 }
 
 #[test]
-fn packets_equal_the_scalar_ray_caster_in_composite_mode() {
+fn packets_equal_the_scalar_ray_caster_in_composite_mip_and_average_modes() {
     for (name, pv) in volumes() {
         let (lo, hi) = pv.value_range();
         let cams = cameras(&pv);
@@ -125,6 +125,12 @@ fn packets_equal_the_scalar_ray_caster_in_composite_mode() {
                     &cams,
                     &base.clone().with_shading(Shading::default()),
                 );
+                let mip = base.clone().with_mode(Mode::Mip);
+                compare(&format!("{label}, MIP"), &pv, &tf, &cams, &mip);
+                let mip_all = mip.with_empty_space_skipping(false);
+                compare(&format!("{label}, MIP, no skipping"), &pv, &tf, &cams, &mip_all);
+                let average = base.clone().with_mode(Mode::Average);
+                compare(&format!("{label}, average"), &pv, &tf, &cams, &average);
             }
         }
     }

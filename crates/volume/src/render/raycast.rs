@@ -71,7 +71,8 @@ pub enum Classify {
 }
 
 /// Which ray caster runs composite rendering (with post-classification and no
-/// pre-integrated table; the other cases always run the scalar one).
+/// pre-integrated table), MIP and average; iso, pre-classification and pre-integration
+/// always run the scalar one.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Simd {
     /// Eight rays a packet in SIMD lanes: AVX2 where the CPU has it (detected when a render
@@ -256,9 +257,11 @@ fn render_typed<T: Sample>(
     let (w, h) = (camera.width as usize, camera.height as usize);
     let isa = s.simd.isa();
     let packets = isa != Isa::Scalar
-        && s.mode == Mode::Composite
-        && ctx.pi.is_none()
-        && ctx.pre.is_none()
+        && match s.mode {
+            Mode::Composite => ctx.pi.is_none() && ctx.pre.is_none(),
+            Mode::Mip | Mode::Average => true,
+            Mode::Iso { .. } => false,
+        }
         && v.as_slice().len() < i32::MAX as usize;
     if packets {
         return render_tiles(w, h, |(x0, y0, x1, y1), px, st| {
@@ -283,7 +286,11 @@ fn render_typed<T: Sample>(
                 None => (0, VoxelRay::NONE),
             });
             st.rays += n as u64;
-            packet::composite(&ctx, &list[..n], px, st, isa);
+            match s.mode {
+                Mode::Mip => packet::project(&ctx, &list[..n], px, st, isa, true),
+                Mode::Average => packet::project(&ctx, &list[..n], px, st, isa, false),
+                _ => packet::composite(&ctx, &list[..n], px, st, isa),
+            }
         });
     }
     render_pixels(w, h, |x, y, st| {

@@ -45,6 +45,12 @@ struct Packet {
     /// `n - 1`: the counter (`i + 0.5`) is below this for the regular samples.
     regular: F8,
     n: [usize; W],
+    /// The ray as `o + d t` with its entry `t0` and last sample's `t`, for the modes that
+    /// place samples as the scalar `Positions::pos` does (MIP, average).
+    origin: [F8; 3],
+    dir: [F8; 3],
+    t0: F8,
+    t_last: F8,
 }
 
 impl Packet {
@@ -56,6 +62,10 @@ impl Packet {
             last_frac: F8::splat(1.0),
             regular: F8::ZERO,
             n: [0; W],
+            origin: [F8::ZERO; 3],
+            dir: [F8::ZERO; 3],
+            t0: F8::ZERO,
+            t_last: F8::ZERO,
         }
     }
 
@@ -68,7 +78,11 @@ impl Packet {
             self.entry[a].0[l] = entry[a];
             self.step[a].0[l] = step[a];
             self.last[a].0[l] = last[a];
+            self.origin[a].0[l] = r.o[a];
+            self.dir[a].0[l] = r.d[a];
         }
+        self.t0.0[l] = r.t0;
+        self.t_last.0[l] = pos.pos(pos.n - 1);
         self.last_frac.0[l] = pos.frac(pos.n - 1);
         self.regular.0[l] = (pos.n - 1) as f32;
         self.n[l] = pos.n;
@@ -123,6 +137,17 @@ unsafe fn lerp_x<G: Gathers, T: Sample>(data: &[T], base: I8, off: i32, sx: i32,
         (v, v)
     };
     lerp(a, b, fx)
+}
+
+impl Packet {
+    /// Positions as `o + d (t0 + (i + 0.5) dt)`, as [`Positions::pos`] gives them.
+    #[inline(always)]
+    fn position_t(&self, fi: F8, dt: F8) -> ([F8; 3], M8) {
+        let reg = fi.lt(self.regular);
+        let t = F8::select(reg, self.t0 + fi * dt, self.t_last);
+        let (o, d) = (&self.origin, &self.dir);
+        ([o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t], reg)
+    }
 }
 
 /// Eight cells: their lowest corners and the weights of the upper ones, as [`Grid::cell`]
@@ -333,6 +358,136 @@ impl<T: Sample> Ctx<'_, T> {
         }
         st.skipped_empty += skipped.0.iter().map(|&k| k as u64).sum::<u64>();
     }
+}
+
+impl<T: Sample> Ctx<'_, T> {
+    /// Maximum intensity (`mip`) or mean value along `rays` into `out`, as [`Ctx::mip`]
+    /// and [`Ctx::average`]: MIP lanes skip bricks whose maximum is no more than their
+    /// running maximum and stop at the volume's maximum; average lanes take every sample,
+    /// summing in f64.
+    #[inline(always)]
+    pub(super) fn project_rays<G: Gathers>(
+        &self,
+        rays: &[(u32, VoxelRay)],
+        out: &mut [Vec4],
+        st: &mut RenderStats,
+        mip: bool,
+    ) {
+        let mut pk = Packet::empty();
+        let mut pixel = [0u32; W];
+        let mut queue = rays.iter();
+        let mut alive = M8::NONE;
+        for l in 0..W {
+            if let Some((px, r)) = queue.next() {
+                pk.load(l, r, self.dt);
+                (pixel[l], alive.0[l]) = (*px, -1);
+            }
+        }
+        let (one, half, dt, vmax) =
+            (F8::splat(1.0), F8::splat(0.5), F8::splat(self.dt), F8::splat(self.vmax));
+        let skipping = mip && self.s.empty_space_skipping;
+        let mut fi = half;
+        let mut skipped = F8::ZERO;
+        let mut m = F8::splat(f32::NEG_INFINITY);
+        let (mut sum, mut len) = ([0.0f64; W], [0.0f64; W]);
+        while alive.any() {
+            let (p, reg) = pk.position_t(fi, dt);
+            let c = self.cells(&p);
+            let mut next = fi + one;
+            let mut skip = M8::NONE;
+            if skipping {
+                let (bk, bi) = self.bricks_of(&c);
+                let mut bmax = F8::ZERO;
+                for l in 0..W {
+                    // SAFETY: brick coordinates of clamped cells are within the grid's counts.
+                    bmax.0[l] = unsafe { *self.bricks.max.get_unchecked(bi.lane(l)) };
+                }
+                // `bmax <= m`, NaN never skipping.
+                skip = !m.lt(bmax) & bmax.eq(bmax) & alive & reg;
+                if skip.any() {
+                    next = self.next_after_bricks(&pk, fi, &bk, skip);
+                    skipped = skipped + F8::select(skip, next - fi - one, F8::ZERO);
+                }
+            }
+            let v = self.values::<G>(&c);
+            let taken = alive & !skip;
+            st.samples += taken.count() as u64;
+            let done = if mip {
+                let up = taken & v.gt(m);
+                m = F8::select(up, v, m);
+                let stop = up & v.ge(vmax);
+                if stop.any() {
+                    for l in 0..W {
+                        if stop.test(l) {
+                            st.terminated_early += 1;
+                            st.skipped_early += (pk.n[l] as f32 - fi.0[l] - 0.5) as u64;
+                        }
+                    }
+                }
+                alive & (stop | !reg)
+            } else {
+                let w = F8::select(reg, one, pk.last_frac);
+                for l in 0..W {
+                    if alive.test(l) {
+                        sum[l] += w.0[l] as f64 * v.0[l] as f64;
+                        len[l] += w.0[l] as f64;
+                    }
+                }
+                alive & !reg
+            };
+            alive = alive & !done;
+            fi = next;
+            if done.any() {
+                for l in 0..W {
+                    if !done.test(l) {
+                        continue;
+                    }
+                    out[pixel[l] as usize] =
+                        if mip { self.grey(m.0[l]) } else { self.grey((sum[l] / len[l].max(1e-12)) as f32) };
+                    (fi.0[l], m.0[l], sum[l], len[l]) = (0.5, f32::NEG_INFINITY, 0.0, 0.0);
+                    if let Some((px, r)) = queue.next() {
+                        pk.load(l, r, self.dt);
+                        (pixel[l], alive.0[l]) = (*px, -1);
+                    }
+                }
+            }
+        }
+        st.skipped_empty += skipped.0.iter().map(|&k| k as u64).sum::<u64>();
+    }
+}
+
+/// MIP (`mip`) or average of `rays` into `out` on the instructions `isa` names.
+#[inline]
+pub(super) fn project<T: Sample>(
+    ctx: &Ctx<T>,
+    rays: &[(u32, VoxelRay)],
+    out: &mut [Vec4],
+    st: &mut RenderStats,
+    isa: Isa,
+    mip: bool,
+) {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Simd::isa` picks `Isa::Avx2` only when the CPU reports AVX2.
+        Isa::Avx2 => unsafe { project_avx2(ctx, rays, out, st, mip) },
+        _ => ctx.project_rays::<Portable>(rays, out, st, mip),
+    }
+}
+
+/// [`project`]'s kernel compiled for AVX2.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn project_avx2<T: Sample>(
+    ctx: &Ctx<T>,
+    rays: &[(u32, VoxelRay)],
+    out: &mut [Vec4],
+    st: &mut RenderStats,
+    mip: bool,
+) {
+    ctx.project_rays::<super::gathers::Avx2>(rays, out, st, mip)
 }
 
 /// Composites `rays` into `out` on the instructions `isa` names.
