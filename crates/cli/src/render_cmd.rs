@@ -547,8 +547,12 @@ fn scene_method(args: &RenderArgs, scene: &prism_scene::Scene) -> Method {
     }
     let Some(i) = &scene.settings.integrator else { return Method::Raycast };
     if let Some(name) = &i.fallback_from {
+        let stand_in = match i.method {
+            SceneMethod::Bdpt => "the bidirectional path tracer",
+            _ => "the path tracer",
+        };
         eprintln!(
-            "warning: {}: integrator \"{name}\" is not implemented; rendering with the path tracer (same image, more noise where light is hard to reach)",
+            "warning: {}: integrator \"{name}\" is not implemented; rendering with {stand_in} (same image, more noise where light is hard to reach)",
             args.scene
         );
     }

@@ -204,11 +204,18 @@ fn ctrl_c_keeps_the_image_so_far_and_exits_nonzero() {
 
 #[test]
 fn a_resumed_render_equals_an_uninterrupted_one() {
+    // Bidirectional path tracing too: its checkpoints keep the light splatted so far.
+    for method in ["path", "bdpt"] {
+        resumed_equals_uninterrupted(method);
+    }
+}
+
+fn resumed_equals_uninterrupted(method: &str) {
     let base = [
         "render",
         "cornell",
         "--method",
-        "path",
+        method,
         "--width",
         "24",
         "--height",
@@ -219,8 +226,8 @@ fn a_resumed_render_equals_an_uninterrupted_one() {
         "2",
         "--quiet",
     ];
-    let (full, part) = (scratch("full.pfm"), scratch("part.pfm"));
-    let _ = std::fs::remove_file(scratch("part.pfm.ckpt"));
+    let (full, part) = (scratch(&format!("full-{method}.pfm")), scratch(&format!("part-{method}.pfm")));
+    let _ = std::fs::remove_file(scratch(&format!("part-{method}.pfm.ckpt")));
     let run = |extra: &[&str], out: &Path| {
         let mut a: Vec<&str> = base.to_vec();
         a.extend_from_slice(&["-o", out.to_str().unwrap()]);
@@ -231,7 +238,7 @@ fn a_resumed_render_equals_an_uninterrupted_one() {
     run(&[], &full);
     // Stop after the first pass (a tiny time budget), leaving a checkpoint, then resume.
     run(&["--time", "0.000001"], &part);
-    assert!(scratch("part.pfm.ckpt").exists());
+    assert!(scratch(&format!("part-{method}.pfm.ckpt")).exists());
     let first = prism_core::image_io::read_image(&part).unwrap();
     run(&["--resume"], &part);
     let (a, b) =
@@ -302,16 +309,57 @@ fn the_scene_names_its_method_and_flags_override_it() {
         std::fs::write(&p, format!("{head}{body}")).unwrap();
         p.to_str().unwrap().to_string()
     };
+    // bdpt is Prism's; sppm (not yet) stands in as bdpt, with one warning line.
     let bdpt = write("bdpt.pbrt", "Integrator \"bdpt\" \"integer maxdepth\" [3]\n");
     let err = run(&bdpt, &[]);
+    assert!(!err.contains("warning") && err.contains("bdpt: bdpt,"), "{err}");
+    let sppm = write("sppm.pbrt", "Integrator \"sppm\" \"integer maxdepth\" [3]\n");
+    let err = run(&sppm, &[]);
     let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning:")).collect();
     assert_eq!(warnings.len(), 1, "{err}");
-    assert!(warnings[0].contains("\"bdpt\"") && warnings[0].contains("path"), "{err}");
-    assert!(err.contains("bdpt: path,"), "{err}");
+    assert!(warnings[0].contains("\"sppm\"") && warnings[0].contains("bidirectional"), "{err}");
+    assert!(err.contains("sppm: bdpt,"), "{err}");
     // An explicit method needs no stand-in, so no warning.
-    let err = run(&bdpt, &["--method", "raycast"]);
-    assert!(!err.contains("warning") && err.contains("bdpt: raycast,"), "{err}");
+    let err = run(&sppm, &["--method", "raycast"]);
+    assert!(!err.contains("warning") && err.contains("sppm: raycast,"), "{err}");
     let none = write("none.pbrt", "");
     let err = run(&none, &[]);
     assert!(!err.contains("warning") && err.contains("none: path,"), "{err}");
+}
+
+/// `--strategies DIR` writes each bidirectional strategy's images and two contact sheets;
+/// other methods refuse it in one line.
+#[test]
+fn bdpt_writes_each_strategy_as_an_image() {
+    let (out, dir) = (scratch("strategies.exr"), scratch("strategies"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = ["render", "cornell", "--width", "16", "--height", "16", "--spp", "2", "--quiet", "-o"];
+    let mut a = args.to_vec();
+    a.extend_from_slice(&[out.to_str().unwrap(), "--method", "bdpt", "--strategies", dir.to_str().unwrap()]);
+    a.extend_from_slice(&["--strategy-depth", "2"]);
+    let o = prism(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "s0_t2.exr",
+        "s1_t1.exr",
+        "s2_t1_unweighted.exr",
+        "s0_t3.exr",
+        "strategies.png",
+        "strategies_unweighted.png",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    assert!(!dir.join("s0_t4.exr").exists(), "paths longer than --strategy-depth have no images");
+    // Length 1 is the light seen directly: its two strategies' weighted images sum to what
+    // the render shows there.
+    let img = |f: &str| prism_core::image_io::read_image(&dir.join(f)).unwrap();
+    let lit = img("s0_t2.exr").mean() + img("s1_t1.exr").mean();
+    assert!(lit.max_element() > 0.0);
+    let mut a = args.to_vec();
+    a.extend_from_slice(&[out.to_str().unwrap(), "--method", "path", "--strategies", dir.to_str().unwrap()]);
+    let o = prism(&a);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("--strategies needs --method bdpt"), "{err}");
 }
