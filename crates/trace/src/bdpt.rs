@@ -113,7 +113,18 @@ impl Bdpt<'_> {
         c0.delta = !self.camera.connectible;
         cam.push(c0);
         let pdf_cam = if self.camera.connectible { self.camera.pdf_dir(ray.dir) } else { 1.0 };
-        self.walk(*ray, Rgb::ONE, pdf_cam, Mode::Radiance, max + 1, hero, sampler, stats, cam);
+        self.walk(
+            *ray,
+            Rgb::ONE,
+            pdf_cam,
+            Mode::Radiance,
+            max + 1,
+            hero,
+            MediumStack::VACUUM,
+            sampler,
+            stats,
+            cam,
+        );
         // The light subpath: the light and up to `max - 1` vertices.
         light.clear();
         let u_pick = sampler.next_f32();
@@ -123,7 +134,20 @@ impl Bdpt<'_> {
             v.beta /= v.pdf_fwd;
             light.push(v);
             if e.beta.max_element() > 0.0 && e.beta.is_finite() {
-                self.walk(e.ray, e.beta, e.pdf_dir, Mode::Importance, max, hero, sampler, stats, light);
+                let media = self.media_at(e.ray.origin, ray.origin);
+                light[0].media = media;
+                self.walk(
+                    e.ray,
+                    e.beta,
+                    e.pdf_dir,
+                    Mode::Importance,
+                    max,
+                    hero,
+                    media,
+                    sampler,
+                    stats,
+                    light,
+                );
             }
             if let (Some(disc), Some(v1)) = (e.pdf_disc, light.get_mut(1)) {
                 let cos = if v1.on_surface() { v1.ng.dot(e.ray.dir).abs() } else { 1.0 };
@@ -171,6 +195,7 @@ impl Bdpt<'_> {
         mode: Mode,
         max: usize,
         hero: usize,
+        mut media_in: MediumStack,
         sampler: &mut Sampler,
         stats: &mut RayStats,
         path: &mut Vec<Vertex>,
@@ -190,7 +215,6 @@ impl Bdpt<'_> {
             *beta /= q;
             true
         };
-        let mut media_in = MediumStack::VACUUM;
         let mut crossings = 0u32;
         let mut travelled = 0.0f32;
         while path.len() < max {
@@ -351,6 +375,32 @@ impl Bdpt<'_> {
             let origin = offset_origin(hit.point, if wi.dot(ng) > 0.0 { ng } else { -ng });
             ray = Ray { origin, dir: wi, t_min: 0.0, t_max: f32::INFINITY, time: ray.time };
         }
+    }
+
+    /// The media enclosing point `p` (where a light path starts), found by crossing every
+    /// surface that bounds a medium on the way from the camera at `eye`, which is outside
+    /// them all (as the path tracer assumes). Media in boxes need no stack.
+    fn media_at(&self, p: Vec3A, eye: Vec3A) -> MediumStack {
+        let media = self.pt.media;
+        let mut stack = MediumStack::VACUUM;
+        if !media.has_interfaces() {
+            return stack;
+        }
+        let mut seg = Ray::between(eye, p);
+        for _ in 0..MAX_CROSSINGS {
+            let Some(h) = self.pt.world.intersect(&seg) else { break };
+            let entering = seg.dir.dot(h.ng) < 0.0;
+            if let Some(m) = media.interior_of(h.material) {
+                stack = stack.crossed(m, entering);
+            }
+            let origin = offset_origin(h.point, if entering { -h.ng } else { h.ng });
+            let t_max = seg.t_max - (origin - seg.origin).dot(seg.dir);
+            if t_max <= 0.0 {
+                break;
+            }
+            seg = Ray { origin, t_min: 0.0, t_max, ..seg };
+        }
+        stack
     }
 
     /// Whether vertex `v` lies at infinity (its `ng` a direction).
