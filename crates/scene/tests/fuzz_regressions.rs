@@ -16,9 +16,11 @@ fn scratch(name: &str, bytes: &[u8]) -> std::path::PathBuf {
 #[test]
 fn scene_from_mesh_frames_coordinates_too_large_for_f32() {
     for (a, b) in [(-3e38f32, 3e38f32), (1e30, 1e30 + 1.0)] {
-        let mut mesh = Mesh::default();
-        mesh.positions = vec![glam::Vec3::splat(a), glam::Vec3::new(b, a, a), glam::Vec3::new(a, b, a)];
-        mesh.indices = vec![[0, 1, 2]];
+        let mesh = Mesh {
+            positions: vec![glam::Vec3::splat(a), glam::Vec3::new(b, a, a), glam::Vec3::new(a, b, a)],
+            indices: vec![[0, 1, 2]],
+            ..Default::default()
+        };
         let imported = Imported { mesh, ..Default::default() };
         let scene = prism_scene::builtin::scene_from_mesh("huge", imported);
         assert!(scene.camera.width > 0);

@@ -38,10 +38,8 @@ impl SplatBuffer {
     /// Add `l` seen at film position `p` (continuous pixels), spread by the filter.
     #[inline]
     pub fn add(&self, p: Vec2, l: Rgb) {
-        if !(p.x >= 0.0 && p.y >= 0.0 && p.x < self.width as f32 && p.y < self.height as f32)
-            || !l.is_finite()
-            || l.max_element() <= 0.0
-        {
+        let inside = p.x >= 0.0 && p.y >= 0.0 && p.x < self.width as f32 && p.y < self.height as f32;
+        if !(inside && l.is_finite()) || l.max_element() <= 0.0 {
             return;
         }
         let r = self.filter.radius();
