@@ -154,7 +154,11 @@ impl Renderer<'_> {
             camera: CameraImportance::new(camera),
             splats: &splats,
             strategies: images.as_ref(),
-            opts: BdptOptions { max_depth: opts.path.max_depth, blinn: opts.path.blinn, rr_depth: opts.path.rr_depth },
+            opts: BdptOptions {
+                max_depth: opts.path.max_depth,
+                blinn: opts.path.blinn,
+                rr_depth: opts.path.rr_depth,
+            },
         };
         // Splats are normalised by the samples per pixel, which adaptive sampling lacks.
         let mut render_opts = opts.render.clone();
