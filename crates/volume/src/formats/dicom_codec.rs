@@ -113,8 +113,10 @@ fn string(obj: &InMemDicomObject, tag: Tag) -> Option<String> {
 /// Reads every frame of `path` (transfer syntax `ts`) as slices.
 pub(crate) fn read_frames(path: &Path, ts: &str) -> Result<Vec<DicomSlice>, DicomError> {
     let what = super::dicom::describe(ts);
-    let obj = OpenFileOptions::new()
-        .open_file(path)
+    // Parsing and decoding are third-party code fed untrusted bytes: a panic there is a
+    // refusal, not a crash.
+    let obj = catch_unwind(|| OpenFileOptions::new().open_file(path))
+        .map_err(|_| DicomError::invalid(path, format!("cannot parse the {what} file (the parser failed)")))?
         .map_err(|e| DicomError::invalid(path, format!("cannot parse the {what} file: {}", one_line(&e))))?;
     let need = |tag: Tag, name: &'static str| uint(&obj, tag).ok_or_else(|| DicomError::missing(path, name));
     let rows = need(tags::ROWS, "Rows (0028,0010)")? as usize;
@@ -145,7 +147,6 @@ pub(crate) fn read_frames(path: &Path, ts: &str) -> Result<Vec<DicomSlice>, Dico
         return Err(DicomError::invalid(path, format!("{frames} frames of {columns}x{rows} are too many")));
     }
 
-    // Decoders are third-party code fed untrusted bytes: a panic there is a refusal, not a crash.
     let decoded = catch_unwind(AssertUnwindSafe(|| obj.decode_pixel_data().map(|p| p.into_data())))
         .map_err(|_| DicomError::invalid(path, format!("{what} pixel data is corrupt (the decoder failed)")))?
         .map_err(|e| {
