@@ -30,6 +30,9 @@ pub enum Method {
     /// Bidirectional path tracing: light and camera subpaths joined at every vertex pair,
     /// weighted by MIS (finds caustics and light through small openings).
     Bdpt,
+    /// Stochastic progressive photon mapping: --spp iterations of a camera pass and a
+    /// photon pass (caustics seen through specular surfaces).
+    Sppm,
     /// Radiosity (diffuse interreflection solved on patches), displayed from the camera with
     /// mirrors and glass ray traced on top; see `prism radiosity` for every option.
     Radiosity,
@@ -202,6 +205,14 @@ pub struct RenderArgs {
     /// `s{s}_t{t}_unweighted.exr`, with both as one contact sheet, `strategies.png`.
     #[arg(long, value_name = "DIR")]
     pub strategies: Option<PathBuf>,
+    /// `sppm`: photons per iteration (default: the scene's `photonsperiteration`, else one
+    /// per pixel).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1 << 32))]
+    pub photons: Option<u64>,
+    /// `sppm`: the initial photon search radius in world units (default: the scene's
+    /// `radius`, else 1/500 of the scene's diagonal).
+    #[arg(long)]
+    pub radius: Option<f32>,
     /// Longest path, in segments, that `--strategies` writes images for.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=8))]
     pub strategy_depth: u32,
@@ -351,6 +362,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
             Method::Bdpt => prism_trace::Method::Bdpt,
+            Method::Sppm => prism_trace::Method::Sppm,
             Method::Radiosity | Method::Raster | Method::Bsp => unreachable!("handled above"),
         },
         render: RenderOptions {
@@ -378,6 +390,11 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         },
         media_steps: args.media_steps,
         strategy_images: if args.strategies.is_some() { args.strategy_depth as usize } else { 0 },
+        sppm: prism_trace::sppm::SppmOptions {
+            photons: args.photons.or(scene.settings.photons).unwrap_or(0),
+            radius: args.radius.or(scene.settings.photon_radius).unwrap_or(0.0),
+            ..Default::default()
+        },
         path: prism_trace::path::PathOptions {
             max_depth: args.max_depth.unwrap_or(scene.settings.max_depth).max(1),
             rr_depth: 5,
@@ -459,6 +476,23 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             );
         }
         return Ok(if out.complete { ExitCode::SUCCESS } else { ExitCode::from(130) });
+    }
+    if matches!(method, Method::Sppm) {
+        if progressive {
+            bail!(
+                "sppm keeps per-pixel photon statistics across its iterations and renders them in one pass: drop --time, --checkpoint, --resume and --pass-spp"
+            );
+        }
+        if !scene.media.is_empty() {
+            bail!(
+                "sppm does not gather photons in participating media; this scene has media: use --method bdpt or path"
+            );
+        }
+    }
+    if let Some(r) = args.radius
+        && !(r.is_finite() && r > 0.0)
+    {
+        bail!("--radius must be a positive number of world units");
     }
     let id = plan.identity.clone();
     let mut acc = if args.resume {
@@ -561,6 +595,7 @@ fn scene_method(args: &RenderArgs, scene: &prism_scene::Scene) -> Method {
         SceneMethod::Whitted => Method::Whitted,
         SceneMethod::Path => Method::Path,
         SceneMethod::Bdpt => Method::Bdpt,
+        SceneMethod::Sppm => Method::Sppm,
         SceneMethod::Radiosity => Method::Radiosity,
         SceneMethod::Raster => Method::Raster,
     }

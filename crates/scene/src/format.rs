@@ -360,11 +360,12 @@ impl Builder<'_> {
                 "whitted" => SceneMethod::Whitted,
                 "path" => SceneMethod::Path,
                 "bdpt" => SceneMethod::Bdpt,
+                "sppm" => SceneMethod::Sppm,
                 "radiosity" => SceneMethod::Radiosity,
                 "raster" => SceneMethod::Raster,
                 other => {
                     return Err(self.err(format!(
-                        "render.method: unknown method '{other}' (raycast, whitted, path, bdpt, radiosity, raster)"
+                        "render.method: unknown method '{other}' (raycast, whitted, path, bdpt, sppm, radiosity, raster)"
                     )));
                 }
             })),
@@ -372,6 +373,8 @@ impl Builder<'_> {
         let settings = RenderSettings {
             integrator,
             sampler: None,
+            photon_radius: None,
+            photons: None,
             spp: f.render.spp.unwrap_or(d.spp),
             filter,
             background: f.render.background.map(v3).unwrap_or(d.background),

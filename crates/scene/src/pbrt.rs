@@ -909,6 +909,28 @@ impl Loader {
             "radius",
             "strategy",
         ]);
+        if ty == "sppm" {
+            let pe = |e| self.perr(e);
+            let radius = p.float("radius", 1.0).map_err(pe)?;
+            if !(radius.is_finite() && radius > 0.0) {
+                return Err(
+                    self.fail(format!("Integrator \"sppm\": radius {radius} must be a positive number"))
+                );
+            }
+            let photons = p.int("photonsperiteration", -1).map_err(pe)?;
+            if photons == 0 || !(-1..=1 << 32).contains(&photons) {
+                return Err(self.fail(format!(
+                    "Integrator \"sppm\": photonsperiteration {photons} is not -1 or in 1..=4294967296"
+                )));
+            }
+            let iterations = p.int("iterations", -1).map_err(pe)?;
+            let photons = (photons > 0).then_some(photons as u64);
+            self.scene.settings.photon_radius = Some(radius as f32);
+            self.scene.settings.photons = photons;
+            if iterations > 0 && iterations <= 1 << 24 {
+                self.scene.settings.spp = iterations as u32;
+            }
+        }
         self.check_unused(p, &format!("Integrator \"{ty}\""))?;
         // pbrt counts bounces (0: emitters only); Prism counts path segments (1: emitters only).
         self.scene.settings.max_depth = depth as u32 + 1;
@@ -919,7 +941,8 @@ impl Loader {
         let (method, exact) = match ty {
             "path" | "volpath" | "simplepath" | "simplevolpath" => (SceneMethod::Path, true),
             "bdpt" => (SceneMethod::Bdpt, true),
-            "mlt" | "sppm" | "lightpath" => (SceneMethod::Bdpt, false),
+            "sppm" => (SceneMethod::Sppm, true),
+            "mlt" | "lightpath" => (SceneMethod::Bdpt, false),
             _ => (SceneMethod::Path, false),
         };
         self.scene.settings.integrator =

@@ -105,6 +105,10 @@ pub struct RenderSettings {
     pub integrator: Option<SceneIntegrator>,
     /// The sample pattern the scene asks for (pbrt-v4 `Sampler`, Mitsuba `<sampler>`).
     pub sampler: Option<SceneSampler>,
+    /// Photon mapping's initial search radius (world units) and photons per iteration, when
+    /// the file sets them (pbrt-v4 `sppm`'s `radius` and `photonsperiteration`).
+    pub photon_radius: Option<f32>,
+    pub photons: Option<u64>,
 }
 
 /// The rendering method a scene file names, mapped to one Prism has.
@@ -115,6 +119,8 @@ pub enum SceneMethod {
     Path,
     /// Bidirectional path tracing.
     Bdpt,
+    /// Stochastic progressive photon mapping.
+    Sppm,
     Radiosity,
     Raster,
 }
@@ -156,6 +162,8 @@ impl Default for RenderSettings {
             environment: None,
             integrator: None,
             sampler: None,
+            photon_radius: None,
+            photons: None,
         }
     }
 }

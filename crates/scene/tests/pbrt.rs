@@ -419,7 +419,8 @@ fn orthographic_camera_default_film_and_integrator() {
     let p = write(&dir, "b.pbrt", "Integrator \"sppm\"\nSampler \"halton\"\nWorldBegin\n");
     let b = load_pbrt(&p).unwrap();
     let i = b.settings.integrator.unwrap();
-    assert_eq!((i.method, i.fallback_from.as_deref()), (SceneMethod::Bdpt, Some("sppm")));
+    assert_eq!((i.method, i.fallback_from.as_deref()), (SceneMethod::Sppm, None));
+    assert_eq!((b.settings.photon_radius, b.settings.photons), (Some(1.0), None), "pbrt's defaults");
     assert_eq!(b.settings.sampler, Some(SceneSampler::Halton));
     // No LookAt: pbrt's camera at the origin looks down +z.
     let r = s.camera.generate_ray(Vec2::new(640.0, 360.0), Vec2::ZERO, 0.0);

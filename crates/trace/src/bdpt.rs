@@ -283,55 +283,17 @@ impl Bdpt<'_> {
             }
             crossings = 0;
             let wo = -ray.dir;
-            let m = &world.materials[hit.material as usize];
-            let front = hit.ng.dot(wo) > 0.0;
-            let refracting = m.transparency > 0.0;
-            let (ng, ns) = if front || refracting { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
-            let computed;
-            let bsdf = if !front && !m.two_sided && !refracting {
-                // The back of a one-sided surface: black.
-                computed = crate::bsdf::Bsdf::new(&[]);
-                &computed
-            } else {
-                match world.constant_bsdf(&hit, self.opts.blinn) {
-                    Some(b) => b,
-                    None => {
-                        let width = if mode == Mode::Radiance {
-                            (pt.footprint.0 + pt.footprint.1 * travelled) / ns.dot(wo).abs().max(0.2)
-                        } else {
-                            0.0
-                        };
-                        computed = bsdf_for(m, world.diffuse(&hit, width), self.opts.blinn);
-                        &computed
-                    }
-                }
-            };
+            let width =
+                if mode == Mode::Radiance { pt.footprint.0 + pt.footprint.1 * travelled } else { 0.0 };
             let prev = path.len() - 1;
-            let mut v = Vertex {
-                kind: Kind::Surface,
-                p: hit.point,
-                ng,
-                ng_out: hit.ng,
-                frame: Vertex::frame_of(ns),
-                wo,
-                bsdf: *bsdf,
-                beta,
-                media: media_in,
-                interior: pt.media.interior_of(hit.material),
-                ..Vertex::endpoint(Kind::Surface, hit.point, ng, beta, 0.0, media_in)
-            };
-            if m.is_emissive() && (front || m.two_sided) {
-                v.le = m.emission;
-                if let Some((pdf, two_sided)) = pt.emitters.emission_pdf(&hit) {
-                    v.emit_pdf = pdf;
-                    v.two_sided = two_sided;
-                }
-            }
+            let mut v = surface_vertex(pt, &hit, wo, beta, media_in, width, self.opts.blinn);
+            let (ng, bsdf) = (v.ng, v.bsdf);
             v.pdf_fwd = to_area(pdf_dir, path[prev].p, &v, false);
             path.push(v);
             if path.len() >= max || bsdf.is_black() {
                 return;
             }
+            let bsdf = &bsdf;
             let [tx, ty, nz] = v.frame;
             let wo_l = Vec3A::new(wo.dot(tx), wo.dot(ty), wo.dot(nz));
             let u_lobe = if bsdf.uses_lobe_sample() { sampler.next_f32() } else { 0.5 };
@@ -523,6 +485,55 @@ impl Bdpt<'_> {
         let Some(tr) = self.visible(pt, qs, stats) else { return (Rgb::ZERO, 0.0) };
         (c * tr, mis::weight(self, cam, light, s, t, None))
     }
+}
+
+/// The vertex where a subpath meets a surface, travelling toward `-wo`, with throughput
+/// `beta`, in media `media`: its shading frame (facing the path unless the surface
+/// refracts), its BSDF (black on the back of a one-sided surface; textures filtered over a
+/// ray cone `width` wide, 0 for light paths) and what it emits toward `wo`.
+pub(crate) fn surface_vertex(
+    pt: &PathTracer,
+    hit: &crate::world::Hit,
+    wo: Vec3A,
+    beta: Rgb,
+    media: MediumStack,
+    width: f32,
+    blinn: bool,
+) -> Vertex {
+    let world = pt.world;
+    let m = &world.materials[hit.material as usize];
+    let front = hit.ng.dot(wo) > 0.0;
+    let refracting = m.transparency > 0.0;
+    let (ng, ns) = if front || refracting { (hit.ng, hit.ns) } else { (-hit.ng, -hit.ns) };
+    let bsdf = if !front && !m.two_sided && !refracting {
+        crate::bsdf::Bsdf::new(&[])
+    } else {
+        match world.constant_bsdf(hit, blinn) {
+            Some(b) => *b,
+            None => bsdf_for(m, world.diffuse(hit, width / ns.dot(wo).abs().max(0.2)), blinn),
+        }
+    };
+    let mut v = Vertex {
+        kind: Kind::Surface,
+        p: hit.point,
+        ng,
+        ng_out: hit.ng,
+        frame: Vertex::frame_of(ns),
+        wo,
+        bsdf,
+        beta,
+        media,
+        interior: pt.media.interior_of(hit.material),
+        ..Vertex::endpoint(Kind::Surface, hit.point, ng, beta, 0.0, media)
+    };
+    if m.is_emissive() && (front || m.two_sided) {
+        v.le = m.emission;
+        if let Some((pdf, two_sided)) = pt.emitters.emission_pdf(hit) {
+            v.emit_pdf = pdf;
+            v.two_sided = two_sided;
+        }
+    }
+    v
 }
 
 /// An unweighted contribution and its MIS weight.

@@ -15,6 +15,7 @@ pub mod path;
 pub mod raycast;
 pub mod render;
 pub mod renderer;
+pub mod sppm;
 pub mod stats;
 pub mod whitted;
 pub mod world;

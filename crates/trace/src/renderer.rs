@@ -33,6 +33,8 @@ pub enum Method {
     /// Bidirectional path tracing (Veach 1997): light and camera subpaths joined at every
     /// pair of vertices, weighted by multiple importance sampling.
     Bdpt,
+    /// Stochastic progressive photon mapping (Hachisuka and Jensen 2009): `spp` iterations.
+    Sppm,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -48,6 +50,8 @@ pub struct RendererOptions {
     /// `bdpt`: also keep each strategy (s, t) of paths up to this many segments as its own
     /// image (0: none).
     pub strategy_images: usize,
+    /// `sppm`: photons per iteration and the initial radius (its depth is `path.max_depth`).
+    pub sppm: crate::sppm::SppmOptions,
 }
 
 /// A scene made ready for ray tracing.
@@ -116,6 +120,35 @@ impl<'a> Renderer<'a> {
                     opts: opts.path,
                 };
                 self.render_bdpt(pt, opts, cancel, progress)
+            }
+            Method::Sppm => {
+                let pt = PathTracer {
+                    world: &self.world,
+                    emitters: &self.emitters,
+                    lights: &self.scene.lights,
+                    media: &media,
+                    background,
+                    env: env.as_ref(),
+                    footprint: camera.pixel_footprint(),
+                    opts: opts.path,
+                };
+                let bounds = self.world.bounds;
+                let lights =
+                    LightSet::new(&self.emitters, pt.env, &self.scene.lights, (bounds.min, bounds.max));
+                let sppm = crate::sppm::Sppm {
+                    pt,
+                    lights,
+                    camera,
+                    opts: crate::sppm::SppmOptions {
+                        max_depth: opts.path.max_depth,
+                        blinn: opts.path.blinn,
+                        ..opts.sppm
+                    },
+                    seed: opts.render.seed ^ opts.render.first_sample as u64,
+                };
+                let t = opts.render.tile.max(1);
+                let ticks = (camera.width as usize).div_ceil(t) * (camera.height as usize).div_ceil(t);
+                sppm.render(opts.render.spp, cancel, progress, ticks)
             }
             Method::Whitted => {
                 let wt = Whitted {
