@@ -363,3 +363,41 @@ fn bdpt_writes_each_strategy_as_an_image() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("--strategies needs --method bdpt"), "{err}");
 }
+
+/// `sppm` renders the Cornell box, and refuses scenes with media and progressive options in
+/// one line each.
+#[test]
+fn sppm_renders_and_refuses_what_it_cannot_do() {
+    let out = scratch("sppm.exr");
+    let o = prism(&[
+        "render",
+        "cornell",
+        "--method",
+        "sppm",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--spp",
+        "4",
+        "--quiet",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = prism_core::image_io::read_image(&out).unwrap();
+    assert!(img.mean().max_element() > 0.05, "{}", img.mean());
+    for (args, want) in [
+        (vec!["render", "smoke", "--method", "sppm"], "participating media"),
+        (vec!["render", "cornell", "--method", "sppm", "--time", "1"], "one pass"),
+        (vec!["render", "cornell", "--method", "sppm", "--radius", "0"], "--radius"),
+    ] {
+        let mut a = args.clone();
+        a.extend_from_slice(&["--width", "8", "--height", "8", "--quiet", "-o", out.to_str().unwrap()]);
+        let o = prism(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}

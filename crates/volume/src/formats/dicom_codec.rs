@@ -11,8 +11,10 @@
 //! sorting, spacing checks and rescaling to Hounsfield units stay in
 //! [`assemble`](super::dicom::assemble) for both readers.
 
+use std::cell::Cell;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
+use std::sync::Once;
 
 use dicom_core::Tag;
 use dicom_dictionary_std::tags;
@@ -110,12 +112,35 @@ fn string(obj: &InMemDicomObject, tag: Tag) -> Option<String> {
     (!s.is_empty()).then(|| s.to_owned())
 }
 
+thread_local! {
+    /// Set while third-party code runs under [`quietly`]: its panics are refusals.
+    static QUIET: Cell<bool> = const { Cell::new(false) };
+}
+static HOOK: Once = Once::new();
+
+/// Run `f`, catching a panic without the panic hook's report on stderr (a refused file
+/// gets one line, not a backtrace). Other threads' panics still report as before.
+fn quietly<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(Cell::get) {
+                previous(info)
+            }
+        }));
+    });
+    QUIET.with(|q| q.set(true));
+    let r = catch_unwind(AssertUnwindSafe(f));
+    QUIET.with(|q| q.set(false));
+    r
+}
+
 /// Reads every frame of `path` (transfer syntax `ts`) as slices.
 pub(crate) fn read_frames(path: &Path, ts: &str) -> Result<Vec<DicomSlice>, DicomError> {
     let what = super::dicom::describe(ts);
     // Parsing and decoding are third-party code fed untrusted bytes: a panic there is a
     // refusal, not a crash.
-    let obj = catch_unwind(|| OpenFileOptions::new().open_file(path))
+    let obj = quietly(|| OpenFileOptions::new().open_file(path))
         .map_err(|_| DicomError::invalid(path, format!("cannot parse the {what} file (the parser failed)")))?
         .map_err(|e| DicomError::invalid(path, format!("cannot parse the {what} file: {}", one_line(&e))))?;
     let need = |tag: Tag, name: &'static str| uint(&obj, tag).ok_or_else(|| DicomError::missing(path, name));
@@ -147,7 +172,7 @@ pub(crate) fn read_frames(path: &Path, ts: &str) -> Result<Vec<DicomSlice>, Dico
         return Err(DicomError::invalid(path, format!("{frames} frames of {columns}x{rows} are too many")));
     }
 
-    let decoded = catch_unwind(AssertUnwindSafe(|| obj.decode_pixel_data().map(|p| p.into_data())))
+    let decoded = quietly(|| obj.decode_pixel_data().map(|p| p.into_data()))
         .map_err(|_| DicomError::invalid(path, format!("{what} pixel data is corrupt (the decoder failed)")))?
         .map_err(|e| {
             DicomError::invalid(path, format!("cannot decode {what} pixel data: {}", one_line(&e)))
