@@ -27,6 +27,10 @@ pub struct BenchPathArgs {
     pub sampler: SamplerArg,
     #[arg(long)]
     pub json: bool,
+    /// Compare path, bdpt and sppm given this many seconds each, on the Cornell box and on
+    /// Bitterli's water-caustic (relMSE against Mitsuba's and Tungsten's references).
+    #[arg(long, value_name = "SECONDS")]
+    pub equal_time: Option<f64>,
 }
 
 /// relMSE as `../shared/peers/image_diff.py` defines it.
@@ -42,6 +46,9 @@ pub fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
 }
 
 pub fn run(args: BenchPathArgs) -> Result<()> {
+    if let Some(budget) = args.equal_time {
+        return crate::bench_equal_time::run(budget, args.size, args.json);
+    }
     let mut scene = prism_scene::builtin::cornell();
     scene.camera.width = args.size;
     scene.camera.height = args.size;

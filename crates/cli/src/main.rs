@@ -2,6 +2,7 @@
 
 mod aux;
 mod bench_accel;
+mod bench_equal_time;
 mod bench_iso;
 mod bench_path;
 mod bench_radiosity;

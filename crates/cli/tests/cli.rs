@@ -309,19 +309,21 @@ fn the_scene_names_its_method_and_flags_override_it() {
         std::fs::write(&p, format!("{head}{body}")).unwrap();
         p.to_str().unwrap().to_string()
     };
-    // bdpt is Prism's; sppm (not yet) stands in as bdpt, with one warning line.
-    let bdpt = write("bdpt.pbrt", "Integrator \"bdpt\" \"integer maxdepth\" [3]\n");
-    let err = run(&bdpt, &[]);
-    assert!(!err.contains("warning") && err.contains("bdpt: bdpt,"), "{err}");
-    let sppm = write("sppm.pbrt", "Integrator \"sppm\" \"integer maxdepth\" [3]\n");
-    let err = run(&sppm, &[]);
+    // bdpt and sppm are Prism's; mlt stands in as bdpt, with one warning line.
+    for m in ["bdpt", "sppm"] {
+        let f = write(&format!("{m}.pbrt"), &format!("Integrator \"{m}\" \"integer maxdepth\" [3]\n"));
+        let err = run(&f, &[]);
+        assert!(!err.contains("warning") && err.contains(&format!("{m}: {m},")), "{err}");
+    }
+    let mlt = write("mlt.pbrt", "Integrator \"mlt\" \"integer maxdepth\" [3]\n");
+    let err = run(&mlt, &[]);
     let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning:")).collect();
     assert_eq!(warnings.len(), 1, "{err}");
-    assert!(warnings[0].contains("\"sppm\"") && warnings[0].contains("bidirectional"), "{err}");
-    assert!(err.contains("sppm: bdpt,"), "{err}");
+    assert!(warnings[0].contains("\"mlt\"") && warnings[0].contains("bidirectional"), "{err}");
+    assert!(err.contains("mlt: bdpt,"), "{err}");
     // An explicit method needs no stand-in, so no warning.
-    let err = run(&sppm, &["--method", "raycast"]);
-    assert!(!err.contains("warning") && err.contains("sppm: raycast,"), "{err}");
+    let err = run(&mlt, &["--method", "raycast"]);
+    assert!(!err.contains("warning") && err.contains("mlt: raycast,"), "{err}");
     let none = write("none.pbrt", "");
     let err = run(&none, &[]);
     assert!(!err.contains("warning") && err.contains("none: path,"), "{err}");
