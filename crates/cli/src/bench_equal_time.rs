@@ -71,13 +71,11 @@ fn finite_relmse(img: &HdrImage, reference: &HdrImage) -> f64 {
     relmse(&pick(img), &pick(reference))
 }
 
-/// The rows for one scene: (method, spp, seconds, relMSE).
-fn compare(
-    name: &str,
-    scene: &prism_scene::Scene,
-    reference: &HdrImage,
-    budget: f64,
-) -> Vec<(String, u32, f64, f64)> {
+/// One row of the table: method, spp, seconds, relMSE.
+type Row = (String, u32, f64, f64);
+
+/// The rows for one scene.
+fn compare(name: &str, scene: &prism_scene::Scene, reference: &HdrImage, budget: f64) -> Vec<Row> {
     let renderer = Renderer::new(scene, AccelKind::Bvh);
     let depth = scene.settings.max_depth;
     let mut rows = Vec::new();
@@ -107,7 +105,7 @@ pub fn run(budget: f64, size: u32, json_out: bool) -> Result<()> {
         bail!("--equal-time must be a positive number of seconds");
     }
     let size = size as usize;
-    let mut tables: Vec<(String, Vec<(String, u32, f64, f64)>)> = Vec::new();
+    let mut tables: Vec<(String, Vec<Row>)> = Vec::new();
     // The Cornell box against Mitsuba.
     let mref =
         prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
