@@ -4,8 +4,13 @@
 use prism_core::Mesh;
 use prism_scene::{Imported, mesh_io::load_mesh_file};
 
-fn scratch(name: &str, bytes: &[u8]) -> std::path::PathBuf {
-    let dir = prism_core::test_data::scratch_dir("fuzz-regressions");
+/// A fresh scratch folder for one test (tests run in parallel, and making a scratch folder
+/// empties it).
+fn folder(test: &str) -> std::path::PathBuf {
+    prism_core::test_data::scratch_dir(&format!("fuzz-regressions/{test}"))
+}
+
+fn write(dir: &std::path::Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
     p
@@ -30,8 +35,9 @@ fn scene_from_mesh_frames_coordinates_too_large_for_f32() {
 /// A line break quoted from the file (an OBJ `usemtl` name ending in CR) made a two-line error.
 #[test]
 fn errors_quoting_line_breaks_stay_one_line() {
-    scratch("cr.mtl", b"newmtl a\nKd 1 0 0\n");
-    let obj = scratch("cr.obj", b"mtllib cr.mtl\nusemtl b\r\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let dir = folder("line-breaks");
+    write(&dir, "cr.mtl", b"newmtl a\nKd 1 0 0\n");
+    let obj = write(&dir, "cr.obj", b"mtllib cr.mtl\nusemtl b\r\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     let e = load_mesh_file(&obj).unwrap_err().to_string();
     assert!(!e.contains('\n') && !e.contains('\r'), "{e:?}");
     assert!(e.contains("cr.obj"), "{e}");
@@ -41,7 +47,7 @@ fn errors_quoting_line_breaks_stay_one_line() {
 #[test]
 fn gltf_position_accessor_out_of_range_is_refused() {
     let gltf = br#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":5}}]}],"accessors":[]}"#;
-    let p = scratch("bad-position.gltf", gltf);
+    let p = write(&folder("gltf-accessor"), "bad-position.gltf", gltf);
     let e = load_mesh_file(&p).unwrap_err().to_string();
     assert!(e.contains("attribute accessor 5 out of range (0 accessors)"), "{e}");
 }
