@@ -46,12 +46,20 @@ impl HashGrid {
                 (a.y..=b.y).flat_map(move |y| (a.x..=b.x).map(move |x| IVec3::new(x, y, z)))
             })
         };
+        // A point whose cells share a bucket is filed there once: twice would give it a
+        // photon twice.
+        let mut last = vec![u32::MAX; buckets];
         let mut count = vec![0u32; buckets + 1];
-        for (_, &(p, r)) in live() {
+        for (i, &(p, r)) in live() {
             for c in cells(p, r) {
-                count[hash(c, buckets) + 1] += 1;
+                let h = hash(c, buckets);
+                if last[h] != i as u32 {
+                    last[h] = i as u32;
+                    count[h + 1] += 1;
+                }
             }
         }
+        last.fill(u32::MAX);
         for h in 0..buckets {
             count[h + 1] += count[h];
         }
@@ -60,8 +68,11 @@ impl HashGrid {
         for (i, &(p, r)) in live() {
             for c in cells(p, r) {
                 let h = hash(c, buckets);
-                items[fill[h] as usize] = i as u32;
-                fill[h] += 1;
+                if last[h] != i as u32 {
+                    last[h] = i as u32;
+                    items[fill[h] as usize] = i as u32;
+                    fill[h] += 1;
+                }
             }
         }
         grid.start = count;
@@ -91,7 +102,7 @@ mod tests {
     use super::*;
     use prism_core::sampling::Sampler;
 
-    /// Every point within its radius of a query is among the candidates.
+    /// Every point within its radius of a query is among the candidates, once.
     #[test]
     fn finds_every_point_in_reach() {
         let mut s = Sampler::new(1, 0, 0);
@@ -104,7 +115,7 @@ mod tests {
             let near = g.near(q);
             for (i, &(p, r)) in pts.iter().enumerate() {
                 if (p - q).length() < r {
-                    assert!(near.contains(&(i as u32)), "point {i} missed");
+                    assert_eq!(near.iter().filter(|&&k| k == i as u32).count(), 1, "point {i}");
                 }
             }
         }
