@@ -90,51 +90,27 @@ impl<'a> Renderer<'a> {
         let env =
             self.scene.settings.environment.as_ref().map(|(img, scale)| EnvMap::new(img.clone(), *scale));
         let camera = &self.scene.camera;
+        // The path tracer's view of the scene, which the bidirectional methods share (its
+        // shadow feelers through media and interfaces among them).
+        let pt = PathTracer {
+            world: &self.world,
+            emitters: &self.emitters,
+            lights: &self.scene.lights,
+            media: &media,
+            background,
+            env: env.as_ref(),
+            footprint: camera.pixel_footprint(),
+            opts: opts.path,
+        };
         match opts.method {
             Method::Raycast => {
                 let rc = Raycast { local, background, env: env.as_ref() };
                 render(camera, &opts.render, cancel, progress, |r, s, st| rc.radiance(r, s, st))
             }
-            Method::Path => {
-                let pt = PathTracer {
-                    world: &self.world,
-                    emitters: &self.emitters,
-                    lights: &self.scene.lights,
-                    media: &media,
-                    background,
-                    env: env.as_ref(),
-                    footprint: camera.pixel_footprint(),
-                    opts: opts.path,
-                };
-                render(camera, &opts.render, cancel, progress, |r, s, st| pt.radiance(r, s, st))
-            }
-            Method::Bdpt => {
-                let pt = PathTracer {
-                    world: &self.world,
-                    emitters: &self.emitters,
-                    lights: &self.scene.lights,
-                    media: &media,
-                    background,
-                    env: env.as_ref(),
-                    footprint: camera.pixel_footprint(),
-                    opts: opts.path,
-                };
-                self.render_bdpt(pt, opts, cancel, progress)
-            }
+            Method::Path => render(camera, &opts.render, cancel, progress, |r, s, st| pt.radiance(r, s, st)),
+            Method::Bdpt => self.render_bdpt(pt, opts, cancel, progress),
             Method::Sppm => {
-                let pt = PathTracer {
-                    world: &self.world,
-                    emitters: &self.emitters,
-                    lights: &self.scene.lights,
-                    media: &media,
-                    background,
-                    env: env.as_ref(),
-                    footprint: camera.pixel_footprint(),
-                    opts: opts.path,
-                };
-                let bounds = self.world.bounds;
-                let lights =
-                    LightSet::new(&self.emitters, pt.env, &self.scene.lights, (bounds.min, bounds.max));
+                let lights = self.light_set(pt.env);
                 let sppm = crate::sppm::Sppm {
                     pt,
                     lights,
@@ -166,6 +142,12 @@ impl<'a> Renderer<'a> {
 }
 
 impl Renderer<'_> {
+    /// Every light as a place where light paths start, over the world's bounds.
+    fn light_set<'e>(&'e self, env: Option<&'e EnvMap>) -> LightSet<'e> {
+        let b = self.world.bounds;
+        LightSet::new(&self.emitters, env, &self.scene.lights, (b.min, b.max))
+    }
+
     /// Bidirectional path tracing: the camera strategies go through the tiled render loop,
     /// light tracing's splats into one buffer that joins the film at the end.
     fn render_bdpt(
@@ -179,8 +161,7 @@ impl Renderer<'_> {
         let (w, h) = (camera.width as usize, camera.height as usize);
         let splats = SplatBuffer::new(w, h, opts.render.filter);
         let images = (opts.strategy_images > 0).then(|| StrategyImages::new(w, h, opts.strategy_images));
-        let bounds = self.world.bounds;
-        let lights = LightSet::new(&self.emitters, pt.env, &self.scene.lights, (bounds.min, bounds.max));
+        let lights = self.light_set(pt.env);
         let bdpt = Bdpt {
             pt,
             lights,

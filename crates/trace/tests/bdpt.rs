@@ -8,7 +8,7 @@ use prism_trace::{AccelKind, Method, Renderer, RendererOptions};
 use std::sync::atomic::AtomicBool;
 
 mod common;
-use common::{blocks, path_opts, render};
+use common::{blocks, glass_caustic, path_opts, render};
 
 fn bdpt_opts(spp: u32, seed: u64, max_depth: u32) -> RendererOptions {
     RendererOptions { method: Method::Bdpt, ..path_opts(spp, seed, Filter::Box, max_depth) }
@@ -197,21 +197,7 @@ fn bdpt_agrees_with_the_path_tracer_under_every_kind_of_light() {
 /// mean within 1%, blocks within 10% (the worst seen: 8.7%, green in the dim top-left corner).
 #[test]
 fn bdpt_matches_mitsuba_on_a_glass_caustic() {
-    let mut s = prism_scene::builtin::cornell();
-    s.objects.retain(|o| !o.name.ends_with("-box"));
-    let glass = s.add_material(Material {
-        diffuse: prism_scene::ColorSource::constant(Rgb::ZERO),
-        transparency: 1.0,
-        ior: 1.5,
-        ..Material::diffuse("glass", Rgb::ZERO)
-    });
-    s.add_object(
-        "ball",
-        Shape::Sphere { center: Vec3::new(0.2, -0.6, 0.2), radius: 0.4 },
-        glass,
-        Affine3A::IDENTITY,
-    );
-    let s = small(s, 32);
+    let s = glass_caustic();
     let path = prism_core::test_data::workspace_root().join("tests/peers/glass_caustic_mitsuba.exr");
     let reference = prism_core::image_io::read_image(&path).unwrap();
     let b = render(&s, &bdpt_opts(512, 1, 8));

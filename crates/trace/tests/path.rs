@@ -7,19 +7,7 @@ use prism_scene::{Material, Scene, Shape};
 use prism_trace::Method;
 
 mod common;
-use common::{blocks, empty, path_opts, render};
-
-/// relMSE as `../shared/peers/image_diff.py` computes it.
-fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
-    let mut s = 0.0;
-    for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        for c in 0..3 {
-            let (x, y) = (p[c] as f64, q[c] as f64);
-            s += (x - y) * (x - y) / (y * y + 1e-2);
-        }
-    }
-    s / (3 * a.pixels.len()) as f64
-}
+use common::{blocks, empty, path_opts, relmse, render};
 
 /// Mitsuba's converged Cornell box (`../shared/peers/refs/cornell_mitsuba_4096spp.exr`), or
 /// `None` with the reason printed when it is missing.

@@ -1,35 +1,12 @@
 //! Stochastic progressive photon mapping: its error falls with iterations, toward Mitsuba
 //! 3's render of a glass caustic, and its image does not depend on the thread count.
 
-use glam::{Affine3A, Vec3};
 use prism_core::{Filter, HdrImage, Rgb};
-use prism_scene::{Material, Scene, Shape};
 use prism_trace::sppm::SppmOptions;
 use prism_trace::{Method, RendererOptions};
 
 mod common;
-use common::{blocks, path_opts, render};
-
-/// The Cornell box without its boxes and a clear glass ball on the floor (as in bdpt.rs).
-fn glass_caustic() -> Scene {
-    let mut s = prism_scene::builtin::cornell();
-    s.objects.retain(|o| !o.name.ends_with("-box"));
-    let glass = s.add_material(Material {
-        diffuse: prism_scene::ColorSource::constant(Rgb::ZERO),
-        transparency: 1.0,
-        ior: 1.5,
-        ..Material::diffuse("glass", Rgb::ZERO)
-    });
-    s.add_object(
-        "ball",
-        Shape::Sphere { center: Vec3::new(0.2, -0.6, 0.2), radius: 0.4 },
-        glass,
-        Affine3A::IDENTITY,
-    );
-    s.camera.width = 32;
-    s.camera.height = 32;
-    s
-}
+use common::{blocks, glass_caustic, path_opts, relmse, render};
 
 fn sppm_opts(iterations: u32, seed: u64) -> RendererOptions {
     RendererOptions {
@@ -37,18 +14,6 @@ fn sppm_opts(iterations: u32, seed: u64) -> RendererOptions {
         sppm: SppmOptions { photons: 20_000, radius: 0.04, ..Default::default() },
         ..path_opts(iterations, seed, Filter::Box, 8)
     }
-}
-
-/// relMSE as `../shared/peers/image_diff.py` computes it.
-fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
-    let mut s = 0.0;
-    for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        for c in 0..3 {
-            let (x, y) = (p[c] as f64, q[c] as f64);
-            s += (x - y) * (x - y) / (y * y + 1e-2);
-        }
-    }
-    s / (3 * a.pixels.len()) as f64
 }
 
 /// Against Mitsuba 3's path tracer at 16384 spp: the relMSE falls with every fourfold of

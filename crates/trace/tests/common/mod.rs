@@ -61,3 +61,38 @@ pub fn blocks(img: &HdrImage, n: usize) -> Vec<Rgb> {
     }
     out
 }
+
+/// relMSE as `../shared/peers/image_diff.py` computes it.
+#[allow(dead_code)]
+pub fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
+    let mut s = 0.0;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            s += (x - y) * (x - y) / (y * y + 1e-2);
+        }
+    }
+    s / (3 * a.pixels.len()) as f64
+}
+
+/// The Cornell box without its boxes and a clear glass ball (index 1.5) on the floor, at
+/// 32 x 32: the scene of `tests/peers/glass_caustic_mitsuba.exr`
+/// (`bench/mitsuba_glass_caustic.py`).
+#[allow(dead_code)]
+pub fn glass_caustic() -> Scene {
+    use glam::Affine3A;
+    use prism_scene::{Material, Shape};
+    let mut s = prism_scene::builtin::cornell();
+    s.objects.retain(|o| !o.name.ends_with("-box"));
+    let glass = s.add_material(Material {
+        diffuse: prism_scene::ColorSource::constant(Rgb::ZERO),
+        transparency: 1.0,
+        ior: 1.5,
+        ..Material::diffuse("glass", Rgb::ZERO)
+    });
+    let ball = Shape::Sphere { center: Vec3::new(0.2, -0.6, 0.2), radius: 0.4 };
+    s.add_object("ball", ball, glass, Affine3A::IDENTITY);
+    s.camera.width = 32;
+    s.camera.height = 32;
+    s
+}
