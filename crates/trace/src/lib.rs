@@ -17,11 +17,12 @@ pub mod render;
 pub mod renderer;
 pub mod sppm;
 pub mod stats;
+pub mod tiles;
 pub mod whitted;
 pub mod world;
 
 pub use emitters::Emitters;
-pub use render::{PixelSampling, RenderOptions, RenderOutput, render};
+pub use render::{PixelSampling, RenderOptions, RenderOutput, render, render_selected};
 pub use renderer::{Method, Renderer, RendererOptions};
 pub use stats::RayStats;
 pub use world::{AccelKind, Hit, TraversalClock, World};

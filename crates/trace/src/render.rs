@@ -3,6 +3,7 @@
 //! give the same image at any thread count.
 
 use crate::stats::RayStats;
+use crate::tiles::{TileFilm, TileSelection, tile_origins};
 use glam::Vec2;
 use prism_core::color::luminance;
 use prism_core::sampling::{Sampler, SamplerKind};
@@ -83,10 +84,29 @@ pub fn render<F>(
 where
     F: Fn(&Ray, &mut Sampler, &mut RayStats) -> Rgb + Sync,
 {
+    render_selected(camera, opts, None, cancel, progress, radiance)
+}
+
+/// [`render`] of the whole frame (`selection` None), or of the selection's tiles only, each
+/// tile's film left in the selection (the returned film is then empty).
+pub fn render_selected<F>(
+    camera: &Camera,
+    opts: &RenderOptions,
+    selection: Option<&TileSelection>,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize) + Sync),
+    radiance: F,
+) -> RenderOutput
+where
+    F: Fn(&Ray, &mut Sampler, &mut RayStats) -> Rgb + Sync,
+{
     let (w, h) = (camera.width as usize, camera.height as usize);
     let ts = opts.tile.max(1);
-    let tiles: Vec<(usize, usize)> =
-        (0..h.div_ceil(ts)).flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts))).collect();
+    let all = tile_origins(w, h, ts);
+    let tiles: Vec<(usize, usize)> = match selection {
+        None => all,
+        Some(sel) => sel.tiles.iter().filter_map(|&i| all.get(i).copied()).collect(),
+    };
     let done = AtomicUsize::new(0);
     let rays = camera.ray_generator();
     let total = if opts.total_spp == 0 { opts.spp } else { opts.total_spp.max(opts.first_sample + opts.spp) };
@@ -148,10 +168,21 @@ where
     let mut film = Film::new(w, h, opts.filter);
     let mut stats = RayStats::default();
     let mut tiles_done = 0;
-    for (f, s) in results.iter().flatten() {
-        film.merge(f);
-        stats += *s;
-        tiles_done += 1;
+    if let Some(sel) = selection {
+        let indices = sel.tiles.iter().filter(|&&i| i < tile_origins_len(w, h, ts));
+        for (&index, r) in indices.zip(results) {
+            if let Some((film, s)) = r {
+                stats += s;
+                tiles_done += 1;
+                sel.push(TileFilm { index, film, stats: s });
+            }
+        }
+    } else {
+        for (f, s) in results.iter().flatten() {
+            film.merge(f);
+            stats += *s;
+            tiles_done += 1;
+        }
     }
     RenderOutput {
         film,
@@ -163,9 +194,14 @@ where
     }
 }
 
+/// How many tiles [`tile_origins`] gives.
+fn tile_origins_len(w: usize, h: usize, ts: usize) -> usize {
+    w.div_ceil(ts) * h.div_ceil(ts)
+}
+
 /// Position of sample `s` of `n` inside the unit pixel.
 #[inline]
-fn sample_offset(s: u32, n: u32, grid: bool, seed: u64, pixel: u64) -> Vec2 {
+pub(crate) fn sample_offset(s: u32, n: u32, grid: bool, seed: u64, pixel: u64) -> Vec2 {
     let side = (n as f64).sqrt().ceil() as u32;
     let cell = Vec2::new((s % side) as f32, (s / side) as f32);
     if grid {

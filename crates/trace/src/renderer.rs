@@ -14,7 +14,8 @@ use crate::path::PathTracer as Tracer;
 use crate::path::{PathOptions, PathTracer};
 use crate::raycast::Raycast;
 use crate::render::PixelSampling;
-use crate::render::{RenderOptions, RenderOutput, render};
+use crate::render::{RenderOptions, RenderOutput, render_selected};
+use crate::tiles::TileSelection;
 use crate::whitted::{Whitted, WhittedOptions};
 use crate::world::{AccelKind, World};
 use prism_scene::Scene;
@@ -74,6 +75,20 @@ impl<'a> Renderer<'a> {
         cancel: &AtomicBool,
         progress: &(dyn Fn(usize) + Sync),
     ) -> RenderOutput {
+        self.render_selected(opts, None, cancel, progress)
+    }
+
+    /// [`Renderer::render`] of only the tiles a [`TileSelection`] lists, their films (and the
+    /// bidirectional methods' splat sums) left in it; see
+    /// [`render_selected`](crate::render::render_selected). `sppm` is not tiled: it always
+    /// renders the whole frame and ignores the selection.
+    pub fn render_selected(
+        &self,
+        opts: &RendererOptions,
+        selection: Option<&TileSelection>,
+        cancel: &AtomicBool,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> RenderOutput {
         let media = Media::new(&self.scene.media, if opts.media_steps == 0 { 32 } else { opts.media_steps })
             .with_interfaces(&self.scene.materials);
         let local = Local {
@@ -105,10 +120,14 @@ impl<'a> Renderer<'a> {
         match opts.method {
             Method::Raycast => {
                 let rc = Raycast { local, background, env: env.as_ref() };
-                render(camera, &opts.render, cancel, progress, |r, s, st| rc.radiance(r, s, st))
+                render_selected(camera, &opts.render, selection, cancel, progress, |r, s, st| {
+                    rc.radiance(r, s, st)
+                })
             }
-            Method::Path => render(camera, &opts.render, cancel, progress, |r, s, st| pt.radiance(r, s, st)),
-            Method::Bdpt => self.render_bdpt(pt, opts, cancel, progress),
+            Method::Path => render_selected(camera, &opts.render, selection, cancel, progress, |r, s, st| {
+                pt.radiance(r, s, st)
+            }),
+            Method::Bdpt => self.render_bdpt(pt, opts, selection, cancel, progress),
             Method::Sppm => {
                 let lights = self.light_set(pt.env);
                 let sppm = crate::sppm::Sppm {
@@ -154,6 +173,7 @@ impl Renderer<'_> {
         &self,
         pt: Tracer<'_>,
         opts: &RendererOptions,
+        selection: Option<&TileSelection>,
         cancel: &AtomicBool,
         progress: &(dyn Fn(usize) + Sync),
     ) -> RenderOutput {
@@ -179,7 +199,13 @@ impl Renderer<'_> {
         if matches!(render_opts.sampling, PixelSampling::Adaptive { .. }) {
             render_opts.sampling = PixelSampling::Jittered;
         }
-        let mut out = render(camera, &render_opts, cancel, progress, |r, s, st| bdpt.radiance(r, s, st));
+        let mut out = render_selected(camera, &render_opts, selection, cancel, progress, |r, s, st| {
+            bdpt.radiance(r, s, st)
+        });
+        if let Some(sel) = selection {
+            // The exact sums, for adding to other selections' before they become colours.
+            sel.set_splats(splats.raw_sums());
+        }
         // A cancelled pass traced light paths from the finished tiles only.
         let share = out.tiles_done as f64 / out.tiles_total.max(1) as f64;
         if share > 0.0 {

@@ -80,14 +80,25 @@ impl SplatBuffer {
 
     /// The sums, pixel by pixel.
     pub fn to_rgb(&self) -> Vec<[f32; 3]> {
-        self.sums
-            .chunks_exact(3)
-            .map(|c| {
-                let v = |k: usize| (c[k].load(Ordering::Relaxed) as f64 / SCALE) as f32;
-                [v(0), v(1), v(2)]
-            })
-            .collect()
+        rgb_from_raw(&self.raw_sums())
     }
+
+    /// The fixed-point sums themselves (three per pixel, row by row): buffers filled apart
+    /// (by processes each tracing some tiles) add up as integers, wrapping, to exactly the
+    /// sums one buffer would hold.
+    pub fn raw_sums(&self) -> Vec<u64> {
+        self.sums.iter().map(|s| s.load(Ordering::Relaxed)).collect()
+    }
+}
+
+/// Colours, pixel by pixel, from [`SplatBuffer::raw_sums`] (as [`SplatBuffer::to_rgb`]).
+pub fn rgb_from_raw(raw: &[u64]) -> Vec<[f32; 3]> {
+    raw.chunks_exact(3)
+        .map(|c| {
+            let v = |k: usize| (c[k] as f64 / SCALE) as f32;
+            [v(0), v(1), v(2)]
+        })
+        .collect()
 }
 
 #[cfg(test)]
