@@ -12,8 +12,14 @@ pub enum ViewMethod {
     Raycast,
     Whitted,
     Path,
+    /// Bidirectional path tracing.
+    Bdpt,
+    /// Stochastic progressive photon mapping (each pass a whole render of twice the iterations).
+    Sppm,
     Raster,
     Bsp,
+    /// Solve once by progressive radiosity, then rasterize the coloured mesh.
+    Radiosity,
     /// Volumes: ray casting, composited and shaded.
     Dvr,
     /// Volumes: maximum intensity projection.
@@ -101,8 +107,11 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
             ViewMethod::Raycast => Method::Raycast,
             ViewMethod::Whitted => Method::Whitted,
             ViewMethod::Path => Method::Path,
+            ViewMethod::Bdpt => Method::Bdpt,
+            ViewMethod::Sppm => Method::Sppm,
             ViewMethod::Raster => Method::Raster,
             ViewMethod::Bsp => Method::Bsp,
+            ViewMethod::Radiosity => Method::Radiosity,
             ViewMethod::Dvr => Method::Dvr,
             ViewMethod::Mip => Method::Mip,
             ViewMethod::ShearWarp => Method::ShearWarp,

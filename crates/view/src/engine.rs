@@ -11,6 +11,7 @@ use crate::camera::camera_at;
 use crate::encode::encode;
 use crate::frame::Frame;
 use crate::protocol::{CameraPose, Method};
+use crate::radiosity::{RadiosityView, solving_message};
 use crate::rasterize::{Painter, draw_culled};
 use crate::settings::{Invalidates, ViewState};
 use crate::tracer::{Accumulation, Pass, Tracer};
@@ -75,6 +76,7 @@ pub struct Engine {
     culler: Option<Culler>,
     tracer: Option<Tracer>,
     painter: Option<Painter>,
+    radiosity: Option<RadiosityView>,
     volume: Option<VolumeTarget>,
     acc: Option<Accumulation>,
     acc_generation: u64,
@@ -113,6 +115,7 @@ impl Engine {
             culler,
             tracer: None,
             painter: None,
+            radiosity: None,
             volume,
             acc: None,
             acc_generation: u64::MAX,
@@ -185,7 +188,7 @@ impl Engine {
         let shared = self.shared.clone();
         let cancel = &shared.cancel;
         let (image, stats, render_ms, preview) = match s.method {
-            Method::Raycast | Method::Whitted | Method::Path => {
+            Method::Raycast | Method::Whitted | Method::Path | Method::Bdpt | Method::Sppm => {
                 let passes = self.acc.as_ref().map_or(0, |a| a.passes);
                 let preview = st.interactive(Instant::now());
                 if (preview && !fresh) || (!preview && passes >= s.spp) {
@@ -249,11 +252,44 @@ impl Engine {
                 let (image, stats, ms) = v.draw(s.method, &tf, &camera);
                 (image, stats, ms, false)
             }
-            Method::Raster | Method::Bsp => {
+            Method::Raster | Method::Bsp | Method::Radiosity => {
                 if !fresh {
                     return self.encode_again(st);
                 }
-                let drawn = if s.method == Method::Raster {
+                let drawn = if s.method == Method::Radiosity {
+                    if self.radiosity.as_ref().is_none_or(|r| r.refine != s.refine) {
+                        self.radiosity = None;
+                        let Some(scene) = self.world().map(|w| w.scene.clone()) else {
+                            return self.refuse(st);
+                        };
+                        self.status(&solving_message(&scene, s.refine));
+                        // Stop (and drop the solve) when the page leaves the method or asks
+                        // for other rounds; a camera move waits for the solution.
+                        let keep_going = || {
+                            let g = shared.lock();
+                            !shared.shutdown.load(Ordering::SeqCst)
+                                && g.settings.method == Method::Radiosity
+                                && g.settings.refine == s.refine
+                        };
+                        match RadiosityView::solve(&scene, s.refine, &keep_going) {
+                            Ok(Some(v)) => self.radiosity = Some(v),
+                            Ok(None) => {
+                                self.rendered_generation = st.render_generation;
+                                return;
+                            }
+                            Err(e) => {
+                                self.rendered_generation = st.render_generation;
+                                return self.status(&format!("radiosity failed: {e}"));
+                            }
+                        }
+                        // The camera may have moved while solving: draw the newest pose.
+                        if shared.lock().render_generation != st.render_generation {
+                            return;
+                        }
+                    }
+                    let Some(r) = self.radiosity.as_mut() else { return };
+                    r.draw(&camera, s)
+                } else if s.method == Method::Raster {
                     if self.culler.is_none() {
                         let Some(world) = self.world.take() else { return };
                         self.status(&format!("preparing culling over {} objects", world.scene.objects.len()));

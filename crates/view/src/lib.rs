@@ -16,6 +16,7 @@ pub mod encode;
 pub mod engine;
 pub mod frame;
 pub mod protocol;
+pub mod radiosity;
 pub mod rasterize;
 pub mod server;
 pub mod settings;
@@ -105,6 +106,9 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
         quality: 85,
         width: clamp(o.width.unwrap_or(cam.width)),
         height: clamp(o.height.unwrap_or(cam.height)),
+        wireframe: false,
+        refine: 0,
+        step: 0,
     }
 }
 
@@ -198,6 +202,9 @@ fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
         quality: 85,
         width,
         height,
+        wireframe: false,
+        refine: 0,
+        step: 0,
     };
     let bounds = v.bounds();
     let pose = camera::pose_of(&v.camera(width, height), &bounds);

@@ -22,6 +22,11 @@ pub const MAX_EXPOSURE: f32 = 24.0;
 pub const MAX_COORDINATE: f32 = 1e7;
 /// Opacity control points of an edited transfer function.
 pub const MAX_TRANSFER_POINTS: usize = 256;
+/// Radiosity: rounds of adaptive subdivision (each solves again; a round of the Cornell box
+/// takes seconds).
+pub const MAX_REFINE: u32 = 3;
+/// Radiosity: snapshots of the solution kept along the solve (see [`crate::radiosity`]).
+pub const MAX_STEP: u32 = 64;
 
 /// Every rendering method the viewer drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -30,8 +35,14 @@ pub enum Method {
     Raycast,
     Whitted,
     Path,
+    /// Bidirectional path tracing (`prism render --method bdpt`).
+    Bdpt,
+    /// Stochastic progressive photon mapping (`prism render --method sppm`).
+    Sppm,
     Raster,
     Bsp,
+    /// Solved once by progressive radiosity, then the coloured mesh rasterized.
+    Radiosity,
     /// Volumes: ray casting with compositing and shading.
     Dvr,
     /// Volumes: maximum intensity projection.
@@ -44,8 +55,16 @@ pub enum Method {
 
 impl Method {
     /// The methods of scenes and meshes.
-    pub const SURFACE: [Method; 5] =
-        [Method::Raycast, Method::Whitted, Method::Path, Method::Raster, Method::Bsp];
+    pub const SURFACE: [Method; 8] = [
+        Method::Raycast,
+        Method::Whitted,
+        Method::Path,
+        Method::Bdpt,
+        Method::Sppm,
+        Method::Raster,
+        Method::Bsp,
+        Method::Radiosity,
+    ];
     /// The methods of volumes.
     pub const VOLUME: [Method; 6] =
         [Method::Dvr, Method::Mip, Method::ShearWarp, Method::Splat, Method::SlicesAxis, Method::SlicesView];
@@ -55,8 +74,11 @@ impl Method {
             Method::Raycast => "raycast",
             Method::Whitted => "whitted",
             Method::Path => "path",
+            Method::Bdpt => "bdpt",
+            Method::Sppm => "sppm",
             Method::Raster => "raster",
             Method::Bsp => "bsp",
+            Method::Radiosity => "radiosity",
             Method::Dvr => "dvr",
             Method::Mip => "mip",
             Method::ShearWarp => "shear_warp",
@@ -68,7 +90,7 @@ impl Method {
 
     /// The ray tracers accumulate passes; the rasterizers draw a frame and stop.
     pub fn progressive(self) -> bool {
-        matches!(self, Method::Raycast | Method::Whitted | Method::Path)
+        matches!(self, Method::Raycast | Method::Whitted | Method::Path | Method::Bdpt | Method::Sppm)
     }
 }
 
@@ -144,6 +166,12 @@ pub struct SettingsChange {
     pub quality: Option<u8>,
     pub width: Option<u32>,
     pub height: Option<u32>,
+    /// Radiosity: patches and elements drawn as a wireframe over the solution.
+    pub wireframe: Option<bool>,
+    /// Radiosity: rounds of adaptive subdivision (0 to [`MAX_REFINE`]); a change solves again.
+    pub refine: Option<u32>,
+    /// Radiosity: 0 shows the solution, k the k-th snapshot taken along the solve.
+    pub step: Option<u32>,
 }
 
 /// What a page may say.
@@ -260,6 +288,16 @@ fn validate_settings(s: &SettingsChange) -> Result<(), String> {
             return Err(format!("{name} {v}: must be between {MIN_SIZE} and {MAX_SIZE}"));
         }
     }
+    if let Some(r) = s.refine
+        && r > MAX_REFINE
+    {
+        return Err(format!("refine {r}: at most {MAX_REFINE} rounds"));
+    }
+    if let Some(k) = s.step
+        && k > MAX_STEP
+    {
+        return Err(format!("step {k}: at most {MAX_STEP}"));
+    }
     Ok(())
 }
 
@@ -296,6 +334,9 @@ mod tests {
             (r#"{"type":"settings","width":100000}"#, "width 100000"),
             (r#"{"type":"settings","exposure":1e30}"#, "exposure"),
             (r#"{"type":"settings","quality":0}"#, "quality 0"),
+            (r#"{"type":"settings","refine":4}"#, "refine 4"),
+            (r#"{"type":"settings","step":65}"#, "step 65"),
+            (r#"{"type":"settings","wireframe":"yes"}"#, "invalid type"),
             (r#"{"type":"settings","path":"/etc/passwd"}"#, "unknown field"),
             (r#"{"type":"camera","eye":[0,0,0],"target":[0,0,0],"up":[0,1,0]}"#, "same point"),
             (r#"{"type":"camera","eye":[0,0,1],"target":[0,0,0],"up":[0,0,1]}"#, "along the view"),

@@ -23,6 +23,12 @@ pub struct Settings {
     pub quality: u8,
     pub width: u32,
     pub height: u32,
+    /// Radiosity: the patches and elements over the image.
+    pub wireframe: bool,
+    /// Radiosity: rounds of adaptive subdivision the solve makes.
+    pub refine: u32,
+    /// Radiosity: 0 the solution, k the k-th snapshot along the solve.
+    pub step: u32,
 }
 
 /// Which part of the work a change invalidates.
@@ -42,7 +48,10 @@ impl Settings {
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = c.$f { self.$f = v; } )* };
         }
-        set!(method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height);
+        set!(
+            method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height,
+            wireframe, refine, step
+        );
         let render_same = Settings {
             exposure: before.exposure,
             tonemap: before.tonemap,
@@ -130,6 +139,9 @@ mod tests {
             quality: 85,
             width: 64,
             height: 64,
+            wireframe: false,
+            refine: 0,
+            step: 0,
         }
     }
 

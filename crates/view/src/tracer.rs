@@ -1,6 +1,12 @@
-//! The ray tracers (raycast, Whitted, path) as progressive renders: passes of one sample per
-//! pixel merged into one film until the target is reached, restarted from nothing when the
-//! camera or a setting moves, and a cheap preview while the user drags.
+//! The ray tracers (raycast, Whitted, path, bidirectional) as progressive renders: passes of
+//! one sample per pixel merged into one film until the target is reached, restarted from
+//! nothing when the camera or a setting moves, and a cheap preview while the user drags.
+//!
+//! SPPM cannot be merged pass by pass: its radius shrinks from one iteration to the next, so
+//! independent one-iteration renders averaged together would never sharpen. Each of its
+//! passes is instead a whole SPPM render with twice the iterations of the one before (1, 2,
+//! 4, ... up to the target), replacing the image: the same image `prism render --method
+//! sppm --spp N` makes, for twice the work in total.
 //!
 //! The world (BVH) is built once; a new camera only changes the scene's camera, so moving
 //! costs nothing but the first pass.
@@ -52,16 +58,18 @@ impl Tracer {
         self.parts.as_ref().map_or(0, |(w, _)| w.primitive_count())
     }
 
-    fn options(&self, s: &Settings, method: Method, pass: u32, total: u32) -> RendererOptions {
+    fn options(&self, s: &Settings, method: Method, pass: u32, total: u32, spp: u32) -> RendererOptions {
         let method = match method {
             Method::Whitted => prism_trace::Method::Whitted,
             Method::Path => prism_trace::Method::Path,
+            Method::Bdpt => prism_trace::Method::Bdpt,
+            Method::Sppm => prism_trace::Method::Sppm,
             _ => prism_trace::Method::Raycast,
         };
         RendererOptions {
             method,
             render: RenderOptions {
-                spp: 1,
+                spp,
                 first_sample: pass,
                 total_spp: total,
                 filter: self.scene.settings.filter,
@@ -100,10 +108,25 @@ impl Tracer {
         cancel: &AtomicBool,
     ) -> Option<Pass> {
         let pass = acc.as_ref().map_or(0, |a| a.passes);
-        let opts = self.options(s, s.method, pass, s.spp);
+        let sppm = s.method == Method::Sppm;
+        // SPPM: the next whole render's iterations (see the module documentation).
+        let iterations = (2 * pass).clamp(1, s.spp.max(1));
+        let opts = if sppm {
+            self.options(s, s.method, 0, iterations, iterations)
+        } else {
+            self.options(s, s.method, pass, s.spp, 1)
+        };
         let t = Instant::now();
         let out = self.pass(camera.clone(), &opts, cancel)?;
         let time = t.elapsed();
+        if sppm {
+            let (mut stats, before) =
+                acc.as_ref().map_or((RayStats::default(), Duration::ZERO), |a| (a.stats, a.time));
+            stats += out.stats;
+            let a =
+                acc.insert(Accumulation { stats, time: before + time, film: out.film, passes: iterations });
+            return Some(Pass { image: a.film.resolve(), stats: out.stats, time });
+        }
         let a = acc.get_or_insert_with(|| Accumulation {
             film: Film::new(camera.width as usize, camera.height as usize, opts.render.filter),
             passes: 0,
@@ -122,7 +145,7 @@ impl Tracer {
         let mut small = camera.clone();
         small.width = (camera.width / PREVIEW_DIVISOR).max(1);
         small.height = (camera.height / PREVIEW_DIVISOR).max(1);
-        let opts = self.options(s, s.method, 0, 1);
+        let opts = self.options(s, s.method, 0, 1, 1);
         let t = Instant::now();
         let out = self.pass(small, &opts, cancel)?;
         Some(Pass { image: out.film.resolve(), stats: out.stats, time: t.elapsed() })

@@ -152,6 +152,22 @@ function showStats(h) {
     rows.push(['skipped (empty space)', fmt(st.skipped_empty)]);
     rows.push(['skipped (early termination)', fmt(st.skipped_early)]);
     rows.push(['transfer function', st.transfer]);
+  } else if (st.kind === 'radiosity') {
+    rows.push(['elements / patches', `${fmt(st.elements)} / ${fmt(st.patches)}`]);
+    rows.push(['adaptive splits', st.refined.length ? st.refined.map((n) => fmt(n)).join(' + ') : 'none']);
+    rows.push(['shots', fmt(st.shots)]);
+    rows.push(['shown', st.step ? `after ${fmt(st.step_shots)} shots` : 'solution']);
+    rows.push(['energy shot', `${fmt(100 * st.step_shot_fraction, 2)} %`]);
+    rows.push(['emitted W', fmt(st.energy.emitted_w, 3)]);
+    rows.push(['absorbed / unshot / lost', [st.energy.absorbed, st.energy.unshot, st.energy.lost].map((x) => `${fmt(100 * x, 1)} %`).join(' / ')]);
+    rows.push(['form factors ms', fmt(st.form_factor_ms, 0)]);
+    rows.push(['solve ms', fmt(st.solve_ms, 0)]);
+    rows.push(['mesh triangles', fmt(st.mesh_triangles)]);
+    if (st.wireframe_lines) rows.push(['wireframe lines', fmt(st.wireframe_lines)]);
+    const step = $('step');
+    step.max = st.steps.length;
+    $('step_out').textContent = st.step ? `${fmt(st.step_shots)} shots` : 'solution';
+    state.radiosity = st;
   } else if (st.kind === 'bsp') {
     rows.push(['world triangles', fmt(st.world_triangles)]);
     rows.push(['BSP pieces', fmt(st.pieces)]);
@@ -187,6 +203,10 @@ function showSettings(s) {
   $('exposure_out').textContent = s.exposure;
   for (const c of cullIds) $('cull_' + c).checked = !!s.cull[c];
   $('culling').classList.toggle('hidden', s.method !== 'raster');
+  $('radiosity').classList.toggle('hidden', s.method !== 'radiosity');
+  $('wireframe').checked = !!s.wireframe;
+  if (document.activeElement !== $('refine')) $('refine').value = s.refine;
+  if (document.activeElement !== $('step')) $('step').value = s.step;
 }
 
 function number(id) { return Number($(id).value); }
@@ -201,6 +221,9 @@ function bindSettings() {
   on('format', () => ({ format: $('format').value }));
   on('width', () => ({ width: number('width') }));
   on('height', () => ({ height: number('height') }));
+  on('wireframe', () => ({ wireframe: $('wireframe').checked }));
+  on('refine', () => ({ refine: number('refine') }));
+  $('step').addEventListener('input', () => send({ type: 'settings', step: number('step') }));
   $('exposure').addEventListener('input', () => {
     $('exposure_out').textContent = $('exposure').value;
     send({ type: 'settings', exposure: number('exposure') });

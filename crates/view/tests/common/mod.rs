@@ -33,3 +33,4 @@ pub fn viewer(name: &str, method: Method, width: u32, height: u32, spp: u32) -> 
     prism_view::start(world(name), &o).expect("the viewer starts")
 }
 pub mod cdp;
+pub mod ws;
