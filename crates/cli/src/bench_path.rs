@@ -27,11 +27,19 @@ pub struct BenchPathArgs {
     pub sampler: SamplerArg,
     #[arg(long)]
     pub json: bool,
+    /// Trace with the wavefront core (paths in batches, SIMD shading) instead of the scalar
+    /// one; with `--json` the row says which core ran.
+    #[arg(long)]
+    pub wavefront: bool,
     /// Compare path, bdpt and sppm given this many seconds each, on the Cornell box and on
     /// Bitterli's water-caustic (relMSE against Mitsuba's and Tungsten's references).
     #[arg(long, value_name = "SECONDS")]
     pub equal_time: Option<f64>,
 }
+
+/// The lanes the wavefront core's `f32x8` compiles to in this build (`wide` chooses when
+/// it is compiled).
+const SIMD: &str = if cfg!(target_feature = "avx") { "avx" } else { "sse" };
 
 /// relMSE as `../shared/peers/image_diff.py` defines it.
 pub fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
@@ -72,6 +80,7 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
                 ..Default::default()
             },
             path: PathOptions { max_depth: args.max_depth, ..Default::default() },
+            wavefront: args.wavefront,
             ..Default::default()
         };
         let t = Instant::now();
@@ -88,23 +97,32 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
     let msps = samples / median / 1e6;
     let err = if errors.is_empty() { None } else { Some(errors.iter().sum::<f64>() / errors.len() as f64) };
     let threads = rayon::current_num_threads();
+    let core = match (args.wavefront, renderer.wavefront_fallback(&RenderOptions::default())) {
+        (false, _) => "scalar",
+        (true, None) => "wavefront",
+        (true, Some(_)) => "scalar (fallback)",
+    };
+    let ns_per_sample = median * threads as f64 * 1e9 / samples;
     if args.json {
         println!(
             "{}",
             json!({"bench": "path", "scene": "cornell", "size": args.size, "spp": args.spp, "max_depth": args.max_depth,
                 "threads": threads, "repeats": args.repeats, "sampler": format!("{:?}", args.sampler).to_lowercase(), "seconds_median": median, "times_s": times,
-                "msamples_per_s": msps, "relmse_vs_mitsuba_4096spp": err})
+                "msamples_per_s": msps, "relmse_vs_mitsuba_4096spp": err, "core": core,
+                "ns_per_sample_per_core": ns_per_sample, "simd": SIMD})
         );
         return Ok(());
     }
     println!(
-        "path tracing, Mitsuba's Cornell box, {0}x{0}, {1} spp, depth {2}, {threads} threads, {3:?} sampler",
+        "path tracing, Mitsuba's Cornell box, {0}x{0}, {1} spp, depth {2}, {threads} threads, {3:?} sampler, {core} core ({SIMD})",
         args.size, args.spp, args.max_depth, args.sampler
     );
-    let mut t = Table::new(&["seconds (median)", "Msamples/s", "relMSE vs Mitsuba 4096 spp"]);
+    let mut t =
+        Table::new(&["seconds (median)", "Msamples/s", "ns/sample/core", "relMSE vs Mitsuba 4096 spp"]);
     t.row(vec![
         format!("{median:.3}"),
         format!("{msps:.3}"),
+        format!("{ns_per_sample:.0}"),
         err.map_or("n/a".into(), |e| format!("{e:.5}")),
     ]);
     t.print();

@@ -205,6 +205,11 @@ pub struct RenderArgs {
     /// `s{s}_t{t}_unweighted.exr`, with both as one contact sheet, `strategies.png`.
     #[arg(long, value_name = "DIR")]
     pub strategies: Option<PathBuf>,
+    /// `path`: trace with the wavefront core (paths in batches, eight Lambertian vertices
+    /// shaded per SIMD instruction) where it supports the scene, else the scalar core
+    /// (`--stats` says which ran, and why).
+    #[arg(long)]
+    pub wavefront: bool,
     /// `sppm`: photons per iteration (default: the scene's `photonsperiteration`, else one
     /// per pixel).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1 << 32))]
@@ -400,6 +405,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             rr_depth: 5,
             blinn: matches!(args.specular, SpecularArg::BlinnPhong),
         },
+        wavefront: args.wavefront,
     };
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let tiles_total = w.div_ceil(opts.render.tile) * h.div_ceil(opts.render.tile);
@@ -451,6 +457,9 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         && !(t.is_finite() && t > 0.0)
     {
         bail!("--time must be a positive number of seconds");
+    }
+    if args.wavefront && !matches!(method, Method::Path) {
+        bail!("--wavefront needs --method path");
     }
     if let Some(dir) = &args.strategies {
         if !matches!(method, Method::Bdpt) {
@@ -541,6 +550,14 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
             s.max_depth,
             s.total() as f64 / secs / 1e6
         );
+        if matches!(method, Method::Path) {
+            let core = match (args.wavefront, renderer.wavefront_fallback(&opts.render)) {
+                (false, _) => "scalar".to_string(),
+                (true, None) => "wavefront".to_string(),
+                (true, Some(why)) => format!("scalar (the wavefront core does not trace {why})"),
+            };
+            eprintln!("path core: {core}");
+        }
     }
     if !out.complete {
         eprintln!(

@@ -18,6 +18,7 @@ pub mod renderer;
 pub mod sppm;
 pub mod stats;
 pub mod tiles;
+pub mod wavefront;
 pub mod whitted;
 pub mod world;
 

@@ -53,6 +53,9 @@ pub struct RendererOptions {
     pub strategy_images: usize,
     /// `sppm`: photons per iteration and the initial radius (its depth is `path.max_depth`).
     pub sppm: crate::sppm::SppmOptions,
+    /// `path`: trace with the wavefront core (paths in batches, SIMD shading) where it
+    /// supports the scene (see [`Renderer::wavefront_fallback`]), else the scalar core.
+    pub wavefront: bool,
 }
 
 /// A scene made ready for ray tracing.
@@ -124,6 +127,20 @@ impl<'a> Renderer<'a> {
                     rc.radiance(r, s, st)
                 })
             }
+            Method::Path
+                if opts.wavefront
+                    && selection.is_none()
+                    && self.wavefront_fallback(&opts.render).is_none() =>
+            {
+                let wf = crate::wavefront::Wavefront::new(
+                    pt.world,
+                    pt.emitters,
+                    background,
+                    pt.footprint,
+                    pt.opts,
+                );
+                wf.render(camera, &opts.render, cancel, progress)
+            }
             Method::Path => render_selected(camera, &opts.render, selection, cancel, progress, |r, s, st| {
                 pt.radiance(r, s, st)
             }),
@@ -161,6 +178,14 @@ impl<'a> Renderer<'a> {
 }
 
 impl Renderer<'_> {
+    /// Why `--method path` with `wavefront` set runs the scalar core on this scene (what
+    /// the wavefront core does not trace), or `None` when the wavefront core runs.
+    pub fn wavefront_fallback(&self, render: &RenderOptions) -> Option<&'static str> {
+        let media = Media::new(&self.scene.media, 1).with_interfaces(&self.scene.materials);
+        let env = self.scene.settings.environment.is_some();
+        crate::wavefront::Wavefront::unsupported(&media, env, !self.scene.lights.is_empty(), render)
+    }
+
     /// Every light as a place where light paths start, over the world's bounds.
     fn light_set<'e>(&'e self, env: Option<&'e EnvMap>) -> LightSet<'e> {
         let b = self.world.bounds;

@@ -1,0 +1,180 @@
+//! The wavefront core of `--method path` (`RendererOptions::wavefront`): the path tracer's
+//! estimator with paths in batches instead of one at a time, in the design of pbrt-v4's
+//! `wavefront/` integrator and Mitsuba 3's vectorised variants, on the CPU.
+//!
+//! Each tile's camera samples run in waves of up to [`WAVE`] paths whose state lives in
+//! structure-of-arrays form ([`batch::PathBatch`]). A bounce is a sequence of stages, each a
+//! loop over the live paths: [`intersect`] (closest hits), [`emitted`] (misses, emitters
+//! met, the depth limit; then the paths are regrouped by material), the shading kernels
+//! ([`shade`]: eight Lambertian vertices per instruction; [`shade_scalar`]: any other BSDF,
+//! one lane at a time), and [`shadow`] (the bounce's feelers as one any-hit stream). The
+//! paths that go on form the next bounce's live list (compaction by index). A finished wave
+//! goes into the tile's film ([`accumulate`]) in the order the samples were made.
+//!
+//! Every lane uses its own sampler, drawn in the scalar tracer's order, and the arithmetic
+//! of `path::PathTracer` in the same order, so the two cores give the same image (to
+//! rounding where a compiler orders a sum differently); tiles merge in a fixed order, so the
+//! image is the same at any thread count.
+//!
+//! Scenes with what this core does not trace (participating media and their interfaces, an
+//! environment map, point, spot and directional lights, adaptive pixel sampling) fall back
+//! to the scalar core: [`Wavefront::unsupported`] names the reason.
+
+pub mod accumulate;
+pub mod batch;
+pub mod camera;
+pub mod emitted;
+pub mod intersect;
+pub mod lanes;
+pub mod shade;
+pub mod shade_scalar;
+pub mod shadow;
+
+use crate::bsdf::Lobe;
+use crate::emitters::Emitters;
+use crate::material_bsdf::bsdf_for;
+use crate::media::Media;
+use crate::path::PathOptions;
+use crate::render::{PixelSampling, RenderOptions, RenderOutput};
+use crate::stats::RayStats;
+use crate::world::World;
+use batch::PathBatch;
+use prism_core::{Camera, Film, Rgb};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// Most paths in flight per worker: enough that every stage loops over thousands of paths,
+/// few enough that a wave's state (about 350 bytes a path) stays in the core's L2 cache.
+pub const WAVE: usize = 2048;
+
+/// The scene as the wavefront core sees it.
+pub struct Wavefront<'a> {
+    pub world: &'a World,
+    pub emitters: &'a Emitters,
+    /// Radiance of rays that leave the scene.
+    pub background: Rgb,
+    pub footprint: (f32, f32),
+    pub opts: PathOptions,
+    /// Per material, its albedo when its BSDF is one constant Lambertian lobe (the SIMD
+    /// kernel's materials), else `None`.
+    lambertian: Vec<Option<Rgb>>,
+}
+
+impl<'a> Wavefront<'a> {
+    pub fn new(
+        world: &'a World,
+        emitters: &'a Emitters,
+        background: Rgb,
+        footprint: (f32, f32),
+        opts: PathOptions,
+    ) -> Self {
+        let lambertian = world
+            .materials
+            .iter()
+            .map(|m| {
+                let textured = m.diffuse.texture.and_then(|t| world.textures.get(t as usize)).is_some();
+                if textured || m.transparency > 0.0 {
+                    return None;
+                }
+                match bsdf_for(m, m.diffuse.value, opts.blinn).lobes() {
+                    [Lobe::Diffuse { albedo }] => Some(*albedo),
+                    _ => None,
+                }
+            })
+            .collect();
+        Wavefront { world, emitters, background, footprint, opts, lambertian }
+    }
+
+    /// Why this core cannot render the scene with these settings (the scalar core then
+    /// does), or `None` when it can.
+    pub fn unsupported(
+        media: &Media,
+        environment: bool,
+        point_lights: bool,
+        render: &RenderOptions,
+    ) -> Option<&'static str> {
+        if !media.is_vacuum() || media.has_interfaces() {
+            Some("participating media")
+        } else if environment {
+            Some("an environment map")
+        } else if point_lights {
+            Some("point, spot or directional lights")
+        } else if matches!(render.sampling, PixelSampling::Adaptive { .. }) {
+            Some("adaptive pixel sampling")
+        } else {
+            None
+        }
+    }
+
+    /// Render `camera`'s image: the tiles of `render::render`, in parallel, each in waves.
+    pub fn render(
+        &self,
+        camera: &Camera,
+        opts: &RenderOptions,
+        cancel: &AtomicBool,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> RenderOutput {
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let ts = opts.tile.max(1);
+        let tiles: Vec<(usize, usize)> = (0..h.div_ceil(ts))
+            .flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts)))
+            .collect();
+        let done = AtomicUsize::new(0);
+        let rays = camera.ray_generator();
+        let results: Vec<Option<(Film, RayStats)>> = tiles
+            .par_iter()
+            .map_init(PathBatch::default, |batch, &(x0, y0)| {
+                let (x1, y1) = ((x0 + ts).min(w), (y0 + ts).min(h));
+                let mut film = Film::tile_for(x0, y0, x1, y1, (w, h), opts.filter);
+                let mut stats = RayStats::default();
+                let mut samples = camera::tile_samples(opts, w, (x0, y0, x1, y1));
+                loop {
+                    // A cancelled render drops the tiles in flight, as the scalar loop does.
+                    if cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    camera::generate(batch, &mut samples, &rays, WAVE, &mut stats);
+                    if batch.is_empty() {
+                        break;
+                    }
+                    self.trace_wave(batch, &mut stats);
+                    accumulate::accumulate(batch, &mut film);
+                }
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(n);
+                Some((film, stats))
+            })
+            .collect();
+        let mut film = Film::new(w, h, opts.filter);
+        let mut stats = RayStats::default();
+        let mut tiles_done = 0;
+        for (f, s) in results.iter().flatten() {
+            film.merge(f);
+            stats += *s;
+            tiles_done += 1;
+        }
+        RenderOutput {
+            film,
+            stats,
+            complete: tiles_done == tiles.len(),
+            tiles_done,
+            tiles_total: tiles.len(),
+            strategies: Vec::new(),
+        }
+    }
+
+    /// Run a wave's paths to the end: one pass of the stages per bounce.
+    fn trace_wave(&self, batch: &mut PathBatch, stats: &mut RayStats) {
+        while !batch.live.is_empty() {
+            self.intersect(batch, stats);
+            self.emitted(batch);
+            batch.next.clear();
+            self.shade_lambertian(batch, stats);
+            self.shade_general(batch, stats);
+            self.trace_shadows(batch, stats);
+            // The survivors in slot order (the two kernels filled `next` queue by queue).
+            batch.next.sort_unstable();
+            std::mem::swap(&mut batch.live, &mut batch.next);
+        }
+    }
+}

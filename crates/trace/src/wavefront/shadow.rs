@@ -1,0 +1,19 @@
+//! Shadow stage: the bounce's queued feelers as one any-hit stream (each stops at its first
+//! blocker); an unblocked one adds its contribution to its path. A path queues at most one
+//! feeler per bounce, so its sums are added in the scalar tracer's order.
+
+use super::Wavefront;
+use super::batch::PathBatch;
+use crate::stats::RayStats;
+
+impl Wavefront<'_> {
+    pub(super) fn trace_shadows(&self, batch: &mut PathBatch, stats: &mut RayStats) {
+        stats.shadow += batch.shadows.len() as u64;
+        for s in &batch.shadows {
+            if !self.world.occluded(&s.ray) {
+                batch.l[s.path as usize] += s.contribution;
+            }
+        }
+        batch.shadows.clear();
+    }
+}
