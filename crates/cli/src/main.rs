@@ -8,6 +8,7 @@ mod bench_path;
 mod bench_radiosity;
 mod bench_volume;
 mod bench_whitted;
+mod distributed;
 mod info;
 mod outputs;
 mod radiosity_cmd;

@@ -198,6 +198,19 @@ pub fn run(
     progress: &(dyn Fn(usize) + Sync),
     write: &dyn Fn(&Film) -> Result<()>,
 ) -> Result<bool> {
+    run_passes(base, plan, acc, cancel, &mut |opts| Ok(renderer.render(opts, cancel, progress)), write)
+}
+
+/// [`run`] with each pass rendered by `pass` (the whole frame at the options given): one
+/// process, or every rank of a distributed render with rank 0 assembling the film.
+pub fn run_passes(
+    base: &RendererOptions,
+    plan: &Plan,
+    acc: &mut Accumulation,
+    cancel: &AtomicBool,
+    pass: &mut dyn FnMut(&RendererOptions) -> Result<prism_trace::RenderOutput>,
+    write: &dyn Fn(&Film) -> Result<()>,
+) -> Result<bool> {
     let t0 = Instant::now();
     let mut last_checkpoint = Instant::now();
     loop {
@@ -209,7 +222,7 @@ pub fn run(
         let mut opts = base.clone();
         opts.render.spp = spp;
         opts.render.first_sample = acc.spp_done;
-        let out = renderer.render(&opts, cancel, progress);
+        let out = pass(&opts)?;
         if !out.complete {
             // Keep the finished tiles of the interrupted pass in the image, not in the
             // checkpoint (which only holds whole passes).

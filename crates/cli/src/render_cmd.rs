@@ -221,6 +221,12 @@ pub struct RenderArgs {
     /// Longest path, in segments, that `--strategies` writes images for.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=8))]
     pub strategy_depth: u32,
+    /// Render across the ranks of an MPI job (`mpirun -n N prism render ... --distributed`;
+    /// needs a prism built with `--features mpi`): rank 0 hands out tiles, every rank traces
+    /// them, rank 0 writes the image (the same as one process gives). raycast, whitted, path
+    /// and bdpt.
+    #[arg(long)]
+    pub distributed: bool,
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -244,6 +250,9 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     }
     if args.pass_spp == Some(0) {
         bail!("--pass-spp must be at least 1");
+    }
+    if args.distributed {
+        crate::distributed::check()?;
     }
     if let Some(n) = args.threads {
         // (1 to MAX_THREADS: the parser checked)
@@ -273,6 +282,9 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     }
     let method = scene_method(&args, &scene);
     refuse_unused(&args, method)?;
+    if args.distributed {
+        refuse_distributed(&args, method)?;
+    }
     if let Method::Raster | Method::Bsp = method {
         let wopts = WriteOptions {
             tone: ToneSettings { exposure: args.exposure, tonemap },
@@ -509,7 +521,15 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     } else {
         progressive::Accumulation::new(w, h, filter)
     };
-    let complete = progressive::run(&renderer, &opts, &plan, &mut acc, &cancel, &progress, &write)?;
+    let complete = if args.distributed {
+        match crate::distributed::render(&renderer, &opts, &plan, &mut acc, &cancel, &progress, &write)? {
+            crate::distributed::Role::Root(complete) => complete,
+            // Rank 0 writes and reports; the other ranks are done.
+            crate::distributed::Role::Worker => return Ok(ExitCode::SUCCESS),
+        }
+    } else {
+        progressive::run(&renderer, &opts, &plan, &mut acc, &cancel, &progress, &write)?
+    };
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     if complete {
@@ -626,6 +646,23 @@ fn sampler(arg: Option<SamplerArg>, scene: &prism_scene::Scene) -> SamplerArg {
         Some(SceneSampler::Halton) => SamplerArg::Halton,
         Some(SceneSampler::Sobol) => SamplerArg::Sobol,
     })
+}
+
+/// What `--distributed` does not split across ranks is refused with one line.
+fn refuse_distributed(args: &RenderArgs, method: Method) -> Result<()> {
+    match method {
+        Method::Raycast | Method::Whitted | Method::Path | Method::Bdpt => {}
+        Method::Sppm => bail!(
+            "--distributed: sppm keeps per-pixel photon statistics across its iterations and is not split into tiles; use --method path or bdpt"
+        ),
+        Method::Radiosity | Method::Raster | Method::Bsp => {
+            bail!("--distributed: only the ray tracers (--method raycast, whitted, path and bdpt) render by tiles")
+        }
+    }
+    if args.strategies.is_some() {
+        bail!("--distributed: --strategies renders in one process; drop one of them");
+    }
+    Ok(())
 }
 
 /// Options the chosen method would ignore are refused with one line, rather than dropped

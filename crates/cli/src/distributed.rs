@@ -1,0 +1,75 @@
+//! `prism render --distributed`: the progressive render loop with each pass traced by every
+//! rank of an MPI job (tiles from rank 0's queue) and assembled on rank 0, which alone
+//! writes images and checkpoints. Without the `mpi` feature the option is refused in one
+//! line, so the default build needs no MPI library.
+
+use crate::progressive::{Accumulation, Plan};
+use anyhow::Result;
+use prism_trace::{Renderer, RendererOptions};
+use std::sync::atomic::AtomicBool;
+
+/// What this rank did in a distributed render.
+pub enum Role {
+    /// Rank 0: the render finished (true) or was cancelled; the accumulation holds the film.
+    Root(bool),
+    /// Any other rank: it traced the tiles it was given and has nothing to write.
+    Worker,
+}
+
+/// Refuse `--distributed` early when it cannot work: no MPI compiled in, or not started
+/// by an MPI launcher.
+pub fn check() -> Result<()> {
+    #[cfg(not(feature = "mpi"))]
+    anyhow::bail!(
+        "--distributed: this prism was built without MPI support; rebuild with `cargo build --release --features mpi` (needs libopenmpi-dev and libclang-dev)"
+    );
+    #[cfg(feature = "mpi")]
+    if !prism_distributed::launched_by_mpirun() {
+        anyhow::bail!(
+            "--distributed: not started by an MPI launcher; run `mpirun -n N prism render ... --distributed`"
+        );
+    }
+    #[allow(unreachable_code)]
+    Ok(())
+}
+
+/// Run the passes of `plan` across the MPI job.
+#[cfg(feature = "mpi")]
+pub fn render(
+    renderer: &Renderer,
+    opts: &RendererOptions,
+    plan: &Plan,
+    acc: &mut Accumulation,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize) + Sync),
+    write: &dyn Fn(&prism_core::Film) -> Result<()>,
+) -> Result<Role> {
+    use prism_distributed::cluster::{Cluster, Command};
+    let cluster = Cluster::init().map_err(anyhow::Error::msg)?;
+    if !cluster.is_root() {
+        cluster.serve(renderer, opts, cancel).map_err(anyhow::Error::msg)?;
+        return Ok(Role::Worker);
+    }
+    let mut pass = |o: &RendererOptions| -> Result<prism_trace::RenderOutput> {
+        cluster.command(Command::Pass { spp: o.render.spp, first_sample: o.render.first_sample });
+        let out = cluster.render_pass(renderer, o, cancel, progress).map_err(anyhow::Error::msg)?;
+        out.ok_or_else(|| anyhow::anyhow!("--distributed: rank 0 assembled no image"))
+    };
+    let result = crate::progressive::run_passes(opts, plan, acc, cancel, &mut pass, write);
+    // Whatever happened, the workers are waiting for the next command.
+    cluster.command(Command::Stop);
+    result.map(Role::Root)
+}
+
+#[cfg(not(feature = "mpi"))]
+pub fn render(
+    _renderer: &Renderer,
+    _opts: &RendererOptions,
+    _plan: &Plan,
+    _acc: &mut Accumulation,
+    _cancel: &AtomicBool,
+    _progress: &(dyn Fn(usize) + Sync),
+    _write: &dyn Fn(&prism_core::Film) -> Result<()>,
+) -> Result<Role> {
+    check().map(|()| Role::Worker)
+}
