@@ -44,6 +44,8 @@
 //!   readers flip to it; a textured `rectangle` becomes a mesh with Mitsuba's uv so flipped).
 //!   Textured `cube`, `sphere`, `disk` and `cylinder` are refused: Prism's analytic shapes have
 //!   texture coordinates of their own. Other textured properties are refused.
+//! - `<medium type="homogeneous">` and shapes' `interior` / `exterior` media, with `<bsdf
+//!   type="null">` for surfaces that only bound a medium: see [`media`].
 //!
 //! Colours: `<rgb>` values are linear sRGB as given. `<spectrum value="λ:v, ...">` is reduced
 //! to RGB as Mitsuba 3's RGB variants do: the equal-energy CIE 1931 projection of
@@ -69,6 +71,9 @@ use std::cell::Cell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+mod media;
+use media::{MediaState, Side};
 
 /// Read a Mitsuba 3 XML scene. Relative file names are looked up in the scene's folder (and
 /// the folders its `<path>` elements add).
@@ -196,6 +201,7 @@ struct Loader {
     resolution: (u32, u32),
     fov_axis: String,
     anonymous: usize,
+    media: MediaState,
 }
 
 #[derive(Clone, Copy)]
@@ -236,6 +242,7 @@ impl Loader {
             resolution: (768, 576),
             fov_axis: "x".into(),
             anonymous: 0,
+            media: MediaState::default(),
         }
     }
 
@@ -379,9 +386,21 @@ impl Loader {
                     self.textures.insert(id, t);
                 }
             }
-            "medium" | "phase" | "volume" => {
-                return Err(d.err(n, "participating media are not supported by the Mitsuba reader"));
+            "medium" => {
+                let id = self.attr(d, n, "id")?;
+                let m = self.medium(d, n)?;
+                // Without an id nothing can use it: it is only checked.
+                if let Some(id) = id {
+                    if self.media.defs.contains_key(&id) {
+                        return Err(d.err(n, format!("id \"{id}\" is defined twice")));
+                    }
+                    self.media.defs.insert(id, m);
+                }
             }
+            "volume" => {
+                return Err(d.err(n, "grid volumes (heterogeneous media) are not supported"));
+            }
+            "phase" => return Err(d.err(n, "a <phase> belongs inside a <medium>")),
             other => return Err(d.err(n, format!("unknown element <{other}> in <scene>"))),
         }
         Ok(())
@@ -715,6 +734,9 @@ impl Loader {
             match c.tag_name().name() {
                 "film" => self.film(d, c)?,
                 "sampler" => self.sampler(d, c)?,
+                "medium" | "ref" => {
+                    return Err(d.err(c, "a camera inside a participating medium is not supported"));
+                }
                 _ => return Err(d.err(c, "not supported inside <sensor>")),
             }
         }
@@ -1040,6 +1062,17 @@ impl Loader {
             "diffuse" => {
                 Material { diffuse: self.color_source(d, &p, "reflectance", Rgb::splat(0.5))?, ..base }
             }
+            "null" => {
+                // Index-matched and clear: light crosses it unchanged (it only bounds media).
+                self.no_children(d, &p)?;
+                Material {
+                    diffuse: ColorSource::constant(Rgb::ZERO),
+                    transparency: 1.0,
+                    ior: 1.0,
+                    two_sided: true,
+                    ..base
+                }
+            }
             "conductor" | "roughconductor" => {
                 let roughness =
                     if p.ty == "roughconductor" { self.roughness(d, &p)? } else { Roughness::SMOOTH };
@@ -1135,7 +1168,7 @@ impl Loader {
             other => {
                 return Err(d.err(
                     n,
-                    format!("bsdf \"{other}\" is not supported (diffuse, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
+                    format!("bsdf \"{other}\" is not supported (diffuse, null, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
                 ));
             }
         };
@@ -1383,7 +1416,15 @@ impl Loader {
         // Material and emitter: nested or referenced.
         let mut bsdf: Option<usize> = None;
         let mut emission: Option<Rgb> = None;
+        let (mut interior, mut exterior) = (None, None);
         for &c in &p.children {
+            if let Some((side, medium)) = self.shape_medium(d, c)? {
+                let slot = if side == Side::Interior { &mut interior } else { &mut exterior };
+                if slot.replace(medium).is_some() {
+                    return Err(d.err(c, "a shape can have only one interior and one exterior medium"));
+                }
+                continue;
+            }
             match c.tag_name().name() {
                 "bsdf" => {
                     if bsdf.is_some() {
@@ -1566,7 +1607,27 @@ impl Loader {
         if emission.is_some() && matches!(self.defs[def].material.bxdf, Some(Bxdf::Mix { .. })) {
             return Err(d.err(n, "an emitting shape with a blendbsdf is not supported"));
         }
+        // An index-matched clear surface (a `null` BSDF) with the same media on both sides
+        // changes nothing: Mitsuba draws nothing there.
+        let pass_through = |m: &Material| {
+            m.bxdf.is_none() && m.transparency >= 1.0 && m.ior == 1.0 && m.diffuse.value == Rgb::ZERO
+        };
+        if emission.is_none() && interior == exterior && pass_through(&self.defs[def].material) {
+            return Ok(());
+        }
         let material = self.bsdf_material(def, emission);
+        let unbounded = match &exterior {
+            Some(e) => d.err(
+                n,
+                format!(
+                    "medium \"{e}\" is this shape's exterior, but no shape that light crosses (null or \
+                     dielectric) has it as its interior: Prism keeps a medium inside the closed \
+                     surface that bounds it"
+                ),
+            ),
+            None => d.err(n, ""),
+        };
+        let material = self.with_media(material, interior, exterior, unbounded);
         let shape = match shape {
             Shape::Mesh(m) => {
                 let mut m = Arc::try_unwrap(m).unwrap_or_else(|a| (*a).clone());
@@ -1581,6 +1642,7 @@ impl Loader {
     }
 
     fn finish(mut self) -> Result<Scene> {
+        self.check_media_bounded()?;
         let (w, h) = self.resolution;
         let (to_world, kind) = self.camera.unwrap_or((
             Affine3A::from_scale(Vec3::new(-1.0, 1.0, -1.0)),

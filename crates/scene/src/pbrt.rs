@@ -1706,16 +1706,7 @@ impl Loader {
             "" => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0 },
             n => self.media[n],
         };
-        let m = self.scene.materials[material as usize].clone();
-        let i = self.scene.add_material(m);
-        self.scene.media.push(crate::Medium {
-            min: Vec3::ZERO,
-            max: Vec3::ZERO,
-            inside: Some(i),
-            sigma_a: def.sigma_a,
-            sigma_s: def.sigma_s,
-            g: def.g,
-        });
+        let i = self.scene.add_bounding_material(material, def.sigma_a, def.sigma_s, def.g);
         self.interiors.insert(key, i);
         i
     }

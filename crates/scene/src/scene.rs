@@ -210,6 +210,17 @@ impl Scene {
         self.materials.len() as u32 - 1
     }
 
+    /// A copy of `material` whose closed surfaces hold a homogeneous medium inside them (as
+    /// [`Medium::inside`] describes): how the scene readers express a surface with different
+    /// media on its two sides (pbrt's `MediumInterface`, Mitsuba's `interior`/`exterior`).
+    /// A zero medium is vacuum inside (a glass ball in fog).
+    pub fn add_bounding_material(&mut self, material: u32, sigma_a: Rgb, sigma_s: Rgb, g: f32) -> u32 {
+        let m = self.materials[material as usize].clone();
+        let i = self.add_material(m);
+        self.media.push(Medium { min: Vec3::ZERO, max: Vec3::ZERO, inside: Some(i), sigma_a, sigma_s, g });
+        i
+    }
+
     pub fn add_object(&mut self, name: &str, shape: Shape, material: u32, transform: Affine3A) {
         self.objects.push(Object { name: name.into(), shape, material, transform, motion: Vec3::ZERO });
     }

@@ -172,9 +172,8 @@ fn water_caustic_renders_with_photon_mapping() {
 /// (`MediumInterface "gas" ""`), lit by a 5 x 4 mm light in the gas. The glass ball is taken
 /// out, since the paths that refract through it into the light make path-traced means
 /// unstable (two Mitsuba runs of 16,000 spp differed by 12%). The peer image is
-/// `tests/peers/gas_box_mitsuba.exr` (`bench/mitsuba_gas_box.py`, volpath, depth 8). The
-/// light's own pixels are left out: bidirectional paths see the light, path tracers almost
-/// never do.
+/// `tests/peers/gas_box_mitsuba.exr` (`bench/mitsuba_gas_box.py`, volpath, depth 8), compared
+/// as [`common::gas_box_errors`] does.
 ///
 /// Why not Tungsten: with its ball, Prism's path tracer, its BDPT and Mitsuba's volpath all
 /// come out 30-40% brighter than the Tungsten reference outside the light's pixels (32 px,
@@ -194,40 +193,13 @@ fn volumetric_caustic_gas_matches_mitsuba_without_the_ball() {
     scene.camera.width = 32;
     scene.camera.height = 32;
     let filter = scene.settings.filter;
-    let n = 32;
-    // The light's pixels: a 3 x 3 window around where it projects (row 3, column 16).
-    let outside_light = |x: usize, y: usize| !((2..=4).contains(&y) && (15..=17).contains(&x));
-    let masked_mean = |img: &HdrImage| {
-        let (mut s, mut k) = (Rgb::ZERO, 0);
-        for y in 0..n {
-            for x in 0..n {
-                if outside_light(x, y) {
-                    s += img.get(x, y);
-                    k += 1;
-                }
-            }
-        }
-        s / k as f32
-    };
-    let block_p90 = |img: &HdrImage| {
-        let (a, b) = (common::blocks(img, 8), common::blocks(&reference, 8));
-        let mut rel: Vec<f32> = (0..64)
-            .filter(|&i| (0..4).all(|j| (0..4).all(|k| outside_light((i % 8) * 4 + k, (i / 8) * 4 + j))))
-            .map(|i| ((a[i] - b[i]).abs() / b[i].max(Rgb::splat(0.02))).max_element())
-            .collect();
-        rel.sort_by(f32::total_cmp);
-        rel[(rel.len() * 9).div_ceil(10) - 1]
-    };
-    let r = masked_mean(&reference);
     for (method, spp, mean_tol, p90_tol) in
         [(prism_trace::Method::Path, 1024, 0.03, 0.15), (prism_trace::Method::Bdpt, 256, 0.02, 0.08)]
     {
         let mut opts = path_opts(spp, 1, filter, scene.settings.max_depth);
         opts.method = method;
         let img = render(&scene, &opts);
-        let m = masked_mean(&img);
-        let mean_err = ((m - r).abs() / r).max_element();
-        let p90 = block_p90(&img);
+        let (mean_err, p90) = common::gas_box_errors(&img, &reference);
         eprintln!("gas box, {method:?} {spp} spp: mean error {mean_err:.4}, p90 block error {p90:.4}");
         assert!(mean_err < mean_tol && p90 < p90_tol, "{method:?}: mean {mean_err}, p90 {p90}");
     }

@@ -96,3 +96,36 @@ pub fn glass_caustic() -> Scene {
     s.camera.height = 32;
     s
 }
+
+/// (Worst-channel relative error of the mean, 90th percentile of the 8 x 8 blocks'
+/// worst-channel relative errors with a floor of 0.02 on the reference) of a 32 x 32 render
+/// of the gas box (`tests/peers/gas_box.xml`, volumetric-caustic without its ball) against
+/// `reference`, leaving out the light's own pixels (a 3 x 3 window at row 3, column 16) and
+/// the blocks that hold them: bidirectional paths see the light, path tracers almost never
+/// do.
+#[allow(dead_code)]
+pub fn gas_box_errors(img: &HdrImage, reference: &HdrImage) -> (f32, f32) {
+    let n = 32;
+    assert_eq!((img.width, img.height, reference.width, reference.height), (n, n, n, n));
+    let outside_light = |x: usize, y: usize| !((2..=4).contains(&y) && (15..=17).contains(&x));
+    let masked_mean = |im: &HdrImage| {
+        let (mut s, mut k) = (Rgb::ZERO, 0);
+        for y in 0..n {
+            for x in 0..n {
+                if outside_light(x, y) {
+                    s += im.get(x, y);
+                    k += 1;
+                }
+            }
+        }
+        s / k as f32
+    };
+    let (m, r) = (masked_mean(img), masked_mean(reference));
+    let (a, b) = (blocks(img, 8), blocks(reference, 8));
+    let mut rel: Vec<f32> = (0..64)
+        .filter(|&i| (0..4).all(|j| (0..4).all(|k| outside_light((i % 8) * 4 + k, (i / 8) * 4 + j))))
+        .map(|i| ((a[i] - b[i]).abs() / b[i].max(Rgb::splat(0.02))).max_element())
+        .collect();
+    rel.sort_by(f32::total_cmp);
+    (((m - r).abs() / r).max_element(), rel[(rel.len() * 9).div_ceil(10) - 1])
+}

@@ -1,0 +1,200 @@
+//! Mitsuba 3's participating media: `<medium type="homogeneous">` (at the top level with an
+//! `id`, or nested in a shape) and the `interior` / `exterior` media of shapes.
+//!
+//! Mitsuba attaches media to the surfaces that bound them, as pbrt's `MediumInterface` does;
+//! Prism keeps a medium inside the closed surfaces of one material
+//! ([`crate::Medium::inside`]). A shape that light crosses (a `null` or `dielectric` BSDF)
+//! and whose two sides hold different media becomes a copy of its material that bounds its
+//! interior medium (vacuum for a glass ball in fog, whose exterior is the fog). An opaque
+//! shape keeps its material: light never crosses it, and the medium beside it is the one
+//! its enclosing surface bounds. So a medium that is only ever a shape's exterior, never the
+//! interior of a surface light crosses, has nothing in Prism that bounds it, and is refused
+//! (as are media around the camera, which would need the same).
+
+use super::{Doc, Loader, Plugin, Prop, Val};
+use crate::error::{Result, SceneError};
+use prism_core::Rgb;
+use roxmltree::Node;
+
+/// A homogeneous medium's coefficients per unit length, and its Henyey-Greenstein `g`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct MediumDef {
+    pub sigma_a: Rgb,
+    pub sigma_s: Rgb,
+    pub g: f32,
+}
+
+/// What the reader keeps of the media while it reads shapes.
+#[derive(Default)]
+pub(super) struct MediaState {
+    /// Media with an `id`, and anonymous ones nested in shapes (under generated names).
+    pub defs: std::collections::HashMap<String, MediumDef>,
+    /// Copies of materials that bound a medium inside them, by (material, medium name).
+    pub bounding: std::collections::HashMap<(u32, String), u32>,
+    /// Media bounded by some shape that light crosses.
+    pub bounded: std::collections::HashSet<String>,
+    /// Media named as a shape's exterior, with the error to report if nothing bounds them.
+    pub exteriors: Vec<(String, SceneError)>,
+    pub anonymous: usize,
+}
+
+/// Which side of a shape a medium is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Side {
+    Interior,
+    Exterior,
+}
+
+impl Loader {
+    /// A `<medium>` element: `homogeneous` with `sigma_t` and `albedo` (floats or rgb),
+    /// `scale`, and a nested `<phase>` (`isotropic`, or `hg` with `g`).
+    pub(super) fn medium(&mut self, d: &Doc, n: Node) -> Result<MediumDef> {
+        let p = self.plugin(d, n)?;
+        match p.ty.as_str() {
+            "homogeneous" => {}
+            "heterogeneous" => {
+                return Err(d.err(n, "heterogeneous media (grid volumes) are not supported (homogeneous)"));
+            }
+            other => return Err(d.err(n, format!("medium \"{other}\" is not supported (homogeneous)"))),
+        }
+        let coefficient = |name: &str, default: f64| -> Result<Rgb> {
+            match p.get(name) {
+                None => Ok(Rgb::splat(default as f32)),
+                Some(Prop { val: Val::Float(v), .. }) | Some(Prop { val: Val::Flat(v), .. }) => {
+                    Ok(Rgb::splat(*v as f32))
+                }
+                Some(Prop { val: Val::Int(v), .. }) => Ok(Rgb::splat(*v as f32)),
+                Some(Prop { val: Val::Rgb(c), .. }) => Ok(*c),
+                Some(q) => {
+                    Err(d.err(q.node, format!("{name}: expected a float or rgb, not {}", q.val.kind())))
+                }
+            }
+        };
+        let sigma_t = coefficient("sigma_t", 1.0)?;
+        let albedo = coefficient("albedo", 0.75)?;
+        let scale = p.float(d, "scale", 1.0)? as f32;
+        // Whether Mitsuba samples emitters from inside the medium changes its noise, not its
+        // image.
+        p.ignore(&["sample_emitters"]);
+        self.check_unused(d, &p)?;
+        if !(sigma_t.is_finite() && sigma_t.min_element() >= 0.0 && scale.is_finite() && scale >= 0.0) {
+            return Err(d.err(n, "sigma_t and scale must be finite and >= 0"));
+        }
+        if !(albedo.is_finite() && albedo.min_element() >= 0.0 && albedo.max_element() <= 1.0) {
+            return Err(d.err(n, "albedo must be in [0, 1]"));
+        }
+        let g = self.phase(d, &p)?;
+        let sigma_t = sigma_t * scale;
+        Ok(MediumDef { sigma_a: sigma_t * (Rgb::ONE - albedo), sigma_s: sigma_t * albedo, g })
+    }
+
+    /// The Henyey-Greenstein `g` of a medium's nested `<phase>` (0 without one).
+    fn phase(&self, d: &Doc, p: &Plugin) -> Result<f32> {
+        let mut g = 0.0;
+        for &c in &p.children {
+            if c.tag_name().name() != "phase" {
+                return Err(d.err(c, format!("not supported inside {}", d.describe(p.node))));
+            }
+            let ph = self.plugin(d, c)?;
+            self.no_children(d, &ph)?;
+            g = match ph.ty.as_str() {
+                "isotropic" => 0.0,
+                "hg" => ph.float(d, "g", 0.8)?,
+                other => {
+                    return Err(
+                        d.err(c, format!("phase function \"{other}\" is not supported (isotropic, hg)"))
+                    );
+                }
+            };
+            self.check_unused(d, &ph)?;
+            if !(-1.0 < g && g < 1.0) {
+                return Err(d.err(c, format!("hg: g {g} is not in (-1, 1)")));
+            }
+        }
+        Ok(g as f32)
+    }
+
+    /// A shape's `<ref name="interior|exterior" id>` or nested `<medium name="...">`: which
+    /// side, and the medium's name. `None` when `c` is not a medium at all.
+    pub(super) fn shape_medium(&mut self, d: &Doc, c: Node) -> Result<Option<(Side, String)>> {
+        let tag = c.tag_name().name();
+        let side = match c.attribute("name") {
+            Some("interior") => Side::Interior,
+            Some("exterior") => Side::Exterior,
+            _ if tag == "medium" => {
+                return Err(d.err(c, "a shape's <medium> needs name=\"interior\" or name=\"exterior\""));
+            }
+            _ => return Ok(None),
+        };
+        let name = match tag {
+            "ref" => {
+                self.only_attrs(d, c, &["id", "name"])?;
+                let id = self.req_attr(d, c, "id")?;
+                if !self.media.defs.contains_key(&id) {
+                    return Err(d.err(c, format!("no <medium> with id \"{id}\"")));
+                }
+                id
+            }
+            "medium" => {
+                let def = self.medium(d, c)?;
+                self.media.anonymous += 1;
+                let name = match self.attr(d, c, "id")? {
+                    Some(id) => id,
+                    None => format!("medium#{}", self.media.anonymous),
+                };
+                self.media.defs.insert(name.clone(), def);
+                name
+            }
+            _ => return Ok(None),
+        };
+        Ok(Some((side, name)))
+    }
+
+    /// The material a shape of `material` uses with media `interior` and `exterior` on its
+    /// sides (see the module docs); `err` is what to report if the exterior turns out to be
+    /// bounded by nothing.
+    pub(super) fn with_media(
+        &mut self,
+        material: u32,
+        interior: Option<String>,
+        exterior: Option<String>,
+        err: SceneError,
+    ) -> u32 {
+        if interior == exterior {
+            return material;
+        }
+        if let Some(e) = &exterior {
+            self.media.exteriors.push((e.clone(), err));
+        }
+        if self.scene.materials[material as usize].transparency <= 0.0 {
+            return material;
+        }
+        let inside = interior.unwrap_or_default();
+        let key = (material, inside.clone());
+        if let Some(&i) = self.media.bounding.get(&key) {
+            return i;
+        }
+        let def = match self.media.defs.get(&inside) {
+            Some(&m) => m,
+            None => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0 },
+        };
+        if !inside.is_empty() {
+            self.media.bounded.insert(inside);
+        }
+        let i = self.scene.add_bounding_material(material, def.sigma_a, def.sigma_s, def.g);
+        self.media.bounding.insert(key, i);
+        i
+    }
+
+    /// Refuse a medium that is some shape's exterior but that no surface light crosses
+    /// bounds (see the module docs).
+    pub(super) fn check_media_bounded(&mut self) -> Result<()> {
+        let exteriors = std::mem::take(&mut self.media.exteriors);
+        for (name, err) in exteriors {
+            if !self.media.bounded.contains(&name) {
+                return Err(err);
+            }
+        }
+        Ok(())
+    }
+}

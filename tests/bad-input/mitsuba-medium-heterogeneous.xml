@@ -1,0 +1,6 @@
+<scene version="3.0.0">
+    <!-- A heterogeneous medium: only homogeneous media are read. -->
+    <medium type="heterogeneous" id="smoke">
+        <volume type="gridvolume" name="sigma_t"><string name="filename" value="smoke.vol"/></volume>
+    </medium>
+</scene>
