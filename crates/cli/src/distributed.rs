@@ -11,6 +11,7 @@ use std::sync::atomic::AtomicBool;
 /// What this rank did in a distributed render.
 pub enum Role {
     /// Rank 0: the render finished (true) or was cancelled; the accumulation holds the film.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))] // (made only with MPI)
     Root(bool),
     /// Any other rank: it traced the tiles it was given and has nothing to write.
     Worker,

@@ -656,7 +656,9 @@ fn refuse_distributed(args: &RenderArgs, method: Method) -> Result<()> {
             "--distributed: sppm keeps per-pixel photon statistics across its iterations and is not split into tiles; use --method path or bdpt"
         ),
         Method::Radiosity | Method::Raster | Method::Bsp => {
-            bail!("--distributed: only the ray tracers (--method raycast, whitted, path and bdpt) render by tiles")
+            bail!(
+                "--distributed: only the ray tracers (--method raycast, whitted, path and bdpt) render by tiles"
+            )
         }
     }
     if args.strategies.is_some() {

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{assert_refused, prism};
+use common::assert_refused;
 
 #[cfg(not(feature = "mpi"))]
 #[test]
@@ -18,6 +18,7 @@ fn distributed_without_mpi_support_is_refused_in_one_line() {
 #[cfg(feature = "mpi")]
 mod mpi {
     use super::*;
+    use common::prism;
     use std::path::{Path, PathBuf};
     use std::process::{Command, Output, Stdio};
     use std::time::{Duration, Instant};

@@ -46,10 +46,8 @@ impl KdSplit {
             )
         })?;
         for b in &mut bricks {
-            for a in 0..3 {
-                b.ghost_lo[a] = b.lo[a].saturating_sub(1);
-                b.ghost_hi[a] = (b.hi[a] + 1).min(dims[a].saturating_sub(1));
-            }
+            b.ghost_lo = b.lo.map(|v| v.saturating_sub(1));
+            b.ghost_hi = std::array::from_fn(|a| (b.hi[a] + 1).min(dims[a].saturating_sub(1)));
         }
         Ok(KdSplit { bricks, root })
     }
