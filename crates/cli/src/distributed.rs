@@ -74,3 +74,53 @@ pub fn render(
 ) -> Result<Role> {
     check().map(|()| Role::Worker)
 }
+
+/// `prism volume render --distributed`: sort-last frames across the MPI job.
+pub struct VolumeSession {
+    #[cfg(feature = "mpi")]
+    cluster: prism_distributed::cluster::Cluster,
+}
+
+impl VolumeSession {
+    /// Start MPI (refused in one line without it, as [`check`]).
+    pub fn start() -> Result<VolumeSession> {
+        check()?;
+        #[cfg(feature = "mpi")]
+        return Ok(VolumeSession {
+            cluster: prism_distributed::cluster::Cluster::init().map_err(anyhow::Error::msg)?,
+        });
+        #[allow(unreachable_code)]
+        Err(anyhow::anyhow!("--distributed: no MPI"))
+    }
+
+    pub fn is_root(&self) -> bool {
+        #[cfg(feature = "mpi")]
+        return self.cluster.is_root();
+        #[allow(unreachable_code)]
+        true
+    }
+
+    /// One frame: this rank's brick ray cast on `pool`, the layers composited by binary
+    /// swap (MPI from this thread only); rank 0 gets the image, the others `None`.
+    #[allow(unused_variables)]
+    pub fn frame(
+        &self,
+        pool: &rayon::ThreadPool,
+        pv: &prism_volume::render::PreparedVolume,
+        tf: &prism_volume::transfer::TransferFunction,
+        camera: &prism_core::Camera,
+        settings: &prism_volume::render::RayCastSettings,
+    ) -> Result<Option<prism_volume::render::RenderOutput>> {
+        #[cfg(feature = "mpi")]
+        {
+            use prism_distributed::sortlast::{composite_layers, render_brick};
+            let (rank, size) = (self.cluster.rank(), self.cluster.size());
+            let layer = pool
+                .install(|| render_brick(rank, size, pv, tf, camera, settings))
+                .map_err(|e| anyhow::anyhow!("--distributed: {e}"))?;
+            Ok(composite_layers(&self.cluster, layer, settings.background).output)
+        }
+        #[cfg(not(feature = "mpi"))]
+        Ok(None)
+    }
+}

@@ -114,6 +114,12 @@ pub struct VolumeRenderArgs {
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Sort-last rendering across an MPI job (`mpirun -n N prism volume render ...
+    /// --distributed`; needs a prism built with `--features mpi`): the volume split into N
+    /// bricks, each rank ray casts one, binary-swap compositing; rank 0 writes. Raycast
+    /// composite only.
+    #[arg(long)]
+    pub distributed: bool,
 }
 
 /// One of the four renderers with its settings.
@@ -464,6 +470,15 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
     }
     check_step(args.step)?;
     crate::outputs::image(&args.output)?;
+    if args.distributed {
+        crate::distributed::check()?;
+        if args.method != MethodArg::Raycast || !matches!(args.mode, None | Some(ModeArg::Composite)) {
+            bail!("--distributed: sort-last compositing takes --method raycast in composite mode only");
+        }
+        if args.iso_level.is_some() {
+            bail!("--distributed: --iso-level needs --mode iso, which sort-last compositing does not take");
+        }
+    }
     let pool = thread_pool(args.threads)?;
 
     let file = &args.file.file;
@@ -488,14 +503,25 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
         pool.install(|| pv.gradients().len());
     }
 
+    let session = if args.distributed { Some(crate::distributed::VolumeSession::start()?) } else { None };
+    let root = session.as_ref().is_none_or(|s| s.is_root());
     let frames = args.turntable.unwrap_or(1);
-    let progress = Progress::new(frames, args.quiet);
+    let progress = Progress::new(frames, args.quiet || !root);
     let mut total = RenderStats::default();
     let t0 = Instant::now();
     let mut written = Vec::new();
     for f in 0..frames {
         let camera = frame_camera(&orbit, &pv, f, frames, size);
-        let out = pool.install(|| renderer.render(&pv, &tf, &camera));
+        let out = match (&session, &renderer) {
+            (Some(session), Renderer::Raycast(settings)) => {
+                match session.frame(&pool, &pv, &tf, &camera, settings)? {
+                    Some(out) => out,
+                    // Not rank 0: nothing to write.
+                    None => continue,
+                }
+            }
+            _ => pool.install(|| renderer.render(&pv, &tf, &camera)),
+        };
         total.add(&out.stats);
         total.millis += out.stats.millis;
         let path =
@@ -505,7 +531,7 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
         progress.bar.inc(1);
     }
     progress.finish();
-    if !args.quiet {
+    if !args.quiet && root {
         let dest = match written.as_slice() {
             [one] => one.display().to_string(),
             [first, .., last] => format!("{} .. {}", first.display(), last.display()),

@@ -15,6 +15,7 @@
 pub mod assemble;
 pub mod bricks;
 pub mod composite;
+pub mod sortlast;
 pub mod wire;
 
 #[cfg(feature = "mpi")]

@@ -61,6 +61,7 @@ pub mod raycast;
 pub mod shear_warp;
 pub mod slices;
 pub mod splat;
+mod window;
 
 pub use camera::{OrbitCamera, Projection};
 pub use grid::BrickGrid;
@@ -68,6 +69,7 @@ pub use raycast::{Classify, Mode, RayCastSettings, Simd};
 pub use shear_warp::{Factorization, ShearWarpSettings, factorize};
 pub use slices::{SliceOrientation, SlicePlane, SliceSettings, SliceStack, slice_polygon};
 pub use splat::SplatSettings;
+pub use window::SampleWindow;
 
 /// Voxels along each side of a brick of the empty-space-skipping grid.
 pub const DEFAULT_BRICK_SIZE: usize = 8;
@@ -86,6 +88,8 @@ pub struct PreparedVolume {
     normal_matrix: Mat3,
     min_spacing: f32,
     value_range: (f32, f32),
+    /// A brick of a larger volume: where its rays sample (see [`SampleWindow`]).
+    window: Option<SampleWindow>,
 }
 
 impl PreparedVolume {
@@ -114,7 +118,15 @@ impl PreparedVolume {
             normal_matrix,
             min_spacing,
             value_range,
+            window: None,
         }
+    }
+
+    /// This volume as a brick of a larger one: its rays take the larger volume's sample
+    /// positions inside the window's own box only (sort-last rendering).
+    pub fn with_sample_window(mut self, window: SampleWindow) -> PreparedVolume {
+        self.window = Some(window);
+        self
     }
 
     pub fn volume(&self) -> &AnyVolume {
@@ -191,6 +203,10 @@ impl PreparedVolume {
         mut t0: f32,
         mut t1: f32,
     ) -> Option<VoxelRay> {
+        if let Some(w) = &self.window {
+            let (t0, t1) = w.clip(o, d, t0, t1)?;
+            return Some(VoxelRay { o, d, t0, t1, world_dir });
+        }
         let [nx, ny, nz] = self.dims();
         let top = Vec3::new((nx - 1) as f32, (ny - 1) as f32, (nz - 1) as f32);
         for a in 0..3 {
