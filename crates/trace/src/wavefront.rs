@@ -165,8 +165,12 @@ impl<'a> Wavefront<'a> {
 
     /// Run a wave's paths to the end: one pass of the stages per bounce.
     fn trace_wave(&self, batch: &mut PathBatch, stats: &mut RayStats) {
+        let mut bounce = 0;
         while !batch.live.is_empty() {
-            self.intersect(batch, stats);
+            // Camera rays and the first bounce's feelers are coherent (see `intersect`).
+            let coherent = bounce == 0;
+            bounce += 1;
+            self.intersect(batch, coherent, stats);
             self.emitted(batch);
             batch.next.clear();
             self.shade_lambertian(batch, stats);

@@ -29,7 +29,8 @@ impl Wavefront<'_> {
     fn shade_lanes(&self, batch: &mut PathBatch, chunk: &[u32], stats: &mut RayStats) {
         let n = chunk.len();
         let slot: [usize; W] = std::array::from_fn(|k| chunk[k.min(n - 1)] as usize);
-        let hit: [crate::world::Hit; W] = std::array::from_fn(|k| batch.hit[slot[k]].expect("queued hits"));
+        let hit: [&crate::world::Hit; W] =
+            std::array::from_fn(|k| batch.hit[slot[k]].as_ref().expect("queued slots have hits"));
         let wo = V3::gather(|k| -batch.ray[slot[k]].dir);
         let hng = V3::gather(|k| hit[k].ng);
         let hns = V3::gather(|k| hit[k].ns);

@@ -1,6 +1,10 @@
 //! Shadow stage: the bounce's queued feelers as one any-hit stream (each stops at its first
-//! blocker); an unblocked one adds its contribution to its path. A path queues at most one
-//! feeler per bounce, so its sums are added in the scalar tracer's order.
+//! blocker); an unblocked one adds its contribution to its path. A path's feelers are
+//! queued in the order the scalar tracer adds their light, so its sums keep that order.
+//!
+//! Packets do not pay here: at the first bounce, feelers of one pixel's samples start near
+//! each other and go to the same light, yet 16-ray packets through the 8-wide BVH took 16%
+//! more instructions than single rays on the Cornell box (callgrind, 64 x 64 at 64 spp).
 
 use super::Wavefront;
 use super::batch::PathBatch;
