@@ -27,7 +27,7 @@ pub fn check() -> Result<()> {
     #[cfg(feature = "mpi")]
     if !prism_distributed::launched_by_mpirun() {
         anyhow::bail!(
-            "--distributed: not started by an MPI launcher; run `mpirun -n N prism render ... --distributed`"
+            "--distributed: not started by an MPI launcher; run `mpirun -n N prism ... --distributed`"
         );
     }
     #[allow(unreachable_code)]

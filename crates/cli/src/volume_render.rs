@@ -471,13 +471,13 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
     check_step(args.step)?;
     crate::outputs::image(&args.output)?;
     if args.distributed {
-        crate::distributed::check()?;
         if args.method != MethodArg::Raycast || !matches!(args.mode, None | Some(ModeArg::Composite)) {
             bail!("--distributed: sort-last compositing takes --method raycast in composite mode only");
         }
         if args.iso_level.is_some() {
             bail!("--distributed: --iso-level needs --mode iso, which sort-last compositing does not take");
         }
+        crate::distributed::check()?;
     }
     let pool = thread_pool(args.threads)?;
 

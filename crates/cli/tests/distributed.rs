@@ -164,4 +164,95 @@ mod mpi {
             assert!(err.contains(says), "{method}: {err}");
         }
     }
+
+    /// A 40 x 34 x 30 u8 volume (a soft ball and a dense bar across the middle, so every
+    /// brick face cuts something), written for the raw reader; `dims` may be overridden.
+    fn volume_file(name: &str, dims: [usize; 3]) -> PathBuf {
+        let mut data = Vec::with_capacity(dims.iter().product());
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    let p = [x as f32 - 18.0, y as f32 - 16.0, z as f32 - 14.0];
+                    let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                    let ball = 220.0 * (1.0 - r / 12.0).clamp(0.0, 1.0);
+                    let bar = if p[1].abs() < 3.0 && p[2].abs() < 2.0 { 250.0 } else { 0.0 };
+                    data.push(f32::max(ball, bar) as u8);
+                }
+            }
+        }
+        let path = scratch(&format!("{name}_{}x{}x{}_uint8.raw", dims[0], dims[1], dims[2]));
+        std::fs::write(&path, data).unwrap();
+        path
+    }
+
+    /// The floats of a .pfm.
+    fn pfm(p: &Path) -> Vec<f32> {
+        let b = read(p);
+        let mut lines = 0;
+        let start = b.iter().position(|&c| {
+            lines += (c == b'\n') as usize;
+            lines == 3
+        });
+        b[start.expect("pfm header") + 1..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect()
+    }
+
+    /// Sort-last renders at 1 to 4 ranks against one process, from three directions: 1 rank
+    /// is exact, more are within 4/255 per channel (what per-brick early ray termination
+    /// costs; 0.02/255 without it, see crates/distributed/tests/sortlast.rs).
+    #[test]
+    fn distributed_volume_renders_match_one_process() {
+        if !mpirun_available() {
+            return;
+        }
+        let vol = volume_file("blob", [40, 34, 30]);
+        let v = vol.to_str().unwrap();
+        for az in ["0", "130", "250"] {
+            let base = ["volume", "render", v, "--size", "64x48", "--azimuth", az, "--elevation", "25", "-q"];
+            let single = scratch(&format!("vol-{az}-single.pfm"));
+            let mut a = base.to_vec();
+            a.extend(["-o", single.to_str().unwrap()]);
+            let o = prism(&a);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let want = pfm(&single);
+            for ranks in 1..=4 {
+                let out = scratch(&format!("vol-{az}-{ranks}.pfm"));
+                std::fs::remove_file(&out).ok();
+                let mut a = base.to_vec();
+                a.extend(["-o", out.to_str().unwrap(), "--distributed", "--threads", "1"]);
+                let o = mpirun(ranks, &a);
+                assert!(o.status.success(), "{ranks} ranks: {}", String::from_utf8_lossy(&o.stderr));
+                let got = pfm(&out);
+                assert_eq!(got.len(), want.len());
+                let max = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+                if ranks == 1 {
+                    assert_eq!(max, 0.0, "1 rank differs from one process");
+                }
+                assert!(max < 4.0 / 255.0, "{ranks} ranks from azimuth {az}: {} / 255", max * 255.0);
+            }
+        }
+    }
+
+    /// More bricks than the volume has cells, and methods sort-last does not composite,
+    /// are refused.
+    #[test]
+    fn distributed_volume_refusals() {
+        let vol = volume_file("tiny", [2, 2, 3]);
+        let v = vol.to_str().unwrap();
+        assert_refused(
+            &["volume", "render", v, "--method", "splat", "--distributed"],
+            "raycast in composite mode",
+        );
+        assert_refused(&["volume", "render", v, "--distributed"], "not started by an MPI launcher");
+        if !mpirun_available() {
+            return;
+        }
+        let out = scratch("tiny.png");
+        let o = mpirun(3, &["volume", "render", v, "--distributed", "-q", "-o", out.to_str().unwrap()]);
+        assert!(!o.status.success(), "a 2x2x3 volume split in 3 was accepted");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("too small to split into 3 bricks"), "{err}");
+    }
 }
