@@ -135,6 +135,7 @@ impl<'a> Renderer<'a> {
                 let wf = crate::wavefront::Wavefront::new(
                     pt.world,
                     pt.emitters,
+                    pt.lights,
                     background,
                     pt.footprint,
                     pt.opts,
@@ -183,7 +184,7 @@ impl Renderer<'_> {
     pub fn wavefront_fallback(&self, render: &RenderOptions) -> Option<&'static str> {
         let media = Media::new(&self.scene.media, 1).with_interfaces(&self.scene.materials);
         let env = self.scene.settings.environment.is_some();
-        crate::wavefront::Wavefront::unsupported(&media, env, !self.scene.lights.is_empty(), render)
+        crate::wavefront::Wavefront::unsupported(&media, env, render)
     }
 
     /// Every light as a place where light paths start, over the world's bounds.

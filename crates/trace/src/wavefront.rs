@@ -17,7 +17,7 @@
 //! image is the same at any thread count.
 //!
 //! Scenes with what this core does not trace (participating media and their interfaces, an
-//! environment map, point, spot and directional lights, adaptive pixel sampling) fall back
+//! environment map, adaptive pixel sampling) fall back
 //! to the scalar core: [`Wavefront::unsupported`] names the reason.
 
 pub mod accumulate;
@@ -40,6 +40,7 @@ use crate::stats::RayStats;
 use crate::world::World;
 use batch::PathBatch;
 use prism_core::{Camera, Film, Rgb};
+use prism_scene::Light;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -51,6 +52,8 @@ pub const WAVE: usize = 2048;
 pub struct Wavefront<'a> {
     pub world: &'a World,
     pub emitters: &'a Emitters,
+    /// Point, spot and directional lights (a feeler to each at every non-delta vertex).
+    pub lights: &'a [Light],
     /// Radiance of rays that leave the scene.
     pub background: Rgb,
     pub footprint: (f32, f32),
@@ -64,6 +67,7 @@ impl<'a> Wavefront<'a> {
     pub fn new(
         world: &'a World,
         emitters: &'a Emitters,
+        lights: &'a [Light],
         background: Rgb,
         footprint: (f32, f32),
         opts: PathOptions,
@@ -82,23 +86,16 @@ impl<'a> Wavefront<'a> {
                 }
             })
             .collect();
-        Wavefront { world, emitters, background, footprint, opts, lambertian }
+        Wavefront { world, emitters, lights, background, footprint, opts, lambertian }
     }
 
     /// Why this core cannot render the scene with these settings (the scalar core then
     /// does), or `None` when it can.
-    pub fn unsupported(
-        media: &Media,
-        environment: bool,
-        point_lights: bool,
-        render: &RenderOptions,
-    ) -> Option<&'static str> {
+    pub fn unsupported(media: &Media, environment: bool, render: &RenderOptions) -> Option<&'static str> {
         if !media.is_vacuum() || media.has_interfaces() {
             Some("participating media")
         } else if environment {
             Some("an environment map")
-        } else if point_lights {
-            Some("point, spot or directional lights")
         } else if matches!(render.sampling, PixelSampling::Adaptive { .. }) {
             Some("adaptive pixel sampling")
         } else {

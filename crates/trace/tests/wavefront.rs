@@ -73,7 +73,8 @@ fn glossy_and_textured_walls_equal_the_scalar_core() {
     assert!(relmse(&wave, &scalar) < 1e-6, "relMSE {}", relmse(&wave, &scalar));
 }
 
-/// Every built-in scene that needs no data files: the wavefront core where it supports the
+/// Every built-in scene that needs no data files (point, spot and directional lights, glass,
+/// mirrors, textures, depth of field, motion blur): the wavefront core where it supports the
 /// scene, the scalar one where it falls back (and then says why).
 #[test]
 fn every_built_in_scene_equals_the_scalar_core() {
@@ -87,10 +88,13 @@ fn every_built_in_scene_equals_the_scalar_core() {
         let scalar = run(&opts);
         let wave = run(&wavefront(opts));
         assert_close(name, &wave, &scalar);
+        // The same draws per path: only sums in another order differ.
+        let e = relmse(&wave, &scalar);
+        assert!(e < 1e-6, "{name}: relMSE {e} against the scalar core");
     }
 }
 
-/// Scenes with media, point lights or adaptive sampling fall back, by name.
+/// Scenes with media or adaptive sampling fall back, by name.
 #[test]
 fn unsupported_scenes_fall_back_with_the_reason() {
     let reason = |scene: &Scene, opts: &RendererOptions| {

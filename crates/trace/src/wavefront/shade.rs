@@ -83,6 +83,7 @@ impl Wavefront<'_> {
             wo_z.simd_gt(zero) & d.z.simd_gt(zero) & d.z.simd_eq(d.z) & !(wi_ng * wo.dot(ng)).simd_lt(zero);
         let pdf = d.z * F::splat(FRAC_1_PI);
         let origin = offset_origin(point, V3::select(wi_ng.simd_gt(zero), ng, -ng));
+        let beta_in = beta;
         let beta = beta * albedo;
 
         let (feeler, goes_on) = (feeler.to_bitmask(), goes_on.to_bitmask());
@@ -94,6 +95,20 @@ impl Wavefront<'_> {
                 let ray = Ray::between(p.get(k), l.target).with_time(hit[k].time);
                 let contribution = Rgb::from(contribution.get(k));
                 batch.shadows.push(Shadow { ray, path: i as u32, contribution });
+            }
+            if !self.lights.is_empty() {
+                let (ns, side, wo_z) = (ns.get(k), side.get(k), lane(wo_z, k));
+                let albedo = Rgb::from(albedo.get(k));
+                let scatter = |wi: Vec3A| {
+                    let z = wi.dot(ns);
+                    if wi.dot(side) > 0.0 && wo_z > 0.0 && z > 0.0 {
+                        albedo * FRAC_1_PI * z.abs()
+                    } else {
+                        Rgb::ZERO
+                    }
+                };
+                let (p, b) = (p.get(k), Rgb::from(beta_in.get(k)));
+                self.point_lights(&mut batch.shadows, i, (p, p, side), scatter, hit[k].time, b);
             }
             if goes_on & (1 << k) == 0 {
                 continue;

@@ -10,9 +10,9 @@ use super::emitted::power_heuristic;
 use crate::material_bsdf::bsdf_for;
 use crate::stats::RayStats;
 use glam::Vec3A;
-use prism_core::Ray;
 use prism_core::ray::offset_origin;
 use prism_core::shape::orthonormal_basis;
+use prism_core::{Ray, Rgb};
 
 impl Wavefront<'_> {
     pub(super) fn shade_general(&self, batch: &mut PathBatch, stats: &mut RayStats) {
@@ -77,6 +77,18 @@ impl Wavefront<'_> {
                 }
             }
         }
+        if nee.is_some() {
+            let both_sides = bsdf.transmits_non_delta();
+            let scatter = |wi: Vec3A| {
+                if !(both_sides || wi.dot(side) > 0.0) {
+                    return Rgb::ZERO;
+                }
+                let wi_l = to_local(wi);
+                bsdf.eval(wo_l, wi_l) * wi_l.z.abs()
+            };
+            let behind = offset_origin(hit.point, -side);
+            self.point_lights(&mut batch.shadows, i, (p, behind, side), scatter, hit.time, beta);
+        }
         let Some(s) = sampled else { return false };
         let wi = to_world(s.wi);
         // Reject directions that cross the geometric surface the wrong way.
@@ -98,6 +110,33 @@ impl Wavefront<'_> {
         let survives = self.roulette(&mut beta, batch.depth[i], sampler);
         batch.beta[i] = beta;
         survives
+    }
+
+    /// A feeler toward every point, spot and directional light that lights `p` (which
+    /// starts at `behind` for lights on the far side of `side`), carrying `beta f |cos| E`
+    /// with `scatter(wi)` giving f |cos|.
+    pub(super) fn point_lights(
+        &self,
+        shadows: &mut Vec<Shadow>,
+        path: usize,
+        (p, behind, side): (Vec3A, Vec3A, Vec3A),
+        scatter: impl Fn(Vec3A) -> Rgb,
+        time: f32,
+        beta: Rgb,
+    ) {
+        for light in self.lights {
+            let (wi, dist, e) = light.incident(p);
+            if e.max_element() <= 0.0 {
+                continue;
+            }
+            let f = scatter(wi);
+            if f.max_element() <= 0.0 {
+                continue;
+            }
+            let origin = if wi.dot(side) >= 0.0 { p } else { behind };
+            let ray = Ray { origin, dir: wi, t_min: 0.0, t_max: dist * (1.0 - 1e-4), time };
+            shadows.push(Shadow { ray, path: path as u32, contribution: beta * (f * e) });
+        }
     }
 
     /// Russian roulette past `rr_depth` (`path::PathTracer`'s): whether the path goes on,
