@@ -137,6 +137,7 @@ impl<'a> Renderer<'a> {
                     pt.emitters,
                     pt.lights,
                     background,
+                    pt.env,
                     pt.footprint,
                     pt.opts,
                 );
@@ -183,8 +184,7 @@ impl Renderer<'_> {
     /// the wavefront core does not trace), or `None` when the wavefront core runs.
     pub fn wavefront_fallback(&self, render: &RenderOptions) -> Option<&'static str> {
         let media = Media::new(&self.scene.media, 1).with_interfaces(&self.scene.materials);
-        let env = self.scene.settings.environment.is_some();
-        crate::wavefront::Wavefront::unsupported(&media, env, render)
+        crate::wavefront::Wavefront::unsupported(&media, render)
     }
 
     /// Every light as a place where light paths start, over the world's bounds.

@@ -16,9 +16,9 @@
 //! rounding where a compiler orders a sum differently); tiles merge in a fixed order, so the
 //! image is the same at any thread count.
 //!
-//! Scenes with what this core does not trace (participating media and their interfaces, an
-//! environment map, adaptive pixel sampling) fall back
-//! to the scalar core: [`Wavefront::unsupported`] names the reason.
+//! Scenes with what this core does not trace (participating media and their interfaces)
+//! and adaptive pixel sampling fall back to the scalar core: [`Wavefront::unsupported`]
+//! names the reason.
 
 pub mod accumulate;
 pub mod batch;
@@ -26,12 +26,14 @@ pub mod camera;
 pub mod emitted;
 pub mod intersect;
 pub mod lanes;
+pub mod lights;
 pub mod shade;
 pub mod shade_scalar;
 pub mod shadow;
 
 use crate::bsdf::Lobe;
 use crate::emitters::Emitters;
+use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
 use crate::media::Media;
 use crate::path::PathOptions;
@@ -54,8 +56,9 @@ pub struct Wavefront<'a> {
     pub emitters: &'a Emitters,
     /// Point, spot and directional lights (a feeler to each at every non-delta vertex).
     pub lights: &'a [Light],
-    /// Radiance of rays that leave the scene.
+    /// Radiance of rays that leave the scene, unless `env` is set.
     pub background: Rgb,
+    pub env: Option<&'a EnvMap>,
     pub footprint: (f32, f32),
     pub opts: PathOptions,
     /// Per material, its albedo when its BSDF is one constant Lambertian lobe (the SIMD
@@ -69,6 +72,7 @@ impl<'a> Wavefront<'a> {
         emitters: &'a Emitters,
         lights: &'a [Light],
         background: Rgb,
+        env: Option<&'a EnvMap>,
         footprint: (f32, f32),
         opts: PathOptions,
     ) -> Self {
@@ -86,16 +90,14 @@ impl<'a> Wavefront<'a> {
                 }
             })
             .collect();
-        Wavefront { world, emitters, lights, background, footprint, opts, lambertian }
+        Wavefront { world, emitters, lights, background, env, footprint, opts, lambertian }
     }
 
     /// Why this core cannot render the scene with these settings (the scalar core then
     /// does), or `None` when it can.
-    pub fn unsupported(media: &Media, environment: bool, render: &RenderOptions) -> Option<&'static str> {
+    pub fn unsupported(media: &Media, render: &RenderOptions) -> Option<&'static str> {
         if !media.is_vacuum() || media.has_interfaces() {
             Some("participating media")
-        } else if environment {
-            Some("an environment map")
         } else if matches!(render.sampling, PixelSampling::Adaptive { .. }) {
             Some("adaptive pixel sampling")
         } else {

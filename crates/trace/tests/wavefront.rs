@@ -94,6 +94,25 @@ fn every_built_in_scene_equals_the_scalar_core() {
     }
 }
 
+/// An environment map (a sky, brighter toward +y) around the Cornell box with its light on:
+/// environment and area light samples split half and half, rays and feelers leaving
+/// through the open front weighted by MIS against them, and a glossy wall.
+#[test]
+fn environment_map_equals_the_scalar_core() {
+    let mut scene = small(prism_scene::builtin::cornell(), 48);
+    let sky = HdrImage::from_fn(32, 16, |_, y| Rgb::new(0.4, 0.6, 1.0) * (2.0 - y as f32 / 8.0));
+    scene.settings.environment = Some((std::sync::Arc::new(sky), 1.5));
+    scene.materials[2].specular = Rgb::splat(0.3);
+    scene.materials[2].shininess = 20.0;
+    let opts = path_opts(16, 6, Filter::Box, 6);
+    let renderer = Renderer::new(&scene, AccelKind::Bvh);
+    assert_eq!(renderer.wavefront_fallback(&opts.render), None);
+    let scalar = render(&scene, &opts);
+    let wave = render(&scene, &wavefront(opts));
+    assert_close("environment", &wave, &scalar);
+    assert!(relmse(&wave, &scalar) < 1e-6, "relMSE {}", relmse(&wave, &scalar));
+}
+
 /// Scenes with media or adaptive sampling fall back, by name.
 #[test]
 fn unsupported_scenes_fall_back_with_the_reason() {

@@ -1,5 +1,5 @@
 //! Emitted-light stage: what each path's ray found before it scatters. A miss adds the
-//! background and ends the path; an emitter adds its radiance, weighted by MIS against the
+//! environment (MIS-weighted against its light samples) or the background and ends the path; an emitter adds its radiance, weighted by MIS against the
 //! light sample of the vertex before (power heuristic, as `path::PathTracer`); paths at the
 //! depth limit or on a surface's black back end here. The rest are regrouped by material
 //! into the queues of the two shading kernels: a single constant Lambertian lobe (SIMD
@@ -22,7 +22,18 @@ impl Wavefront<'_> {
             let i = i as usize;
             let ray = batch.ray[i];
             let Some(hit) = &mut batch.hit[i] else {
-                batch.l[i] += batch.beta[i] * self.background;
+                batch.l[i] += batch.beta[i]
+                    * match self.env {
+                        None => self.background,
+                        Some(env) => {
+                            let w = if batch.specular[i] {
+                                1.0
+                            } else {
+                                power_heuristic(batch.prev_pdf[i], self.env_pick() * env.pdf(ray.dir))
+                            };
+                            env.radiance(ray.dir) * w
+                        }
+                    };
                 continue;
             };
             hit.material = self.world.resolve_mix(hit.material, hit.point, ray.dir);
@@ -32,7 +43,7 @@ impl Wavefront<'_> {
             if m.is_emissive() && (front || m.two_sided) {
                 let light_pdf = || self.emitters.pdf(hit.point - ray.dir * hit.t, hit);
                 let w = match (!batch.specular[i]).then(light_pdf).flatten() {
-                    Some(pdf) => power_heuristic(batch.prev_pdf[i], pdf),
+                    Some(pdf) => power_heuristic(batch.prev_pdf[i], (1.0 - self.env_pick()) * pdf),
                     None => 1.0,
                 };
                 batch.l[i] += batch.beta[i] * m.emission * w;

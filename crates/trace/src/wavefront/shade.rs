@@ -55,7 +55,7 @@ impl Wavefront<'_> {
             let u_pick = self.pick_sample(s);
             let u = s.next_2d();
             u_dir[k] = s.next_2d();
-            light[k] = self.emitters.sample(p.get(k), u_pick, u);
+            light[k] = self.sample_light(p.get(k), u_pick, u);
         }
         let has_light = gather(|k| if light[k].is_some() { 1.0 } else { 0.0 }).simd_gt(zero);
         let lw = V3::gather(|k| light[k].map_or(Vec3A::Z, |l| l.wi));
@@ -92,7 +92,7 @@ impl Wavefront<'_> {
             if feeler & (1 << k) != 0
                 && let Some(l) = light[k]
             {
-                let ray = Ray::between(p.get(k), l.target).with_time(hit[k].time);
+                let ray = l.feeler(p.get(k), hit[k].time);
                 let contribution = Rgb::from(contribution.get(k));
                 batch.shadows.push(Shadow { ray, path: i as u32, contribution });
             }

@@ -61,7 +61,7 @@ impl Wavefront<'_> {
         let sampled = bsdf.sample(wo_l, u_lobe, u_dir);
         let beta = batch.beta[i];
         if let Some((u_pick, u)) = nee
-            && let Some(ls) = self.emitters.sample(p, u_pick, u)
+            && let Some(ls) = self.sample_light(p, u_pick, u)
         {
             // Lights behind the surface too when a lobe transmits diffusely (rough glass).
             let both_sides = bsdf.transmits_non_delta();
@@ -72,7 +72,7 @@ impl Wavefront<'_> {
                     let o = if ls.wi.dot(side) >= 0.0 { p } else { offset_origin(hit.point, -side) };
                     let w = power_heuristic(ls.pdf, bsdf.pdf(wo_l, wi_l));
                     let contribution = beta * (f * ls.radiance * (w / ls.pdf));
-                    let ray = Ray::between(o, ls.target).with_time(hit.time);
+                    let ray = ls.feeler(o, hit.time);
                     batch.shadows.push(Shadow { ray, path: i as u32, contribution });
                 }
             }
@@ -156,12 +156,5 @@ impl Wavefront<'_> {
             *beta /= q;
         }
         true
-    }
-
-    /// The number that picks a light, drawn only when there is a choice (as the scalar
-    /// tracer: the environment is never in a scene this core renders).
-    #[inline]
-    pub(super) fn pick_sample(&self, sampler: &mut prism_core::sampling::Sampler) -> f32 {
-        if self.emitters.len() > 1 { sampler.next_f32() } else { 0.5 }
     }
 }
