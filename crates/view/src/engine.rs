@@ -10,6 +10,7 @@
 use crate::camera::camera_at;
 use crate::encode::encode;
 use crate::frame::Frame;
+use crate::god::GodView;
 use crate::protocol::{CameraPose, Method};
 use crate::radiosity::{RadiosityView, solving_message};
 use crate::rasterize::{Painter, draw_culled};
@@ -77,6 +78,7 @@ pub struct Engine {
     tracer: Option<Tracer>,
     painter: Option<Painter>,
     radiosity: Option<RadiosityView>,
+    god: Option<GodView>,
     volume: Option<VolumeTarget>,
     acc: Option<Accumulation>,
     acc_generation: u64,
@@ -116,6 +118,7 @@ impl Engine {
             tracer: None,
             painter: None,
             radiosity: None,
+            god: None,
             volume,
             acc: None,
             acc_generation: u64::MAX,
@@ -296,7 +299,19 @@ impl Engine {
                         self.culler = Some(Culler::new(world));
                     }
                     let Some(culler) = self.culler.as_mut() else { return };
-                    draw_culled(culler, &camera, s)
+                    if s.god {
+                        let god = self.god.get_or_insert_with(|| GodView::new(culler));
+                        let pose = god.pose(&st.pose);
+                        match camera_at(&self.lens, &pose, s.width, s.height) {
+                            Some(gc) => god.draw(culler, &camera, &gc, s).map(|mut d| {
+                                d.stats["god"]["camera"] = json!(pose);
+                                d
+                            }),
+                            None => Err("no god camera for this pose".into()),
+                        }
+                    } else {
+                        draw_culled(culler, &camera, s)
+                    }
                 } else {
                     if self.painter.is_none() {
                         self.status("building the BSP tree");

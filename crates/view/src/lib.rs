@@ -15,6 +15,8 @@ pub mod camera;
 pub mod encode;
 pub mod engine;
 pub mod frame;
+pub mod god;
+pub mod lines;
 pub mod protocol;
 pub mod radiosity;
 pub mod rasterize;
@@ -106,6 +108,7 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
         quality: 85,
         width: clamp(o.width.unwrap_or(cam.width)),
         height: clamp(o.height.unwrap_or(cam.height)),
+        god: false,
         wireframe: false,
         refine: 0,
         step: 0,
@@ -202,6 +205,7 @@ fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
         quality: 85,
         width,
         height,
+        god: false,
         wireframe: false,
         refine: 0,
         step: 0,

@@ -166,6 +166,8 @@ pub struct SettingsChange {
     pub quality: Option<u8>,
     pub width: Option<u32>,
     pub height: Option<u32>,
+    /// Raster: show the god camera's view of what the main camera culled.
+    pub god: Option<bool>,
     /// Radiosity: patches and elements drawn as a wireframe over the solution.
     pub wireframe: Option<bool>,
     /// Radiosity: rounds of adaptive subdivision (0 to [`MAX_REFINE`]); a change solves again.
@@ -337,6 +339,7 @@ mod tests {
             (r#"{"type":"settings","refine":4}"#, "refine 4"),
             (r#"{"type":"settings","step":65}"#, "step 65"),
             (r#"{"type":"settings","wireframe":"yes"}"#, "invalid type"),
+            (r#"{"type":"settings","god":1}"#, "invalid type"),
             (r#"{"type":"settings","path":"/etc/passwd"}"#, "unknown field"),
             (r#"{"type":"camera","eye":[0,0,0],"target":[0,0,0],"up":[0,1,0]}"#, "same point"),
             (r#"{"type":"camera","eye":[0,0,1],"target":[0,0,0],"up":[0,0,1]}"#, "along the view"),

@@ -15,10 +15,11 @@
 //! A solve takes seconds (form factors); it runs on the render thread with a status
 //! message, and stops early (and is thrown away) when the page leaves the method.
 
+use crate::lines::draw_lines;
 use crate::protocol::MAX_STEP;
 use crate::rasterize::Drawn;
-use glam::{Vec2, Vec3, Vec3A};
-use prism_core::{Aabb, Camera, HdrImage, Mesh, Rgb};
+use glam::{Vec2, Vec3};
+use prism_core::{Aabb, Camera, Mesh, Rgb};
 use prism_radiosity::output::{ColouredMesh, coloured_mesh};
 use prism_radiosity::pipeline::{Adaptive, Settings as SolveConfig, Solved, solve_scene};
 use prism_radiosity::solve::{Progress, SolveSettings};
@@ -34,8 +35,6 @@ use std::time::Instant;
 const ELEMENT_LINE_DIM: f32 = 0.35;
 /// Patch edges (linear radiance, bright enough to show at the default exposure).
 const PATCH_LINE: Rgb = Rgb::new(1.0, 0.55, 0.05);
-/// A line is hidden where the depth buffer is nearer than its own depth by this share.
-const DEPTH_SLACK: f32 = 0.01;
 
 /// The radiosities after `shot` shots.
 struct Snapshot {
@@ -173,8 +172,8 @@ impl RadiosityView {
             let rc = RasterCamera::fitted(camera, &self.bounds, None, None).map_err(|e| e.to_string())?;
             let near = 1e-4 * self.bounds.extent().length().max(1e-3);
             let dim = |c: Rgb| c * ELEMENT_LINE_DIM;
-            lines += draw_lines(&mut image, &depth, &rc, near, &self.element_edges, &dim);
-            lines += draw_lines(&mut image, &depth, &rc, near, &self.patch_edges, &|_| PATCH_LINE);
+            lines += draw_lines(&mut image, Some(&depth), &rc, near, &self.element_edges, &dim);
+            lines += draw_lines(&mut image, Some(&depth), &rc, near, &self.patch_edges, &|_| PATCH_LINE);
         }
         let sol = &self.solved.solution;
         let (_, shots, fraction) = self.step(k);
@@ -265,76 +264,6 @@ fn raster_scene(mesh: &Mesh, camera: &Camera, background: Rgb, bounds: Aabb) -> 
         environment: None,
         bounds: mesh_bounds.union(bounds),
     }
-}
-
-/// Draw world-space segments over `image`, each pixel coloured by `colour` of what is under
-/// it, where no nearer surface is in `depth` (the rasterizer's view-axis depth, 0 for
-/// background). Returns how many segments reached the screen.
-fn draw_lines(
-    image: &mut HdrImage,
-    depth: &HdrImage,
-    rc: &RasterCamera,
-    near: f32,
-    segments: &[[Vec3; 2]],
-    colour: &dyn Fn(Rgb) -> Rgb,
-) -> usize {
-    let (w, h) = (image.width as f32, image.height as f32);
-    let mut drawn = 0;
-    for &[a, b] in segments {
-        let (a, b) = (Vec3A::from(a), Vec3A::from(b));
-        let (mut da, mut db) = (rc.depth(a), rc.depth(b));
-        if da < near && db < near {
-            continue;
-        }
-        // Clip to the near plane in camera space.
-        let (mut pa, mut pb) = (a, b);
-        if da < near {
-            pa = a + (b - a) * ((near - da) / (db - da));
-            da = near;
-        } else if db < near {
-            pb = b + (a - b) * ((near - db) / (da - db));
-            db = near;
-        }
-        let (fa, fb) = (rc.clip_to_film(rc.to_clip(pa)), rc.clip_to_film(rc.to_clip(pb)));
-        // Then to the screen (Liang-Barsky) in film space, where 1/depth is linear.
-        let d = fb - fa;
-        let (mut t0, mut t1) = (0.0f32, 1.0f32);
-        let mut inside = true;
-        for (p, q) in [(-d.x, fa.x), (d.x, w - fa.x), (-d.y, fa.y), (d.y, h - fa.y)] {
-            if p == 0.0 {
-                inside &= q >= 0.0;
-            } else {
-                let r = q / p;
-                if p < 0.0 {
-                    t0 = t0.max(r);
-                } else {
-                    t1 = t1.min(r);
-                }
-            }
-        }
-        if !inside || t0 > t1 || !(fa.is_finite() && fb.is_finite()) {
-            continue;
-        }
-        drawn += 1;
-        let (ia, ib) = (1.0 / da, 1.0 / db);
-        let span = (d.x.abs().max(d.y.abs()) * (t1 - t0)).ceil().max(1.0) as usize;
-        for i in 0..=span {
-            let t = t0 + (t1 - t0) * i as f32 / span as f32;
-            let (x, y) = (fa.x + d.x * t, fa.y + d.y * t);
-            let (px, py) = (x as isize, y as isize);
-            if px < 0 || py < 0 || px as usize >= image.width || py as usize >= image.height {
-                continue;
-            }
-            let k = py as usize * image.width + px as usize;
-            let z = 1.0 / (ia + (ib - ia) * t);
-            let zb = depth.pixels[k].x;
-            if zb > 0.0 && z > zb * (1.0 + DEPTH_SLACK) {
-                continue;
-            }
-            image.pixels[k] = colour(image.pixels[k]);
-        }
-    }
-    drawn
 }
 
 /// The statistics the page shows while a solve runs.

@@ -23,6 +23,8 @@ pub struct Settings {
     pub quality: u8,
     pub width: u32,
     pub height: u32,
+    /// Raster: the god camera's view (see [`crate::god`]) instead of the main camera's.
+    pub god: bool,
     /// Radiosity: the patches and elements over the image.
     pub wireframe: bool,
     /// Radiosity: rounds of adaptive subdivision the solve makes.
@@ -49,7 +51,7 @@ impl Settings {
             ($($f:ident),*) => { $( if let Some(v) = c.$f { self.$f = v; } )* };
         }
         set!(
-            method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height,
+            method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height, god,
             wireframe, refine, step
         );
         let render_same = Settings {
@@ -139,6 +141,7 @@ mod tests {
             quality: 85,
             width: 64,
             height: 64,
+            god: false,
             wireframe: false,
             refine: 0,
             step: 0,
@@ -161,6 +164,16 @@ mod tests {
         );
         assert_eq!(s.apply(&SettingsChange { width: Some(32), ..Default::default() }), Invalidates::Render);
         assert_eq!(s.apply(&SettingsChange { width: Some(32), ..Default::default() }), Invalidates::Nothing);
+        // Every field of a change is applied.
+        let all = SettingsChange {
+            god: Some(true),
+            wireframe: Some(true),
+            refine: Some(2),
+            step: Some(3),
+            ..Default::default()
+        };
+        assert_eq!(s.apply(&all), Invalidates::Render);
+        assert!(s.god && s.wireframe && s.refine == 2 && s.step == 3, "{s:?}");
     }
 
     #[test]

@@ -81,6 +81,12 @@ async fn frames_flow_and_hostile_messages_get_errors_not_panics() {
         r#"{"type":"transfer","opacity":[[0,0.5]]}"#,
         r#"{"type":"transfer","opacity":[[0,0.5]],"colors":[]}"#,
         r#"{"type":"camera","eye":[null,0,1],"target":[0,0,0],"up":[0,1,0]}"#,
+        r#"{"type":"settings","god":"on"}"#,
+        r#"{"type":"settings","wireframe":1}"#,
+        r#"{"type":"settings","refine":1000}"#,
+        r#"{"type":"settings","step":4294967296}"#,
+        r#"{"type":"settings","method":"radiosity","refine":-2}"#,
+        r#"{"type":"settings","method":"mlt"}"#,
     ];
     for text in hostile {
         a.send(Message::Text(text.into())).await.expect("sent");

@@ -146,6 +146,10 @@ function showStats(h) {
     rows.push(['triangles set up', fmt(st.triangles_drawn)]);
     rows.push(['fragments', fmt(st.fragments)]);
     rows.push(['hierarchy nodes', fmt(st.nodes_visited)]);
+    if (st.god) {
+      rows.push(['god view: drawn', fmt(st.god.drawn)]);
+      for (const [name, n] of Object.entries(st.god.culled_by)) rows.push([`god view: ${name}`, fmt(n)]);
+    }
   } else if (st.kind === 'volume') {
     rows.push(['rays', fmt(st.rays)]);
     rows.push(['samples', fmt(st.samples)]);
@@ -175,6 +179,13 @@ function showStats(h) {
     rows.push(['fragments', fmt(st.fragments)]);
   }
   $('stats').tBodies[0].innerHTML = rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join('');
+  const legend = $('god_legend');
+  legend.classList.toggle('hidden', !st.god);
+  if (st.god) {
+    const swatch = (c) => `rgb(${c.map((v) => Math.round(255 * Math.sqrt(v))).join(',')})`;
+    legend.innerHTML = `<span style="color:${swatch(st.god.drawn_colour)}">■</span> drawn ` +
+      Object.entries(st.god.colours).map(([n, c]) => `<span style="color:${swatch(c)}">■</span> ${n}`).join(' ');
+  }
   const cull = $('cullstats');
   cull.classList.toggle('hidden', st.kind !== 'raster');
   if (st.kind === 'raster') {
@@ -204,6 +215,7 @@ function showSettings(s) {
   for (const c of cullIds) $('cull_' + c).checked = !!s.cull[c];
   $('culling').classList.toggle('hidden', s.method !== 'raster');
   $('radiosity').classList.toggle('hidden', s.method !== 'radiosity');
+  $('god').checked = !!s.god;
   $('wireframe').checked = !!s.wireframe;
   if (document.activeElement !== $('refine')) $('refine').value = s.refine;
   if (document.activeElement !== $('step')) $('step').value = s.step;
@@ -222,6 +234,7 @@ function bindSettings() {
   on('width', () => ({ width: number('width') }));
   on('height', () => ({ height: number('height') }));
   on('wireframe', () => ({ wireframe: $('wireframe').checked }));
+  on('god', () => ({ god: $('god').checked }));
   on('refine', () => ({ refine: number('refine') }));
   $('step').addEventListener('input', () => send({ type: 'settings', step: number('step') }));
   $('exposure').addEventListener('input', () => {

@@ -33,8 +33,16 @@ pub async fn next_text(s: &mut Socket) -> Value {
 /// The next binary message of `kind` matching `want`, its header and payload.
 pub async fn next_binary(s: &mut Socket, kind: &str, want: impl Fn(&Value) -> bool) -> (Value, Vec<u8>) {
     loop {
-        if let Message::Binary(b) = next(s).await {
+        let m = next(s).await;
+        if let Message::Text(t) = &m {
+            eprintln!("text: {}", t.as_str());
+        }
+        if let Message::Binary(b) = m {
             let (h, payload) = unpack(&b).expect("a well-formed frame");
+            if h["kind"] == "status" {
+                // (What the server says in place of a frame: seen in a failing test's output.)
+                eprintln!("status: {}", h["message"]);
+            }
             if h["kind"] == kind && want(&h) {
                 return (h, payload.to_vec());
             }

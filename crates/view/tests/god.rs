@@ -1,0 +1,110 @@
+//! The god camera over a real socket, on the city and on the rooms: its picture differs from
+//! the main view, shows frustum-culled objects in the frustum colour, and its counts by
+//! stage are the main frame's own culling statistics.
+
+mod common;
+
+use common::ws::{connect, differing, next_frame, send};
+use prism_view::protocol::Method;
+use serde_json::{Value, json};
+
+/// Pixels whose strongest channel is `c`'s strongest, by most of the margin `c` has over its
+/// next channel after the sRGB curve (lighting scales all channels alike): grey never counts.
+fn hued(img: &image::RgbImage, c: [f32; 3]) -> usize {
+    let top = (0..3).max_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap_or(0);
+    let next_c = (0..3).filter(|&k| k != top).map(|k| c[k]).fold(1e-3, f32::max);
+    let margin = 0.8 * (c[top] / next_c).powf(1.0 / 2.2);
+    img.pixels()
+        .filter(|p| {
+            let mut v = p.0.map(|x| x as f32);
+            let strongest = v[top];
+            v[top] = 0.0;
+            let next = v.iter().cloned().fold(0.0, f32::max);
+            strongest > 40.0 && strongest > margin * next
+        })
+        .count()
+}
+
+fn stage<'a>(stats: &'a Value, name: &str) -> &'a Value {
+    stats["stages"].as_array().and_then(|s| s.iter().find(|s| s["name"] == name)).expect("the stage")
+}
+
+async fn check(world: &str, coloured: &[&str], views: u64) {
+    let viewer = common::viewer(world, Method::Raster, 192, 108, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    send(&mut s, &json!({"type": "settings", "format": "png"})).await;
+    let (_, main) = next_frame(&mut s, |h| h["format"] == "png").await;
+    send(&mut s, &json!({"type": "settings", "god": true})).await;
+    let (head, god) = next_frame(&mut s, |h| h["settings"]["god"] == true).await;
+    // A test artefact to look at.
+    let out = common::cdp::artefact(&format!("god_{world}.png"));
+    if let Some(dir) = out.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    let _ = god.save(out);
+    let st = &head["stats"];
+    let g = &st["god"];
+    assert_eq!(st["views"], views, "{world}: {st}");
+    assert!(differing(&main, &god) > (192 * 108) / 4, "{world}: the god view looks like the main view");
+    // The counts by stage add up to what was not drawn.
+    let culled: u64 = ["pvs", "portals", "frustum", "detail", "hzb"]
+        .iter()
+        .map(|n| g["culled_by"][n].as_u64().unwrap_or(0))
+        .sum();
+    if st["views"] == 1 {
+        assert_eq!(g["drawn"], st["objects_drawn"], "{world}: {g}");
+    }
+    assert_eq!(culled + g["drawn"].as_u64().unwrap_or(0), g["objects"].as_u64().unwrap_or(0), "{world}: {g}");
+    for name in coloured {
+        assert!(g["culled_by"][name].as_u64() > Some(0), "{world}: nothing culled by {name}: {g}");
+        let c: Vec<f32> = g["colours"][name]
+            .as_array()
+            .expect("a colour")
+            .iter()
+            .map(|v| v.as_f64().unwrap_or(0.0) as f32)
+            .collect();
+        let n = hued(&god, [c[0], c[1], c[2]]);
+        assert!(n > 100, "{world}: {n} pixels in {name}'s colour in the god view");
+        let before = hued(&main, [c[0], c[1], c[2]]);
+        assert!(
+            n > 2 * before,
+            "{world}: {n} pixels of {name}'s colour in the god view, {before} in the main view"
+        );
+    }
+    if st["views"] == 1 {
+        // Each stage's count is what it removes after the stages before it: the main view
+        // with the z-pyramid off culls the god view's frustum count by frustum, and draws
+        // the z-pyramid's count more than with it on.
+        let cull = json!({"portals": true, "frustum": true, "backface": true});
+        send(&mut s, &json!({"type": "settings", "god": false, "cull": cull})).await;
+        let (h, _) =
+            next_frame(&mut s, |h| h["settings"]["god"] == false && h["settings"]["cull"]["hzb"] == false)
+                .await;
+        let st = &h["stats"];
+        assert_eq!(g["culled_by"]["frustum"], stage(st, "frustum")["objects_culled"], "{world}: {g}");
+        let more = st["objects_drawn"].as_u64().unwrap_or(0) - g["drawn"].as_u64().unwrap_or(0);
+        assert_eq!(g["culled_by"]["hzb"].as_u64(), Some(more), "{world}: {g}");
+        send(&mut s, &json!({"type": "settings", "god": true, "cull": {"portals": true, "frustum": true, "hzb": true, "backface": true}})).await;
+        next_frame(&mut s, |h| h["settings"]["god"] == true && h["settings"]["cull"]["hzb"] == true).await;
+    }
+    // The god camera is not the main one, and follows it.
+    assert_ne!(g["camera"]["eye"], head["camera"]["eye"]);
+    let eye = g["camera"]["eye"].clone();
+    let p = &head["camera"];
+    let moved = json!({"type": "camera", "eye": [p["eye"][0].as_f64().unwrap_or(0.0) + 1.0, p["eye"][1], p["eye"][2]],
+                       "target": p["target"], "up": p["up"]});
+    send(&mut s, &moved).await;
+    let (head, _) = next_frame(&mut s, |h| h["stats"]["god"]["camera"]["eye"] != eye).await;
+    assert_eq!(head["settings"]["god"], true);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_god_camera_colours_the_city_by_culling_stage() {
+    check("city", &["frustum"], 1).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_god_camera_colours_the_rooms_by_culling_stage() {
+    // (Its first camera sees a mirror: two views.)
+    check("rooms", &["portals"], 2).await;
+}
