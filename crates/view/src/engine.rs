@@ -310,7 +310,13 @@ impl Engine {
                             None => Err("no god camera for this pose".into()),
                         }
                     } else {
-                        draw_culled(culler, &camera, s)
+                        draw_culled(culler, &camera, s).and_then(|mut d| {
+                            if s.cells > 0 {
+                                let n = crate::cells::draw_cells(&mut d.image, culler, &camera, s.cells)?;
+                                d.stats["cells"] = json!({"depth": s.cells, "boxes": n});
+                            }
+                            Ok(d)
+                        })
                     }
                 } else {
                     if self.painter.is_none() {

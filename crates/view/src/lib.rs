@@ -12,6 +12,7 @@
 pub mod access;
 pub mod bench;
 pub mod camera;
+pub mod cells;
 pub mod encode;
 pub mod engine;
 pub mod frame;
@@ -109,6 +110,7 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
         width: clamp(o.width.unwrap_or(cam.width)),
         height: clamp(o.height.unwrap_or(cam.height)),
         god: false,
+        cells: 0,
         wireframe: false,
         refine: 0,
         step: 0,
@@ -206,6 +208,7 @@ fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
         width,
         height,
         god: false,
+        cells: 0,
         wireframe: false,
         refine: 0,
         step: 0,

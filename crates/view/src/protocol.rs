@@ -27,6 +27,8 @@ pub const MAX_TRANSFER_POINTS: usize = 256;
 pub const MAX_REFINE: u32 = 3;
 /// Radiosity: snapshots of the solution kept along the solve (see [`crate::radiosity`]).
 pub const MAX_STEP: u32 = 64;
+/// Raster: deepest level of the object hierarchy whose cells can be drawn.
+pub const MAX_CELL_DEPTH: u32 = 32;
 
 /// Every rendering method the viewer drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -168,6 +170,8 @@ pub struct SettingsChange {
     pub height: Option<u32>,
     /// Raster: show the god camera's view of what the main camera culled.
     pub god: Option<bool>,
+    /// Raster: draw the object hierarchy's cells at this depth (0: none; 1: the root).
+    pub cells: Option<u32>,
     /// Radiosity: patches and elements drawn as a wireframe over the solution.
     pub wireframe: Option<bool>,
     /// Radiosity: rounds of adaptive subdivision (0 to [`MAX_REFINE`]); a change solves again.
@@ -295,6 +299,11 @@ fn validate_settings(s: &SettingsChange) -> Result<(), String> {
     {
         return Err(format!("refine {r}: at most {MAX_REFINE} rounds"));
     }
+    if let Some(d) = s.cells
+        && d > MAX_CELL_DEPTH
+    {
+        return Err(format!("cells {d}: the depth is at most {MAX_CELL_DEPTH}"));
+    }
     if let Some(k) = s.step
         && k > MAX_STEP
     {
@@ -340,6 +349,7 @@ mod tests {
             (r#"{"type":"settings","step":65}"#, "step 65"),
             (r#"{"type":"settings","wireframe":"yes"}"#, "invalid type"),
             (r#"{"type":"settings","god":1}"#, "invalid type"),
+            (r#"{"type":"settings","cells":33}"#, "cells 33"),
             (r#"{"type":"settings","path":"/etc/passwd"}"#, "unknown field"),
             (r#"{"type":"camera","eye":[0,0,0],"target":[0,0,0],"up":[0,1,0]}"#, "same point"),
             (r#"{"type":"camera","eye":[0,0,1],"target":[0,0,0],"up":[0,0,1]}"#, "along the view"),

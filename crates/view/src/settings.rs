@@ -25,6 +25,8 @@ pub struct Settings {
     pub height: u32,
     /// Raster: the god camera's view (see [`crate::god`]) instead of the main camera's.
     pub god: bool,
+    /// Raster: the object hierarchy's cells at this depth over the frame (0: none).
+    pub cells: u32,
     /// Radiosity: the patches and elements over the image.
     pub wireframe: bool,
     /// Radiosity: rounds of adaptive subdivision the solve makes.
@@ -52,7 +54,7 @@ impl Settings {
         }
         set!(
             method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height, god,
-            wireframe, refine, step
+            cells, wireframe, refine, step
         );
         let render_same = Settings {
             exposure: before.exposure,
@@ -142,6 +144,7 @@ mod tests {
             width: 64,
             height: 64,
             god: false,
+            cells: 0,
             wireframe: false,
             refine: 0,
             step: 0,
@@ -167,13 +170,14 @@ mod tests {
         // Every field of a change is applied.
         let all = SettingsChange {
             god: Some(true),
+            cells: Some(4),
             wireframe: Some(true),
             refine: Some(2),
             step: Some(3),
             ..Default::default()
         };
         assert_eq!(s.apply(&all), Invalidates::Render);
-        assert!(s.god && s.wireframe && s.refine == 2 && s.step == 3, "{s:?}");
+        assert!(s.god && s.cells == 4 && s.wireframe && s.refine == 2 && s.step == 3, "{s:?}");
     }
 
     #[test]

@@ -108,3 +108,24 @@ async fn the_god_camera_colours_the_rooms_by_culling_stage() {
     // (Its first camera sees a mirror: two views.)
     check("rooms", &["portals"], 2).await;
 }
+
+/// The object hierarchy's cells over the city: more boxes one level down, in their colour.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn hierarchy_cells_are_drawn_to_the_chosen_depth() {
+    let viewer = common::viewer("city", Method::Raster, 192, 108, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    send(&mut s, &json!({"type": "settings", "format": "png"})).await;
+    let (_, plain) = next_frame(&mut s, |h| h["format"] == "png").await;
+    let green = [0.3, 1.0, 0.2];
+    let mut last = (0, 0);
+    for depth in [2u64, 5] {
+        send(&mut s, &json!({"type": "settings", "cells": depth})).await;
+        let (h, img) = next_frame(&mut s, |h| h["settings"]["cells"] == depth).await;
+        let boxes = h["stats"]["cells"]["boxes"].as_u64().unwrap_or(0);
+        let n = hued(&img, green);
+        assert!(boxes > last.0 && n > last.1, "depth {depth}: {boxes} boxes, {n} pixels after {last:?}");
+        assert!(differing(&plain, &img) > 0);
+        last = (boxes, n);
+    }
+    assert!(hued(&plain, green) < last.1 / 4, "the city is as green without cells");
+}

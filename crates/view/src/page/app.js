@@ -146,6 +146,7 @@ function showStats(h) {
     rows.push(['triangles set up', fmt(st.triangles_drawn)]);
     rows.push(['fragments', fmt(st.fragments)]);
     rows.push(['hierarchy nodes', fmt(st.nodes_visited)]);
+    if (st.cells) rows.push([`hierarchy cells at depth ${st.cells.depth}`, fmt(st.cells.boxes)]);
     if (st.god) {
       rows.push(['god view: drawn', fmt(st.god.drawn)]);
       for (const [name, n] of Object.entries(st.god.culled_by)) rows.push([`god view: ${name}`, fmt(n)]);
@@ -216,6 +217,7 @@ function showSettings(s) {
   $('culling').classList.toggle('hidden', s.method !== 'raster');
   $('radiosity').classList.toggle('hidden', s.method !== 'radiosity');
   $('god').checked = !!s.god;
+  if (document.activeElement !== $('cells')) $('cells').value = s.cells;
   $('wireframe').checked = !!s.wireframe;
   if (document.activeElement !== $('refine')) $('refine').value = s.refine;
   if (document.activeElement !== $('step')) $('step').value = s.step;
@@ -235,6 +237,7 @@ function bindSettings() {
   on('height', () => ({ height: number('height') }));
   on('wireframe', () => ({ wireframe: $('wireframe').checked }));
   on('god', () => ({ god: $('god').checked }));
+  on('cells', () => ({ cells: number('cells') }));
   on('refine', () => ({ refine: number('refine') }));
   $('step').addEventListener('input', () => send({ type: 'settings', step: number('step') }));
   $('exposure').addEventListener('input', () => {
