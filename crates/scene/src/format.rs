@@ -539,6 +539,7 @@ impl Builder<'_> {
             metallic: m.metallic.unwrap_or(d.metallic),
             two_sided: m.two_sided.unwrap_or(d.two_sided),
             bxdf: None,
+            normal_map: None,
         };
         let what = format!("materials.{name}");
         self.finite(

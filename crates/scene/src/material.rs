@@ -53,6 +53,24 @@ pub struct Material {
     /// instead of the classic fields above; those still hold an approximation of it for the
     /// renderers of local illumination (raycast, Whitted, radiosity, the rasterizer).
     pub bxdf: Option<Bxdf>,
+    /// Bump or normal mapping: the shading normal bent by a texture (on mesh triangles).
+    pub normal_map: Option<NormalMap>,
+}
+
+/// How a material bends its shading normal by a texture: the detail a mesh lacks, lit as if
+/// it were there (the geometry, and so the silhouette and shadows, stay flat).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NormalMap {
+    /// A tangent-space normal map (pbrt-v4's and Mitsuba 3's `normalmap`): a texel (r, g, b)
+    /// of linear values in [0, 1] is the normal 2 (r, g, b) - 1 in the frame (s, n x s, n),
+    /// where n is the shading normal and s the direction of increasing u (dp/du made
+    /// perpendicular to n). `texture` indexes the scene's textures.
+    Tangent { texture: u32 },
+    /// A bump map (pbrt-v4's `displacement`, Mitsuba 3's `bumpmap`): the surface displaced
+    /// along its shading normal by `scale` times the first channel of `texture`; the shading
+    /// normal is that of the displaced surface, n' = dp'/du x dp'/dv with
+    /// dp'/du = dp/du + n dh/du (and likewise in v), the derivatives of h taken over one texel.
+    Bump { texture: u32, scale: f32 },
 }
 
 /// Microfacet roughness: GGX alpha along the surface's two tangent directions, already
@@ -156,6 +174,7 @@ impl Default for Material {
             metallic: 0.0,
             two_sided: true,
             bxdf: None,
+            normal_map: None,
         }
     }
 }

@@ -44,6 +44,8 @@
 //!   readers flip to it; a textured `rectangle` becomes a mesh with Mitsuba's uv so flipped).
 //!   Textured `cube`, `sphere`, `disk` and `cylinder` are refused: Prism's analytic shapes have
 //!   texture coordinates of their own. Other textured properties are refused.
+//! - `<bsdf>` `bumpmap` and `normalmap` around one BSDF: [`crate::NormalMap`] (on meshes and
+//!   rectangles, which become meshes).
 //! - `<medium type="homogeneous">` and shapes' `interior` / `exterior` media, with `<bsdf
 //!   type="null">` for surfaces that only bound a medium: see [`media`].
 //!
@@ -62,7 +64,7 @@ use crate::format::MAX_RESOLUTION;
 use crate::pbrt::envmap;
 use crate::pbrt::spectrum::{self, Piecewise};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{Bxdf, ColorSource, Light, Material, Roughness, Texture};
+use crate::{Bxdf, ColorSource, Light, Material, NormalMap, Roughness, Texture};
 use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec2, Vec3};
 use prism_core::shape::{Cylinder, InsideTest};
 use prism_core::{Aperture, Camera, CameraKind, Filter, Mesh, Rgb};
@@ -1062,6 +1064,7 @@ impl Loader {
             "diffuse" => {
                 Material { diffuse: self.color_source(d, &p, "reflectance", Rgb::splat(0.5))?, ..base }
             }
+            "bumpmap" | "normalmap" => return self.normal_mapped(d, &p, name),
             "null" => {
                 // Index-matched and clear: light crosses it unchanged (it only bounds media).
                 self.no_children(d, &p)?;
@@ -1168,7 +1171,7 @@ impl Loader {
             other => {
                 return Err(d.err(
                     n,
-                    format!("bsdf \"{other}\" is not supported (diffuse, null, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
+                    format!("bsdf \"{other}\" is not supported (diffuse, null, bumpmap, normalmap, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
                 ));
             }
         };
@@ -1190,6 +1193,7 @@ impl Loader {
     /// Whether `m` (or a half of it, for a blend) has a textured reflectance.
     fn textured(&self, m: &Material) -> bool {
         m.diffuse.texture.is_some()
+            || m.normal_map.is_some()
             || match m.bxdf {
                 Some(Bxdf::Mix { a, b, .. }) => {
                     [a, b].iter().any(|&i| self.textured(&self.scene.materials[i as usize]))
@@ -1212,6 +1216,63 @@ impl Loader {
     }
 
     /// A BSDF nested in another (`<bsdf>` or `<ref id>`) as a definition of its own.
+    /// `bumpmap` (a nested texture, `scale`) or `normalmap` (a nested texture named
+    /// `normalmap`) around one nested or referenced BSDF: that BSDF with its shading normal
+    /// bent ([`NormalMap`]). A bump map's height is Mitsuba's `eval_1` of the texture, the
+    /// luminance of an RGB bitmap: Prism keeps a grey copy of it.
+    fn normal_mapped(&mut self, d: &Doc, p: &Plugin, name: &str) -> Result<Material> {
+        let bump = p.ty == "bumpmap";
+        let scale = if bump { p.float(d, "scale", 1.0)? } else { 1.0 };
+        self.check_unused(d, p)?;
+        if !scale.is_finite() {
+            return Err(d.err(p.node, "bumpmap: scale must be finite"));
+        }
+        let (mut texture, mut inner) = (None, None);
+        for &c in &p.children {
+            match c.tag_name().name() {
+                "texture" if texture.is_none() => {
+                    if !bump && c.attribute("name") != Some("normalmap") {
+                        return Err(d.err(c, "normalmap: the texture must be named \"normalmap\""));
+                    }
+                    texture = Some(self.texture(d, c)?);
+                }
+                "ref" if texture.is_none() && self.textures.contains_key(c.attribute("id").unwrap_or("")) => {
+                    texture = Some(self.textures[c.attribute("id").unwrap_or("")]);
+                }
+                "bsdf" | "ref" if inner.is_none() => inner = Some(self.nested_bsdf(d, c, name)?),
+                _ => return Err(d.err(c, format!("not supported inside {}", d.describe(p.node)))),
+            }
+        }
+        let (Some(texture), Some(inner)) = (texture, inner) else {
+            return Err(d.err(p.node, format!("{} needs a nested texture and a nested BSDF", p.ty)));
+        };
+        let mut m = Material { name: name.into(), ..self.defs[inner].material.clone() };
+        if m.normal_map.is_some() {
+            return Err(d.err(p.node, "bump or normal maps inside one another are not supported"));
+        }
+        m.normal_map = Some(if bump {
+            let grey = match &self.scene.textures[texture as usize] {
+                Texture::Image { path, image, .. } => {
+                    let mut g = (**image).clone();
+                    for px in &mut g.pixels {
+                        *px = Rgb::splat(0.2126 * px.x + 0.7152 * px.y + 0.0722 * px.z);
+                    }
+                    Texture::image(path.clone(), Arc::new(g))
+                }
+                Texture::Checker { a, b, scale } => {
+                    let l = |c: &Rgb| Rgb::splat(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z);
+                    Texture::Checker { a: l(a), b: l(b), scale: *scale }
+                }
+                other => other.clone(),
+            };
+            self.scene.textures.push(grey);
+            NormalMap::Bump { texture: self.scene.textures.len() as u32 - 1, scale: scale as f32 }
+        } else {
+            NormalMap::Tangent { texture }
+        });
+        Ok(m)
+    }
+
     fn nested_bsdf(&mut self, d: &Doc, c: Node, name: &str) -> Result<usize> {
         match c.tag_name().name() {
             "bsdf" => {

@@ -50,7 +50,7 @@ pub mod spectrum;
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{Bxdf, Coat, ColorSource, Light, Material, Roughness, Texture};
+use crate::{Bxdf, Coat, ColorSource, Light, Material, NormalMap, Roughness, Texture};
 use glam::{Affine3A, DMat4, DVec3, DVec4, Vec2, Vec3};
 use lexer::{Tok, Token};
 use params::{Param, Params, Vals};
@@ -129,11 +129,13 @@ struct MatDef {
     index: Option<u32>,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 enum TexDef {
     Color(ColorSource),
-    /// Float textures can be declared, but no parameter Prism reads can use them.
-    Float,
+    /// A float texture: read as a colour texture whose first channel is its value (as
+    /// pbrt-v4's float image textures read channel 0), or why it could not be (declaring one
+    /// Prism cannot read is harmless; using it is an error). Only `displacement` uses them.
+    Float(std::result::Result<ColorSource, String>),
 }
 
 enum CamKind {
@@ -1011,7 +1013,7 @@ impl Loader {
                 };
                 match self.textures.get(t) {
                     Some(TexDef::Color(c)) => *c,
-                    Some(TexDef::Float) => {
+                    Some(TexDef::Float(_)) => {
                         return Err(self.param_fail(param, format!("texture \"{t}\" is a float texture")));
                     }
                     None => return Err(self.param_fail(param, format!("no texture \"{t}\""))),
@@ -1087,10 +1089,46 @@ impl Loader {
     // ---- materials ----------------------------------------------------------------------
 
     fn define_material(&mut self, ty: &str, p: &Params, name: String) -> Result<MatRef> {
-        let Some(m) = self.material(ty, p, name)? else { return Ok(MatRef::Interface) };
+        let Some(mut m) = self.material(ty, p, name)? else { return Ok(MatRef::Interface) };
+        m.normal_map = self.normal_map(p)?;
         self.check_unused(p, &format!("material \"{ty}\""))?;
         self.defs.push(MatDef { material: m, index: None });
         Ok(MatRef::Def(self.defs.len() - 1))
+    }
+
+    /// A material's `displacement` (a float texture: a bump map) or `normalmap` (an image
+    /// file of linear values); pbrt-v4 uses the displacement when both are given.
+    fn normal_map(&mut self, p: &Params) -> Result<Option<NormalMap>> {
+        let pe = |e| self.perr(e);
+        if let Some(param) = p.get("displacement") {
+            p.ignore(&["normalmap"]);
+            return match (param.ty.as_str(), param.strs(), param.nums()) {
+                // A constant displacement moves the surface without bending it.
+                ("float", _, Some(&[v])) if v.is_finite() => Ok(None),
+                ("texture", Some([name]), _) => {
+                    match self.textures.get(name) {
+                        Some(TexDef::Float(Ok(c))) => match c.texture {
+                            Some(texture) => Ok(Some(NormalMap::Bump { texture, scale: c.value.x })),
+                            None => Ok(None),
+                        },
+                        Some(TexDef::Float(Err(e))) => Err(self
+                            .param_fail(param, format!("float texture \"{name}\" could not be read: {e}"))),
+                        Some(TexDef::Color(_)) => {
+                            Err(self.param_fail(param, format!("texture \"{name}\" is not a float texture")))
+                        }
+                        None => Err(self.param_fail(param, format!("no texture \"{name}\""))),
+                    }
+                }
+                _ => Err(self.param_fail(param, "expected a float texture or one float")),
+            };
+        }
+        let Some(f) = p.string("normalmap").map_err(pe)? else { return Ok(None) };
+        let path = self.resolve(&f);
+        // pbrt-v4 reads normal maps as linear values, 8-bit files included.
+        let img = prism_core::image_io::read_image_raw(&path)
+            .map_err(|e| self.fail(format!("normalmap \"{f}\": {e}")))?;
+        self.scene.textures.push(Texture::image(path, Arc::new(img)));
+        Ok(Some(NormalMap::Tangent { texture: self.scene.textures.len() as u32 - 1 }))
     }
 
     /// pbrt's microfacet alphas from `{prefix}roughness` / `uroughness` / `vroughness` and
@@ -1355,15 +1393,20 @@ impl Loader {
     }
 
     fn texture(&mut self, ty: &str, class: &str, p: &Params) -> Result<TexDef> {
-        let pe = |e| self.perr(e);
         if ty == "float" {
-            // Declaring one is harmless; using one for a parameter is an error there.
+            let read = self.texture_body(class, p).map_err(|e| e.to_string());
             p.ignore_all();
-            return Ok(TexDef::Float);
+            return Ok(TexDef::Float(read));
         }
         if ty != "spectrum" && ty != "color" {
             return Err(self.fail(format!("Texture: type \"{ty}\" (spectrum or float)")));
         }
+        Ok(TexDef::Color(self.texture_body(class, p)?))
+    }
+
+    /// A texture of class `class`, as a colour source.
+    fn texture_body(&mut self, class: &str, p: &Params) -> Result<ColorSource> {
+        let pe = |e| self.perr(e);
         let check_mapping = |p: &Params| -> Result<(f64, f64)> {
             if let Some(m) = p.string("mapping").map_err(pe)?
                 && m != "uv"
@@ -1472,7 +1515,7 @@ impl Loader {
             }
         };
         self.check_unused(p, &format!("Texture \"{class}\""))?;
-        Ok(TexDef::Color(t))
+        Ok(t)
     }
 
     /// The scene material for the shapes being defined now (with the area light, if any).
@@ -1841,6 +1884,11 @@ impl Loader {
                 self.bounding(i, &inside)
             }
         };
+        if self.scene.materials[material as usize].normal_map.is_some() && !matches!(shape, Shape::Mesh(_)) {
+            return Err(self.fail(format!(
+                "Shape \"{ty}\": bump and normal maps are supported on triangle meshes only"
+            )));
+        }
         let shape = match shape {
             Shape::Mesh(m) => {
                 let mut m = Arc::try_unwrap(m).unwrap_or_else(|a| (*a).clone());

@@ -563,6 +563,12 @@ fn bad_input_pbrt_files_are_refused_with_one_line_naming_them() {
         "pbrt-envmap-missing.pbrt" => "missing-sky.exr",
         "pbrt-unknown-metal.pbrt" => "\"metal-Unobtainium-eta\" is not a known metal spectrum",
         "pbrt-bad-encoding.pbrt" => "encoding \"gamma zero\"",
+        "pbrt-normalmap-sphere.pbrt" => {
+            "line 6: Shape \"sphere\": bump and normal maps are supported on triangle meshes only"
+        }
+        "pbrt-displacement-color-texture.pbrt" => {
+            "\"texture displacement\": texture \"checks\" is not a float texture"
+        }
         other => panic!("no expectation for {other}: add one"),
     };
     let mut n = 0;

@@ -10,6 +10,7 @@ pub mod local;
 pub mod material_bsdf;
 pub mod media;
 pub mod medium_stack;
+pub mod normal_map;
 pub mod optics;
 pub mod path;
 pub mod raycast;

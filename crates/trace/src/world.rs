@@ -594,6 +594,7 @@ impl World {
         let mesh = &self.meshes[t.mesh as usize];
         let plain = mesh.normals.is_empty()
             && mesh.uvs.is_empty()
+            && self.materials[t.material as usize].normal_map.is_none()
             && mesh.colors.is_empty()
             && self.mesh_motion[t.mesh as usize] == Vec3A::ZERO
             && self.constant_bsdfs.get(t.material as usize).is_some_and(Option::is_some);
@@ -623,6 +624,17 @@ impl World {
             mesh.uvs[i0] * b[0] + mesh.uvs[i1] * b[1] + mesh.uvs[i2] * b[2]
         };
         let color = if mesh.colors.is_empty() { Rgb::ONE } else { Vec3::from(interp3(&mesh.colors)) };
+        if let Some(map) = self.materials[t.material as usize].normal_map {
+            // Without uvs a triangle's corners have (0, 0), (1, 0), (0, 1), as `uv` above.
+            let uvs = if mesh.uvs.is_empty() {
+                [Vec2::ZERO, Vec2::X, Vec2::Y]
+            } else {
+                [mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]]
+            };
+            if let Some((dpdu, dpdv)) = crate::normal_map::triangle_tangents(t.tri.v, uvs) {
+                ns = crate::normal_map::bend(map, &self.textures, uv, ns, ng, dpdu, dpdv);
+            }
+        }
         Hit {
             t: dist,
             point: ray.at(dist),
