@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Prism's path tracer against Mitsuba 3 (llvm_ad_rgb) on Mitsuba's Cornell box, back to back,
+# Prism's path tracer (scalar and wavefront cores) against Mitsuba 3 (llvm_ad_rgb) on Mitsuba's
+# Cornell box, back to back,
 # both on 2 threads, 256 x 256, max depth 8: samples per second at 64 spp (independent
 # samples, as Mitsuba's scene), and the error against the 4096-spp reference of Mitsuba's
 # 64-spp render and of Prism's Sobol renders at each count of SOBOL_SPP, with their times,
@@ -28,10 +29,16 @@ for r in $(seq "$ROUNDS"); do
   p_s=$(echo "$p" | field seconds_median)
   p_rate=$(echo "$p" | field msamples_per_s)
   p_err=$(echo "$p" | field relmse_vs_mitsuba_4096spp)
+  w=$(target/release/prism bench path --repeats 3 --json --wavefront)
+  w_s=$(echo "$w" | field seconds_median)
+  w_rate=$(echo "$w" | field msamples_per_s)
+  w_err=$(echo "$w" | field relmse_vs_mitsuba_4096spp)
   printf '%-26s %8s %12s %10s\n' "renderer" "seconds" "Msamples/s" "relMSE"
   printf '%-26s %8.3f %12.3f %10.5f\n' "mitsuba llvm 64 spp" "$m_s" "$m_rate" "$m_err"
   printf '%-26s %8.3f %12.3f %10.5f   (%.2fx mitsuba samples/s)\n' "prism independent 64 spp" \
     "$p_s" "$p_rate" "$p_err" "$(python3 -c "print($p_rate / $m_rate)")"
+  printf '%-26s %8.3f %12.3f %10.5f   (%.2fx mitsuba samples/s)\n' "prism wavefront 64 spp" \
+    "$w_s" "$w_rate" "$w_err" "$(python3 -c "print($w_rate / $m_rate)")"
   for spp in "${SOBOL[@]}"; do
     q=$(target/release/prism bench path --repeats 3 --sampler sobol --spp "$spp" --json)
     printf '%-26s %8.3f %12.3f %10.5f\n' "prism sobol $spp spp" "$(echo "$q" | field seconds_median)" \
