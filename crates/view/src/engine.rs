@@ -35,6 +35,8 @@ pub struct Shared {
     pub frames: watch::Sender<Option<Arc<Frame>>>,
     /// The linear image of the latest frame, for saving.
     pub latest: Mutex<Option<Arc<HdrImage>>>,
+    /// The latest frame's camera and transfer function as files, for saving.
+    pub snippets: Mutex<Snippets>,
     pub default_pose: CameraPose,
     pub shutdown: AtomicBool,
 }
@@ -66,6 +68,13 @@ impl Shared {
         self.cancel.store(true, Ordering::SeqCst);
         self.wake.notify_all();
     }
+}
+
+/// The latest frame's camera as a scene snippet and transfer function as a `--tf` file.
+#[derive(Clone, Debug, Default)]
+pub struct Snippets {
+    pub camera: String,
+    pub transfer: Option<String>,
 }
 
 /// The renderers, each built on first use and kept.
@@ -242,9 +251,9 @@ impl Engine {
                     return self.encode_again(st);
                 }
                 let Some(v) = self.volume.as_ref() else { return self.refuse(st) };
-                let tf = match &st.opacity {
-                    None => v.transfer.clone(),
-                    Some(o) => match v.with_opacity(o) {
+                let tf = match (&st.opacity, &st.colors) {
+                    (None, None) => v.transfer.clone(),
+                    (o, c) => match v.edited(o.as_deref(), c.as_deref()) {
                         Ok(tf) => tf,
                         Err(e) => {
                             self.rendered_generation = st.render_generation;
@@ -253,6 +262,8 @@ impl Engine {
                     },
                 };
                 let (image, stats, ms) = v.draw(s.method, &tf, &camera);
+                self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer =
+                    Some(tf.to_toml_string());
                 (image, stats, ms, false)
             }
             Method::Raster | Method::Bsp | Method::Radiosity => {
@@ -349,9 +360,17 @@ impl Engine {
         });
         let mut header = header;
         if self.volume.is_some() {
-            // The opacity points drawn with, so a page knows when its edit is on screen.
+            // The points drawn with, so a page knows when its edit is on screen.
             header["opacity"] = json!(st.opacity);
+            header["colors"] = json!(st.colors);
         }
+        let name = match (self.world(), &self.volume) {
+            (Some(w), _) => w.scene.name.clone(),
+            (None, Some(v)) => v.name.clone(),
+            (None, None) => String::new(),
+        };
+        self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).camera =
+            crate::save::camera_snippet(&name, &camera, &st.pose);
         self.rendered_generation = st.render_generation;
         self.publish(Arc::new(image), header, st);
     }

@@ -21,6 +21,7 @@ pub mod lines;
 pub mod protocol;
 pub mod radiosity;
 pub mod rasterize;
+pub mod save;
 pub mod server;
 pub mod settings;
 pub mod srgb;
@@ -256,6 +257,7 @@ pub fn start(target: impl Into<Target>, o: &Options) -> Result<Viewer, ViewError
             pose,
             interactive_until: None,
             opacity: None,
+            colors: None,
             render_generation: 0,
             encode_generation: 0,
         }),
@@ -263,6 +265,7 @@ pub fn start(target: impl Into<Target>, o: &Options) -> Result<Viewer, ViewError
         cancel: AtomicBool::new(false),
         frames,
         latest: Mutex::new(None),
+        snippets: Mutex::new(engine::Snippets::default()),
         default_pose: pose,
         shutdown: AtomicBool::new(false),
     });

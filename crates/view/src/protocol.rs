@@ -194,14 +194,33 @@ pub enum ClientMessage {
         interactive: bool,
     },
     Settings(SettingsChange),
-    /// Volumes: the transfer function's opacity as (value, opacity) points; its colours stay.
+    /// Volumes: the transfer function's opacity as (value, opacity) points and/or its
+    /// colours as (value, r, g, b) points (linear, 0 to 1); what is not sent stays.
     Transfer {
-        opacity: Vec<[f32; 2]>,
+        #[serde(default)]
+        opacity: Option<Vec<[f32; 2]>>,
+        #[serde(default)]
+        colors: Option<Vec<[f32; 4]>>,
     },
     /// Back to the scene's own camera.
     ResetCamera,
-    /// Send this client the current image as a PNG.
-    Save,
+    /// Send this client the current image (PNG or EXR), the camera as a scene snippet, or
+    /// the transfer function as a `--tf` file.
+    Save {
+        #[serde(default)]
+        what: SaveKind,
+    },
+}
+
+/// What a save message asks for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SaveKind {
+    #[default]
+    Png,
+    Exr,
+    Camera,
+    Transfer,
 }
 
 impl ClientMessage {
@@ -222,8 +241,19 @@ impl ClientMessage {
                 validate_pose(&CameraPose { eye: *eye, target: *target, up: *up })
             }
             ClientMessage::Settings(s) => validate_settings(s),
-            ClientMessage::Transfer { opacity } => validate_opacity(opacity),
-            ClientMessage::ResetCamera | ClientMessage::Save => Ok(()),
+            ClientMessage::Transfer { opacity, colors } => {
+                if opacity.is_none() && colors.is_none() {
+                    return Err("transfer: give opacity points, colour points or both".into());
+                }
+                if let Some(o) = opacity {
+                    validate_opacity(o)?;
+                }
+                match colors {
+                    Some(c) => validate_colors(c),
+                    None => Ok(()),
+                }
+            }
+            ClientMessage::ResetCamera | ClientMessage::Save { .. } => Ok(()),
         }
     }
 }
@@ -259,6 +289,21 @@ fn validate_opacity(points: &[[f32; 2]]) -> Result<(), String> {
         }
         if !(0.0..=1.0).contains(&a) {
             return Err(format!("transfer: opacity {a} at value {v} must be within 0 to 1"));
+        }
+    }
+    Ok(())
+}
+
+fn validate_colors(points: &[[f32; 4]]) -> Result<(), String> {
+    if points.is_empty() || points.len() > MAX_TRANSFER_POINTS {
+        return Err(format!("transfer: 1 to {MAX_TRANSFER_POINTS} colour points, not {}", points.len()));
+    }
+    for &[v, r, g, b] in points {
+        if !(v.is_finite() && v.abs() <= MAX_COORDINATE) {
+            return Err(format!("transfer: value {v} must be finite and within {MAX_COORDINATE}"));
+        }
+        if ![r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) {
+            return Err(format!("transfer: colour [{r}, {g}, {b}] at value {v} must be within 0 to 1"));
         }
     }
     Ok(())
@@ -329,7 +374,14 @@ mod tests {
         let Ok(ClientMessage::Settings(s)) = m else { panic!("{m:?}") };
         assert_eq!(s.method, Some(Method::Raster));
         assert_eq!(s.cull, Some(CullStages { hzb: true, ..Default::default() }));
-        assert_eq!(ClientMessage::parse(r#"{"type":"save"}"#), Ok(ClientMessage::Save));
+        assert_eq!(
+            ClientMessage::parse(r#"{"type":"save"}"#),
+            Ok(ClientMessage::Save { what: SaveKind::Png })
+        );
+        assert_eq!(
+            ClientMessage::parse(r#"{"type":"save","what":"transfer"}"#),
+            Ok(ClientMessage::Save { what: SaveKind::Transfer })
+        );
     }
 
     #[test]
@@ -358,6 +410,11 @@ mod tests {
             (r#"{"type":"transfer","opacity":[]}"#, "1 to 256"),
             (r#"{"type":"transfer","opacity":[[0,2]]}"#, "opacity 2"),
             (r#"{"type":"transfer","opacity":[[1e30,0.5]]}"#, "finite"),
+            (r#"{"type":"transfer"}"#, "give opacity"),
+            (r#"{"type":"transfer","colors":[[0,1,2,0]]}"#, "within 0 to 1"),
+            (r#"{"type":"transfer","colors":[[0,1,1]]}"#, "invalid length"),
+            (r#"{"type":"save","what":"passwords"}"#, "unknown variant"),
+            (r#"{"type":"save","what":"png","path":"/tmp/x"}"#, "unknown field"),
             (&long, "refused"),
         ] {
             match ClientMessage::parse(text) {

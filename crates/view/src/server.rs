@@ -11,7 +11,7 @@ use crate::access::Access;
 use crate::encode::encode;
 use crate::engine::Shared;
 use crate::frame::pack;
-use crate::protocol::{CameraPose, ClientMessage, Format, MAX_MESSAGE_BYTES, Method};
+use crate::protocol::{CameraPose, ClientMessage, Format, MAX_MESSAGE_BYTES, Method, SaveKind};
 use crate::settings::Invalidates;
 use axum::Router;
 use axum::body::Bytes;
@@ -173,26 +173,63 @@ fn handle(shared: &Arc<Shared>, methods: &[Method], t: &str, reply: &mpsc::Sende
             }
             shared.change(|s| s.settings.apply(&c))
         }
-        ClientMessage::Transfer { opacity } => {
+        ClientMessage::Transfer { opacity, colors } => {
             if !methods.contains(&Method::Dvr) {
                 return refuse(reply, "transfer: this target is not a volume");
             }
             shared.change(|s| {
-                s.opacity = Some(opacity.iter().map(|&[v, a]| (v, a)).collect());
+                if let Some(o) = opacity {
+                    s.opacity = Some(o.iter().map(|&[v, a]| (v, a)).collect());
+                }
+                if let Some(c) = colors {
+                    s.colors = Some(c.iter().map(|&[v, r, g, b]| (v, [r, g, b])).collect());
+                }
                 Invalidates::Render
             })
         }
-        ClientMessage::Save => save(shared, reply),
+        ClientMessage::Save { what: SaveKind::Png } => save(shared, reply, Format::Png),
+        ClientMessage::Save { what: SaveKind::Exr } => save_exr(shared, reply),
+        ClientMessage::Save { what: SaveKind::Camera } => {
+            let text = shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).camera.clone();
+            if text.is_empty() {
+                return refuse(reply, "nothing rendered yet: no camera to save");
+            }
+            let _ = reply.try_send(self::text(
+                json!({"type": "saved", "what": "camera", "name": "camera.toml", "text": text}),
+            ));
+        }
+        ClientMessage::Save { what: SaveKind::Transfer } => {
+            let tf = shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer.clone();
+            let Some(text) = tf else { return refuse(reply, "save transfer: this target is not a volume") };
+            let _ = reply.try_send(self::text(
+                json!({"type": "saved", "what": "transfer", "name": "transfer.toml", "text": text}),
+            ));
+        }
     }
 }
 
+/// The latest image as scene-linear EXR (the exposure applied), to this client only.
+fn save_exr(shared: &Arc<Shared>, reply: &mpsc::Sender<Message>) {
+    let image = shared.latest.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    let Some(image) = image else { return refuse(reply, "nothing rendered yet to save") };
+    let scale = shared.lock().settings.tone().scale();
+    let reply = reply.clone();
+    tokio::task::spawn_blocking(move || match crate::save::exr_bytes(&image, scale) {
+        Ok(exr) => {
+            let h = json!({"kind": "save", "format": "exr", "width": image.width, "height": image.height});
+            let _ = reply.try_send(Message::Binary(Bytes::from(pack(&h, &exr))));
+        }
+        Err(e) => refuse(&reply, &e),
+    });
+}
+
 /// The latest image as a PNG, encoded off the async threads, to this client only.
-fn save(shared: &Arc<Shared>, reply: &mpsc::Sender<Message>) {
+fn save(shared: &Arc<Shared>, reply: &mpsc::Sender<Message>, format: Format) {
     let image = shared.latest.lock().unwrap_or_else(|e| e.into_inner()).clone();
     let Some(image) = image else { return refuse(reply, "nothing rendered yet to save") };
     let tone = shared.lock().settings.tone();
     let reply = reply.clone();
-    tokio::task::spawn_blocking(move || match encode(&image, &tone, Format::Png, 100) {
+    tokio::task::spawn_blocking(move || match encode(&image, &tone, format, 100) {
         Ok(png) => {
             let h = json!({"kind": "save", "format": "png", "width": image.width, "height": image.height});
             let _ = reply.try_send(Message::Binary(Bytes::from(pack(&h, &png))));

@@ -114,6 +114,8 @@ pub struct ViewState {
     pub interactive_until: Option<std::time::Instant>,
     /// Volumes: the page's opacity points (`None`: the transfer function the volume came with).
     pub opacity: Option<Vec<(f32, f32)>>,
+    /// Volumes: the page's colour points (`None`: the volume's own).
+    pub colors: Option<Vec<(f32, [f32; 3])>>,
     /// Bumped by every change that needs a new render; the render thread compares.
     pub render_generation: u64,
     /// Bumped by changes that need only a new encoding.

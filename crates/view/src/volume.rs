@@ -49,9 +49,16 @@ impl VolumeTarget {
         })
     }
 
-    /// The transfer function with the page's opacity points (its colours kept).
-    pub fn with_opacity(&self, opacity: &[(f32, f32)]) -> Result<TransferFunction, String> {
-        TransferFunction::from_tables(self.transfer.color_points().to_vec(), opacity.to_vec())
+    /// The transfer function with the page's opacity and colour points (each kept from the
+    /// volume's own when not given).
+    pub fn edited(
+        &self,
+        opacity: Option<&[(f32, f32)]>,
+        colors: Option<&[(f32, [f32; 3])]>,
+    ) -> Result<TransferFunction, String> {
+        let colors = colors.unwrap_or(self.transfer.color_points()).to_vec();
+        let opacity = opacity.unwrap_or(self.transfer.opacity_points()).to_vec();
+        TransferFunction::from_tables(colors, opacity)
             .map(|t| t.named("edited").with_reference_step(self.transfer.reference_step))
             .map_err(|e| e.to_string())
     }

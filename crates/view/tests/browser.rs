@@ -141,35 +141,12 @@ async fn city_culling_stages_show_in_the_statistics() {
     assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
 }
 
-/// A 48³ ball whose value falls from 255 at the centre to 0 at its surface.
-fn ball() -> prism_view::volume::VolumeTarget {
-    use prism_volume::transfer::{ControlPoint, TransferFunction};
-    let n = 48usize;
-    let c = (n as f32 - 1.0) / 2.0;
-    let v = prism_volume::Volume::<u8>::from_fn([n, n, n], |x, y, z| {
-        let r = ((x as f32 - c).powi(2) + (y as f32 - c).powi(2) + (z as f32 - c).powi(2)).sqrt();
-        (255.0 * (1.0 - r / c).clamp(0.0, 1.0)) as u8
-    });
-    let transfer = TransferFunction::from_points(&[
-        ControlPoint::new(0.0, [0.0, 0.0, 0.0], 0.0),
-        ControlPoint::new(100.0, [1.0, 0.5, 0.1], 0.02),
-        ControlPoint::new(150.0, [1.0, 1.0, 1.0], 0.6),
-        ControlPoint::new(240.0, [1.0, 1.0, 1.0], 0.02),
-    ])
-    .expect("a transfer function");
-    prism_view::volume::VolumeTarget {
-        name: "ball".into(),
-        volume: prism_volume::render::PreparedVolume::new(v),
-        transfer,
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn volume_follows_a_dragged_transfer_function_point() {
     let Some(exe) = browser_or_skip("volume_follows_a_dragged_transfer_function_point") else { return };
     let o = prism_view::Options { width: Some(256), height: Some(256), ..Default::default() };
-    let viewer =
-        prism_view::start(prism_view::Target::Volume(Box::new(ball())), &o).expect("the viewer starts");
+    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
+        .expect("the viewer starts");
     let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
     b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
         .await;

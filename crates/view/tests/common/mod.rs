@@ -32,5 +32,29 @@ pub fn viewer(name: &str, method: Method, width: u32, height: u32, spp: u32) -> 
     };
     prism_view::start(world(name), &o).expect("the viewer starts")
 }
+
+/// A 48³ ball whose value falls from 255 at the centre to 0 at its surface.
+pub fn ball() -> prism_view::volume::VolumeTarget {
+    use prism_volume::transfer::{ControlPoint, TransferFunction};
+    let n = 48usize;
+    let c = (n as f32 - 1.0) / 2.0;
+    let v = prism_volume::Volume::<u8>::from_fn([n, n, n], |x, y, z| {
+        let r = ((x as f32 - c).powi(2) + (y as f32 - c).powi(2) + (z as f32 - c).powi(2)).sqrt();
+        (255.0 * (1.0 - r / c).clamp(0.0, 1.0)) as u8
+    });
+    let transfer = TransferFunction::from_points(&[
+        ControlPoint::new(0.0, [0.0, 0.0, 0.0], 0.0),
+        ControlPoint::new(100.0, [1.0, 0.5, 0.1], 0.02),
+        ControlPoint::new(150.0, [1.0, 1.0, 1.0], 0.6),
+        ControlPoint::new(240.0, [1.0, 1.0, 1.0], 0.02),
+    ])
+    .expect("a transfer function");
+    prism_view::volume::VolumeTarget {
+        name: "ball".into(),
+        volume: prism_volume::render::PreparedVolume::new(v),
+        transfer,
+    }
+}
+
 pub mod cdp;
 pub mod ws;
