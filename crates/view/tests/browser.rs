@@ -190,3 +190,88 @@ async fn volume_follows_a_dragged_transfer_function_point() {
     b.screenshot(&artefact("volume_transfer.png")).await;
     assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn volume_colour_strip_and_saves() {
+    let Some(exe) = browser_or_skip("volume_colour_strip_and_saves") else { return };
+    let o = prism_view::Options { width: Some(256), height: Some(256), ..Default::default() };
+    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
+        .expect("the viewer starts");
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
+        .await;
+    let before = b.eval(CANVAS).await;
+    // Click the colour strip under value 150 and pick pure green in the colour input.
+    b.eval(
+        "(() => { const c = document.getElementById('tf'), r = c.getBoundingClientRect(); \
+           const [lo, hi] = prism.tf.range, x = 6 + (150 - lo) / (hi - lo) * (c.width - 12), y = c.height - 9; \
+           c.dispatchEvent(new PointerEvent('pointerdown', { clientX: r.left + x * r.width / c.width, \
+             clientY: r.top + y * r.height / c.height, bubbles: true })); \
+           const i = document.getElementById('tf_color'); i.value = '#00ff00'; i.dispatchEvent(new Event('input')); })()",
+    )
+    .await;
+    b.wait_for(
+        "prism.header.colors && prism.header.colors.some(p => Math.abs(p[0] - 150) < 2 && p[1][1] === 1 && p[1][0] === 0)",
+        30,
+        "a frame with the green colour point",
+    )
+    .await;
+    let after = b.eval(CANVAS).await;
+    let d = difference(&before, &after);
+    assert!(d > 0.01, "the volume hardly changed with its colour ({d})");
+    b.screenshot(&artefact("volume_colour.png")).await;
+    // The save buttons: the transfer function as a --tf file with the green point.
+    b.eval("document.getElementById('save_transfer').click()").await;
+    b.wait_for("prism.lastSaved && prism.lastSaved.what === 'transfer'", 30, "a saved transfer function")
+        .await;
+    let text = b.eval("prism.lastSaved.text").await;
+    let tf = text.as_str().unwrap_or_default();
+    assert!(tf.contains("[[points]]") && tf.contains("color = [0.0, 1.0, 0.0]"), "{tf}");
+    b.eval("document.getElementById('save_camera').click()").await;
+    b.wait_for("prism.lastSaved.what === 'camera'", 30, "a saved camera").await;
+    assert!(b.eval("prism.lastSaved.text.includes('[camera]')").await == true);
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn radiosity_wireframe_and_god_camera_from_the_page() {
+    let Some(exe) = browser_or_skip("radiosity_wireframe_and_god_camera_from_the_page") else { return };
+    let viewer = common::viewer("cornell", Method::Raster, 256, 256, 1);
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'raster'", 60, "a raster frame")
+        .await;
+    let main = b.eval(CANVAS).await;
+    let click = |id: &str| format!("(() => {{ const e = document.getElementById('{id}'); e.click(); }})()");
+    b.eval(&click("god")).await;
+    b.wait_for("prism.header.settings.god && prism.header.stats.god", 30, "a god-camera frame").await;
+    let god = b.eval(CANVAS).await;
+    assert!(difference(&main, &god) > 0.05, "the god view looks like the main view");
+    let legend = b.eval("document.getElementById('god_legend').textContent").await;
+    assert!(legend.as_str().is_some_and(|t| t.contains("frustum") && t.contains("drawn")), "{legend}");
+    b.screenshot(&artefact("cornell_god.png")).await;
+    b.eval(&click("god")).await;
+
+    b.eval("(() => { const s = document.getElementById('method'); s.value = 'radiosity'; s.dispatchEvent(new Event('change')); })()").await;
+    b.wait_for("prism.header.stats.kind === 'radiosity'", 120, "a radiosity frame").await;
+    assert_eq!(b.eval("document.getElementById('radiosity').classList.contains('hidden')").await, false);
+    let solved = b.eval(CANVAS).await;
+    b.eval(&click("wireframe")).await;
+    b.wait_for(
+        "prism.header.settings.wireframe && prism.header.stats.wireframe_lines > 0",
+        30,
+        "a wireframe frame",
+    )
+    .await;
+    let wired = b.eval(CANVAS).await;
+    assert!(difference(&solved, &wired) > 0.01, "the wireframe hardly changed the image");
+    b.screenshot(&artefact("cornell_radiosity_wireframe.png")).await;
+    // The step slider: the first shot only.
+    b.eval("(() => { const s = document.getElementById('step'); s.value = 1; s.dispatchEvent(new Event('input')); })()").await;
+    b.wait_for("prism.header.stats.step === 1", 30, "the first shot's frame").await;
+    let text = b.eval("document.getElementById('stats').textContent").await;
+    assert!(
+        text.as_str().is_some_and(|t| t.contains("after 1 shots") && t.contains("energy shot")),
+        "{text}"
+    );
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}

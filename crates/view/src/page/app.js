@@ -59,13 +59,17 @@ function onText(m) {
     showCamera(m.camera);
     $('play').classList.toggle('hidden', !(m.path && m.path.length > 1));
     $('transfer').classList.toggle('hidden', !m.volume);
+    $('save_transfer').classList.toggle('hidden', !m.volume);
     $('shading').parentElement.classList.toggle('hidden', !!m.volume);
     $('spp').parentElement.classList.toggle('hidden', !!m.volume);
     $('max_depth').parentElement.classList.toggle('hidden', !!m.volume);
     if (m.volume) {
-      state.tf = { ...m.volume, opacity: m.volume.opacity.map((p) => [p[0], p[1]]) };
+      state.tf = { ...m.volume, opacity: m.volume.opacity.map((p) => [p[0], p[1]]), colors: m.volume.colors.map((p) => [p[0], [...p[1]]]) };
       drawTransfer();
     }
+  } else if (m.type === 'saved') {
+    state.lastSaved = m;
+    download(new Blob([m.text], { type: 'text/plain' }), m.name);
   } else if (m.type === 'error') {
     state.errors.push(m.message);
     $('error').textContent = m.message;
@@ -79,7 +83,10 @@ async function onBinary(buf) {
   const image = new Uint8Array(buf, 4 + n);
   if (header.kind === 'status') return setStatus(header.message);
   const type = header.format === 'png' ? 'image/png' : 'image/jpeg';
-  if (header.kind === 'save') return download(new Blob([image], { type: 'image/png' }));
+  if (header.kind === 'save') {
+    const ext = header.format === 'exr' ? 'exr' : 'png';
+    return download(new Blob([image], { type: ext === 'exr' ? 'image/x-exr' : 'image/png' }), `${(state.hello && state.hello.scene) || 'prism'}.${ext}`);
+  }
   const bitmap = await createImageBitmap(new Blob([image], { type }));
   const s = header.settings;
   if (canvas.width !== s.width || canvas.height !== s.height) {
@@ -99,11 +106,11 @@ async function onBinary(buf) {
   showStats(header);
 }
 
-function download(blob) {
+function download(blob, name) {
   state.lastSave = blob;
   const a = document.createElement('a');
   a.href = URL.createObjectURL(blob);
-  a.download = `${(state.hello && state.hello.scene) || 'prism'}.png`;
+  a.download = name;
   a.click();
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);
 }
@@ -246,7 +253,10 @@ function bindSettings() {
   });
   const cull = () => Object.fromEntries(cullIds.map((c) => [c, $('cull_' + c).checked]));
   for (const c of cullIds) $('cull_' + c).addEventListener('change', () => send({ type: 'settings', cull: cull() }));
-  $('save').addEventListener('click', () => send({ type: 'save' }));
+  $('save').addEventListener('click', () => send({ type: 'save', what: 'png' }));
+  $('save_exr').addEventListener('click', () => send({ type: 'save', what: 'exr' }));
+  $('save_camera').addEventListener('click', () => send({ type: 'save', what: 'camera' }));
+  $('save_transfer').addEventListener('click', () => send({ type: 'save', what: 'transfer' }));
   $('reset').addEventListener('click', () => {
     // A copy: orbit, pan and zoom change the pose in place.
     if (state.hello) state.pose = structuredClone(state.hello.default_camera);
@@ -437,6 +447,9 @@ function drawTransfer() {
   tfCtx.stroke();
   tfCtx.fillStyle = '#fc6';
   for (const p of tf.opacity) { const [x, y] = tfToCanvas(p); tfCtx.fillRect(x - 3, y - 3, 7, 7); }
+  // The colour points as ticks on the strip.
+  tfCtx.fillStyle = '#fff';
+  for (const p of tf.colors) { const [x] = tfToCanvas([p[0], 0]); tfCtx.fillRect(x - 1, H - PAD - 9, 3, 3); }
   $('tf_info').textContent = `${tf.opacity.length} points · values ${fmt(lo, 2)} to ${fmt(hi, 2)}`;
 }
 
@@ -463,10 +476,36 @@ function tfNearest(x, y) {
   return best;
 }
 
+// The colour strip along the bottom: a click sets the colour at that value (the nearest
+// colour point within a few pixels, or a new one), from the colour picker.
+let tfColorAt = null;
+function onStrip(y) { return y >= tfCanvas.height - PAD - 8; }
+function setColor(value, rgb) {
+  const c = state.tf.colors;
+  const [lo, hi] = state.tf.range;
+  const near = c.findIndex((p) => Math.abs(p[0] - value) <= 4 * (hi - lo) / (tfCanvas.width - 2 * PAD));
+  if (near >= 0) c[near][1] = rgb; else { c.push([value, rgb]); c.sort((a, b) => a[0] - b[0]); }
+  drawTransfer();
+  send({ type: 'transfer', colors: c.map(([v, [r, g, b]]) => [v, r, g, b]) });
+}
+state.setColor = setColor;
+const hex = (rgb) => '#' + rgb.map((v) => Math.round(255 * Math.min(1, Math.max(0, v))).toString(16).padStart(2, '0')).join('');
+
 function bindTransfer() {
+  $('tf_color').addEventListener('input', () => {
+    if (tfColorAt === null) return;
+    const h = $('tf_color').value;
+    setColor(tfColorAt, [1, 3, 5].map((i) => parseInt(h.slice(i, i + 2), 16) / 255));
+  });
   tfCanvas.addEventListener('pointerdown', (e) => {
     if (!state.tf) return;
     const [x, y] = tfEventPos(e);
+    if (onStrip(y)) {
+      tfColorAt = tfFromCanvas(x, 0)[0];
+      $('tf_color').value = hex(colorAt(tfColorAt));
+      $('tf_color').click();
+      return;
+    }
     tfDrag = tfNearest(x, y);
     if (tfDrag < 0) {
       state.tf.opacity.push(tfFromCanvas(x, y));
