@@ -11,10 +11,23 @@ use std::sync::atomic::AtomicBool;
 /// What this rank did in a distributed render.
 pub enum Role {
     /// Rank 0: the render finished (true) or was cancelled; the accumulation holds the film.
+    /// With it, the tiles each rank traced.
     #[cfg_attr(not(feature = "mpi"), allow(dead_code))] // (made only with MPI)
-    Root(bool),
+    Root(bool, Vec<usize>),
     /// Any other rank: it traced the tiles it was given and has nothing to write.
     Worker,
+}
+
+/// One line on how the tiles were shared: per rank, and the most over the mean (1 is an
+/// even share).
+pub fn balance_line(tiles: &[usize]) -> String {
+    let mean = tiles.iter().sum::<usize>() as f64 / tiles.len().max(1) as f64;
+    let max = tiles.iter().copied().max().unwrap_or(0) as f64;
+    format!(
+        "distributed: {} ranks, tiles per rank {tiles:?}, load balance (max over mean) {:.3}",
+        tiles.len(),
+        max / mean.max(1e-9)
+    )
 }
 
 /// Refuse `--distributed` early when it cannot work: no MPI compiled in, or not started
@@ -59,7 +72,7 @@ pub fn render(
     let result = crate::progressive::run_passes(opts, plan, acc, cancel, &mut pass, write);
     // Whatever happened, the workers are waiting for the next command.
     cluster.command(Command::Stop);
-    result.map(Role::Root)
+    result.map(|complete| Role::Root(complete, cluster.tiles_by_rank()))
 }
 
 #[cfg(not(feature = "mpi"))]

@@ -523,7 +523,12 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     };
     let complete = if args.distributed {
         match crate::distributed::render(&renderer, &opts, &plan, &mut acc, &cancel, &progress, &write)? {
-            crate::distributed::Role::Root(complete) => complete,
+            crate::distributed::Role::Root(complete, tiles) => {
+                if args.stats {
+                    eprintln!("{}", crate::distributed::balance_line(&tiles));
+                }
+                complete
+            }
             // Rank 0 writes and reports; the other ranks are done.
             crate::distributed::Role::Worker => return Ok(ExitCode::SUCCESS),
         }

@@ -39,6 +39,8 @@ pub struct Cluster {
     // Finalises MPI when dropped.
     _universe: Universe,
     world: SimpleCommunicator,
+    /// Rank 0: tiles traced by each rank over all passes so far.
+    tiles_by_rank: std::cell::RefCell<Vec<usize>>,
 }
 
 /// What rank 0 tells the workers.
@@ -64,7 +66,8 @@ impl Cluster {
         let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Funneled)
             .ok_or("--distributed: MPI could not be initialised")?;
         let world = universe.world();
-        Ok(Cluster { _universe: universe, world })
+        let tiles_by_rank = std::cell::RefCell::new(vec![0; world.size() as usize]);
+        Ok(Cluster { _universe: universe, world, tiles_by_rank })
     }
 
     pub fn rank(&self) -> usize {
@@ -77,6 +80,11 @@ impl Cluster {
 
     pub fn is_root(&self) -> bool {
         self.rank() == 0
+    }
+
+    /// Rank 0: how many tiles each rank traced over the passes so far (the load balance).
+    pub fn tiles_by_rank(&self) -> Vec<usize> {
+        self.tiles_by_rank.borrow().clone()
     }
 
     /// Send `bytes` to rank `to`.
@@ -162,12 +170,17 @@ impl Cluster {
         // A batch is as many tiles as the asking rank has threads.
         let want = rayon::current_num_threads().max(1) as u32;
         if !self.is_root() {
+            // One request is always in flight: the next batch is asked for (with the films
+            // of the last) before this one is traced, so a worker never waits for rank 0.
             let mut splats = splatting.then(|| vec![0u64; w * h * 3]);
-            let mut message = encode_u32s(&[want]);
+            self.send(0, TAG_TILES, &encode_u32s(&[want]));
+            let mut last = Vec::new();
             loop {
-                self.send(0, TAG_TILES, &message);
                 let batch: Vec<usize> =
                     decode_u32s(&self.receive(0, TAG_BATCH)).into_iter().map(|i| i as usize).collect();
+                let mut message = encode_u32s(&[if batch.is_empty() { 0 } else { want }]);
+                encode_tiles(&last, &mut message);
+                self.send(0, TAG_TILES, &message);
                 if batch.is_empty() {
                     break;
                 }
@@ -177,8 +190,7 @@ impl Cluster {
                 if let (Some(acc), Some(raw)) = (splats.as_mut(), raw) {
                     add_splat_sums(acc, &raw);
                 }
-                message = encode_u32s(&[want]);
-                encode_tiles(&films, &mut message);
+                last = films;
             }
             if let Some(s) = splats {
                 let bytes: Vec<u8> = s.iter().flat_map(|v| v.to_le_bytes()).collect();
@@ -224,24 +236,29 @@ impl Cluster {
                 };
                 let (bytes, status) = m.matched_receive_vec::<u8>();
                 let from = status.source_rank() as usize;
-                let asked = bytes.get(..4).map_or(1, |b| decode_u32s(b)[0].clamp(1, 1024) as usize);
+                // 0: the worker's last films, after an empty batch told it the pass is over.
+                let asked = bytes.get(..4).map_or(0, |b| decode_u32s(b)[0].min(1024) as usize);
                 match decode_tiles(bytes.get(4..).unwrap_or(&[]), (w, h), filter) {
                     Ok(t) => {
                         for _ in &t {
                             progress(0);
                         }
+                        if let Some(n) = self.tiles_by_rank.borrow_mut().get_mut(from) {
+                            *n += t.len();
+                        }
                         remote.extend(t);
                     }
                     Err(e) => error = Some(format!("--distributed: from rank {from}: {e}")),
                 }
-                let batch = take(asked);
-                if batch.is_empty() {
+                if asked == 0 {
                     active -= 1;
+                    continue;
                 }
-                let words: Vec<u32> = batch.iter().map(|&i| i as u32).collect();
+                let words: Vec<u32> = take(asked).iter().map(|&i| i as u32).collect();
                 self.send(from, TAG_BATCH, &encode_u32s(&words));
             }
             let mut all = local.join().unwrap_or_default();
+            self.tiles_by_rank.borrow_mut()[0] += all.len();
             all.extend(remote);
             (all, error)
         });
