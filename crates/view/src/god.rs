@@ -89,14 +89,16 @@ impl GodView {
     }
 
     /// Where the god camera stands for the main camera at `p`: behind it and above,
-    /// looking at the ground a little ahead of it.
+    /// looking at a point ahead of it (as far as the world's centre lies along the view,
+    /// and at least a seventh of the world's size).
     pub fn pose(&self, p: &CameraPose) -> CameraPose {
         let size = self.bounds.extent().length().max(1e-3);
         let eye = Vec3::from(p.eye);
         let up = Vec3::from(p.up).normalize_or(Vec3::Y);
         let f = (Vec3::from(p.target) - eye).normalize_or(Vec3::NEG_Z);
         let level = (f - up * f.dot(up)).normalize_or(f);
-        let target = eye + level * (0.15 * size);
+        let ahead = (Vec3::from(self.bounds.center()) - eye).dot(level).max(0.15 * size);
+        let target = eye + level * ahead;
         let god = eye - level * (0.35 * size) + up * (0.45 * size);
         CameraPose { eye: god.to_array(), target: target.to_array(), up: up.to_array() }
     }
