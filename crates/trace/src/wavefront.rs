@@ -164,12 +164,8 @@ impl<'a> Wavefront<'a> {
 
     /// Run a wave's paths to the end: one pass of the stages per bounce.
     fn trace_wave(&self, batch: &mut PathBatch, stats: &mut RayStats) {
-        let mut bounce = 0;
         while !batch.live.is_empty() {
-            // Camera rays and the first bounce's feelers are coherent (see `intersect`).
-            let coherent = bounce == 0;
-            bounce += 1;
-            self.intersect(batch, coherent, stats);
+            self.intersect(batch, stats);
             self.emitted(batch);
             batch.next.clear();
             self.shade_lambertian(batch, stats);

@@ -739,22 +739,6 @@ impl World {
             .map_or(Rgb::ONE, |t| t.eval_filtered(hit.uv, footprint * hit.uv_scale));
         m.diffuse.value * tex * hit.color
     }
-
-    /// Whether every primitive is a static triangle in the 8-wide BVH, so that packets of
-    /// rays can go through it together ([`World::intersect_packet`]).
-    pub fn packets_apply(&self) -> bool {
-        self.accel == AccelKind::Bvh && self.unbounded.is_empty() && self.rest_ids.is_empty()
-    }
-
-    /// [`World::intersect`] of each ray of a packet, traced together through the 8-wide BVH
-    /// (the same hits: see `prism_accel::packet`). Only where [`World::packets_apply`].
-    pub fn intersect_packet<const N: usize>(&self, rays: &[Ray; N]) -> [Option<Hit>; N] {
-        let found = self.clock.time(|| self.wide.closest_hit_packet(rays));
-        std::array::from_fn(|k| {
-            let (p, t) = found[k]?;
-            self.finish_hit(p, &Ray { t_max: t, ..rays[k] })
-        })
-    }
 }
 
 /// Intersect in the object's frame. The local direction is renormalised (shapes rely on unit

@@ -5,6 +5,7 @@
 use super::batch::PathBatch;
 use prism_core::Film;
 
+#[inline(never)] // (a stage of its own in profiles)
 pub fn accumulate(batch: &PathBatch, film: &mut Film) {
     for (p, l) in batch.film.iter().zip(&batch.l) {
         film.add_sample(*p, *l);

@@ -35,6 +35,7 @@ pub fn tile_samples(
 }
 
 /// Start a wave of up to `wave` camera paths from `samples` (fewer when they run out).
+#[inline(never)] // (a stage of its own in profiles)
 pub fn generate(
     batch: &mut PathBatch,
     samples: &mut impl Iterator<Item = (Vec2, Sampler)>,

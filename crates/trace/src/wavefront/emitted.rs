@@ -15,6 +15,7 @@ pub(super) fn power_heuristic(a: f32, b: f32) -> f32 {
 }
 
 impl Wavefront<'_> {
+    #[inline(never)] // (a stage of its own in profiles)
     pub(super) fn emitted(&self, batch: &mut PathBatch) {
         batch.lambertian.clear();
         batch.general.clear();

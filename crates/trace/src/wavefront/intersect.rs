@@ -1,35 +1,22 @@
-//! Intersect stage: the closest hit of every live path's ray. Camera rays (the first
-//! bounce: a wave's consecutive slots are one pixel's samples) go through the 8-wide BVH
-//! in packets of [`PACKET`], which gives each ray exactly its single-ray hit; later
-//! bounces are incoherent and go one by one. Kept apart from shading so a profile can tell
-//! traversal from the rest.
+//! Intersect stage: the closest hit of every live path's ray, through the world's
+//! single-ray queries (the 8-wide BVH, AVX2 or SSE chosen at run time). Kept apart from
+//! shading so a profile can tell traversal from the rest.
+//!
+//! Packets did not pay: camera rays in 16-ray packets (a wave's consecutive slots are one
+//! pixel's samples) through the 8-wide BVH's packet traversal took 3% more instructions
+//! than single rays on the Cornell box (callgrind, 64 x 64 at 64 spp), and shadow feelers
+//! of the first bounce 16% more, so both go one ray at a time.
 
 use super::Wavefront;
 use super::batch::PathBatch;
 use crate::stats::RayStats;
 
-/// Rays per packet.
-pub const PACKET: usize = 16;
-
 impl Wavefront<'_> {
-    pub(super) fn intersect(&self, batch: &mut PathBatch, coherent: bool, stats: &mut RayStats) {
-        for &i in &batch.live {
-            stats.max_depth = stats.max_depth.max(batch.depth[i as usize]);
-        }
-        if coherent && self.world.packets_apply() {
-            for chunk in batch.live.chunks(PACKET) {
-                let n = chunk.len();
-                // Short chunks repeat their last ray (its answer is the same).
-                let rays = std::array::from_fn(|k| batch.ray[chunk[k.min(n - 1)] as usize]);
-                let hits = self.world.intersect_packet::<PACKET>(&rays);
-                for (k, &i) in chunk.iter().enumerate() {
-                    batch.hit[i as usize] = hits[k];
-                }
-            }
-            return;
-        }
+    #[inline(never)] // (a stage of its own in profiles)
+    pub(super) fn intersect(&self, batch: &mut PathBatch, stats: &mut RayStats) {
         for &i in &batch.live {
             let i = i as usize;
+            stats.max_depth = stats.max_depth.max(batch.depth[i]);
             batch.hit[i] = self.world.intersect(&batch.ray[i]);
         }
     }

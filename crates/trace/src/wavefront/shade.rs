@@ -16,6 +16,7 @@ use prism_core::{Ray, Rgb};
 use std::f32::consts::FRAC_1_PI;
 
 impl Wavefront<'_> {
+    #[inline(never)] // (a stage of its own in profiles)
     pub(super) fn shade_lambertian(&self, batch: &mut PathBatch, stats: &mut RayStats) {
         let queue = std::mem::take(&mut batch.lambertian);
         for chunk in queue.chunks(W) {

@@ -15,6 +15,7 @@ use prism_core::shape::orthonormal_basis;
 use prism_core::{Ray, Rgb};
 
 impl Wavefront<'_> {
+    #[inline(never)] // (a stage of its own in profiles)
     pub(super) fn shade_general(&self, batch: &mut PathBatch, stats: &mut RayStats) {
         for k in 0..batch.general.len() {
             let i = batch.general[k] as usize;

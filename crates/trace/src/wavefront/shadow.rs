@@ -1,16 +1,14 @@
 //! Shadow stage: the bounce's queued feelers as one any-hit stream (each stops at its first
 //! blocker); an unblocked one adds its contribution to its path. A path's feelers are
 //! queued in the order the scalar tracer adds their light, so its sums keep that order.
-//!
-//! Packets do not pay here: at the first bounce, feelers of one pixel's samples start near
-//! each other and go to the same light, yet 16-ray packets through the 8-wide BVH took 16%
-//! more instructions than single rays on the Cornell box (callgrind, 64 x 64 at 64 spp).
+//! (Packets did not pay: see `intersect`.)
 
 use super::Wavefront;
 use super::batch::PathBatch;
 use crate::stats::RayStats;
 
 impl Wavefront<'_> {
+    #[inline(never)] // (a stage of its own in profiles)
     pub(super) fn trace_shadows(&self, batch: &mut PathBatch, stats: &mut RayStats) {
         stats.shadow += batch.shadows.len() as u64;
         for s in &batch.shadows {
