@@ -28,6 +28,8 @@ pub enum ViewMethod {
     Splat,
     SlicesAxis,
     SlicesView,
+    /// Volumes: the marching-cubes isosurface, rasterized (its level a control on the page).
+    Iso,
 }
 
 #[derive(Args, Debug)]
@@ -118,6 +120,7 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
             ViewMethod::Splat => Method::Splat,
             ViewMethod::SlicesAxis => Method::SlicesAxis,
             ViewMethod::SlicesView => Method::SlicesView,
+            ViewMethod::Iso => Method::Iso,
         }),
         width: a.width,
         height: a.height,

@@ -89,6 +89,7 @@ pub struct Engine {
     radiosity: Option<RadiosityView>,
     god: Option<GodView>,
     volume: Option<VolumeTarget>,
+    iso: Option<crate::iso::IsoView>,
     acc: Option<Accumulation>,
     acc_generation: u64,
     preview_shown: bool,
@@ -129,6 +130,7 @@ impl Engine {
             radiosity: None,
             god: None,
             volume,
+            iso: None,
             acc: None,
             acc_generation: u64::MAX,
             preview_shown: false,
@@ -246,7 +248,8 @@ impl Engine {
             | Method::ShearWarp
             | Method::Splat
             | Method::SlicesAxis
-            | Method::SlicesView => {
+            | Method::SlicesView
+            | Method::Iso => {
                 if !fresh {
                     return self.encode_again(st);
                 }
@@ -261,7 +264,28 @@ impl Engine {
                         }
                     },
                 };
-                let (image, stats, ms) = v.draw(s.method, &tf, &camera);
+                let (image, stats, ms) = if s.method == Method::Iso {
+                    if self.iso.as_ref().is_none_or(|i| i.level() != s.iso) {
+                        self.iso = None;
+                        match crate::iso::IsoView::extract(v, s.iso, &camera) {
+                            Ok(i) => self.iso = Some(i),
+                            Err(e) => {
+                                self.rendered_generation = st.render_generation;
+                                return self.status(&format!("isosurface: {e}"));
+                            }
+                        }
+                    }
+                    let Some(iso) = self.iso.as_mut() else { return };
+                    match iso.draw(&tf, &camera) {
+                        Ok(d) => d,
+                        Err(e) => {
+                            self.rendered_generation = st.render_generation;
+                            return self.status(&format!("isosurface: {e}"));
+                        }
+                    }
+                } else {
+                    v.draw(s.method, &tf, &camera)
+                };
                 self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer =
                     Some(tf.to_toml_string());
                 (image, stats, ms, false)

@@ -17,6 +17,7 @@ pub mod encode;
 pub mod engine;
 pub mod frame;
 pub mod god;
+pub mod iso;
 pub mod lines;
 pub mod protocol;
 pub mod radiosity;
@@ -112,6 +113,7 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
         height: clamp(o.height.unwrap_or(cam.height)),
         god: false,
         cells: 0,
+        iso: 0.0,
         wireframe: false,
         refine: 0,
         step: 0,
@@ -210,6 +212,7 @@ fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
         height,
         god: false,
         cells: 0,
+        iso: 0.5 * (v.volume.value_range().0 + v.volume.value_range().1),
         wireframe: false,
         refine: 0,
         step: 0,

@@ -53,6 +53,8 @@ pub enum Method {
     Splat,
     SlicesAxis,
     SlicesView,
+    /// Volumes: the marching-cubes isosurface at the `iso` level, rasterized.
+    Iso,
 }
 
 impl Method {
@@ -68,8 +70,15 @@ impl Method {
         Method::Radiosity,
     ];
     /// The methods of volumes.
-    pub const VOLUME: [Method; 6] =
-        [Method::Dvr, Method::Mip, Method::ShearWarp, Method::Splat, Method::SlicesAxis, Method::SlicesView];
+    pub const VOLUME: [Method; 7] = [
+        Method::Dvr,
+        Method::Mip,
+        Method::ShearWarp,
+        Method::Splat,
+        Method::SlicesAxis,
+        Method::SlicesView,
+        Method::Iso,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -87,6 +96,7 @@ impl Method {
             Method::Splat => "splat",
             Method::SlicesAxis => "slices_axis",
             Method::SlicesView => "slices_view",
+            Method::Iso => "iso",
         }
     }
 
@@ -172,6 +182,8 @@ pub struct SettingsChange {
     pub god: Option<bool>,
     /// Raster: draw the object hierarchy's cells at this depth (0: none; 1: the root).
     pub cells: Option<u32>,
+    /// Volumes: the isosurface level of the `iso` method (in the volume's values).
+    pub iso: Option<f32>,
     /// Radiosity: patches and elements drawn as a wireframe over the solution.
     pub wireframe: Option<bool>,
     /// Radiosity: rounds of adaptive subdivision (0 to [`MAX_REFINE`]); a change solves again.
@@ -344,6 +356,11 @@ fn validate_settings(s: &SettingsChange) -> Result<(), String> {
     {
         return Err(format!("refine {r}: at most {MAX_REFINE} rounds"));
     }
+    if let Some(v) = s.iso
+        && !(v.is_finite() && v.abs() <= MAX_COORDINATE)
+    {
+        return Err(format!("iso {v}: the level must be finite and within {MAX_COORDINATE}"));
+    }
     if let Some(d) = s.cells
         && d > MAX_CELL_DEPTH
     {
@@ -402,6 +419,8 @@ mod tests {
             (r#"{"type":"settings","wireframe":"yes"}"#, "invalid type"),
             (r#"{"type":"settings","god":1}"#, "invalid type"),
             (r#"{"type":"settings","cells":33}"#, "cells 33"),
+            (r#"{"type":"settings","iso":1e30}"#, "iso"),
+            (r#"{"type":"settings","iso":"half"}"#, "invalid type"),
             (r#"{"type":"settings","path":"/etc/passwd"}"#, "unknown field"),
             (r#"{"type":"camera","eye":[0,0,0],"target":[0,0,0],"up":[0,1,0]}"#, "same point"),
             (r#"{"type":"camera","eye":[0,0,1],"target":[0,0,0],"up":[0,0,1]}"#, "along the view"),

@@ -229,7 +229,7 @@ fn flat_mesh(cm: &ColouredMesh) -> Mesh {
 
 /// A mesh whose vertex colours are radiances, as a scene whose pixels show them: one white
 /// material, no lights, an ambient of 1 (`colour = Kd * ambient`, Kd the vertex colour).
-fn raster_scene(mesh: &Mesh, camera: &Camera, background: Rgb, bounds: Aabb) -> RasterScene {
+pub fn raster_scene(mesh: &Mesh, camera: &Camera, background: Rgb, bounds: Aabb) -> RasterScene {
     let mut flags = Triangle::BARYCENTRIC_UV;
     if mesh.normals.len() != mesh.positions.len() {
         flags |= Triangle::FLAT_NORMALS;

@@ -27,6 +27,8 @@ pub struct Settings {
     pub god: bool,
     /// Raster: the object hierarchy's cells at this depth over the frame (0: none).
     pub cells: u32,
+    /// Volumes: the `iso` method's level.
+    pub iso: f32,
     /// Radiosity: the patches and elements over the image.
     pub wireframe: bool,
     /// Radiosity: rounds of adaptive subdivision the solve makes.
@@ -54,7 +56,7 @@ impl Settings {
         }
         set!(
             method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height, god,
-            cells, wireframe, refine, step
+            cells, iso, wireframe, refine, step
         );
         let render_same = Settings {
             exposure: before.exposure,
@@ -147,6 +149,7 @@ mod tests {
             height: 64,
             god: false,
             cells: 0,
+            iso: 0.0,
             wireframe: false,
             refine: 0,
             step: 0,

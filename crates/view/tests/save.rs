@@ -100,3 +100,36 @@ async fn an_edited_transfer_function_saves_as_the_tf_file_of_the_frame() {
     let want = image::load_from_memory(&png).expect("decodes").to_rgb8();
     assert_eq!(common::ws::differing(&want, &edited), 0);
 }
+
+/// The isosurface method: the ball's value falls linearly from 255 at the centre to 0 at
+/// radius 23.5, so level L is a sphere of radius 23.5 (1 - L / 255); the slider's levels
+/// change the frame, and the covered area goes as the radius squared.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_isosurface_follows_its_level() {
+    let o = prism_view::Options {
+        width: Some(128),
+        height: Some(128),
+        method: Some(Method::Iso),
+        ..Default::default()
+    };
+    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o).expect("starts");
+    let mut s = connect(&viewer.ws_url()).await;
+    let hello = next_text(&mut s).await;
+    assert!(hello["methods"].as_array().is_some_and(|m| m.contains(&json!("iso"))), "{hello}");
+    let covered = |img: &image::RgbImage| img.pixels().filter(|p| p.0.iter().any(|&c| c > 10)).count() as f64;
+    let mut areas = Vec::new();
+    for level in [60.0f64, 180.0] {
+        send(&mut s, &json!({"type": "settings", "iso": level, "format": "png"})).await;
+        let (h, img) =
+            next_frame(&mut s, |h| h["stats"]["kind"] == "iso" && h["stats"]["level"] == level).await;
+        assert!(h["stats"]["triangles"].as_u64() > Some(100), "{h}");
+        areas.push((covered(&img), 1.0 - level / 255.0));
+    }
+    let (got, want) = (areas[1].0 / areas[0].0, (areas[1].1 / areas[0].1).powi(2));
+    assert!((got / want - 1.0).abs() < 0.2, "area ratio {got:.3}, the radii squared {want:.3}");
+    // A level beyond the values: nothing to draw, a black frame, no error.
+    send(&mut s, &json!({"type": "settings", "iso": 300.0})).await;
+    let (h, img) = next_frame(&mut s, |h| h["stats"]["level"] == 300.0).await;
+    assert_eq!(h["stats"]["triangles"], 0);
+    assert_eq!(covered(&img), 0.0);
+}

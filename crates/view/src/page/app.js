@@ -66,6 +66,8 @@ function onText(m) {
     if (m.volume) {
       state.tf = { ...m.volume, opacity: m.volume.opacity.map((p) => [p[0], p[1]]), colors: m.volume.colors.map((p) => [p[0], [...p[1]]]) };
       drawTransfer();
+      const [lo, hi] = m.volume.range;
+      Object.assign($('iso'), { min: lo, max: hi, step: (hi - lo) / 1000 || 'any' });
     }
   } else if (m.type === 'saved') {
     state.lastSaved = m;
@@ -180,6 +182,10 @@ function showStats(h) {
     step.max = st.steps.length;
     $('step_out').textContent = st.step ? `${fmt(st.step_shots)} shots` : 'solution';
     state.radiosity = st;
+  } else if (st.kind === 'iso') {
+    rows.push(['level', fmt(st.level, 2)]);
+    rows.push(['triangles', fmt(st.triangles)]);
+    rows.push(['marching cubes ms', fmt(st.extract_ms, 1)]);
   } else if (st.kind === 'bsp') {
     rows.push(['world triangles', fmt(st.world_triangles)]);
     rows.push(['BSP pieces', fmt(st.pieces)]);
@@ -224,6 +230,9 @@ function showSettings(s) {
   $('culling').classList.toggle('hidden', s.method !== 'raster');
   $('radiosity').classList.toggle('hidden', s.method !== 'radiosity');
   $('god').checked = !!s.god;
+  $('iso_row').classList.toggle('hidden', s.method !== 'iso');
+  if (document.activeElement !== $('iso')) $('iso').value = s.iso;
+  $('iso_out').textContent = fmt(s.iso, 2);
   if (document.activeElement !== $('cells')) $('cells').value = s.cells;
   $('wireframe').checked = !!s.wireframe;
   if (document.activeElement !== $('refine')) $('refine').value = s.refine;
@@ -245,6 +254,10 @@ function bindSettings() {
   on('wireframe', () => ({ wireframe: $('wireframe').checked }));
   on('god', () => ({ god: $('god').checked }));
   on('cells', () => ({ cells: number('cells') }));
+  $('iso').addEventListener('input', () => {
+    $('iso_out').textContent = fmt(number('iso'), 2);
+    send({ type: 'settings', iso: number('iso') });
+  });
   on('refine', () => ({ refine: number('refine') }));
   $('step').addEventListener('input', () => send({ type: 'settings', step: number('step') }));
   $('exposure').addEventListener('input', () => {
