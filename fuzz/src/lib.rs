@@ -343,6 +343,7 @@ fn view_message(text: &str) -> Outcome {
             quality: 85,
             width: 640,
             height: 480,
+            ..Default::default()
         };
         let _ = s.apply(change);
     }

@@ -37,6 +37,31 @@ pub struct Settings {
     pub step: u32,
 }
 
+impl Default for Settings {
+    /// A scene's defaults (as [`crate::initial_settings`] gives a scene that asks nothing).
+    fn default() -> Self {
+        Settings {
+            method: Method::Path,
+            spp: 64,
+            max_depth: 8,
+            exposure: 0.0,
+            tonemap: ToneCurve::Clamp,
+            cull: CullStages::conservative(),
+            shading: ShadingMode::Phong,
+            format: Format::Jpeg,
+            quality: 85,
+            width: 640,
+            height: 480,
+            god: false,
+            cells: 0,
+            iso: 0.0,
+            wireframe: false,
+            refine: 0,
+            step: 0,
+        }
+    }
+}
+
 /// Which part of the work a change invalidates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Invalidates {
