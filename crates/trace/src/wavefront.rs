@@ -64,6 +64,8 @@ pub struct Wavefront<'a> {
     /// Per material, its albedo when its BSDF is one constant Lambertian lobe (the SIMD
     /// kernel's materials), else `None`.
     lambertian: Vec<Option<Rgb>>,
+    /// Whether the CPU has AVX2 (the SIMD kernel's instructions, chosen at run time).
+    avx2: bool,
 }
 
 impl<'a> Wavefront<'a> {
@@ -90,7 +92,11 @@ impl<'a> Wavefront<'a> {
                 }
             })
             .collect();
-        Wavefront { world, emitters, lights, background, env, footprint, opts, lambertian }
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = false;
+        Wavefront { world, emitters, lights, background, env, footprint, opts, lambertian, avx2 }
     }
 
     /// Why this core cannot render the scene with these settings (the scalar core then

@@ -19,14 +19,34 @@ impl Wavefront<'_> {
     #[inline(never)] // (a stage of its own in profiles)
     pub(super) fn shade_lambertian(&self, batch: &mut PathBatch, stats: &mut RayStats) {
         let queue = std::mem::take(&mut batch.lambertian);
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only on CPUs that have AVX2.
+            unsafe { self.shade_queue_avx2(batch, &queue, stats) };
+            batch.lambertian = queue;
+            return;
+        }
+        self.shade_queue(batch, &queue, stats);
+        batch.lambertian = queue;
+    }
+
+    /// The kernel compiled for AVX2 (VEX encoding; `wide`'s lanes stay as built).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn shade_queue_avx2(&self, batch: &mut PathBatch, queue: &[u32], stats: &mut RayStats) {
+        self.shade_queue(batch, queue, stats);
+    }
+
+    #[inline(always)]
+    fn shade_queue(&self, batch: &mut PathBatch, queue: &[u32], stats: &mut RayStats) {
         for chunk in queue.chunks(W) {
             self.shade_lanes(batch, chunk, stats);
         }
-        batch.lambertian = queue;
     }
 
     /// Shade the slots of `chunk` (one to eight; short chunks repeat their last slot in the
     /// spare lanes, whose results are dropped).
+    #[inline(always)]
     fn shade_lanes(&self, batch: &mut PathBatch, chunk: &[u32], stats: &mut RayStats) {
         let n = chunk.len();
         let slot: [usize; W] = std::array::from_fn(|k| chunk[k.min(n - 1)] as usize);
