@@ -20,6 +20,8 @@ pub enum ViewMethod {
     Bsp,
     /// Solve once by progressive radiosity, then rasterize the coloured mesh.
     Radiosity,
+    /// False colour: the BVH boxes each pixel's primary ray tests.
+    Cost,
     /// Volumes: ray casting, composited and shaded.
     Dvr,
     /// Volumes: maximum intensity projection.
@@ -114,6 +116,7 @@ pub fn run(a: ViewArgs) -> Result<ExitCode> {
             ViewMethod::Raster => Method::Raster,
             ViewMethod::Bsp => Method::Bsp,
             ViewMethod::Radiosity => Method::Radiosity,
+            ViewMethod::Cost => Method::Cost,
             ViewMethod::Dvr => Method::Dvr,
             ViewMethod::Mip => Method::Mip,
             ViewMethod::ShearWarp => Method::ShearWarp,

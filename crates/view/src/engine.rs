@@ -88,6 +88,7 @@ pub struct Engine {
     painter: Option<Painter>,
     radiosity: Option<RadiosityView>,
     god: Option<GodView>,
+    cost: Option<crate::cost::CostView>,
     volume: Option<VolumeTarget>,
     iso: Option<crate::iso::IsoView>,
     acc: Option<Accumulation>,
@@ -129,6 +130,7 @@ impl Engine {
             painter: None,
             radiosity: None,
             god: None,
+            cost: None,
             volume,
             iso: None,
             acc: None,
@@ -288,6 +290,23 @@ impl Engine {
                 };
                 self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer =
                     Some(tf.to_toml_string());
+                (image, stats, ms, false)
+            }
+            Method::Cost => {
+                if !fresh {
+                    return self.encode_again(st);
+                }
+                if self.cost.is_none() {
+                    self.status("building a BVH over the triangles for the traversal-cost view");
+                    let scene = match (&self.culler, self.world()) {
+                        (Some(c), _) => c.scene().clone(),
+                        (None, Some(w)) => prism_raster::RasterScene::new(&w.scene),
+                        (None, None) => return self.refuse(st),
+                    };
+                    self.cost = Some(crate::cost::CostView::new(&scene));
+                }
+                let Some(cost) = self.cost.as_ref() else { return };
+                let (image, stats, ms) = cost.draw(&camera);
                 (image, stats, ms, false)
             }
             Method::Raster | Method::Bsp | Method::Radiosity => {

@@ -13,6 +13,7 @@ pub mod access;
 pub mod bench;
 pub mod camera;
 pub mod cells;
+pub mod cost;
 pub mod encode;
 pub mod engine;
 pub mod frame;

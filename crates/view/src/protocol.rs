@@ -45,6 +45,8 @@ pub enum Method {
     Bsp,
     /// Solved once by progressive radiosity, then the coloured mesh rasterized.
     Radiosity,
+    /// False colour: BVH boxes each pixel's primary ray tested (see [`crate::cost`]).
+    Cost,
     /// Volumes: ray casting with compositing and shading.
     Dvr,
     /// Volumes: maximum intensity projection.
@@ -59,7 +61,7 @@ pub enum Method {
 
 impl Method {
     /// The methods of scenes and meshes.
-    pub const SURFACE: [Method; 8] = [
+    pub const SURFACE: [Method; 9] = [
         Method::Raycast,
         Method::Whitted,
         Method::Path,
@@ -68,6 +70,7 @@ impl Method {
         Method::Raster,
         Method::Bsp,
         Method::Radiosity,
+        Method::Cost,
     ];
     /// The methods of volumes.
     pub const VOLUME: [Method; 7] = [
@@ -90,6 +93,7 @@ impl Method {
             Method::Raster => "raster",
             Method::Bsp => "bsp",
             Method::Radiosity => "radiosity",
+            Method::Cost => "cost",
             Method::Dvr => "dvr",
             Method::Mip => "mip",
             Method::ShearWarp => "shear_warp",

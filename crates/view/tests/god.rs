@@ -129,3 +129,29 @@ async fn hierarchy_cells_are_drawn_to_the_chosen_depth() {
     }
     assert!(hued(&plain, green) < last.1 / 4, "the city is as green without cells");
 }
+
+/// Traversal cost in false colour on the city: the walk tests far fewer boxes than there are
+/// triangles, the frame spans the scale (some pixel at its red end, many colours), and moving
+/// to look at the sky makes it cheaper.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn traversal_cost_is_false_colour_that_follows_the_view() {
+    let viewer = common::viewer("city", Method::Cost, 160, 90, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    send(&mut s, &json!({"type": "settings", "format": "png"})).await;
+    let (h, img) = next_frame(&mut s, |h| h["stats"]["kind"] == "cost" && h["format"] == "png").await;
+    let st = &h["stats"];
+    let (mean, most) =
+        (st["mean_node_tests"].as_f64().unwrap_or(0.0), st["max_node_tests"].as_f64().unwrap_or(0.0));
+    let tris = st["triangles"].as_f64().unwrap_or(0.0);
+    assert!(tris > 1e6 && mean > 10.0 && mean < tris / 1000.0 && most > mean, "{st}");
+    let red = img.pixels().filter(|p| p.0[0] > 240 && p.0[1] < 90 && p.0[2] < 40).count();
+    let colours: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    assert!(red > 0 && colours.len() > 20, "{red} red pixels, {} colours", colours.len());
+    // Looking up at the sky: most rays leave the boxes at once.
+    let p = &h["camera"];
+    let up = json!({"type": "camera", "eye": p["eye"], "target": [p["eye"][0], 1000.0, p["eye"][2].as_f64().unwrap_or(0.0) + 1.0], "up": [0.0, 0.0, 1.0]});
+    send(&mut s, &up).await;
+    let (h2, _) = next_frame(&mut s, |h| h["camera"]["target"][1] == 1000.0).await;
+    let sky = h2["stats"]["mean_node_tests"].as_f64().unwrap_or(f64::MAX);
+    assert!(sky < 0.7 * mean, "the sky costs {sky} tests a pixel, the street {mean}");
+}

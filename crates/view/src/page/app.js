@@ -182,6 +182,12 @@ function showStats(h) {
     step.max = st.steps.length;
     $('step_out').textContent = st.step ? `${fmt(st.step_shots)} shots` : 'solution';
     state.radiosity = st;
+  } else if (st.kind === 'cost') {
+    rows.push(['triangles', fmt(st.triangles)]);
+    rows.push(['BVH nodes', fmt(st.bvh_nodes)]);
+    rows.push(['node tests, mean', fmt(st.mean_node_tests, 1)]);
+    rows.push(['node tests, most (red)', fmt(st.max_node_tests)]);
+    rows.push(['colour scale', 'log: blue 0, green, yellow, red most']);
   } else if (st.kind === 'iso') {
     rows.push(['level', fmt(st.level, 2)]);
     rows.push(['triangles', fmt(st.triangles)]);

@@ -1,0 +1,98 @@
+//! False colour for traversal cost: one primary ray per pixel through a binary box BVH over
+//! the scene's triangles (the `prism-accel` BVH the ray tracer's `--accel bvh` builds on),
+//! each pixel coloured by how many boxes its closest-hit walk tested, on a log scale from
+//! blue (few) through green and yellow to red (the most in the frame). The legend's range
+//! comes with the statistics; where the walk is deep the image is hot, which is where the
+//! structure costs time (silhouettes, thin geometry seen edge-on, empty space the boxes
+//! overlap).
+
+use glam::Vec2;
+use prism_accel::sphere_bvh::box_node_tests;
+use prism_accel::{Bvh, Primitives, Triangles};
+use prism_core::shape::Triangle;
+use prism_core::{Camera, HdrImage, Rgb};
+use prism_raster::RasterScene;
+use rayon::prelude::*;
+use serde_json::{Value, json};
+use std::time::Instant;
+
+/// The scene's triangles and their BVH, built once.
+pub struct CostView {
+    tris: Triangles,
+    bvh: Bvh,
+    build_ms: f64,
+}
+
+/// Blue, cyan, green, yellow, red at `t` in 0..=1.
+pub fn heat(t: f32) -> Rgb {
+    const STOPS: [Rgb; 5] = [
+        Rgb::new(0.0, 0.0, 0.6),
+        Rgb::new(0.0, 0.6, 1.0),
+        Rgb::new(0.0, 0.9, 0.1),
+        Rgb::new(1.0, 0.9, 0.0),
+        Rgb::new(1.0, 0.05, 0.0),
+    ];
+    let x = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f32;
+    let i = (x as usize).min(STOPS.len() - 2);
+    STOPS[i].lerp(STOPS[i + 1], x - i as f32)
+}
+
+impl CostView {
+    pub fn new(scene: &RasterScene) -> CostView {
+        let t = Instant::now();
+        let tris = Triangles(
+            (0..scene.triangle_count())
+                .map(|i| Triangle::from_array(scene.positions(i).map(Into::into)))
+                .collect(),
+        );
+        let bvh = Bvh::build(&tris.bounds());
+        CostView { tris, bvh, build_ms: t.elapsed().as_secs_f64() * 1e3 }
+    }
+
+    /// The node tests of every pixel's primary ray as false colour.
+    pub fn draw(&self, camera: &Camera) -> (HdrImage, Value, f64) {
+        let t = Instant::now();
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let rays = camera.ray_generator();
+        let mut tests = vec![0u32; w * h];
+        tests.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, row)| {
+            for (x, n) in row.iter_mut().enumerate() {
+                let ray = rays.generate(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), Vec2::splat(0.5), 0.5);
+                let (_, c) = box_node_tests(&self.bvh, &ray, |i, r| self.tris.intersect(i, r));
+                *n = c.node_tests.min(u32::MAX as u64) as u32;
+            }
+        });
+        let most = tests.iter().copied().max().unwrap_or(0);
+        let total: u64 = tests.iter().map(|&n| n as u64).sum();
+        let scale = ((most as f32) + 1.0).ln().max(1e-6);
+        let mut img = HdrImage::new(w, h);
+        for (p, &n) in img.pixels.iter_mut().zip(&tests) {
+            *p = heat(((n as f32) + 1.0).ln() / scale);
+        }
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let stats = json!({
+            "kind": "cost",
+            "triangles": self.tris.count(),
+            "bvh_nodes": self.bvh.nodes().len(),
+            "build_ms": self.build_ms,
+            "max_node_tests": most,
+            "mean_node_tests": total as f64 / tests.len().max(1) as f64,
+            "scale": "log",
+        });
+        (img, stats, ms)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scale_runs_blue_to_red() {
+        assert_eq!(heat(0.0), Rgb::new(0.0, 0.0, 0.6));
+        assert_eq!(heat(1.0), Rgb::new(1.0, 0.05, 0.0));
+        assert_eq!(heat(2.0), heat(1.0));
+        let mid = heat(0.5);
+        assert!(mid.y > mid.x && mid.y > mid.z, "{mid}");
+    }
+}
