@@ -275,3 +275,28 @@ async fn radiosity_wireframe_and_god_camera_from_the_page() {
     );
     assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn city_god_camera_shows_the_culled_blocks() {
+    let Some(exe) = browser_or_skip("city_god_camera_shows_the_culled_blocks") else { return };
+    let viewer = common::viewer("city", Method::Raster, 640, 360, 1);
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 800).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'raster'", 60, "a raster frame")
+        .await;
+    b.eval("document.getElementById('god').click()").await;
+    b.wait_for("prism.header.settings.god && prism.header.stats.god", 60, "a god-camera frame").await;
+    // Frustum-culled blocks in red on the canvas.
+    let red = b
+        .eval(
+            "(() => { const c = document.getElementById('view'); \
+               const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let n = 0; \
+               for (let i = 0; i < d.length; i += 4) if (d[i] > 150 && d[i + 1] < 0.45 * d[i] && d[i + 2] < 0.45 * d[i]) n++; \
+               return n; })()",
+        )
+        .await;
+    assert!(red.as_u64() > Some(1000), "{red} red pixels in the god view");
+    let culled = b.eval("prism.header.stats.god.culled_by.frustum").await;
+    assert!(culled.as_u64() > Some(100), "{culled}");
+    b.screenshot(&artefact("city_god.png")).await;
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}
