@@ -41,26 +41,34 @@ run() {
   echo "$r $(echo "$t1 - $t0" | bc -l)"
 }
 
-# measure KIND NAME LAUNCH... : median render and wall seconds over the runs.
-measure() {
-  local kind="$1" name="$2"; shift 2
-  local rs=() ws=() i
-  for i in $(seq "$runs"); do
-    read -r r w < <(run "$kind" "$@")
-    rs+=("$r"); ws+=("$w")
-  done
-  echo "$kind $name $(printf '%s\n' "${rs[@]}" | median) $(printf '%s\n' "${ws[@]}" | median)"
-}
-
 path=(render cornell --method path --width 512 --height 512 --spp 16 --seed 1 -o "$out/path.pfm")
 dvr=(volume render "$engine" --size 512x512 --turntable 8 -o "$out/dvr.png")
+mpi=(mpirun -n "$ranks" --oversubscribe "$prism")
+names=("path 1x1" "path 1x$ranks" "path ${ranks}x1" "dvr 1x1" "dvr 1x$ranks" "dvr ${ranks}x1")
+launch() {
+  case "$1" in
+    0) run path "$prism" "${path[@]}" --threads 1 ;;
+    1) run path "$prism" "${path[@]}" --threads "$ranks" ;;
+    2) run path "${mpi[@]}" "${path[@]}" --threads 1 --distributed ;;
+    3) run dvr "$prism" "${dvr[@]}" --threads 1 ;;
+    4) run dvr "$prism" "${dvr[@]}" --threads "$ranks" ;;
+    5) run dvr "${mpi[@]}" "${dvr[@]}" --threads 1 --distributed ;;
+  esac
+}
+# The layouts interleaved run by run, so that a change in the machine's load (other
+# processes) falls on all of them alike.
+declare -a rs ws
+for i in $(seq "$runs"); do
+  for k in 0 1 2 3 4 5; do
+    read -r r w < <(launch "$k")
+    rs[k]="${rs[k]:-} $r"
+    ws[k]="${ws[k]:-} $w"
+  done
+done
 rows=()
-rows+=("$(measure path "1x1" "$prism" "${path[@]}" --threads 1)")
-rows+=("$(measure path "1x$ranks" "$prism" "${path[@]}" --threads "$ranks")")
-rows+=("$(measure path "${ranks}x1" mpirun -n "$ranks" --oversubscribe "$prism" "${path[@]}" --threads 1 --distributed)")
-rows+=("$(measure dvr "1x1" "$prism" "${dvr[@]}" --threads 1)")
-rows+=("$(measure dvr "1x$ranks" "$prism" "${dvr[@]}" --threads "$ranks")")
-rows+=("$(measure dvr "${ranks}x1" mpirun -n "$ranks" --oversubscribe "$prism" "${dvr[@]}" --threads 1 --distributed)")
+for k in 0 1 2 3 4 5; do
+  rows+=("${names[k]} $(printf '%s\n' ${rs[k]} | median) $(printf '%s\n' ${ws[k]} | median)")
+done
 
 printf '%s\n' "${rows[@]}" | awk -v json="$json" -v n="$ranks" '
   { kind[NR] = $1; name[NR] = $2; r[NR] = $3; w[NR] = $4; base[$1 " " $2] = $3 }

@@ -92,6 +92,9 @@ pub fn render(
 pub struct VolumeSession {
     #[cfg(feature = "mpi")]
     cluster: prism_distributed::cluster::Cluster,
+    /// This rank's brick, cut once for every frame.
+    #[cfg(feature = "mpi")]
+    brick: Option<prism_distributed::sortlast::PreparedBrick>,
 }
 
 impl VolumeSession {
@@ -101,6 +104,7 @@ impl VolumeSession {
         #[cfg(feature = "mpi")]
         return Ok(VolumeSession {
             cluster: prism_distributed::cluster::Cluster::init().map_err(anyhow::Error::msg)?,
+            brick: None,
         });
         #[allow(unreachable_code)]
         Err(anyhow::anyhow!("--distributed: no MPI"))
@@ -113,8 +117,28 @@ impl VolumeSession {
         true
     }
 
-    /// One frame: this rank's brick ray cast on `pool`, the layers composited by binary
-    /// swap (MPI from this thread only); rank 0 gets the image, the others `None`.
+    /// Cut this rank's brick of `pv` for `settings` (on `pool`), before the frames.
+    #[allow(unused_variables)]
+    pub fn prepare(
+        &mut self,
+        pool: &rayon::ThreadPool,
+        pv: &prism_volume::render::PreparedVolume,
+        settings: &prism_volume::render::RayCastSettings,
+    ) -> Result<()> {
+        #[cfg(feature = "mpi")]
+        {
+            let (rank, size) = (self.cluster.rank(), self.cluster.size());
+            let b = pool
+                .install(|| prism_distributed::sortlast::prepare_brick(rank, size, pv, settings))
+                .map_err(|e| anyhow::anyhow!("--distributed: {e}"))?;
+            self.brick = Some(b);
+        }
+        Ok(())
+    }
+
+    /// One frame: this rank's brick (see [`VolumeSession::prepare`]) ray cast on `pool`,
+    /// the layers composited by binary swap (MPI from this thread only); rank 0 gets the
+    /// image, the others `None`.
     #[allow(unused_variables)]
     pub fn frame(
         &self,
@@ -127,10 +151,8 @@ impl VolumeSession {
         #[cfg(feature = "mpi")]
         {
             use prism_distributed::sortlast::{composite_layers, render_brick};
-            let (rank, size) = (self.cluster.rank(), self.cluster.size());
-            let layer = pool
-                .install(|| render_brick(rank, size, pv, tf, camera, settings))
-                .map_err(|e| anyhow::anyhow!("--distributed: {e}"))?;
+            let b = self.brick.as_ref().ok_or_else(|| anyhow::anyhow!("--distributed: no brick prepared"))?;
+            let layer = pool.install(|| render_brick(b, pv, tf, camera, settings));
             Ok(composite_layers(&self.cluster, layer, settings.background).output)
         }
         #[cfg(not(feature = "mpi"))]

@@ -503,7 +503,10 @@ pub fn run(args: VolumeRenderArgs) -> Result<()> {
         pool.install(|| pv.gradients().len());
     }
 
-    let session = if args.distributed { Some(crate::distributed::VolumeSession::start()?) } else { None };
+    let mut session = if args.distributed { Some(crate::distributed::VolumeSession::start()?) } else { None };
+    if let (Some(s), Renderer::Raycast(settings)) = (session.as_mut(), &renderer) {
+        s.prepare(&pool, &pv, settings)?;
+    }
     let root = session.as_ref().is_none_or(|s| s.is_root());
     let frames = args.turntable.unwrap_or(1);
     let progress = Progress::new(frames, args.quiet || !root);

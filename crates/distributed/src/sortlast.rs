@@ -64,6 +64,31 @@ pub struct BrickFrame {
     pub bytes: CompositeStats,
 }
 
+/// One rank's brick, ready to ray cast frame after frame.
+pub struct PreparedBrick {
+    pub split: KdSplit,
+    pub brick: Brick,
+    pub volume: PreparedVolume,
+}
+
+/// Cut brick `rank` of the `size`-brick split of `full` (every rank holds it) for the ray
+/// caster's `settings` (its step fixes the sample positions).
+pub fn prepare_brick(
+    rank: usize,
+    size: usize,
+    full: &PreparedVolume,
+    settings: &RayCastSettings,
+) -> Result<PreparedBrick, String> {
+    let split = KdSplit::new(full.dims(), size)?;
+    let brick = split.bricks[rank];
+    let window = brick_window(full.dims(), &brick, settings.step * full.voxel_length());
+    let volume = PreparedVolume::new(brick_volume(full.volume(), &brick)).with_sample_window(window);
+    if settings.shading.is_some() {
+        volume.gradients();
+    }
+    Ok(PreparedBrick { split, brick, volume })
+}
+
 /// One rank's brick ray cast, with what compositing needs.
 pub struct BrickLayer {
     pub brick: Brick,
@@ -73,29 +98,20 @@ pub struct BrickLayer {
     pub render_ms: f64,
 }
 
-/// Ray cast brick `rank` of the `size`-brick split of `full` (every rank holds it). Runs
-/// on rayon's current pool and calls no MPI.
+/// Ray cast a prepared brick of `full`. Runs on rayon's current pool and calls no MPI.
 pub fn render_brick(
-    rank: usize,
-    size: usize,
+    b: &PreparedBrick,
     full: &PreparedVolume,
     tf: &TransferFunction,
     camera: &Camera,
     settings: &RayCastSettings,
-) -> Result<BrickLayer, String> {
-    let split = KdSplit::new(full.dims(), size)?;
-    let brick = split.bricks[rank];
+) -> BrickLayer {
     let t = std::time::Instant::now();
-    let window = brick_window(full.dims(), &brick, settings.step * full.voxel_length());
-    let sub = PreparedVolume::new(brick_volume(full.volume(), &brick)).with_sample_window(window);
-    if settings.shading.is_some() {
-        sub.gradients();
-    }
-    let output = raycast::render(&sub, tf, camera, settings);
+    let output = raycast::render(&b.volume, tf, camera, settings);
     let render_ms = t.elapsed().as_secs_f64() * 1e3;
     let eye = full.to_voxel().transform_point3(camera.to_world.translation.into());
-    let order = split.visibility_order(eye.to_array());
-    Ok(BrickLayer { brick, output, order, render_ms })
+    let order = b.split.visibility_order(eye.to_array());
+    BrickLayer { brick: b.brick, output, order, render_ms }
 }
 
 /// Composite every rank's layer by binary swap; rank 0's frame holds the image over
@@ -122,6 +138,7 @@ pub fn render_frame<E: Exchange>(
     camera: &Camera,
     settings: &RayCastSettings,
 ) -> Result<BrickFrame, String> {
-    let layer = render_brick(e.rank(), e.size(), full, tf, camera, settings)?;
+    let brick = prepare_brick(e.rank(), e.size(), full, settings)?;
+    let layer = render_brick(&brick, full, tf, camera, settings);
     Ok(composite_layers(e, layer, settings.background))
 }
