@@ -185,7 +185,19 @@ impl Engine {
                 shared.cancel.store(false, Ordering::SeqCst);
                 g.clone()
             };
-            self.step(&st);
+            // A renderer that panics (a bug) must not take the viewer down with it: the
+            // frame is dropped with a status line, and the next change renders again.
+            let step = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.step(&st)));
+            if let Err(e) = step {
+                let why = e
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| e.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a panic".into());
+                self.rendered_generation = st.render_generation;
+                self.encoded_generation = st.encode_generation;
+                self.status(&format!("{} failed: {}", st.settings.method.name(), why.replace('\n', " ")));
+            }
         }
     }
 

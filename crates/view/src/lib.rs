@@ -3,9 +3,13 @@
 //! A local web server ([`server`], axum on tokio) serves one embedded page and a WebSocket.
 //! The page sends camera moves and settings as JSON ([`protocol`]); one render thread
 //! ([`engine`]) renders on every core with the existing renderers ([`tracer`]: raycast,
-//! Whitted and path tracing as progressive passes; [`rasterize`]: the z-buffer with its
-//! culling stages, and the BSP painter) and publishes each frame once, compressed
-//! ([`encode`]) with its statistics ([`frame`]), to every client. The browser only displays.
+//! Whitted, path, bdpt and SPPM as progressive passes; [`rasterize`]: the z-buffer with its
+//! culling stages, and the BSP painter; [`radiosity`]: a solution walked through with the
+//! rasterizer; [`volume`] and [`iso`]: the volume renderers) and publishes each frame once,
+//! compressed ([`encode`]) with its statistics ([`frame`]), to every client. The browser
+//! only displays. Views that show the technique: the [`god`] camera, hierarchy [`cells`],
+//! traversal [`cost`]; [`lines`] draws over frames; [`save`] writes EXR, cameras and
+//! transfer functions.
 //!
 //! Start one with [`start`]; the `prism` CLI loads the scene and hands it over.
 

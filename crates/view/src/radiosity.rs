@@ -266,7 +266,7 @@ pub fn raster_scene(mesh: &Mesh, camera: &Camera, background: Rgb, bounds: Aabb)
     }
 }
 
-/// The statistics the page shows while a solve runs.
+/// The status line the page shows while a solve runs.
 pub fn solving_message(scene: &Scene, refine: u32) -> String {
     let round = if refine > 0 { format!(" with {refine} adaptive rounds") } else { String::new() };
     format!("solving radiosity for {}{round} (form factors first; this takes seconds)", scene.name)
