@@ -14,8 +14,9 @@ use std::time::Instant;
 
 #[derive(Args, Debug)]
 pub struct BenchPathArgs {
-    #[arg(long, default_value_t = 256)]
-    pub size: u32,
+    /// Image width and height (default 256; with `--scene`, the scene's own size).
+    #[arg(long)]
+    pub size: Option<u32>,
     #[arg(long, default_value_t = 64)]
     pub spp: u32,
     #[arg(long, default_value_t = 8)]
@@ -27,6 +28,10 @@ pub struct BenchPathArgs {
     pub sampler: SamplerArg,
     #[arg(long)]
     pub json: bool,
+    /// Render this scene (a file or a built-in) instead of Mitsuba's Cornell box, at its own
+    /// size unless `--size` is given; the relMSE column then reads `n/a`.
+    #[arg(long)]
+    pub scene: Option<String>,
     /// Trace with the wavefront core (paths in batches, SIMD shading) instead of the scalar
     /// one; with `--json` the row says which core ran.
     #[arg(long)]
@@ -55,18 +60,25 @@ pub fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
 
 pub fn run(args: BenchPathArgs) -> Result<()> {
     if let Some(budget) = args.equal_time {
-        return crate::bench_equal_time::run(budget, args.size, args.json);
+        return crate::bench_equal_time::run(budget, args.size.unwrap_or(256), args.json);
     }
-    let mut scene = prism_scene::builtin::cornell();
-    scene.camera.width = args.size;
-    scene.camera.height = args.size;
+    let mut scene = match &args.scene {
+        Some(name) => crate::scene_arg::load(name)?,
+        None => prism_scene::builtin::cornell(),
+    };
+    if let Some(size) = args.size.or(args.scene.is_none().then_some(256)) {
+        scene.camera.width = size;
+        scene.camera.height = size;
+    }
+    let (width, height) = (scene.camera.width, scene.camera.height);
     let renderer = Renderer::new(&scene, AccelKind::Bvh);
     let mut times = Vec::new();
     let mut errors = Vec::new();
     let reference =
         prism_core::test_data::workspace_root().join("../shared/peers/refs/cornell_mitsuba_4096spp.exr");
-    let reference =
-        prism_core::image_io::read_image(&reference).ok().filter(|r| r.width == args.size as usize);
+    let reference = prism_core::image_io::read_image(&reference)
+        .ok()
+        .filter(|r| args.scene.is_none() && r.width == width as usize);
     for k in 0..args.repeats.max(1) {
         let opts = RendererOptions {
             method: Method::Path,
@@ -93,7 +105,7 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
     let mut sorted = times.clone();
     sorted.sort_by(|a, b| a.total_cmp(b));
     let median = sorted[sorted.len() / 2];
-    let samples = (args.size as f64).powi(2) * args.spp as f64;
+    let samples = width as f64 * height as f64 * args.spp as f64;
     let msps = samples / median / 1e6;
     let err = if errors.is_empty() { None } else { Some(errors.iter().sum::<f64>() / errors.len() as f64) };
     let threads = rayon::current_num_threads();
@@ -103,10 +115,11 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
         (true, Some(_)) => "scalar (fallback)",
     };
     let ns_per_sample = median * threads as f64 * 1e9 / samples;
+    let scene_name = if args.scene.is_some() { scene.name.as_str() } else { "cornell" };
     if args.json {
         println!(
             "{}",
-            json!({"bench": "path", "scene": "cornell", "size": args.size, "spp": args.spp, "max_depth": args.max_depth,
+            json!({"bench": "path", "scene": scene_name, "size": width, "height": height, "spp": args.spp, "max_depth": args.max_depth,
                 "threads": threads, "repeats": args.repeats, "sampler": format!("{:?}", args.sampler).to_lowercase(), "seconds_median": median, "times_s": times,
                 "msamples_per_s": msps, "relmse_vs_mitsuba_4096spp": err, "core": core,
                 "ns_per_sample_per_core": ns_per_sample, "simd": SIMD})
@@ -114,8 +127,8 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
         return Ok(());
     }
     println!(
-        "path tracing, Mitsuba's Cornell box, {0}x{0}, {1} spp, depth {2}, {threads} threads, {3:?} sampler, {core} core ({SIMD})",
-        args.size, args.spp, args.max_depth, args.sampler
+        "path tracing, {scene_name}, {width}x{height}, {0} spp, depth {1}, {threads} threads, {2:?} sampler, {core} core ({SIMD})",
+        args.spp, args.max_depth, args.sampler
     );
     let mut t =
         Table::new(&["seconds (median)", "Msamples/s", "ns/sample/core", "relMSE vs Mitsuba 4096 spp"]);
