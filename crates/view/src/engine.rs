@@ -91,6 +91,8 @@ pub struct Engine {
     cost: Option<crate::cost::CostView>,
     volume: Option<VolumeTarget>,
     iso: Option<crate::iso::IsoView>,
+    /// The clip box of the volume drawn and its cropped grid (`None`: the whole volume).
+    clipped: ([f32; 6], Option<prism_volume::render::PreparedVolume>),
     acc: Option<Accumulation>,
     acc_generation: u64,
     preview_shown: bool,
@@ -133,6 +135,7 @@ impl Engine {
             cost: None,
             volume,
             iso: None,
+            clipped: (crate::clip::NONE, None),
             acc: None,
             acc_generation: u64::MAX,
             preview_shown: false,
@@ -278,10 +281,15 @@ impl Engine {
                         }
                     },
                 };
+                if self.clipped.0 != s.clip {
+                    self.clipped = (s.clip, crate::clip::clipped(&v.volume, &s.clip));
+                    self.iso = None;
+                }
+                let pv = self.clipped.1.as_ref().unwrap_or(&v.volume);
                 let (image, stats, ms) = if s.method == Method::Iso {
                     if self.iso.as_ref().is_none_or(|i| i.level() != s.iso) {
                         self.iso = None;
-                        match crate::iso::IsoView::extract(v, s.iso, &camera) {
+                        match crate::iso::IsoView::extract(pv, s.iso, &camera) {
                             Ok(i) => self.iso = Some(i),
                             Err(e) => {
                                 self.rendered_generation = st.render_generation;
@@ -298,7 +306,7 @@ impl Engine {
                         }
                     }
                 } else {
-                    v.draw(s.method, &tf, &camera)
+                    crate::volume::draw_prepared(pv, s.method, &tf, &camera)
                 };
                 self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer =
                     Some(tf.to_toml_string());

@@ -1,14 +1,15 @@
 //! Volumes as an isosurface: marching cubes (`prism volume iso`'s extraction) at the page's
-//! level, the mesh rasterized with a headlight. A new level extracts again (milliseconds for
-//! small volumes, about a second for 256^3); a moved camera only draws again.
+//! level, the mesh rasterized with a headlight. A new level (or clip box) extracts again
+//! (milliseconds for small volumes, about a second for 256^3); a moved camera only draws
+//! again.
 
 use crate::radiosity::raster_scene;
-use crate::volume::VolumeTarget;
 use glam::Vec3;
 use prism_core::{Camera, HdrImage, Rgb};
 use prism_raster::{RasterOptions, RasterScene, Shading};
 use prism_scene::{Light, Material};
 use prism_volume::iso::{IsoOptions, extract_any};
+use prism_volume::render::PreparedVolume;
 use prism_volume::transfer::TransferFunction;
 use serde_json::{Value, json};
 use std::time::Instant;
@@ -47,11 +48,11 @@ impl IsoView {
     }
 
     /// Extract the surface at `level`.
-    pub fn extract(v: &VolumeTarget, level: f32, camera: &Camera) -> Result<IsoView, String> {
+    pub fn extract(pv: &PreparedVolume, level: f32, camera: &Camera) -> Result<IsoView, String> {
         let t = Instant::now();
         let surface =
-            extract_any(v.volume.volume(), &[level], &IsoOptions::default()).map_err(|e| e.to_string())?;
-        let mut scene = raster_scene(&surface.mesh, camera, Rgb::ZERO, v.bounds());
+            extract_any(pv.volume(), &[level], &IsoOptions::default()).map_err(|e| e.to_string())?;
+        let mut scene = raster_scene(&surface.mesh, camera, Rgb::ZERO, pv.world_bounds());
         for v in &mut scene.vertices {
             v.color = Rgb::ONE;
         }

@@ -17,6 +17,7 @@ pub mod access;
 pub mod bench;
 pub mod camera;
 pub mod cells;
+pub mod clip;
 pub mod cost;
 pub mod encode;
 pub mod engine;
@@ -119,6 +120,7 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
         god: false,
         cells: 0,
         iso: 0.0,
+        clip: clip::NONE,
         wireframe: false,
         refine: 0,
         step: 0,
@@ -218,6 +220,7 @@ fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
         god: false,
         cells: 0,
         iso: 0.5 * (v.volume.value_range().0 + v.volume.value_range().1),
+        clip: clip::NONE,
         wireframe: false,
         refine: 0,
         step: 0,

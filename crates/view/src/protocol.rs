@@ -188,6 +188,9 @@ pub struct SettingsChange {
     pub cells: Option<u32>,
     /// Volumes: the isosurface level of the `iso` method (in the volume's values).
     pub iso: Option<f32>,
+    /// Volumes: the box kept, per axis the share of the grid from its first sample (0) to its
+    /// last (1): `[x0, x1, y0, y1, z0, z1]`.
+    pub clip: Option<[f32; 6]>,
     /// Radiosity: patches and elements drawn as a wireframe over the solution.
     pub wireframe: Option<bool>,
     /// Radiosity: rounds of adaptive subdivision (0 to [`MAX_REFINE`]); a change solves again.
@@ -365,6 +368,17 @@ fn validate_settings(s: &SettingsChange) -> Result<(), String> {
     {
         return Err(format!("iso {v}: the level must be finite and within {MAX_COORDINATE}"));
     }
+    if let Some(c) = s.clip {
+        for a in 0..3 {
+            let (lo, hi) = (c[2 * a], c[2 * a + 1]);
+            if !(0.0..=1.0).contains(&lo) || !(0.0..=1.0).contains(&hi) || lo >= hi {
+                return Err(format!(
+                    "clip {:?}: each axis needs 0 <= start < end <= 1, not {lo} to {hi}",
+                    ["x", "y", "z"][a]
+                ));
+            }
+        }
+    }
     if let Some(d) = s.cells
         && d > MAX_CELL_DEPTH
     {
@@ -424,6 +438,9 @@ mod tests {
             (r#"{"type":"settings","god":1}"#, "invalid type"),
             (r#"{"type":"settings","cells":33}"#, "cells 33"),
             (r#"{"type":"settings","iso":1e30}"#, "iso"),
+            (r#"{"type":"settings","clip":[0,1,0.6,0.4,0,1]}"#, "clip \"y\""),
+            (r#"{"type":"settings","clip":[0,1,0,1,0,2]}"#, "clip \"z\""),
+            (r#"{"type":"settings","clip":[0,1,0,1]}"#, "invalid length"),
             (r#"{"type":"settings","iso":"half"}"#, "invalid type"),
             (r#"{"type":"settings","path":"/etc/passwd"}"#, "unknown field"),
             (r#"{"type":"camera","eye":[0,0,0],"target":[0,0,0],"up":[0,1,0]}"#, "same point"),

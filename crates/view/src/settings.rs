@@ -29,6 +29,8 @@ pub struct Settings {
     pub cells: u32,
     /// Volumes: the `iso` method's level.
     pub iso: f32,
+    /// Volumes: the box kept (see [`crate::clip`]).
+    pub clip: [f32; 6],
     /// Radiosity: the patches and elements over the image.
     pub wireframe: bool,
     /// Radiosity: rounds of adaptive subdivision the solve makes.
@@ -55,6 +57,7 @@ impl Default for Settings {
             god: false,
             cells: 0,
             iso: 0.0,
+            clip: crate::clip::NONE,
             wireframe: false,
             refine: 0,
             step: 0,
@@ -81,7 +84,7 @@ impl Settings {
         }
         set!(
             method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height, god,
-            cells, iso, wireframe, refine, step
+            cells, iso, clip, wireframe, refine, step
         );
         let render_same = Settings {
             exposure: before.exposure,
@@ -175,6 +178,7 @@ mod tests {
             god: false,
             cells: 0,
             iso: 0.0,
+            clip: crate::clip::NONE,
             wireframe: false,
             refine: 0,
             step: 0,

@@ -65,38 +65,41 @@ impl VolumeTarget {
 
     /// One frame with `method`; the statistics as the header's `stats`.
     pub fn draw(&self, method: Method, tf: &TransferFunction, camera: &Camera) -> (HdrImage, Value, f64) {
-        let pv = &self.volume;
-        let shaded = RayCastSettings { shading: Some(Shading::default()), ..Default::default() };
-        let out = match method {
-            Method::Mip => {
-                raycast::render(pv, tf, camera, &RayCastSettings { mode: Mode::Mip, ..Default::default() })
-            }
-            Method::ShearWarp => shear_warp::render(pv, tf, camera, &ShearWarpSettings::default()),
-            Method::Splat => splat::render(pv, tf, camera, &SplatSettings::default()),
-            Method::SlicesAxis => slices::render(
-                pv,
-                tf,
-                camera,
-                &SliceSettings::default().with_orientation(SliceOrientation::Axis),
-            ),
-            Method::SlicesView => slices::render(
-                pv,
-                tf,
-                camera,
-                &SliceSettings::default().with_orientation(SliceOrientation::View),
-            ),
-            _ => raycast::render(pv, tf, camera, &shaded),
-        };
-        let s = &out.stats;
-        let stats = json!({
-            "kind": "volume",
-            "rays": s.rays,
-            "samples": s.samples,
-            "skipped_empty": s.skipped_empty,
-            "skipped_early": s.skipped_early,
-            "terminated_early": s.terminated_early,
-            "transfer": tf.name,
-        });
-        (out.image, stats, s.millis)
+        draw_prepared(&self.volume, method, tf, camera)
     }
+}
+
+/// One frame of `pv` (the volume, or a clipped part of it) with `method`.
+pub fn draw_prepared(
+    pv: &PreparedVolume,
+    method: Method,
+    tf: &TransferFunction,
+    camera: &Camera,
+) -> (HdrImage, Value, f64) {
+    let shaded = RayCastSettings { shading: Some(Shading::default()), ..Default::default() };
+    let out = match method {
+        Method::Mip => {
+            raycast::render(pv, tf, camera, &RayCastSettings { mode: Mode::Mip, ..Default::default() })
+        }
+        Method::ShearWarp => shear_warp::render(pv, tf, camera, &ShearWarpSettings::default()),
+        Method::Splat => splat::render(pv, tf, camera, &SplatSettings::default()),
+        Method::SlicesAxis => {
+            slices::render(pv, tf, camera, &SliceSettings::default().with_orientation(SliceOrientation::Axis))
+        }
+        Method::SlicesView => {
+            slices::render(pv, tf, camera, &SliceSettings::default().with_orientation(SliceOrientation::View))
+        }
+        _ => raycast::render(pv, tf, camera, &shaded),
+    };
+    let s = &out.stats;
+    let stats = json!({
+        "kind": "volume",
+        "rays": s.rays,
+        "samples": s.samples,
+        "skipped_empty": s.skipped_empty,
+        "skipped_early": s.skipped_early,
+        "terminated_early": s.terminated_early,
+        "transfer": tf.name,
+    });
+    (out.image, stats, s.millis)
 }

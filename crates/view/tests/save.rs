@@ -133,3 +133,43 @@ async fn the_isosurface_follows_its_level() {
     assert_eq!(h["stats"]["triangles"], 0);
     assert_eq!(covered(&img), 0.0);
 }
+
+/// A clip box cuts the volume: half the ball along x leaves about half the isosurface's
+/// triangles and a smaller picture for every volume method; the whole box is the volume again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_clip_box_cuts_the_volume_for_every_method() {
+    let o = prism_view::Options {
+        width: Some(96),
+        height: Some(96),
+        method: Some(Method::Iso),
+        ..Default::default()
+    };
+    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o).expect("starts");
+    let mut s = connect(&viewer.ws_url()).await;
+    send(&mut s, &json!({"type": "settings", "iso": 60.0, "format": "png"})).await;
+    let (h, whole) = next_frame(&mut s, |h| h["stats"]["level"] == 60.0 && h["format"] == "png").await;
+    let all = h["stats"]["triangles"].as_f64().unwrap_or(0.0);
+    let half = json!([0.0, 0.5, 0.0, 1.0, 0.0, 1.0]);
+    send(&mut s, &json!({"type": "settings", "clip": half})).await;
+    let (h, cut) = next_frame(&mut s, |h| h["settings"]["clip"][1] == 0.5).await;
+    let part = h["stats"]["triangles"].as_f64().unwrap_or(0.0) / all;
+    // (The cut face is open: marching cubes closes nothing at the grid's edge.)
+    assert!((0.4..0.65).contains(&part), "{part} of the triangles left");
+    assert!(common::ws::differing(&whole, &cut) > 500);
+    for method in ["dvr", "mip", "shear_warp", "splat", "slices_axis", "slices_view"] {
+        send(&mut s, &json!({"type": "settings", "method": method, "clip": prism_view::clip::NONE})).await;
+        let (_, full) =
+            next_frame(&mut s, |h| h["method"] == method && h["settings"]["clip"][1] == 1.0).await;
+        send(&mut s, &json!({"type": "settings", "clip": half})).await;
+        let (_, cut) = next_frame(&mut s, |h| h["method"] == method && h["settings"]["clip"][1] == 0.5).await;
+        let lit = |img: &image::RgbImage| img.pixels().filter(|p| p.0.iter().any(|&c| c > 8)).count();
+        assert!(
+            lit(&cut) < lit(&full) && lit(&cut) > 0,
+            "{method}: {} lit pixels clipped, {} whole",
+            lit(&cut),
+            lit(&full)
+        );
+    }
+    send(&mut s, &json!({"type": "settings", "clip": [0.5, 0.5, 0.0, 1.0, 0.0, 1.0]})).await;
+    assert_eq!(next_text(&mut s).await["type"], "error");
+}

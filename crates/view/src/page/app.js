@@ -224,6 +224,7 @@ function showCamera(p) {
 
 // ---- settings ----
 const cullIds = ['pvs', 'portals', 'frustum', 'detail', 'hzb', 'backface'];
+const clipIds = ['clip_x0', 'clip_x1', 'clip_y0', 'clip_y1', 'clip_z0', 'clip_z1'];
 
 function showSettings(s) {
   state.settings = s;
@@ -237,6 +238,7 @@ function showSettings(s) {
   $('radiosity').classList.toggle('hidden', s.method !== 'radiosity');
   $('god').checked = !!s.god;
   $('iso_row').classList.toggle('hidden', s.method !== 'iso');
+  clipIds.forEach((id, i) => { if (document.activeElement !== $(id)) $(id).value = s.clip[i]; });
   if (document.activeElement !== $('iso')) $('iso').value = s.iso;
   $('iso_out').textContent = fmt(s.iso, 2);
   if (document.activeElement !== $('cells')) $('cells').value = s.cells;
@@ -260,6 +262,15 @@ function bindSettings() {
   on('wireframe', () => ({ wireframe: $('wireframe').checked }));
   on('god', () => ({ god: $('god').checked }));
   on('cells', () => ({ cells: number('cells') }));
+  // A clip box: each axis's start below its end (the server refuses the others).
+  for (const [i, id] of clipIds.entries()) {
+    $(id).addEventListener('input', () => {
+      const c = clipIds.map((k) => number(k));
+      const a = i - (i % 2);
+      if (c[a] >= c[a + 1]) { if (i % 2) c[i] = Math.min(1, c[a] + 0.01); else c[i] = Math.max(0, c[a + 1] - 0.01); $(id).value = c[i]; }
+      send({ type: 'settings', clip: c });
+    });
+  }
   $('iso').addEventListener('input', () => {
     $('iso_out').textContent = fmt(number('iso'), 2);
     send({ type: 'settings', iso: number('iso') });
