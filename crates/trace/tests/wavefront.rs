@@ -113,6 +113,37 @@ fn environment_map_equals_the_scalar_core() {
     assert!(relmse(&wave, &scalar) < 1e-6, "relMSE {}", relmse(&wave, &scalar));
 }
 
+/// The white furnace on the wavefront core: a ball that loses no energy (Lambertian of
+/// albedo 1, a mirror, glass) in a uniform white background is invisible, and under an
+/// environment map of the same radiance too (its light samples MIS-weighted against the
+/// BSDF's), a closed form independent of the scalar core.
+#[test]
+fn white_furnace_on_the_wavefront_core() {
+    use glam::{Affine3A, Vec3};
+    use prism_scene::{Material, Shape};
+    let white = |m: Material| Material { diffuse: prism_scene::ColorSource::constant(Rgb::ZERO), ..m };
+    let cases = [
+        ("diffuse", Material::diffuse("d", Rgb::ONE)),
+        ("mirror", white(Material { mirror: Rgb::ONE, ..Default::default() })),
+        ("glass", white(Material { transparency: 1.0, ior: 1.5, ..Default::default() })),
+    ];
+    for (name, m) in cases {
+        for env in [false, true] {
+            let mut s = common::empty(0.5, 12);
+            let id = s.add_material(m.clone());
+            s.add_object("ball", Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, id, Affine3A::IDENTITY);
+            if env {
+                let sky = HdrImage::from_fn(16, 8, |_, _| Rgb::splat(0.5));
+                s.settings.environment = Some((std::sync::Arc::new(sky), 2.0));
+                s.settings.background = Rgb::ZERO;
+            }
+            let img = render(&s, &wavefront(path_opts(256, 2, Filter::Box, 200)));
+            let mean = img.mean();
+            assert!((mean - Rgb::ONE).abs().max_element() < 0.01, "{name} (env {env}): mean {mean}");
+        }
+    }
+}
+
 /// Scenes with media or adaptive sampling fall back, by name.
 #[test]
 fn unsupported_scenes_fall_back_with_the_reason() {
