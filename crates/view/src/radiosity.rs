@@ -58,6 +58,10 @@ pub struct RadiosityView {
     patch_edges: Vec<[Vec3; 2]>,
 }
 
+/// The most elements the viewer solves (the Cornell box has 7,296 at the default sizes; a
+/// solve grows with elements times shots, and the page waits for it).
+pub const MAX_ELEMENTS: f64 = 200_000.0;
+
 /// Shots after which a snapshot is kept: 1 to 4, then 1 and 1.5 times each power of two.
 fn keeps(shot: usize) -> bool {
     shot <= 4 || shot.is_power_of_two() || (shot % 3 == 0 && (shot / 3).is_power_of_two())
@@ -76,6 +80,18 @@ impl RadiosityView {
     /// Solve `scene`; `keep_going` is asked after every shot (false: stop, `Ok(None)`).
     pub fn solve(scene: &Scene, refine: u32, keep_going: &dyn Fn() -> bool) -> Result<Option<Self>, String> {
         let t = Instant::now();
+        let input = prism_radiosity::scene_surfaces(scene, &Default::default()).map_err(|e| e.to_string())?;
+        let bound = prism_radiosity::hierarchy::element_bound(
+            &input,
+            prism_radiosity::pipeline::default_sizes(&input),
+        );
+        if bound > MAX_ELEMENTS {
+            return Err(format!(
+                "{} would make up to {bound:.0} elements, more than the viewer solves ({MAX_ELEMENTS}); use prism radiosity with larger --patch-size and --element-size",
+                scene.name
+            ));
+        }
+        drop(input);
         let mut snapshots: Vec<Snapshot> = Vec::new();
         let mut round_nodes = usize::MAX;
         let mut stopped = false;

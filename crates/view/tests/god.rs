@@ -155,3 +155,22 @@ async fn traversal_cost_is_false_colour_that_follows_the_view() {
     let sky = h2["stats"]["mean_node_tests"].as_f64().unwrap_or(f64::MAX);
     assert!(sky < 0.7 * mean, "the sky costs {sky} tests a pixel, the street {mean}");
 }
+
+/// Radiosity on the 1.27M-triangle city is refused with a status line (it would take hours),
+/// and the viewer goes on serving the rasterizer.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn radiosity_on_the_city_is_refused_and_the_viewer_goes_on() {
+    let viewer = common::viewer("city", Method::Raster, 96, 54, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    next_frame(&mut s, |h| h["method"] == "raster").await;
+    send(&mut s, &json!({"type": "settings", "method": "radiosity"})).await;
+    let (h, _) = common::ws::next_binary(&mut s, "status", |h| {
+        h["message"].as_str().is_some_and(|m| m.starts_with("radiosity failed"))
+    })
+    .await;
+    let m = h["message"].as_str().unwrap_or_default();
+    assert!(m.contains("more than the viewer solves") && !m.contains('\n'), "{m}");
+    send(&mut s, &json!({"type": "settings", "method": "raster", "width": 80})).await;
+    let (h, _) = next_frame(&mut s, |h| h["method"] == "raster" && h["width"] == 80).await;
+    assert!(h["stats"]["objects_drawn"].as_u64() > Some(0), "{h}");
+}
