@@ -46,6 +46,15 @@ pub struct BenchPathArgs {
 /// it is compiled).
 const SIMD: &str = if cfg!(target_feature = "avx") { "avx" } else { "sse" };
 
+/// Which copy of the wavefront core's Lambertian kernel this CPU runs.
+fn kernel_isa() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return "avx2";
+    }
+    "baseline"
+}
+
 /// relMSE as `../shared/peers/image_diff.py` defines it.
 pub fn relmse(a: &HdrImage, b: &HdrImage) -> f64 {
     let mut s = 0.0;
@@ -122,13 +131,16 @@ pub fn run(args: BenchPathArgs) -> Result<()> {
             json!({"bench": "path", "scene": scene_name, "size": width, "height": height, "spp": args.spp, "max_depth": args.max_depth,
                 "threads": threads, "repeats": args.repeats, "sampler": format!("{:?}", args.sampler).to_lowercase(), "seconds_median": median, "times_s": times,
                 "msamples_per_s": msps, "relmse_vs_mitsuba_4096spp": err, "core": core,
-                "ns_per_sample_per_core": ns_per_sample, "simd": SIMD})
+                "ns_per_sample_per_core": ns_per_sample, "simd": SIMD, "kernel": kernel_isa()})
         );
         return Ok(());
     }
     println!(
-        "path tracing, {scene_name}, {width}x{height}, {0} spp, depth {1}, {threads} threads, {2:?} sampler, {core} core ({SIMD})",
-        args.spp, args.max_depth, args.sampler
+        "path tracing, {scene_name}, {width}x{height}, {0} spp, depth {1}, {threads} threads, {2:?} sampler, {core} core ({SIMD} lanes, {3} kernel)",
+        args.spp,
+        args.max_depth,
+        args.sampler,
+        kernel_isa()
     );
     let mut t =
         Table::new(&["seconds (median)", "Msamples/s", "ns/sample/core", "relMSE vs Mitsuba 4096 spp"]);
