@@ -300,3 +300,54 @@ async fn city_god_camera_shows_the_culled_blocks() {
     b.screenshot(&artefact("city_god.png")).await;
     assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn volume_isosurface_slider_and_clip_sliders() {
+    let Some(exe) = browser_or_skip("volume_isosurface_slider_and_clip_sliders") else { return };
+    let o = prism_view::Options { width: Some(192), height: Some(192), ..Default::default() };
+    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
+        .expect("the viewer starts");
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
+        .await;
+    let set = |id: &str, v: f64, ev: &str| {
+        format!(
+            "(() => {{ const e = document.getElementById('{id}'); e.value = {v}; e.dispatchEvent(new Event('{ev}')); }})()"
+        )
+    };
+    b.eval(&set("method", 0.0, "change").replace("e.value = 0", "e.value = 'iso'")).await;
+    b.wait_for("prism.header.stats.kind === 'iso'", 30, "an isosurface frame").await;
+    assert_eq!(b.eval("document.getElementById('iso_row').classList.contains('hidden')").await, false);
+    let mid = b.eval(CANVAS).await;
+    b.eval(&set("iso", 200.0, "input")).await;
+    b.wait_for("Math.abs(prism.header.stats.level - 200) < 0.5", 30, "the isosurface at 200").await;
+    let small = b.eval(CANVAS).await;
+    assert!(difference(&mid, &small) > 0.05, "the isosurface level hardly changed the frame");
+    b.eval(&set("clip_x1", 0.5, "input")).await;
+    b.wait_for("prism.header.settings.clip[1] === 0.5", 30, "a clipped frame").await;
+    let clipped = b.eval(CANVAS).await;
+    assert!(difference(&small, &clipped) > 0.01, "the clip box hardly changed the frame");
+    b.screenshot(&artefact("volume_iso_clipped.png")).await;
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cells_and_traversal_cost_from_the_page() {
+    let Some(exe) = browser_or_skip("cells_and_traversal_cost_from_the_page") else { return };
+    let viewer = common::viewer("rooms", Method::Raster, 256, 144, 1);
+    let mut b = Browser::open(&exe, &viewer.url, 1100, 800).await;
+    b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'raster'", 60, "a raster frame")
+        .await;
+    let plain = b.eval(CANVAS).await;
+    b.eval("(() => { const e = document.getElementById('cells'); e.value = 4; e.dispatchEvent(new Event('change')); })()")
+        .await;
+    b.wait_for("prism.header.stats.cells && prism.header.stats.cells.depth === 4", 30, "a frame with cells")
+        .await;
+    assert!(difference(&plain, &b.eval(CANVAS).await) > 0.005, "the cells changed nothing");
+    b.eval("(() => { const s = document.getElementById('method'); s.value = 'cost'; s.dispatchEvent(new Event('change')); })()").await;
+    b.wait_for("prism.header.stats.kind === 'cost'", 60, "a traversal-cost frame").await;
+    let text = b.eval("document.getElementById('stats').textContent").await;
+    assert!(text.as_str().is_some_and(|t| t.contains("node tests, mean")), "{text}");
+    b.screenshot(&artefact("rooms_cost.png")).await;
+    assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
+}
