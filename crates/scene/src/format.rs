@@ -540,6 +540,7 @@ impl Builder<'_> {
             two_sided: m.two_sided.unwrap_or(d.two_sided),
             bxdf: None,
             normal_map: None,
+            alpha: None,
         };
         let what = format!("materials.{name}");
         self.finite(

@@ -17,7 +17,7 @@ pub mod texture;
 pub use error::{Result, SceneError};
 pub use imported::Imported;
 pub use light::Light;
-pub use material::{Bxdf, Coat, ColorSource, Material, NormalMap, Roughness};
+pub use material::{Alpha, Bxdf, Coat, ColorSource, Material, NormalMap, Roughness};
 pub use texture::Texture;
 pub mod builtin;
 pub mod format;

@@ -55,6 +55,18 @@ pub struct Material {
     pub bxdf: Option<Bxdf>,
     /// Bump or normal mapping: the shading normal bent by a texture (on mesh triangles).
     pub normal_map: Option<NormalMap>,
+    /// A cut-out: where the surface is there at all (leaves, fences). `None` is opaque.
+    pub alpha: Option<Alpha>,
+}
+
+/// Opacity for cut-outs (pbrt-v4's shape `alpha`, Mitsuba 3's `mask`): `value` times the
+/// first channel of `texture` (if any). Where it is 0 rays pass through the surface, where
+/// it is 1 they hit it, and in between they hit it with that probability, decided by a hash
+/// of the ray so that images do not depend on threads (pbrt-v4's stochastic alpha).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Alpha {
+    pub value: f32,
+    pub texture: Option<u32>,
 }
 
 /// How a material bends its shading normal by a texture: the detail a mesh lacks, lit as if
@@ -175,6 +187,7 @@ impl Default for Material {
             two_sided: true,
             bxdf: None,
             normal_map: None,
+            alpha: None,
         }
     }
 }

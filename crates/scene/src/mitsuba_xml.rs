@@ -64,7 +64,7 @@ use crate::format::MAX_RESOLUTION;
 use crate::pbrt::envmap;
 use crate::pbrt::spectrum::{self, Piecewise};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{Bxdf, ColorSource, Light, Material, NormalMap, Roughness, Texture};
+use crate::{Alpha, Bxdf, ColorSource, Light, Material, NormalMap, Roughness, Texture};
 use glam::{Affine3A, DMat3, DMat4, DVec3, DVec4, Vec2, Vec3};
 use prism_core::shape::{Cylinder, InsideTest};
 use prism_core::{Aperture, Camera, CameraKind, Filter, Mesh, Rgb};
@@ -1065,6 +1065,7 @@ impl Loader {
                 Material { diffuse: self.color_source(d, &p, "reflectance", Rgb::splat(0.5))?, ..base }
             }
             "bumpmap" | "normalmap" => return self.normal_mapped(d, &p, name),
+            "mask" => return self.masked(d, &p, name),
             "null" => {
                 // Index-matched and clear: light crosses it unchanged (it only bounds media).
                 self.no_children(d, &p)?;
@@ -1171,7 +1172,7 @@ impl Loader {
             other => {
                 return Err(d.err(
                     n,
-                    format!("bsdf \"{other}\" is not supported (diffuse, null, bumpmap, normalmap, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
+                    format!("bsdf \"{other}\" is not supported (diffuse, null, bumpmap, normalmap, mask, twosided, blendbsdf, conductor, roughconductor, dielectric, roughdielectric, plastic, roughplastic)"),
                 ));
             }
         };
@@ -1194,6 +1195,7 @@ impl Loader {
     fn textured(&self, m: &Material) -> bool {
         m.diffuse.texture.is_some()
             || m.normal_map.is_some()
+            || m.alpha.is_some_and(|a| a.texture.is_some())
             || match m.bxdf {
                 Some(Bxdf::Mix { a, b, .. }) => {
                     [a, b].iter().any(|&i| self.textured(&self.scene.materials[i as usize]))
@@ -1251,25 +1253,71 @@ impl Loader {
             return Err(d.err(p.node, "bump or normal maps inside one another are not supported"));
         }
         m.normal_map = Some(if bump {
-            let grey = match &self.scene.textures[texture as usize] {
-                Texture::Image { path, image, .. } => {
-                    let mut g = (**image).clone();
-                    for px in &mut g.pixels {
-                        *px = Rgb::splat(0.2126 * px.x + 0.7152 * px.y + 0.0722 * px.z);
-                    }
-                    Texture::image(path.clone(), Arc::new(g))
-                }
-                Texture::Checker { a, b, scale } => {
-                    let l = |c: &Rgb| Rgb::splat(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z);
-                    Texture::Checker { a: l(a), b: l(b), scale: *scale }
-                }
-                other => other.clone(),
-            };
-            self.scene.textures.push(grey);
-            NormalMap::Bump { texture: self.scene.textures.len() as u32 - 1, scale: scale as f32 }
+            NormalMap::Bump { texture: self.grey_copy(texture), scale: scale as f32 }
         } else {
             NormalMap::Tangent { texture }
         });
+        Ok(m)
+    }
+
+    /// A grey copy of texture `t`, its luminance in every channel: what Mitsuba's `eval_1`
+    /// reads from a colour texture, where Prism's float uses read the first channel.
+    fn grey_copy(&mut self, t: u32) -> u32 {
+        let l = |c: &Rgb| Rgb::splat(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z);
+        let grey = match &self.scene.textures[t as usize] {
+            Texture::Image { path, image, .. } => {
+                let mut g = (**image).clone();
+                g.pixels.iter_mut().for_each(|px| *px = l(px));
+                Texture::image(path.clone(), Arc::new(g))
+            }
+            Texture::Checker { a, b, scale } => Texture::Checker { a: l(a), b: l(b), scale: *scale },
+            other => other.clone(),
+        };
+        self.scene.textures.push(grey);
+        self.scene.textures.len() as u32 - 1
+    }
+
+    /// `mask` (an `opacity` float or texture) around one nested or referenced BSDF: that BSDF
+    /// cut out ([`crate::Alpha`]): rays pass through with probability 1 - opacity, as
+    /// Mitsuba's mask blends its BSDF with a null one.
+    fn masked(&mut self, d: &Doc, p: &Plugin, name: &str) -> Result<Material> {
+        let value = match p.get("opacity") {
+            None => None,
+            Some(Prop { val: Val::Float(v), .. }) => Some(*v),
+            Some(Prop { val: Val::Int(v), .. }) => Some(*v as f64),
+            Some(q) => return Err(d.err(q.node, format!("opacity: expected a float, not {}", q.val.kind()))),
+        };
+        self.check_unused(d, p)?;
+        let (mut texture, mut inner) = (None, None);
+        for &c in &p.children {
+            let named_opacity = c.attribute("name") == Some("opacity");
+            match c.tag_name().name() {
+                "texture" if named_opacity && texture.is_none() && value.is_none() => {
+                    texture = Some(self.texture(d, c)?)
+                }
+                "ref" if named_opacity && texture.is_none() && value.is_none() => {
+                    let id = self.req_attr(d, c, "id")?;
+                    let &t = self
+                        .textures
+                        .get(&id)
+                        .ok_or_else(|| d.err(c, format!("no <texture> with id \"{id}\"")))?;
+                    texture = Some(t);
+                }
+                "bsdf" | "ref" if inner.is_none() => inner = Some(self.nested_bsdf(d, c, name)?),
+                _ => return Err(d.err(c, format!("not supported inside {}", d.describe(p.node)))),
+            }
+        }
+        let Some(inner) = inner else { return Err(d.err(p.node, "mask needs a nested BSDF")) };
+        let value = value.unwrap_or(0.5);
+        if !(0.0..=1.0).contains(&value) {
+            return Err(d.err(p.node, format!("mask: opacity {value} is not in [0, 1]")));
+        }
+        let mut m = Material { name: name.into(), ..self.defs[inner].material.clone() };
+        if m.alpha.is_some() {
+            return Err(d.err(p.node, "masks inside one another are not supported"));
+        }
+        let texture = texture.map(|t| self.grey_copy(t));
+        m.alpha = Some(Alpha { value: if texture.is_some() { 1.0 } else { value as f32 }, texture });
         Ok(m)
     }
 

@@ -50,7 +50,7 @@ pub mod spectrum;
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
-use crate::{Bxdf, Coat, ColorSource, Light, Material, NormalMap, Roughness, Texture};
+use crate::{Alpha, Bxdf, Coat, ColorSource, Light, Material, NormalMap, Roughness, Texture};
 use glam::{Affine3A, DMat4, DVec3, DVec4, Vec2, Vec3};
 use lexer::{Tok, Token};
 use params::{Param, Params, Vals};
@@ -174,6 +174,8 @@ struct Loader {
     /// Materials that bound a medium inside them, by (material, medium name): Prism keys a
     /// closed surface's interior by its material.
     interiors: HashMap<(u32, String), u32>,
+    /// Copies of materials with a shape's cut-out `alpha`, by (material, alpha).
+    cut_outs: HashMap<(u32, u32, Option<u32>), u32>,
 }
 
 fn is_word(t: &Token, w: &str) -> bool {
@@ -228,6 +230,7 @@ impl Loader {
             anonymous: 0,
             media: HashMap::new(),
             interiors: HashMap::new(),
+            cut_outs: HashMap::new(),
         }
     }
 
@@ -1096,6 +1099,47 @@ impl Loader {
         Ok(MatRef::Def(self.defs.len() - 1))
     }
 
+    /// A shape's `alpha`: a float in [0, 1] or a float texture; `None` when opaque.
+    fn shape_alpha(&self, p: &Params) -> Result<Option<Alpha>> {
+        let Some(param) = p.get("alpha") else { return Ok(None) };
+        let a = match (param.ty.as_str(), param.strs(), param.nums()) {
+            ("float", _, Some(&[v])) if (0.0..=1.0).contains(&v) => Alpha { value: v as f32, texture: None },
+            ("texture", Some([name]), _) => match self.textures.get(name) {
+                Some(TexDef::Float(Ok(c))) => Alpha { value: c.value.x, texture: c.texture },
+                Some(TexDef::Float(Err(e))) => {
+                    return Err(
+                        self.param_fail(param, format!("float texture \"{name}\" could not be read: {e}"))
+                    );
+                }
+                Some(TexDef::Color(_)) => {
+                    return Err(self.param_fail(param, format!("texture \"{name}\" is not a float texture")));
+                }
+                None => return Err(self.param_fail(param, format!("no texture \"{name}\""))),
+            },
+            _ => return Err(self.param_fail(param, "expected one float in [0, 1] or a float texture")),
+        };
+        Ok((a.texture.is_some() || a.value < 1.0).then_some(a))
+    }
+
+    /// A copy of `material` cut out by `alpha`, made once per pair.
+    fn cut_out(&mut self, material: u32, alpha: Alpha) -> u32 {
+        let key = (material, alpha.value.to_bits(), alpha.texture);
+        if let Some(&i) = self.cut_outs.get(&key) {
+            return i;
+        }
+        let m = Material { alpha: Some(alpha), ..self.scene.materials[material as usize].clone() };
+        let i = self.scene.add_material(m);
+        // A cut-out surface that bounds a medium bounds it still.
+        let bounded: Vec<_> =
+            self.scene.media.iter().filter(|m| m.inside == Some(material)).cloned().collect();
+        for mut m in bounded {
+            m.inside = Some(i);
+            self.scene.media.push(m);
+        }
+        self.cut_outs.insert(key, i);
+        i
+    }
+
     /// A material's `displacement` (a float texture: a bump map) or `normalmap` (an image
     /// file of linear values); pbrt-v4 uses the displacement when both are given.
     fn normal_map(&mut self, p: &Params) -> Result<Option<NormalMap>> {
@@ -1784,13 +1828,10 @@ impl Loader {
             p.ignore_all();
             return Ok(());
         }
-        let alpha = p.float("alpha", 1.0).map_err(pe)?;
-        if alpha == 0.0 {
+        let alpha = self.shape_alpha(p)?;
+        if alpha.is_some_and(|a| a.texture.is_none() && a.value <= 0.0) {
             p.ignore_all(); // fully cut out: invisible
             return Ok(());
-        }
-        if alpha != 1.0 {
-            return Err(self.fail("Shape: fractional alpha is not supported"));
         }
         let emissive = self.gs.area.is_some_and(|a| a.l.max_element() > 0.0);
         let one_sided_emitter = self.gs.area.is_some_and(|a| !a.two_sided) && emissive;
@@ -1883,6 +1924,10 @@ impl Loader {
                 let i = self.interface_material();
                 self.bounding(i, &inside)
             }
+        };
+        let material = match alpha {
+            Some(a) => self.cut_out(material, a),
+            None => material,
         };
         if self.scene.materials[material as usize].normal_map.is_some() && !matches!(shape, Shape::Mesh(_)) {
             return Err(self.fail(format!(

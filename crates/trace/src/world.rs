@@ -229,6 +229,8 @@ pub struct World {
     /// Off unless a benchmark asks: time spent finding hits (`prism bench` reports the share
     /// of traversal against shading).
     pub clock: TraversalClock,
+    /// Whether any material is cut out by an alpha (see [`World::intersect`]).
+    has_alpha: bool,
 }
 
 /// Accumulated nanoseconds inside `intersect` and `occluded`, when enabled.
@@ -282,6 +284,7 @@ impl World {
             other: OtherIndex::None,
             unbounded: vec![],
             clock: TraversalClock::default(),
+            has_alpha: false,
         };
         let (t0, t1) = scene.camera.shutter;
         // Bounds of something moving by `motion * t` over the shutter interval.
@@ -411,6 +414,7 @@ impl World {
             })
             .collect();
         w.tri_frames = w.triangles.iter().map(|t| w.triangle_frame(t)).collect();
+        w.has_alpha = w.materials.iter().any(|m| m.alpha.is_some());
         w
     }
 
@@ -459,10 +463,49 @@ impl World {
         }
     }
 
-    /// The closest hit in the ray's interval.
+    /// The closest hit in the ray's interval. Surfaces cut out by an alpha
+    /// ([`prism_scene::Alpha`]) are passed through where the ray misses them: the search goes
+    /// on beyond the hit along the same ray.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.clock.time(|| self.intersect_untimed(ray))
+        self.clock.time(|| if self.has_alpha { self.intersect_cut(ray) } else { self.intersect_untimed(ray) })
+    }
+
+    /// [`World::intersect`] in a world with cut-outs: up to 64 surfaces passed through.
+    fn intersect_cut(&self, ray: &Ray) -> Option<Hit> {
+        let mut r = *ray;
+        for _ in 0..64 {
+            let hit = self.intersect_untimed(&r)?;
+            if self.solid_at(&hit, ray.dir) {
+                return Some(hit);
+            }
+            // Strictly beyond this hit (distances stay those of the first ray).
+            r.t_min = f32::from_bits(hit.t.max(r.t_min).to_bits() + 1);
+            if r.t_min >= r.t_max {
+                return None;
+            }
+        }
+        None
+    }
+
+    /// Whether the ray along `dir` that found `hit` stops there: its material's alpha at the
+    /// hit, 1 without one; a fractional alpha decides by a hash of the point and direction.
+    fn solid_at(&self, hit: &Hit, dir: Vec3A) -> bool {
+        let Some(a) = self.materials[hit.material as usize].alpha else { return true };
+        let tex = a.texture.and_then(|t| self.textures.get(t as usize)).map_or(1.0, |t| t.eval(hit.uv).x);
+        let alpha = a.value * tex;
+        if alpha >= 1.0 {
+            return true;
+        }
+        if alpha.is_nan() || alpha <= 0.0 {
+            return false;
+        }
+        let bits = |v: Vec3A| {
+            (v.x.to_bits() as u64) ^ ((v.y.to_bits() as u64) << 21) ^ ((v.z.to_bits() as u64) << 42)
+        };
+        let h =
+            prism_core::sampling::mix64(bits(hit.point) ^ prism_core::sampling::mix64(bits(dir) ^ 0x9e37));
+        ((h >> 40) as f32 / (1u64 << 24) as f32) < alpha
     }
 
     fn intersect_untimed(&self, ray: &Ray) -> Option<Hit> {
@@ -550,7 +593,12 @@ impl World {
         } else {
             self.unbounded[(p - nt - np - nb) as usize]
         };
-        let h = intersect_analytic(&self.analytic[a as usize], ray)?;
+        // The traversal's distance came back from the object's frame (t / len), and the
+        // local test's bound goes there again (t_max * len), which can round below the local
+        // distance: without a few ulps of slack the hit just found would be lost (7% of the
+        // rays at a rotated, scaled rectangle were).
+        let slack = Ray { t_max: ray.t_max * (1.0 + 4.0 * f32::EPSILON), ..*ray };
+        let h = intersect_analytic(&self.analytic[a as usize], &slack)?;
         Some(self.analytic_hit(a as usize, h, ray))
     }
 
@@ -558,7 +606,9 @@ impl World {
     /// first blocker.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.clock.time(|| self.occluded_untimed(ray))
+        self.clock.time(|| {
+            if self.has_alpha { self.intersect_cut(ray).is_some() } else { self.occluded_untimed(ray) }
+        })
     }
 
     fn occluded_untimed(&self, ray: &Ray) -> bool {
@@ -595,6 +645,7 @@ impl World {
         let plain = mesh.normals.is_empty()
             && mesh.uvs.is_empty()
             && self.materials[t.material as usize].normal_map.is_none()
+            && self.materials[t.material as usize].alpha.is_none()
             && mesh.colors.is_empty()
             && self.mesh_motion[t.mesh as usize] == Vec3A::ZERO
             && self.constant_bsdfs.get(t.material as usize).is_some_and(Option::is_some);
@@ -833,6 +884,55 @@ fn local_bounds(g: &Geometry) -> Option<Aabb> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every ray aimed inside a rotated, non-uniformly scaled rectangle (tested in its own
+    /// frame) hits it: the hit the traversal found is not lost when its record is rebuilt.
+    #[test]
+    fn transformed_polygons_keep_every_hit() {
+        use prism_core::shape::InsideTest;
+        use prism_scene::{Material, Object, Scene, Shape};
+        let cam = prism_core::Camera::look_at(
+            prism_core::CameraKind::Pinhole { fov: 1.0 },
+            glam::Vec3::new(0.0, 2.2, 2.6),
+            glam::Vec3::ZERO,
+            glam::Vec3::Y,
+            8,
+            8,
+        )
+        .unwrap();
+        let mut scene = Scene::new("floor", cam);
+        let m = scene.add_material(Material::default());
+        let square = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+        let vertices = square.iter().map(|p| glam::Vec3::new(p[0], p[1], 0.0)).collect();
+        let transform = Affine3A::from_rotation_x(-std::f32::consts::FRAC_PI_2)
+            * Affine3A::from_scale(glam::Vec3::new(3.0, 3.0, 1.0));
+        let shape = Shape::Polygon { vertices, test: InsideTest::EdgeSide };
+        scene.objects.push(Object {
+            name: "floor".into(),
+            shape,
+            material: m,
+            transform,
+            motion: glam::Vec3::ZERO,
+        });
+        for accel in [AccelKind::Bvh, AccelKind::BruteForce] {
+            let w = World::with_accel(&scene, accel);
+            let mut misses = 0;
+            for i in 0..4096 {
+                let target =
+                    Vec3A::new((i % 64) as f32 / 32.0 - 1.0, 0.0, (i / 64) as f32 / 32.0 - 1.0) * 2.5;
+                let origin = Vec3A::new(0.0, 2.2, 2.6);
+                let ray = Ray {
+                    origin,
+                    dir: (target - origin).normalize(),
+                    t_min: 0.0,
+                    t_max: f32::INFINITY,
+                    time: 0.0,
+                };
+                misses += w.intersect(&ray).is_none() as u32;
+            }
+            assert_eq!(misses, 0, "{accel:?}");
+        }
+    }
 
     /// A convex quad is tested as two triangles; a concave polygon and a star keep the
     /// polygon's own test.
