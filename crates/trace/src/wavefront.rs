@@ -7,7 +7,8 @@
 //! loop over the live paths: [`intersect`] (closest hits), [`emitted`] (misses, emitters
 //! met, the depth limit; then the paths are regrouped by material), the shading kernels
 //! ([`shade`]: eight Lambertian vertices per instruction; [`shade_scalar`]: any other BSDF,
-//! one lane at a time), and [`shadow`] (the bounce's feelers as one any-hit stream). The
+//! one lane at a time; both take light points from [`lights`]), and [`shadow`] (the
+//! bounce's feelers as one any-hit stream). The
 //! paths that go on form the next bounce's live list (compaction by index). A finished wave
 //! goes into the tile's film ([`accumulate`]) in the order the samples were made.
 //!
@@ -48,6 +49,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Most paths in flight per worker: enough that every stage loops over thousands of paths,
 /// few enough that a wave's state (about 350 bytes a path) stays in the core's L2 cache.
+/// (Chosen so, not tuned by measurement.)
 pub const WAVE: usize = 2048;
 
 /// The scene as the wavefront core sees it.
