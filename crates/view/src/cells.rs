@@ -1,7 +1,7 @@
-//! Acceleration-structure cells over the scene: the boxes of the culler's object BVH (the
-//! hierarchy the frustum and z-pyramid tests walk) at a chosen depth, drawn as lines over
-//! the raster frame, not hidden by the surfaces, so that the cells the camera is inside and
-//! those behind walls show too.
+//! Acceleration-structure cells over the scene, at a chosen depth, drawn as lines not hidden
+//! by the surfaces (so the cells the camera is inside and those behind walls show too): the
+//! culler's object BVH (the hierarchy the frustum and z-pyramid tests walk) over the raster
+//! frame, and the triangle BVH of `prism-accel` over the traversal-cost view.
 
 use crate::lines::draw_lines;
 use glam::Vec3;
@@ -34,6 +34,32 @@ pub fn cells_at(bvh: &ObjectBvh, depth: u32) -> Vec<Aabb> {
     out
 }
 
+/// [`cells_at`] for `prism-accel`'s binary BVH (left child next, right at an offset).
+pub fn accel_cells_at(bvh: &prism_accel::Bvh, depth: u32) -> Vec<Aabb> {
+    let nodes = bvh.nodes();
+    let mut out = Vec::new();
+    if nodes.is_empty() || depth == 0 {
+        return out;
+    }
+    let mut stack = vec![(0usize, 1u32)];
+    while let Some((i, d)) = stack.pop() {
+        let n = &nodes[i];
+        if d == depth || n.is_leaf() {
+            out.push(n.bounds());
+        } else {
+            stack.push((i + n.right_offset() as usize, d + 1));
+            stack.push((i + 1, d + 1));
+        }
+    }
+    out
+}
+
+/// Draw `boxes` over `image` seen through `rc`, in the cells' colour.
+pub fn draw_boxes(image: &mut HdrImage, rc: &prism_raster::RasterCamera, boxes: &[Aabb], near: f32) {
+    let segments: Vec<[Vec3; 2]> = boxes.iter().flat_map(edges).collect();
+    draw_lines(image, None, rc, near, &segments, &|_| CELL_LINE);
+}
+
 /// A box's twelve edges.
 fn edges(b: &Aabb) -> [[Vec3; 2]; 12] {
     let c = |i: usize| {
@@ -57,10 +83,9 @@ pub fn draw_cells(
 ) -> Result<usize, String> {
     let boxes = cells_at(culler.bvh(), depth);
     let rc = culler.raster_camera(camera, &RasterOptions::default()).map_err(|e| e.to_string())?;
-    let segments: Vec<[Vec3; 2]> = boxes.iter().flat_map(edges).collect();
     let size = culler.scene().bounds.extent().length();
     let near = 1e-6 * if size.is_finite() { size.max(1e-3) } else { 1.0 };
-    draw_lines(image, None, &rc, near, &segments, &|_| CELL_LINE);
+    draw_boxes(image, &rc, &boxes, near);
     Ok(boxes.len())
 }
 
@@ -84,5 +109,13 @@ mod tests {
         let leaves = bvh.nodes.iter().filter(|n| n.is_leaf()).count();
         assert_eq!(last, leaves, "the deepest level is every leaf");
         assert!(cells_at(&bvh, 0).is_empty());
+        // The same for the accel crate's BVH.
+        let abvh = prism_accel::Bvh::build(&bounds);
+        assert_eq!(accel_cells_at(&abvh, 1).len(), 1);
+        assert_eq!(accel_cells_at(&abvh, 2).len(), 2);
+        let leaves = abvh.nodes().iter().filter(|n| n.is_leaf()).count();
+        assert_eq!(accel_cells_at(&abvh, 64).len(), leaves);
+        let all = accel_cells_at(&abvh, 64).iter().fold(Aabb::EMPTY, |b, c| b.union(*c));
+        assert_eq!(all, abvh.bounds(), "the leaves cover the root");
     }
 }

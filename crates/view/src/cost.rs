@@ -49,8 +49,9 @@ impl CostView {
         CostView { tris, bvh, build_ms: t.elapsed().as_secs_f64() * 1e3 }
     }
 
-    /// The node tests of every pixel's primary ray as false colour.
-    pub fn draw(&self, camera: &Camera) -> (HdrImage, Value, f64) {
+    /// The node tests of every pixel's primary ray as false colour, the BVH's boxes `cells`
+    /// levels down over it (0: none).
+    pub fn draw(&self, camera: &Camera, cells: u32) -> Result<(HdrImage, Value, f64), String> {
         let t = Instant::now();
         let (w, h) = (camera.width as usize, camera.height as usize);
         let rays = camera.ray_generator();
@@ -69,8 +70,19 @@ impl CostView {
         for (p, &n) in img.pixels.iter_mut().zip(&tests) {
             *p = heat(((n as f32) + 1.0).ln() / scale);
         }
+        let mut boxes = 0;
+        if cells > 0 {
+            let b = crate::cells::accel_cells_at(&self.bvh, cells);
+            let root = self.bvh.bounds();
+            let rc =
+                prism_raster::RasterCamera::fitted(camera, &root, None, None).map_err(|e| e.to_string())?;
+            let size = root.extent().length();
+            let near = 1e-6 * if size.is_finite() { size.max(1e-3) } else { 1.0 };
+            crate::cells::draw_boxes(&mut img, &rc, &b, near);
+            boxes = b.len();
+        }
         let ms = t.elapsed().as_secs_f64() * 1e3;
-        let stats = json!({
+        let mut stats = json!({
             "kind": "cost",
             "triangles": self.tris.count(),
             "bvh_nodes": self.bvh.nodes().len(),
@@ -79,7 +91,10 @@ impl CostView {
             "mean_node_tests": total as f64 / tests.len().max(1) as f64,
             "scale": "log",
         });
-        (img, stats, ms)
+        if cells > 0 {
+            stats["cells"] = json!({"depth": cells, "boxes": boxes});
+        }
+        Ok((img, stats, ms))
     }
 }
 

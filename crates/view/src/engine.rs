@@ -326,8 +326,13 @@ impl Engine {
                     self.cost = Some(crate::cost::CostView::new(&scene));
                 }
                 let Some(cost) = self.cost.as_ref() else { return };
-                let (image, stats, ms) = cost.draw(&camera);
-                (image, stats, ms, false)
+                match cost.draw(&camera, s.cells) {
+                    Ok((image, stats, ms)) => (image, stats, ms, false),
+                    Err(e) => {
+                        self.rendered_generation = st.render_generation;
+                        return self.status(&format!("cost failed: {e}"));
+                    }
+                }
             }
             Method::Raster | Method::Bsp | Method::Radiosity => {
                 if !fresh {

@@ -154,6 +154,14 @@ async fn traversal_cost_is_false_colour_that_follows_the_view() {
     let (h2, _) = next_frame(&mut s, |h| h["camera"]["target"][1] == 1000.0).await;
     let sky = h2["stats"]["mean_node_tests"].as_f64().unwrap_or(f64::MAX);
     assert!(sky < 0.7 * mean, "the sky costs {sky} tests a pixel, the street {mean}");
+    // The BVH's boxes three levels down over it: four of them (the tree is full that far).
+    send(&mut s, &json!({"type": "settings", "cells": 3})).await;
+    let (h3, boxed) =
+        next_frame(&mut s, |h| h["settings"]["cells"] == 3 && h["stats"]["kind"] == "cost").await;
+    assert_eq!(h3["stats"]["cells"]["boxes"], 4, "{}", h3["stats"]);
+    send(&mut s, &json!({"type": "settings", "cells": 0})).await;
+    let (_, bare) = next_frame(&mut s, |h| h["settings"]["cells"] == 0 && h["stats"]["kind"] == "cost").await;
+    assert!(differing(&bare, &boxed) > 50, "the boxes changed {} pixels", differing(&bare, &boxed));
 }
 
 /// Radiosity on the 1.27M-triangle city is refused with a status line (it would take hours),

@@ -188,6 +188,7 @@ function showStats(h) {
     rows.push(['node tests, mean', fmt(st.mean_node_tests, 1)]);
     rows.push(['node tests, most (red)', fmt(st.max_node_tests)]);
     rows.push(['colour scale', 'log: blue 0, green, yellow, red most']);
+    if (st.cells) rows.push([`BVH cells at depth ${st.cells.depth}`, fmt(st.cells.boxes)]);
   } else if (st.kind === 'iso') {
     rows.push(['level', fmt(st.level, 2)]);
     rows.push(['triangles', fmt(st.triangles)]);
@@ -237,6 +238,7 @@ function showSettings(s) {
   $('culling').classList.toggle('hidden', s.method !== 'raster');
   $('radiosity').classList.toggle('hidden', s.method !== 'radiosity');
   $('god').checked = !!s.god;
+  $('cells_row').classList.toggle('hidden', s.method !== 'raster' && s.method !== 'cost');
   $('iso_row').classList.toggle('hidden', s.method !== 'iso');
   clipIds.forEach((id, i) => { if (document.activeElement !== $(id)) $(id).value = s.clip[i]; });
   if (document.activeElement !== $('iso')) $('iso').value = s.iso;
