@@ -66,6 +66,16 @@ pub(crate) struct Hooks<'a> {
     pub mask: Option<&'a [bool]>,
     /// Drop each triangle the z-pyramid of this view's occluder pass hides, before setup.
     pub pyramid: Option<&'a ZPyramid>,
+    /// Raised while the frame is drawn: the chunks and tiles not yet begun are skipped (the
+    /// caller then throws the partial frame away).
+    pub cancel: Option<&'a std::sync::atomic::AtomicBool>,
+}
+
+impl Hooks<'_> {
+    #[inline]
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+    }
 }
 
 /// What [`Hooks`] asked for.
@@ -300,6 +310,9 @@ fn draw_into<P: Primitives>(
         .into_par_iter()
         .with_max_len(1)
         .map(|c| {
+            if hooks.cancelled() {
+                return Front::default();
+            }
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
             let mut f = Front {
                 raster: Vec::with_capacity(range.len()),
@@ -414,6 +427,9 @@ fn draw_into<P: Primitives>(
         .enumerate()
         .with_max_len(1)
         .map(|(t, (mut rows, mut ids))| {
+            if hooks.cancelled() {
+                return RasterStats::default();
+            }
             draw_tile(&shader, &tiles, &bins, &chunks, t, visibility, hooks, &mut rows, &mut ids)
         })
         .collect();

@@ -338,6 +338,10 @@ impl Engine {
                 if !fresh {
                     return self.encode_again(st);
                 }
+                // Only a frame for a pose the user has stopped at (or a setting) stops when
+                // something changes: frames during a drag always finish, or a drag sending
+                // moves faster than frames take would never see one.
+                let stoppable = (!st.interactive(Instant::now())).then_some(cancel);
                 let drawn = if s.method == Method::Radiosity {
                     if self.radiosity.as_ref().is_none_or(|r| r.refine != s.refine) {
                         self.radiosity = None;
@@ -389,7 +393,7 @@ impl Engine {
                             None => Err("no god camera for this pose".into()),
                         }
                     } else {
-                        draw_culled(culler, &camera, s).and_then(|mut d| {
+                        draw_culled(culler, &camera, s, stoppable).and_then(|mut d| {
                             if s.cells > 0 {
                                 let n = crate::cells::draw_cells(&mut d.image, culler, &camera, s.cells)?;
                                 d.stats["cells"] = json!({"depth": s.cells, "boxes": n});
@@ -406,6 +410,11 @@ impl Engine {
                     let Some(painter) = self.painter.as_ref() else { return };
                     painter.draw(&camera, s)
                 };
+                // A change during a stoppable frame stopped it: the next generation is
+                // already waiting, and this partial frame is not shown.
+                if stoppable.is_some_and(|c| c.load(Ordering::SeqCst)) {
+                    return;
+                }
                 match drawn {
                     Ok(d) => (d.image, d.stats, d.time_ms, false),
                     Err(e) => {

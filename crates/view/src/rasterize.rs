@@ -7,6 +7,7 @@ use prism_raster::cull::{CullStats, Culler};
 use prism_raster::worlds::World;
 use prism_raster::{BspPainter, RasterOptions, RasterScene};
 use serde_json::{Value, json};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// A frame from a rasterizer and its statistics as the header's `stats` object.
@@ -20,9 +21,17 @@ fn options(s: &Settings) -> RasterOptions {
     RasterOptions { shading: s.raster_shading(), ..Default::default() }
 }
 
-/// Draw with culling; the statistics name every stage, in the order they run.
-pub fn draw_culled(culler: &mut Culler, camera: &Camera, s: &Settings) -> Result<Drawn, String> {
-    let (out, cs) = culler.render(camera, &options(s), &s.cull_options()).map_err(|e| e.to_string())?;
+/// Draw with culling; the statistics name every stage, in the order they run. Raising
+/// `cancel` stops the frame (its image is then partial: throw it away).
+pub fn draw_culled(
+    culler: &mut Culler,
+    camera: &Camera,
+    s: &Settings,
+    cancel: Option<&AtomicBool>,
+) -> Result<Drawn, String> {
+    let (out, cs) = culler
+        .render_cancellable(camera, &options(s), &s.cull_options(), cancel)
+        .map_err(|e| e.to_string())?;
     Ok(Drawn {
         stats: cull_json(&cs, culler.scene().triangle_count()),
         time_ms: ms(cs.time),

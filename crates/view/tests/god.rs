@@ -182,3 +182,23 @@ async fn radiosity_on_the_city_is_refused_and_the_viewer_goes_on() {
     let (h, _) = next_frame(&mut s, |h| h["method"] == "raster" && h["width"] == 80).await;
     assert!(h["stats"]["objects_drawn"].as_u64() > Some(0), "{h}");
 }
+
+/// A slow raster frame (the whole city, no culling) in flight for a camera the user stopped
+/// at is stopped by the next camera: its frame is never sent, the next camera's is.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_raster_frame_in_flight_stops_when_the_camera_moves() {
+    let viewer = common::viewer("city", Method::Raster, 1280, 720, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    let none = json!({"pvs": false, "portals": false, "frustum": false, "detail": false, "hzb": false, "backface": false});
+    send(&mut s, &json!({"type": "settings", "cull": none})).await;
+    let (h, _) = next_frame(&mut s, |h| h["settings"]["cull"]["frustum"] == false).await;
+    let slow = h["render_ms"].as_f64().unwrap_or(0.0);
+    assert!(slow > 60.0, "a frame without culling took only {slow} ms: no time to stop one");
+    let pose = |x: f64| json!({"type": "camera", "eye": [x, 30.0, 0.0], "target": [300.0, 1.7, 300.0], "up": [0.0, 1.0, 0.0]});
+    send(&mut s, &pose(1.0)).await;
+    // Well inside the first frame, the second camera.
+    tokio::time::sleep(std::time::Duration::from_millis((slow / 4.0) as u64)).await;
+    send(&mut s, &pose(2.0)).await;
+    let (h, _) = next_frame(&mut s, |h| h["camera"]["eye"][1] == 30.0).await;
+    assert_eq!(h["camera"]["eye"][0], 2.0, "the frame in flight for the first camera was sent");
+}

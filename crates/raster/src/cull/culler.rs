@@ -87,6 +87,8 @@ pub(super) struct View<'a> {
     pub(super) rect: Rect,
     pub(super) mask: Option<&'a [bool]>,
     pub(super) read_ids: bool,
+    /// Stop drawing when raised (see [`Culler::render_cancellable`]).
+    pub(super) cancel: Option<&'a std::sync::atomic::AtomicBool>,
 }
 
 impl Culler {
@@ -194,6 +196,19 @@ impl Culler {
         options: &RasterOptions,
         cull: &CullOptions,
     ) -> Result<(RasterOutput, CullStats)> {
+        self.render_cancellable(camera, options, cull, None)
+    }
+
+    /// [`Culler::render`] that stops drawing once `cancel` is raised (an interactive viewer's
+    /// camera moved): the screen tiles not yet begun are left black, and the caller, which
+    /// raised the flag, throws the frame away.
+    pub fn render_cancellable(
+        &mut self,
+        camera: &Camera,
+        options: &RasterOptions,
+        cull: &CullOptions,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<(RasterOutput, CullStats)> {
         let start = Instant::now();
         options.validate()?;
         let rc = self.raster_camera(camera, options)?;
@@ -209,6 +224,7 @@ impl Culler {
             rect: Rect::screen(&rc),
             mask: None,
             read_ids: has_mirrors,
+            cancel,
         };
         let (mut out, readback) = view(&self.c, &mut self.pvs, &mut self.b, &main, options, cull, &mut stats);
         for k in 0..self.c.world.mirrors.len() {
@@ -231,6 +247,7 @@ impl Culler {
                 rect: rect.intersect(&Rect::screen(&rc2)),
                 mask: Some(&mask),
                 read_ids: false,
+                cancel,
             };
             let (reflected, _) =
                 view(&self.c, &mut self.pvs, &mut self.b, &mirror_view, options, cull, &mut stats);
@@ -258,4 +275,28 @@ pub fn render_culled(
     cull: &CullOptions,
 ) -> Result<(RasterOutput, CullStats)> {
     culler.render(camera, options, cull)
+}
+
+#[cfg(test)]
+mod cancel_tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    #[test]
+    fn a_raised_cancel_flag_draws_nothing_and_a_lowered_one_changes_nothing() {
+        let world = crate::worlds::world("rooms").expect("the rooms");
+        let mut camera = world.scene.camera.clone();
+        (camera.width, camera.height) = (160, 90);
+        let mut c = Culler::new(world);
+        let (o, cull) = (RasterOptions::default(), CullOptions::conservative());
+        let (a, sa) = c.render(&camera, &o, &cull).unwrap();
+        let flag = AtomicBool::new(false);
+        let (b, sb) = c.render_cancellable(&camera, &o, &cull, Some(&flag)).unwrap();
+        assert_eq!(a.image.pixels, b.image.pixels);
+        assert_eq!(sa.counts(), sb.counts());
+        assert!(a.stats.triangles_drawn > 0);
+        flag.store(true, Ordering::Relaxed);
+        let (x, _) = c.render_cancellable(&camera, &o, &cull, Some(&flag)).unwrap();
+        assert_eq!((x.stats.triangles_drawn, x.stats.fragments), (0, 0), "{:?}", x.stats);
+    }
 }

@@ -251,6 +251,7 @@ pub(super) fn view(
         read_ids: v.read_ids,
         mask: v.mask,
         pyramid: tests.hzb,
+        cancel: v.cancel,
     };
     let prims = Runs { scene, clip: &b.clip, runs: &b.runs, starts: &b.starts };
     let frame = std::mem::take(if v.mask.is_none() { &mut b.spare } else { &mut b.mirror_spare });
