@@ -12,13 +12,18 @@
 //!   `ConcatTransform`, `CoordinateSystem`, `CoordSysTransform`, `ReverseOrientation`,
 //!   `AttributeBegin`/`End` (and the older `TransformBegin`/`End`).
 //! - **Materials**: `Material`, `MakeNamedMaterial`/`NamedMaterial` of types `diffuse`,
-//!   `coateddiffuse` (diffuse under a Phong coat of the interface's Fresnel reflectance, about
-//!   0.04, and a shininess from the roughness), `conductor` (metallic 1, base colour = the
-//!   reflectance at normal incidence from `eta`/`k` or `reflectance`), `dielectric`
-//!   (transparency 1, `ior` = `eta`) and `interface` (its shapes are left out, as pbrt does not
-//!   draw them). `Texture` `imagemap`, `checkerboard`, `constant` and `scale` for colours.
+//!   `coateddiffuse` and `coatedconductor` (pbrt-v4's layered BSDF), `conductor`,
+//!   `dielectric`, `thindielectric`, `diffusetransmission`, `mix` and `interface` (its shapes
+//!   only bound media); each also keeps a classic approximation for the renderers of local
+//!   illumination. `displacement` (a float texture) and `normalmap` bend the shading normal
+//!   on meshes ([`crate::NormalMap`]). `Texture` `imagemap`, `checkerboard`, `constant` and
+//!   `scale`, for colours and (their first channel) floats. The README's coverage table lists
+//!   every parameter.
+//! - **Media**: `MakeNamedMedium "homogeneous"` and `MediumInterface`: a surface light crosses
+//!   with different media on its sides bounds the inner one ([`crate::Medium::inside`]).
 //! - **Shapes**: `trianglemesh`, `plymesh`, `bilinearmesh` (planar patches as two triangles,
 //!   others as an 8 x 8 grid), `sphere`, `disk`, `cylinder`; `ObjectBegin`/`End`/`ObjectInstance`.
+//!   A shape's `alpha` (a float or a float texture) cuts it out ([`crate::Alpha`]).
 //! - **Lights**: `AreaLightSource "diffuse"` (`L`, `scale`, `twosided`) makes the shapes after
 //!   it emissive; `LightSource` `point`, `spot`, `distant`, and `infinite` with a constant `L`
 //!   (the background).
