@@ -31,8 +31,10 @@ const TAG_COMMAND: Tag = 4;
 /// Generic payloads (compositing, gathers).
 pub(crate) const TAG_DATA: Tag = 5;
 
-/// How long a waiting rank sleeps between probes.
-const POLL: Duration = Duration::from_micros(100);
+/// How long a waiting rank sleeps between probes: long enough that waiting costs little
+/// system time (at 100 us the wake-ups cost 0.4 s of 7), short against a batch of tiles
+/// (a worker asks for its next batch a whole batch ahead, so this latency is hidden).
+const POLL: Duration = Duration::from_micros(500);
 
 /// The ranks of this MPI job.
 pub struct Cluster {
