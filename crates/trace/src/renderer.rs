@@ -173,7 +173,9 @@ impl<'a> Renderer<'a> {
                     env: env.as_ref(),
                     opts: opts.whitted,
                 };
-                render(camera, &opts.render, cancel, progress, |r, s, st| wt.radiance(r, s, st))
+                render_selected(camera, &opts.render, selection, cancel, progress, |r, s, st| {
+                    wt.radiance(r, s, st)
+                })
             }
         }
     }
