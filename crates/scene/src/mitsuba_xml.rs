@@ -1052,6 +1052,14 @@ impl Loader {
                 // Mitsuba computes, in expectation.
                 let a = self.nested_bsdf(d, first, &format!("{name}.0"))?;
                 let b = self.nested_bsdf(d, second, &format!("{name}.1"))?;
+                if [a, b].iter().any(|&i| {
+                    self.defs[i].material.normal_map.is_some() || self.defs[i].material.alpha.is_some()
+                }) {
+                    return Err(d.err(
+                        n,
+                        "blendbsdf: a bump map, normal map or mask inside a blend is not supported",
+                    ));
+                }
                 let (ia, ib) = (self.bsdf_material(a, None), self.bsdf_material(b, None));
                 // Renderers of local illumination see the likelier half.
                 let like = self.defs[if weight >= 0.5 { b } else { a }].material.clone();
@@ -1725,17 +1733,20 @@ impl Loader {
             return Ok(());
         }
         let material = self.bsdf_material(def, emission);
-        let unbounded = match &exterior {
-            Some(e) => d.err(
+        // (Only built for shapes with an exterior: finding a node's line scans the file.)
+        let unbounded = exterior.as_ref().map(|e| {
+            d.err(
                 n,
                 format!(
                     "medium \"{e}\" is this shape's exterior, but no shape that light crosses (null or \
                      dielectric) has it as its interior: Prism keeps a medium inside the closed \
                      surface that bounds it"
                 ),
-            ),
-            None => d.err(n, ""),
-        };
+            )
+        });
+        if emission.is_some() && self.defs[def].material.alpha.is_some() {
+            return Err(d.err(n, "a mask on an emitting shape is not supported"));
+        }
         let material = self.with_media(material, interior, exterior, unbounded);
         let shape = match shape {
             Shape::Mesh(m) => {

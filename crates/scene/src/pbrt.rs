@@ -1317,6 +1317,11 @@ impl Loader {
                     };
                     idx[i] = self.def_index(d);
                 }
+                if idx.iter().any(|&i| self.scene.materials[i as usize].normal_map.is_some()) {
+                    return Err(
+                        self.fail("mix: a bump- or normal-mapped material inside a mix is not supported")
+                    );
+                }
                 // The classic fields (for the renderers of local illumination): the likelier one's.
                 let like = self.scene.materials[idx[(amount >= 0.5) as usize] as usize].clone();
                 Material {
@@ -1834,6 +1839,10 @@ impl Loader {
             return Ok(());
         }
         let alpha = self.shape_alpha(p)?;
+        if alpha.is_some() && self.gs.area.is_some_and(|a| a.l.max_element() > 0.0) {
+            // Light sampling would pick points in the holes.
+            return Err(self.fail("Shape: alpha on an area light is not supported"));
+        }
         if alpha.is_some_and(|a| a.texture.is_none() && a.value <= 0.0) {
             p.ignore_all(); // fully cut out: invisible
             return Ok(());

@@ -514,7 +514,12 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             5,
             "ReverseOrientation",
         ),
-        ("WorldBegin\nShape \"sphere\" \"float alpha\" 0.5", 2, "fractional alpha"),
+        ("WorldBegin\nShape \"sphere\" \"float alpha\" 1.5", 2, "expected one float in [0, 1]"),
+        (
+            "WorldBegin\nAreaLightSource \"diffuse\"\nShape \"sphere\" \"float alpha\" 0.5",
+            3,
+            "alpha on an area light is not supported",
+        ),
         ("WorldBegin\nShape \"plymesh\" \"string filename\" \"no-such.ply\"", 2, "no-such.ply"),
         ("\"float fov\" 3", 1, "expected a directive"),
         ("WorldBegin\n\"stray", 2, "string not closed"),

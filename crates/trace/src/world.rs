@@ -471,12 +471,13 @@ impl World {
         self.clock.time(|| if self.has_alpha { self.intersect_cut(ray) } else { self.intersect_untimed(ray) })
     }
 
-    /// [`World::intersect`] in a world with cut-outs: up to 64 surfaces passed through.
+    /// [`World::intersect`] in a world with cut-outs: up to 64 surfaces passed through (the
+    /// 64th is taken as solid, so dense foliage does not leak light).
     fn intersect_cut(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
-        for _ in 0..64 {
+        for k in 0..64 {
             let hit = self.intersect_untimed(&r)?;
-            if self.solid_at(&hit, ray.dir) {
+            if k == 63 || self.solid_at(&hit, ray.dir) {
                 return Some(hit);
             }
             // Strictly beyond this hit (distances stay those of the first ray).
@@ -606,9 +607,9 @@ impl World {
     /// first blocker.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.clock.time(|| {
-            if self.has_alpha { self.intersect_cut(ray).is_some() } else { self.occluded_untimed(ray) }
-        })
+        // With cut-outs, a blocker the fast test finds is confirmed by walking the hits.
+        self.clock
+            .time(|| self.occluded_untimed(ray) && (!self.has_alpha || self.intersect_cut(ray).is_some()))
     }
 
     fn occluded_untimed(&self, ray: &Ray) -> bool {

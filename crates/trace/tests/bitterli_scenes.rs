@@ -181,7 +181,11 @@ fn water_caustic_renders_with_photon_mapping() {
 /// reference was not rendered from this file (Mitsuba matches it only at depth 5 to 6).
 #[test]
 fn volumetric_caustic_gas_matches_mitsuba_without_the_ball() {
-    let Some((file, _)) = bitterli("bitterli_volumetric_caustic") else { return };
+    let Some(file) =
+        prism_core::test_data::data_file("scenes/bitterli_volumetric_caustic/pbrt-v4/scene-v4.pbrt")
+    else {
+        return;
+    };
     let peer = prism_core::test_data::workspace_root().join("tests/peers/gas_box_mitsuba.exr");
     let reference = prism_core::image_io::read_image(&peer).unwrap();
     let no_ball = edited(&file, "gas-box.pbrt", |t| {

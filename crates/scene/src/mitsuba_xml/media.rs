@@ -152,18 +152,18 @@ impl Loader {
 
     /// The material a shape of `material` uses with media `interior` and `exterior` on its
     /// sides (see the module docs); `err` is what to report if the exterior turns out to be
-    /// bounded by nothing.
+    /// bounded by nothing (given when there is an exterior).
     pub(super) fn with_media(
         &mut self,
         material: u32,
         interior: Option<String>,
         exterior: Option<String>,
-        err: SceneError,
+        err: Option<SceneError>,
     ) -> u32 {
         if interior == exterior {
             return material;
         }
-        if let Some(e) = &exterior {
+        if let (Some(e), Some(err)) = (&exterior, err) {
             self.media.exteriors.push((e.clone(), err));
         }
         if self.scene.materials[material as usize].transparency <= 0.0 {
