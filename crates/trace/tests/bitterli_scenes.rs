@@ -196,15 +196,5 @@ fn volumetric_caustic_gas_matches_mitsuba_without_the_ball() {
     let mut scene = prism_scene::pbrt::load_pbrt(&no_ball).unwrap();
     scene.camera.width = 32;
     scene.camera.height = 32;
-    let filter = scene.settings.filter;
-    for (method, spp, mean_tol, p90_tol) in
-        [(prism_trace::Method::Path, 1024, 0.03, 0.15), (prism_trace::Method::Bdpt, 256, 0.02, 0.08)]
-    {
-        let mut opts = path_opts(spp, 1, filter, scene.settings.max_depth);
-        opts.method = method;
-        let img = render(&scene, &opts);
-        let (mean_err, p90) = common::gas_box_errors(&img, &reference);
-        eprintln!("gas box, {method:?} {spp} spp: mean error {mean_err:.4}, p90 block error {p90:.4}");
-        assert!(mean_err < mean_tol && p90 < p90_tol, "{method:?}: mean {mean_err}, p90 {p90}");
-    }
+    common::check_gas_box("pbrt", &scene, &reference);
 }

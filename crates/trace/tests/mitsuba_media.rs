@@ -11,7 +11,6 @@ use prism_scene::mitsuba_xml::{load_mitsuba_xml, parse_mitsuba_xml};
 use std::path::Path;
 
 mod common;
-use common::{path_opts, render};
 
 fn peers() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers")
@@ -26,18 +25,8 @@ fn gas_box_from_mitsuba_xml_matches_mitsuba() {
     let reference = prism_core::image_io::read_image(&peers().join("gas_box_mitsuba.exr")).unwrap();
     scene.camera.width = 32;
     scene.camera.height = 32;
-    let filter = scene.settings.filter;
-    assert_eq!(filter, Filter::Tent { radius: 1.0 });
-    for (method, spp, mean_tol, p90_tol) in
-        [(prism_trace::Method::Path, 1024, 0.03, 0.15), (prism_trace::Method::Bdpt, 256, 0.02, 0.08)]
-    {
-        let mut opts = path_opts(spp, 1, filter, scene.settings.max_depth);
-        opts.method = method;
-        let img = render(&scene, &opts);
-        let (mean_err, p90) = common::gas_box_errors(&img, &reference);
-        eprintln!("gas box (Mitsuba XML), {method:?} {spp} spp: mean error {mean_err:.4}, p90 {p90:.4}");
-        assert!(mean_err < mean_tol && p90 < p90_tol, "{method:?}: mean {mean_err}, p90 {p90}");
-    }
+    assert_eq!(scene.settings.filter, Filter::Tent { radius: 1.0 });
+    common::check_gas_box("Mitsuba XML", &scene, &reference);
 }
 
 /// A shape's media and the `<medium>` element itself: what is read, and what is refused in

@@ -129,3 +129,22 @@ pub fn gas_box_errors(img: &HdrImage, reference: &HdrImage) -> (f32, f32) {
     rel.sort_by(f32::total_cmp);
     (((m - r).abs() / r).max_element(), rel[(rel.len() * 9).div_ceil(10) - 1])
 }
+
+/// Render the gas box `scene` (32 x 32, its own filter and depth) by path tracing at 1024 spp
+/// and BDPT at 256 spp, and hold each to `reference` as [`gas_box_errors`] measures: the
+/// mean within 3% and 2%, 90% of blocks within 15% and 8%.
+#[allow(dead_code)]
+pub fn check_gas_box(format: &str, scene: &Scene, reference: &HdrImage) {
+    for (method, spp, mean_tol, p90_tol) in
+        [(Method::Path, 1024, 0.03, 0.15), (Method::Bdpt, 256, 0.02, 0.08)]
+    {
+        let mut opts = path_opts(spp, 1, scene.settings.filter, scene.settings.max_depth);
+        opts.method = method;
+        let img = render(scene, &opts);
+        let (mean_err, p90) = gas_box_errors(&img, reference);
+        eprintln!(
+            "gas box ({format}), {method:?} {spp} spp: mean error {mean_err:.4}, p90 block error {p90:.4}"
+        );
+        assert!(mean_err < mean_tol && p90 < p90_tol, "{format} {method:?}: mean {mean_err}, p90 {p90}");
+    }
+}
