@@ -102,6 +102,9 @@ struct TriFrame {
     /// No vertex normals, uvs or colours, no motion, an untextured material: a hit needs
     /// no barycentric coordinates (its uv is never read), so none are computed.
     plain: bool,
+    /// Its material bends the shading normal (a bump or normal map): kept here so that hits
+    /// on other triangles do not read the material (the struct stays 32 bytes).
+    mapped: bool,
 }
 
 /// One triangle of the fan of a polygon that is tested as triangles (see the module docs).
@@ -643,10 +646,12 @@ impl World {
     /// What every hit on a mesh triangle shares (see `TriFrame`).
     fn triangle_frame(&self, t: &Tri) -> TriFrame {
         let mesh = &self.meshes[t.mesh as usize];
+        let m = &self.materials[t.material as usize];
+        let mapped = m.normal_map.is_some();
         let plain = mesh.normals.is_empty()
             && mesh.uvs.is_empty()
-            && self.materials[t.material as usize].normal_map.is_none()
-            && self.materials[t.material as usize].alpha.is_none()
+            && !mapped
+            && m.alpha.is_none()
             && mesh.colors.is_empty()
             && self.mesh_motion[t.mesh as usize] == Vec3A::ZERO
             && self.constant_bsdfs.get(t.material as usize).is_some_and(Option::is_some);
@@ -657,14 +662,14 @@ impl World {
             let (a, b, c) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
             ((b - a).perp_dot(c - a).abs() / (2.0 * t.tri.area()).max(1e-20)).sqrt()
         };
-        TriFrame { ng: t.tri.normal(), uv_scale, plain }
+        TriFrame { ng: t.tri.normal(), uv_scale, plain, mapped }
     }
 
     fn triangle_hit(&self, p: usize, ray: &Ray, dist: f32, b: [f32; 3]) -> Hit {
         let t = &self.triangles[p];
         let mesh = &self.meshes[t.mesh as usize];
         let [i0, i1, i2] = mesh.indices[t.index as usize].map(|i| i as usize);
-        let TriFrame { ng, uv_scale, .. } = self.tri_frames[p];
+        let TriFrame { ng, uv_scale, mapped, .. } = self.tri_frames[p];
         let interp3 = |a: &[Vec3]| Vec3A::from(a[i0] * b[0] + a[i1] * b[1] + a[i2] * b[2]);
         let mut ns = if mesh.normals.is_empty() { ng } else { interp3(&mesh.normals).normalize_or(ng) };
         if ns.dot(ng) < 0.0 {
@@ -676,7 +681,7 @@ impl World {
             mesh.uvs[i0] * b[0] + mesh.uvs[i1] * b[1] + mesh.uvs[i2] * b[2]
         };
         let color = if mesh.colors.is_empty() { Rgb::ONE } else { Vec3::from(interp3(&mesh.colors)) };
-        if let Some(map) = self.materials[t.material as usize].normal_map {
+        if mapped && let Some(map) = self.materials[t.material as usize].normal_map {
             // Without uvs a triangle's corners have (0, 0), (1, 0), (0, 1), as `uv` above.
             let uvs = if mesh.uvs.is_empty() {
                 [Vec2::ZERO, Vec2::X, Vec2::Y]
