@@ -470,9 +470,6 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     {
         bail!("--time must be a positive number of seconds");
     }
-    if args.wavefront && !matches!(method, Method::Path) {
-        bail!("--wavefront needs --method path");
-    }
     if let Some(dir) = &args.strategies {
         if !matches!(method, Method::Bdpt) {
             bail!("--strategies needs --method bdpt");
@@ -675,6 +672,10 @@ fn refuse_distributed(args: &RenderArgs, method: Method) -> Result<()> {
 /// Options the chosen method would ignore are refused with one line, rather than dropped
 /// without a word.
 fn refuse_unused(args: &RenderArgs, method: Method) -> Result<()> {
+    // (Here, before the rasterizers' early branch, which would otherwise ignore it.)
+    if args.wavefront && !matches!(method, Method::Path) {
+        bail!("--wavefront needs --method path");
+    }
     let ray_traced = !matches!(method, Method::Raster | Method::Bsp | Method::Radiosity);
     if !ray_traced {
         let passes = [

@@ -55,8 +55,10 @@ fn wavefront_falls_back_and_says_why_and_other_methods_refuse_it() {
         err.contains("path core: scalar (the wavefront core does not trace participating media)"),
         "{err}"
     );
-    assert_refused(
-        &["render", "cornell", "--method", "whitted", "--wavefront"],
-        "--wavefront needs --method path",
-    );
+    for method in ["whitted", "raster", "bsp"] {
+        assert_refused(
+            &["render", "cornell", "--method", method, "--wavefront"],
+            "--wavefront needs --method path",
+        );
+    }
 }
