@@ -63,6 +63,16 @@ fn split_renders_equal_the_whole_frame_bit_for_bit() {
             }
         }
     }
+    // The wavefront core goes through the same tile loop: its tiles split over ranks too.
+    let o = RendererOptions { wavefront: true, ..opts(Method::Path) };
+    assert_eq!(r.wavefront_fallback(&o.render), None);
+    let whole = r.render(&o, &AtomicBool::new(false), &|_| {});
+    for ranks in [2, 3] {
+        assert!(
+            split_render(&r, &o, ranks) == whole.film,
+            "wavefront over {ranks} ranks differs from one process"
+        );
+    }
 }
 
 /// A truncated or out-of-image tile message is an error, not a panic.

@@ -100,6 +100,76 @@ pub fn render_selected<F>(
 where
     F: Fn(&Ray, &mut Sampler, &mut RayStats) -> Rgb + Sync,
 {
+    let w = camera.width as usize;
+    let rays = camera.ray_generator();
+    let total = if opts.total_spp == 0 { opts.spp } else { opts.total_spp.max(opts.first_sample + opts.spp) };
+    let trace = |_: &mut (),
+                 (x0, y0, x1, y1): (usize, usize, usize, usize),
+                 film: &mut Film,
+                 stats: &mut RayStats| {
+        for y in y0..y1 {
+            for x in x0..x1 {
+                // A tile of many samples per pixel takes long: a cancelled render drops
+                // the tiles in flight (the finished ones are kept) instead of waiting.
+                if cancel.load(Ordering::Relaxed) {
+                    return false;
+                }
+                let pixel = (y * w + x) as u64;
+                let corner = Vec2::new(x as f32, y as f32);
+                let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {
+                    let ray = rays.sample(p, &mut sampler);
+                    stats.primary += 1;
+                    radiance(&ray, &mut sampler, stats)
+                };
+                match opts.sampling {
+                    PixelSampling::Adaptive { threshold, max_depth } => {
+                        let mut at = |p: Vec2, index: u64, stats: &mut RayStats| {
+                            shoot(p, Sampler::new(opts.seed, pixel, index), stats)
+                        };
+                        adaptive_pixel(corner, threshold, max_depth, film, stats, &mut at)
+                    }
+                    PixelSampling::Grid | PixelSampling::Jittered => {
+                        let grid = opts.sampling == PixelSampling::Grid;
+                        let samples = opts.first_sample..opts.first_sample + opts.spp;
+                        for (s, mut sampler) in
+                            Sampler::pixel_samples(opts.sampler, opts.seed, pixel, samples, total)
+                        {
+                            // Structured samplers place the film sample themselves.
+                            let offset = if opts.sampler == SamplerKind::Independent || grid {
+                                sample_offset(s, total, grid, opts.seed, pixel)
+                            } else {
+                                sampler.next_2d()
+                            };
+                            let p = corner + offset;
+                            let l = shoot(p, sampler, stats);
+                            film.add_sample(p, l);
+                        }
+                    }
+                }
+            }
+        }
+        true
+    };
+    render_tiles(camera, opts, selection, cancel, progress, || (), trace)
+}
+
+/// The tile loop every core shares: the frame's tiles (or the selection's) in parallel, each
+/// traced into its own film by `trace` (with per-thread scratch from `init`; it returns
+/// false when it stopped for `cancel`), then merged in tile order, so the image does not
+/// depend on threads, or left in the selection for another process to merge.
+pub(crate) fn render_tiles<T, I, F>(
+    camera: &Camera,
+    opts: &RenderOptions,
+    selection: Option<&TileSelection>,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize) + Sync),
+    init: I,
+    trace: F,
+) -> RenderOutput
+where
+    I: Fn() -> T + Sync + Send,
+    F: Fn(&mut T, (usize, usize, usize, usize), &mut Film, &mut RayStats) -> bool + Sync,
+{
     let (w, h) = (camera.width as usize, camera.height as usize);
     let ts = opts.tile.max(1);
     let all = tile_origins(w, h, ts);
@@ -108,57 +178,17 @@ where
         Some(sel) => sel.tiles.iter().filter_map(|&i| all.get(i).copied()).collect(),
     };
     let done = AtomicUsize::new(0);
-    let rays = camera.ray_generator();
-    let total = if opts.total_spp == 0 { opts.spp } else { opts.total_spp.max(opts.first_sample + opts.spp) };
     let results: Vec<Option<(Film, RayStats)>> = tiles
         .par_iter()
-        .map(|&(x0, y0)| {
+        .map_init(init, |scratch, &(x0, y0)| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
             let (x1, y1) = ((x0 + ts).min(w), (y0 + ts).min(h));
             let mut film = Film::tile_for(x0, y0, x1, y1, (w, h), opts.filter);
             let mut stats = RayStats::default();
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    // A tile of many samples per pixel takes long: a cancelled render drops
-                    // the tiles in flight (the finished ones are kept) instead of waiting.
-                    if cancel.load(Ordering::Relaxed) {
-                        return None;
-                    }
-                    let pixel = (y * w + x) as u64;
-                    let corner = Vec2::new(x as f32, y as f32);
-                    let shoot = |p: Vec2, mut sampler: Sampler, stats: &mut RayStats| {
-                        let ray = rays.sample(p, &mut sampler);
-                        stats.primary += 1;
-                        radiance(&ray, &mut sampler, stats)
-                    };
-                    match opts.sampling {
-                        PixelSampling::Adaptive { threshold, max_depth } => {
-                            let mut at = |p: Vec2, index: u64, stats: &mut RayStats| {
-                                shoot(p, Sampler::new(opts.seed, pixel, index), stats)
-                            };
-                            adaptive_pixel(corner, threshold, max_depth, &mut film, &mut stats, &mut at)
-                        }
-                        PixelSampling::Grid | PixelSampling::Jittered => {
-                            let grid = opts.sampling == PixelSampling::Grid;
-                            let samples = opts.first_sample..opts.first_sample + opts.spp;
-                            for (s, mut sampler) in
-                                Sampler::pixel_samples(opts.sampler, opts.seed, pixel, samples, total)
-                            {
-                                // Structured samplers place the film sample themselves.
-                                let offset = if opts.sampler == SamplerKind::Independent || grid {
-                                    sample_offset(s, total, grid, opts.seed, pixel)
-                                } else {
-                                    sampler.next_2d()
-                                };
-                                let p = corner + offset;
-                                let l = shoot(p, sampler, &mut stats);
-                                film.add_sample(p, l);
-                            }
-                        }
-                    }
-                }
+            if !trace(scratch, (x0, y0, x1, y1), &mut film, &mut stats) {
+                return None;
             }
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(n);

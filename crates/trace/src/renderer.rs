@@ -127,11 +127,7 @@ impl<'a> Renderer<'a> {
                     rc.radiance(r, s, st)
                 })
             }
-            Method::Path
-                if opts.wavefront
-                    && selection.is_none()
-                    && self.wavefront_fallback(&opts.render).is_none() =>
-            {
+            Method::Path if opts.wavefront && self.wavefront_fallback(&opts.render).is_none() => {
                 let wf = crate::wavefront::Wavefront::new(
                     pt.world,
                     pt.emitters,
@@ -141,7 +137,7 @@ impl<'a> Renderer<'a> {
                     pt.footprint,
                     pt.opts,
                 );
-                wf.render(camera, &opts.render, cancel, progress)
+                wf.render(camera, &opts.render, selection, cancel, progress)
             }
             Method::Path => render_selected(camera, &opts.render, selection, cancel, progress, |r, s, st| {
                 pt.radiance(r, s, st)

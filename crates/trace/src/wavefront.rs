@@ -38,14 +38,14 @@ use crate::envmap::EnvMap;
 use crate::material_bsdf::bsdf_for;
 use crate::media::Media;
 use crate::path::PathOptions;
-use crate::render::{PixelSampling, RenderOptions, RenderOutput};
+use crate::render::{PixelSampling, RenderOptions, RenderOutput, render_tiles};
 use crate::stats::RayStats;
+use crate::tiles::TileSelection;
 use crate::world::World;
 use batch::PathBatch;
 use prism_core::{Camera, Film, Rgb};
 use prism_scene::Light;
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Most paths in flight per worker: enough that every stage loops over thousands of paths,
 /// few enough that a wave's state (about 350 bytes a path) stays in the core's L2 cache.
@@ -113,61 +113,34 @@ impl<'a> Wavefront<'a> {
         }
     }
 
-    /// Render `camera`'s image: the tiles of `render::render`, in parallel, each in waves.
+    /// Render `camera`'s image (or `selection`'s tiles): the tiles of `render::render`,
+    /// through its tile loop, each in waves.
     pub fn render(
         &self,
         camera: &Camera,
         opts: &RenderOptions,
+        selection: Option<&TileSelection>,
         cancel: &AtomicBool,
         progress: &(dyn Fn(usize) + Sync),
     ) -> RenderOutput {
-        let (w, h) = (camera.width as usize, camera.height as usize);
-        let ts = opts.tile.max(1);
-        let tiles: Vec<(usize, usize)> = (0..h.div_ceil(ts))
-            .flat_map(|ty| (0..w.div_ceil(ts)).map(move |tx| (tx * ts, ty * ts)))
-            .collect();
-        let done = AtomicUsize::new(0);
+        let w = camera.width as usize;
         let rays = camera.ray_generator();
-        let results: Vec<Option<(Film, RayStats)>> = tiles
-            .par_iter()
-            .map_init(PathBatch::default, |batch, &(x0, y0)| {
-                let (x1, y1) = ((x0 + ts).min(w), (y0 + ts).min(h));
-                let mut film = Film::tile_for(x0, y0, x1, y1, (w, h), opts.filter);
-                let mut stats = RayStats::default();
-                let mut samples = camera::tile_samples(opts, w, (x0, y0, x1, y1));
-                loop {
-                    // A cancelled render drops the tiles in flight, as the scalar loop does.
-                    if cancel.load(Ordering::Relaxed) {
-                        return None;
-                    }
-                    camera::generate(batch, &mut samples, &rays, WAVE, &mut stats);
-                    if batch.is_empty() {
-                        break;
-                    }
-                    self.trace_wave(batch, &mut stats);
-                    accumulate::accumulate(batch, &mut film);
+        let trace = |batch: &mut PathBatch, tile, film: &mut Film, stats: &mut RayStats| {
+            let mut samples = camera::tile_samples(opts, w, tile);
+            loop {
+                // A cancelled render drops the tiles in flight, as the scalar loop does.
+                if cancel.load(Ordering::Relaxed) {
+                    return false;
                 }
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(n);
-                Some((film, stats))
-            })
-            .collect();
-        let mut film = Film::new(w, h, opts.filter);
-        let mut stats = RayStats::default();
-        let mut tiles_done = 0;
-        for (f, s) in results.iter().flatten() {
-            film.merge(f);
-            stats += *s;
-            tiles_done += 1;
-        }
-        RenderOutput {
-            film,
-            stats,
-            complete: tiles_done == tiles.len(),
-            tiles_done,
-            tiles_total: tiles.len(),
-            strategies: Vec::new(),
-        }
+                camera::generate(batch, &mut samples, &rays, WAVE, stats);
+                if batch.is_empty() {
+                    return true;
+                }
+                self.trace_wave(batch, stats);
+                accumulate::accumulate(batch, film);
+            }
+        };
+        render_tiles(camera, opts, selection, cancel, progress, PathBatch::default, trace)
     }
 
     /// Run a wave's paths to the end: one pass of the stages per bounce.
