@@ -329,22 +329,8 @@ fn view_message(text: &str) -> Outcome {
     use prism_view::protocol::ClientMessage;
     let msg = ClientMessage::parse(text)?;
     if let ClientMessage::Settings(change) = &msg {
-        use prism_view::protocol::{CullStages, Format, Method, ShadingMode, ToneCurve};
         // What `initial_settings` gives a scene at its defaults.
-        let mut s = prism_view::settings::Settings {
-            method: Method::Path,
-            spp: 64,
-            max_depth: 8,
-            exposure: 0.0,
-            tonemap: ToneCurve::Clamp,
-            cull: CullStages::conservative(),
-            shading: ShadingMode::Phong,
-            format: Format::Jpeg,
-            quality: 85,
-            width: 640,
-            height: 480,
-            ..Default::default()
-        };
+        let mut s = prism_view::settings::Settings::default();
         let _ = s.apply(change);
     }
     Ok(())

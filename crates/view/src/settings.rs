@@ -163,26 +163,7 @@ mod tests {
     use super::*;
 
     fn settings() -> Settings {
-        Settings {
-            method: Method::Path,
-            spp: 64,
-            max_depth: 8,
-            exposure: 0.0,
-            tonemap: ToneCurve::Clamp,
-            cull: CullStages::conservative(),
-            shading: ShadingMode::Phong,
-            format: Format::Jpeg,
-            quality: 85,
-            width: 64,
-            height: 64,
-            god: false,
-            cells: 0,
-            iso: 0.0,
-            clip: crate::clip::NONE,
-            wireframe: false,
-            refine: 0,
-            step: 0,
-        }
+        Settings { width: 64, height: 64, ..Default::default() }
     }
 
     #[test]
