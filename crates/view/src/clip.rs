@@ -11,10 +11,14 @@ use prism_volume::volume::{AnyVolume, Volume};
 /// The whole grid: nothing clipped.
 pub const NONE: [f32; 6] = [0.0, 1.0, 0.0, 1.0, 0.0, 1.0];
 
-/// Sample index ranges (inclusive) of `clip` on a grid of `dims`, at least two samples each.
+/// Sample index ranges (inclusive) of `clip` on a grid of `dims`, at least two samples each
+/// (an axis of one sample, a slice, keeps its one: there is nothing there to clip).
 pub fn ranges(dims: [usize; 3], clip: &[f32; 6]) -> [(usize, usize); 3] {
     std::array::from_fn(|a| {
         let top = dims[a].saturating_sub(1);
+        if top == 0 {
+            return (0, 0);
+        }
         let lo = ((clip[2 * a] * top as f32).floor() as usize).min(top.saturating_sub(1));
         let hi = ((clip[2 * a + 1] * top as f32).ceil() as usize).clamp(lo + 1, top.max(lo + 1));
         (lo, hi)
@@ -60,5 +64,19 @@ mod tests {
         assert_eq!(c.dims(), [2, 4, 2]);
         assert_eq!(c.get(0, 0, 0), v.get(1, 0, 2));
         assert_eq!(c.origin, v.origin + glam::Vec3::new(2.0, 0.0, 4.0));
+    }
+
+    /// A volume of one slice (a one-sample axis) clips in its other two axes, and its one
+    /// sample stays: before, the range ran past it and the crop read outside the grid.
+    #[test]
+    fn a_one_sample_axis_keeps_its_sample() {
+        let clip = [0.25, 0.75, 0.5, 1.0, 0.3, 0.6];
+        assert_eq!(ranges([9, 5, 1], &clip), [(2, 6), (2, 4), (0, 0)]);
+        let v = Volume::<u8>::from_fn([9, 5, 1], |x, y, _| (x + 9 * y) as u8);
+        let pv = clipped(&PreparedVolume::new(v.clone()), &clip).expect("a clipped grid");
+        assert_eq!(pv.dims(), [5, 3, 1]);
+        let AnyVolume::U8(c) = pv.volume() else { panic!("the sample type changed") };
+        assert_eq!(c.get(0, 0, 0), v.get(2, 2, 0));
+        assert_eq!(c.get(4, 2, 0), v.get(6, 4, 0));
     }
 }
