@@ -44,7 +44,7 @@ pub use error::{RasterError, Result};
 pub use lights::{Emitter, RasterLight};
 pub use options::{DebugView, RasterOptions, Shading};
 pub use painter::BspPainter;
-pub use pipeline::{RasterOutput, render, render_objects};
+pub use pipeline::{RasterOutput, render, render_cancellable, render_objects};
 pub use scene::{RasterObject, RasterScene, Triangle, Vertex};
 pub use stats::RasterStats;
 pub use tessellate::Tessellation;

@@ -69,6 +69,29 @@ impl BspPainter {
         camera: &Camera,
         options: &crate::RasterOptions,
     ) -> Result<RasterOutput> {
+        self.render_until(scene, camera, options, None)
+    }
+
+    /// [`BspPainter::render`] that stops painting once `cancel` is raised (an interactive
+    /// viewer's camera moved): the chunks and screen tiles not yet begun are skipped, and the
+    /// caller, which raised the flag, throws the partial frame away.
+    pub fn render_cancellable(
+        &self,
+        scene: &RasterScene,
+        camera: &Camera,
+        options: &crate::RasterOptions,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> Result<RasterOutput> {
+        self.render_until(scene, camera, options, Some(cancel))
+    }
+
+    fn render_until(
+        &self,
+        scene: &RasterScene,
+        camera: &Camera,
+        options: &crate::RasterOptions,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<RasterOutput> {
         let start = Instant::now();
         options.validate()?;
         let rc = RasterCamera::fitted(camera, &scene.bounds, options.near, options.far)?;
@@ -80,7 +103,7 @@ impl BspPainter {
             }
         }
         let prims = PieceTriangles { painter: self, camera: &rc, fan };
-        let mut out = pipeline::draw(scene, &rc, options, &prims, Visibility::Painter);
+        let mut out = pipeline::draw(scene, &rc, options, &prims, Visibility::Painter, cancel);
         out.stats.time = start.elapsed();
         Ok(out)
     }

@@ -101,6 +101,20 @@ pub fn render(scene: &RasterScene, camera: &Camera, options: &RasterOptions) -> 
     render_objects(scene, camera, options, &all)
 }
 
+/// [`render`] that stops drawing once `cancel` is raised (an interactive viewer's input
+/// changed): the front-end chunks and screen tiles not yet begun are skipped, and the
+/// caller, which raised the flag, throws the partial frame away. A flag never raised draws
+/// exactly what [`render`] draws.
+pub fn render_cancellable(
+    scene: &RasterScene,
+    camera: &Camera,
+    options: &RasterOptions,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<RasterOutput> {
+    let all: Vec<usize> = (0..scene.objects.len()).collect();
+    render_objects_until(scene, camera, options, &all, Some(cancel))
+}
+
 /// Draw only the listed objects (indices into `scene.objects`), in that order: the entry
 /// point for culling, which decides what is worth drawing.
 pub fn render_objects(
@@ -108,6 +122,16 @@ pub fn render_objects(
     camera: &Camera,
     options: &RasterOptions,
     objects: &[usize],
+) -> Result<RasterOutput> {
+    render_objects_until(scene, camera, options, objects, None)
+}
+
+fn render_objects_until(
+    scene: &RasterScene,
+    camera: &Camera,
+    options: &RasterOptions,
+    objects: &[usize],
+    cancel: Option<&std::sync::atomic::AtomicBool>,
 ) -> Result<RasterOutput> {
     let start = Instant::now();
     options.validate()?;
@@ -138,7 +162,7 @@ pub fn render_objects(
     });
     let ranges: Vec<Range<u32>> = objects.iter().map(|&o| scene.objects[o].triangles.clone()).collect();
     let prims = SceneTriangles::new(scene, &clip, ranges);
-    let mut out = draw(scene, &rc, options, &prims, Visibility::ZBuffer);
+    let mut out = draw(scene, &rc, options, &prims, Visibility::ZBuffer, cancel);
     out.stats.time = start.elapsed();
     Ok(out)
 }
@@ -232,15 +256,18 @@ pub(crate) fn unpack(id: u32) -> (usize, usize) {
     ((id >> INDEX_BITS) as usize, (id & ((1 << INDEX_BITS) - 1)) as usize)
 }
 
-/// The frame after the vertex stage: shared by the z-buffer and the painter.
+/// The frame after the vertex stage: shared by the z-buffer and the painter. Once `cancel`
+/// is raised, the chunks and tiles not yet begun are skipped.
 pub(crate) fn draw<P: Primitives>(
     scene: &RasterScene,
     camera: &RasterCamera,
     options: &RasterOptions,
     prims: &P,
     visibility: Visibility,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
 ) -> RasterOutput {
-    draw_into(scene, camera, options, prims, visibility, &Hooks::default(), Target::Image(Vec::new())).0
+    let hooks = Hooks { cancel, ..Hooks::default() };
+    draw_into(scene, camera, options, prims, visibility, &hooks, Target::Image(Vec::new())).0
 }
 
 /// [`draw`] with a z-buffer and the culling hooks, into the storage of `frame` when it is a

@@ -286,6 +286,10 @@ impl Engine {
                     self.iso = None;
                 }
                 let pv = self.clipped.1.as_ref().unwrap_or(&v.volume);
+                // As for the rasterizers (below): a frame for a camera or transfer function
+                // the user has stopped at stops when anything changes; frames during a drag
+                // finish.
+                let stoppable = (!st.interactive(Instant::now())).then_some(cancel);
                 let (image, stats, ms) = if s.method == Method::Iso {
                     if self.iso.as_ref().is_none_or(|i| i.level() != s.iso) {
                         self.iso = None;
@@ -298,7 +302,8 @@ impl Engine {
                         }
                     }
                     let Some(iso) = self.iso.as_mut() else { return };
-                    match iso.draw(&tf, &camera) {
+                    match iso.draw(&tf, &camera, stoppable) {
+                        Ok(_) if stoppable.is_some_and(|c| c.load(Ordering::SeqCst)) => return,
                         Ok(d) => d,
                         Err(e) => {
                             self.rendered_generation = st.render_generation;
@@ -306,7 +311,14 @@ impl Engine {
                         }
                     }
                 } else {
-                    crate::volume::draw_prepared(pv, s.method, &tf, &camera)
+                    let never = AtomicBool::new(false);
+                    // `None`: stopped by a change; the next generation is already waiting.
+                    let Some(d) =
+                        crate::volume::draw_prepared(pv, s.method, &tf, &camera, stoppable.unwrap_or(&never))
+                    else {
+                        return;
+                    };
+                    d
                 };
                 self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer =
                     Some(tf.to_toml_string());
@@ -374,7 +386,7 @@ impl Engine {
                         }
                     }
                     let Some(r) = self.radiosity.as_mut() else { return };
-                    r.draw(&camera, s)
+                    r.draw(&camera, s, stoppable)
                 } else if s.method == Method::Raster {
                     if self.culler.is_none() {
                         let Some(world) = self.world.take() else { return };
@@ -408,7 +420,7 @@ impl Engine {
                         self.painter = Some(painter);
                     }
                     let Some(painter) = self.painter.as_ref() else { return };
-                    painter.draw(&camera, s)
+                    painter.draw(&camera, s, stoppable)
                 };
                 // A change during a stoppable frame stopped it: the next generation is
                 // already waiting, and this partial frame is not shown.

@@ -12,6 +12,7 @@ use prism_volume::iso::{IsoOptions, extract_any};
 use prism_volume::render::PreparedVolume;
 use prism_volume::transfer::TransferFunction;
 use serde_json::{Value, json};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Light that is not the headlight's.
@@ -65,7 +66,13 @@ impl IsoView {
     }
 
     /// One frame: the surface in the transfer function's colour at the level, lit from the eye.
-    pub fn draw(&mut self, tf: &TransferFunction, camera: &Camera) -> Result<(HdrImage, Value, f64), String> {
+    /// Raising `cancel` stops it (its image is then partial: throw it away).
+    pub fn draw(
+        &mut self,
+        tf: &TransferFunction,
+        camera: &Camera,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<(HdrImage, Value, f64), String> {
         let t = Instant::now();
         let forward =
             Vec3::from(camera.to_world.transform_vector3a(glam::Vec3A::NEG_Z)).normalize_or(Vec3::NEG_Z);
@@ -79,7 +86,7 @@ impl IsoView {
         } else {
             let o =
                 RasterOptions { shading: Shading::Phong, emitters_as_lights: false, ..Default::default() };
-            prism_raster::render(s, camera, &o).map_err(|e| e.to_string())?.image
+            crate::rasterize::render(s, camera, &o, cancel)?.image
         };
         let ms = t.elapsed().as_secs_f64() * 1e3;
         let stats = json!({

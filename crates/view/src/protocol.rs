@@ -215,11 +215,15 @@ pub enum ClientMessage {
     Settings(SettingsChange),
     /// Volumes: the transfer function's opacity as (value, opacity) points and/or its
     /// colours as (value, r, g, b) points (linear, 0 to 1); what is not sent stays.
+    /// `interactive` while the user still drags a point (as for cameras: a frame then in
+    /// flight finishes; one for a function the user stopped at is abandoned for the next).
     Transfer {
         #[serde(default)]
         opacity: Option<Vec<[f32; 2]>>,
         #[serde(default)]
         colors: Option<Vec<[f32; 4]>>,
+        #[serde(default)]
+        interactive: bool,
     },
     /// Back to the scene's own camera.
     ResetCamera,
@@ -260,7 +264,7 @@ impl ClientMessage {
                 validate_pose(&CameraPose { eye: *eye, target: *target, up: *up })
             }
             ClientMessage::Settings(s) => validate_settings(s),
-            ClientMessage::Transfer { opacity, colors } => {
+            ClientMessage::Transfer { opacity, colors, .. } => {
                 if opacity.is_none() && colors.is_none() {
                     return Err("transfer: give opacity points, colour points or both".into());
                 }

@@ -29,6 +29,7 @@ use prism_raster::{
 };
 use prism_scene::{Material, Scene};
 use serde_json::json;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Element edges: the image under them times this.
@@ -166,25 +167,26 @@ impl RadiosityView {
         k
     }
 
-    /// One frame: the coloured mesh from `camera`, the wireframe over it when asked.
-    pub fn draw(&mut self, camera: &Camera, s: &crate::settings::Settings) -> Result<Drawn, String> {
+    /// One frame: the coloured mesh from `camera`, the wireframe over it when asked. Raising
+    /// `cancel` stops it (its image is then partial: throw it away).
+    pub fn draw(
+        &mut self,
+        camera: &Camera,
+        s: &crate::settings::Settings,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Drawn, String> {
         let t = Instant::now();
         let k = self.prepare(s.step, camera);
         let Some((_, smooth, flat)) = &self.shown else { return Err("no mesh to draw".into()) };
         let scene = if s.shading == crate::protocol::ShadingMode::Flat { flat } else { smooth };
         let options =
             RasterOptions { shading: Shading::Gouraud, emitters_as_lights: false, ..Default::default() };
-        let out = prism_raster::render(scene, camera, &options).map_err(|e| e.to_string())?;
+        let out = crate::rasterize::render(scene, camera, &options, cancel)?;
         let mut image = out.image;
         let mut lines = 0;
         if s.wireframe {
-            let depth = prism_raster::render(
-                scene,
-                camera,
-                &RasterOptions { debug: Some(DebugView::Depth), ..options },
-            )
-            .map_err(|e| e.to_string())?
-            .image;
+            let depth_options = RasterOptions { debug: Some(DebugView::Depth), ..options };
+            let depth = crate::rasterize::render(scene, camera, &depth_options, cancel)?.image;
             let rc = RasterCamera::fitted(camera, &self.bounds, None, None).map_err(|e| e.to_string())?;
             let near = 1e-4 * self.bounds.extent().length().max(1e-3);
             let dim = |c: Rgb| c * ELEMENT_LINE_DIM;

@@ -17,6 +17,21 @@ pub struct Drawn {
     pub time_ms: f64,
 }
 
+/// The z-buffer over a whole scene, stopped by `cancel` when given (see
+/// [`prism_raster::render_cancellable`]).
+pub fn render(
+    scene: &RasterScene,
+    camera: &Camera,
+    o: &RasterOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<prism_raster::RasterOutput, String> {
+    match cancel {
+        Some(c) => prism_raster::render_cancellable(scene, camera, o, c),
+        None => prism_raster::render(scene, camera, o),
+    }
+    .map_err(|e| e.to_string())
+}
+
 fn options(s: &Settings) -> RasterOptions {
     RasterOptions { shading: s.raster_shading(), ..Default::default() }
 }
@@ -80,9 +95,14 @@ impl Painter {
         Painter { scene, bsp }
     }
 
-    pub fn draw(&self, camera: &Camera, s: &Settings) -> Result<Drawn, String> {
+    /// One frame; raising `cancel` stops it (its image is then partial: throw it away).
+    pub fn draw(&self, camera: &Camera, s: &Settings, cancel: Option<&AtomicBool>) -> Result<Drawn, String> {
         let t = Instant::now();
-        let out = self.bsp.render(&self.scene, camera, &options(s)).map_err(|e| e.to_string())?;
+        let out = match cancel {
+            Some(c) => self.bsp.render_cancellable(&self.scene, camera, &options(s), c),
+            None => self.bsp.render(&self.scene, camera, &options(s)),
+        }
+        .map_err(|e| e.to_string())?;
         let r = &out.stats;
         Ok(Drawn {
             image: out.image,

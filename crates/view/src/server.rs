@@ -173,7 +173,7 @@ fn handle(shared: &Arc<Shared>, methods: &[Method], t: &str, reply: &mpsc::Sende
             }
             shared.change(|s| s.settings.apply(&c))
         }
-        ClientMessage::Transfer { opacity, colors } => {
+        ClientMessage::Transfer { opacity, colors, interactive } => {
             if !methods.contains(&Method::Dvr) {
                 return refuse(reply, "transfer: this target is not a volume");
             }
@@ -184,6 +184,7 @@ fn handle(shared: &Arc<Shared>, methods: &[Method], t: &str, reply: &mpsc::Sende
                 if let Some(c) = colors {
                     s.colors = Some(c.iter().map(|&[v, r, g, b]| (v, [r, g, b])).collect());
                 }
+                s.interactive_until = interactive.then(|| Instant::now() + INTERACTIVE_GRACE);
                 Invalidates::Render
             })
         }

@@ -9,10 +9,11 @@ use prism_core::{Aabb, Camera, HdrImage};
 use prism_volume::Histogram;
 use prism_volume::render::{
     Mode, OrbitCamera, PreparedVolume, RayCastSettings, Shading, ShearWarpSettings, SliceOrientation,
-    SliceSettings, SplatSettings, raycast, shear_warp, slices, splat,
+    SliceSettings, SplatSettings, cancel,
 };
 use prism_volume::transfer::TransferFunction;
 use serde_json::{Value, json};
+use std::sync::atomic::AtomicBool;
 
 /// Histogram bins sent to the page.
 pub const HISTOGRAM_BINS: usize = 256;
@@ -65,32 +66,36 @@ impl VolumeTarget {
 
     /// One frame with `method`; the statistics as the header's `stats`.
     pub fn draw(&self, method: Method, tf: &TransferFunction, camera: &Camera) -> (HdrImage, Value, f64) {
-        draw_prepared(&self.volume, method, tf, camera)
+        let never = AtomicBool::new(false);
+        draw_prepared(&self.volume, method, tf, camera, &never).expect("a flag never raised")
     }
 }
 
-/// One frame of `pv` (the volume, or a clipped part of it) with `method`.
+/// One frame of `pv` (the volume, or a clipped part of it) with `method`; `None` when
+/// `cancel` was raised while it rendered (each renderer stops within a tile, row or slab).
 pub fn draw_prepared(
     pv: &PreparedVolume,
     method: Method,
     tf: &TransferFunction,
     camera: &Camera,
-) -> (HdrImage, Value, f64) {
+    cancel: &AtomicBool,
+) -> Option<(HdrImage, Value, f64)> {
     let shaded = RayCastSettings { shading: Some(Shading::default()), ..Default::default() };
+    let slicing = |o| SliceSettings::default().with_orientation(o);
     let out = match method {
-        Method::Mip => {
-            raycast::render(pv, tf, camera, &RayCastSettings { mode: Mode::Mip, ..Default::default() })
-        }
-        Method::ShearWarp => shear_warp::render(pv, tf, camera, &ShearWarpSettings::default()),
-        Method::Splat => splat::render(pv, tf, camera, &SplatSettings::default()),
-        Method::SlicesAxis => {
-            slices::render(pv, tf, camera, &SliceSettings::default().with_orientation(SliceOrientation::Axis))
-        }
-        Method::SlicesView => {
-            slices::render(pv, tf, camera, &SliceSettings::default().with_orientation(SliceOrientation::View))
-        }
-        _ => raycast::render(pv, tf, camera, &shaded),
-    };
+        Method::Mip => cancel::raycast(
+            pv,
+            tf,
+            camera,
+            &RayCastSettings { mode: Mode::Mip, ..Default::default() },
+            cancel,
+        ),
+        Method::ShearWarp => cancel::shear_warp(pv, tf, camera, &ShearWarpSettings::default(), cancel),
+        Method::Splat => cancel::splat(pv, tf, camera, &SplatSettings::default(), cancel),
+        Method::SlicesAxis => cancel::slices(pv, tf, camera, &slicing(SliceOrientation::Axis), cancel),
+        Method::SlicesView => cancel::slices(pv, tf, camera, &slicing(SliceOrientation::View), cancel),
+        _ => cancel::raycast(pv, tf, camera, &shaded, cancel),
+    }?;
     let s = &out.stats;
     let stats = json!({
         "kind": "volume",
@@ -101,5 +106,5 @@ pub fn draw_prepared(
         "terminated_early": s.terminated_early,
         "transfer": tf.name,
     });
-    (out.image, stats, s.millis)
+    Some((out.image, stats, s.millis))
 }

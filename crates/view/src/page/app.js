@@ -485,11 +485,17 @@ function drawTransfer() {
   $('tf_info').textContent = `${tf.opacity.length} points · values ${fmt(lo, 2)} to ${fmt(hi, 2)}`;
 }
 
-function sendTransfer() {
+// At most once per animation frame while a point is dragged (`interactive`: frames in flight
+// finish), then once more when it is let go (a frame still running for an older edit stops).
+function sendTransfer(interactive = false) {
   drawTransfer();
+  if (!interactive) return send({ type: 'transfer', opacity: state.tf.opacity });
   if (tfPending) return;
   tfPending = true;
-  requestAnimationFrame(() => { tfPending = false; send({ type: 'transfer', opacity: state.tf.opacity }); });
+  requestAnimationFrame(() => {
+    tfPending = false;
+    if (tfDrag >= 0) send({ type: 'transfer', opacity: state.tf.opacity, interactive: true });
+  });
 }
 state.sendTransfer = sendTransfer;
 
@@ -553,9 +559,9 @@ function bindTransfer() {
     state.tf.opacity[tfDrag] = p;
     state.tf.opacity.sort((a, b) => a[0] - b[0]);
     tfDrag = state.tf.opacity.indexOf(p);
-    sendTransfer();
+    sendTransfer(true);
   });
-  const end = () => { tfDrag = -1; };
+  const end = () => { if (tfDrag >= 0) { tfDrag = -1; sendTransfer(); } };
   tfCanvas.addEventListener('pointerup', end);
   tfCanvas.addEventListener('pointercancel', end);
   tfCanvas.addEventListener('dblclick', (e) => {

@@ -56,6 +56,7 @@ macro_rules! dispatch {
 }
 
 mod camera;
+pub mod cancel;
 pub(crate) mod grid;
 pub mod raycast;
 pub mod shear_warp;
@@ -551,13 +552,24 @@ impl<'a> RayGen<'a> {
 /// Side of the square tiles the image is split into for parallel rendering.
 pub(crate) const TILE: usize = 16;
 
-/// Renders every pixel with `f(x, y, stats)`, in parallel over square tiles.
+/// A flag that stops a frame in flight (see [`cancel`]); `None` never stops.
+pub(crate) type Stop<'a> = Option<&'a std::sync::atomic::AtomicBool>;
+
+/// Whether `stop` has been raised.
+#[inline]
+pub(crate) fn stopped(stop: Stop) -> bool {
+    stop.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+}
+
+/// Renders every pixel with `f(x, y, stats)`, in parallel over square tiles (those not yet
+/// begun when `stop` is raised stay transparent).
 pub(crate) fn render_pixels(
     width: usize,
     height: usize,
+    stop: Stop,
     f: impl Fn(usize, usize, &mut RenderStats) -> Vec4 + Sync,
 ) -> (Vec<Vec4>, RenderStats) {
-    render_tiles(width, height, |(x0, y0, x1, y1), px, stats| {
+    render_tiles(width, height, stop, |(x0, y0, x1, y1), px, stats| {
         for y in y0..y1 {
             for x in x0..x1 {
                 px[(y - y0) * (x1 - x0) + x - x0] = f(x, y, stats);
@@ -573,9 +585,11 @@ pub(crate) const PACKET: (usize, usize) = (4, 2);
 /// Splits the image into square tiles of [`TILE`] pixels (a multiple of the packet size),
 /// fills each with `fill((x0, y0, x1, y1), pixels, stats)` in parallel and stitches them:
 /// the same tiles whatever the thread count, so images and counters are deterministic.
+/// Tiles not yet begun when `stop` is raised are left transparent.
 pub(crate) fn render_tiles(
     width: usize,
     height: usize,
+    stop: Stop,
     fill: impl Fn((usize, usize, usize, usize), &mut [Vec4], &mut RenderStats) + Sync,
 ) -> (Vec<Vec4>, RenderStats) {
     let tx = width.div_ceil(TILE);
@@ -587,7 +601,9 @@ pub(crate) fn render_tiles(
             let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
             let mut stats = RenderStats::default();
             let mut px = vec![Vec4::ZERO; (x1 - x0) * (y1 - y0)];
-            fill((x0, y0, x1, y1), &mut px, &mut stats);
+            if !stopped(stop) {
+                fill((x0, y0, x1, y1), &mut px, &mut stats);
+            }
             (px, stats)
         })
         .collect();

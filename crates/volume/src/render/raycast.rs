@@ -36,7 +36,7 @@ mod packet;
 
 use super::grid::{Cell, Grid};
 use super::{
-    BrickGrid, PACKET, PreparedVolume, RayGen, RenderOutput, RenderStats, Shading, TILE, VoxelRay,
+    BrickGrid, PACKET, PreparedVolume, RayGen, RenderOutput, RenderStats, Shading, Stop, TILE, VoxelRay,
     millis_since, render_pixels, render_tiles,
 };
 use crate::sample::Sample;
@@ -190,10 +190,23 @@ pub fn render(
     camera: &Camera,
     settings: &RayCastSettings,
 ) -> RenderOutput {
+    render_until(pv, tf, camera, settings, None)
+}
+
+/// [`render`] that skips the tiles not yet begun once `stop` is raised (see
+/// [`super::cancel`]).
+pub(crate) fn render_until(
+    pv: &PreparedVolume,
+    tf: &TransferFunction,
+    camera: &Camera,
+    settings: &RayCastSettings,
+    stop: Stop,
+) -> RenderOutput {
     assert!(settings.step > 0.0 && settings.step.is_finite(), "step must be positive, got {}", settings.step);
     let start = Instant::now();
     let lut = tf.lut(settings.step);
-    let (rgba, mut stats) = dispatch!(pv.volume(), v => render_typed(pv, v, tf, &lut, camera, settings));
+    let (rgba, mut stats) =
+        dispatch!(pv.volume(), v => render_typed(pv, v, tf, &lut, camera, settings, stop));
     stats.millis = millis_since(start);
     RenderOutput::new(camera.width as usize, camera.height as usize, rgba, settings.background, stats)
 }
@@ -205,6 +218,7 @@ fn render_typed<T: Sample>(
     lut: &Lut,
     camera: &Camera,
     s: &RayCastSettings,
+    stop: Stop,
 ) -> (Vec<Vec4>, RenderStats) {
     let grid = Grid::new(v);
     let shaded = s.shading.is_some() && matches!(s.mode, Mode::Composite | Mode::Iso { .. });
@@ -264,7 +278,7 @@ fn render_typed<T: Sample>(
         }
         && v.as_slice().len() < i32::MAX as usize;
     if packets {
-        return render_tiles(w, h, |(x0, y0, x1, y1), px, st| {
+        return render_tiles(w, h, stop, |(x0, y0, x1, y1), px, st| {
             // The tile's rays in 4 x 2 packets, each with its pixel in the tile.
             let mut tile_rays = [None; TILE * TILE];
             let mut n = 0;
@@ -293,7 +307,7 @@ fn render_typed<T: Sample>(
             }
         });
     }
-    render_pixels(w, h, |x, y, st| {
+    render_pixels(w, h, stop, |x, y, st| {
         let Some(r) = rays.ray(x, y) else {
             return Vec4::ZERO;
         };

@@ -37,7 +37,8 @@ use prism_core::{Camera, CameraKind, Rgb};
 use rayon::prelude::*;
 
 use super::{
-    PreparedVolume, RenderOutput, RenderStats, millis_since, pixel_ray, render_pixels, view_direction_voxel,
+    PreparedVolume, RenderOutput, RenderStats, Stop, millis_since, pixel_ray, render_pixels, stopped,
+    view_direction_voxel,
 };
 use crate::sample::Sample;
 use crate::transfer::{Lut, TransferFunction};
@@ -159,6 +160,18 @@ pub fn render(
     camera: &Camera,
     s: &ShearWarpSettings,
 ) -> RenderOutput {
+    render_until(pv, tf, camera, s, None)
+}
+
+/// [`render`] that skips the intermediate image's rows and the warp's tiles not yet begun
+/// once `stop` is raised (see [`super::cancel`]).
+pub(crate) fn render_until(
+    pv: &PreparedVolume,
+    tf: &TransferFunction,
+    camera: &Camera,
+    s: &ShearWarpSettings,
+    stop: Stop,
+) -> RenderOutput {
     let start = Instant::now();
     let (w, h) = (camera.width as usize, camera.height as usize);
     let scale = s.intermediate_scale.max(0.05);
@@ -166,12 +179,12 @@ pub fn render(
         let stats = RenderStats { millis: millis_since(start), ..RenderStats::default() };
         return RenderOutput::new(w, h, vec![Vec4::ZERO; w * h], s.background, stats);
     };
-    let (inter, mut stats) = dispatch!(pv.permuted(fac.axes[2]), v => composite(pv, v, tf, &fac, s));
+    let (inter, mut stats) = dispatch!(pv.permuted(fac.axes[2]), v => composite(pv, v, tf, &fac, s, stop));
     // Warp: each final pixel's ray meets the base plane.
     let axes = fac.axes;
     let kf = fac.k_front as f32;
     let [iw, ih] = fac.size;
-    let (rgba, _) = render_pixels(w, h, |x, y, _| {
+    let (rgba, _) = render_pixels(w, h, stop, |x, y, _| {
         let ray = pixel_ray(camera, x, y);
         let o = permute3(pv.to_voxel().transform_point3(Vec3::from(ray.origin)), axes);
         let d = permute3(pv.to_voxel().transform_vector3(Vec3::from(ray.dir)), axes);
@@ -229,6 +242,7 @@ fn composite<T: Sample>(
     tf: &TransferFunction,
     fac: &Factorization,
     s: &ShearWarpSettings,
+    stop: Stop,
 ) -> (Vec<Vec4>, RenderStats) {
     let [ni, nj, _] = v.dims();
     let data = v.as_slice();
@@ -298,6 +312,9 @@ fn composite<T: Sample>(
         .enumerate()
         .map(|(row, out)| {
             let mut st = RenderStats::default();
+            if stopped(stop) {
+                return st;
+            }
             let vrow = fac.origin.y + row as f32 / fac.scale;
             // Table level per pixel of this row.
             let level: Vec<u8> =

@@ -27,7 +27,8 @@ use rayon::prelude::*;
 use super::grid::Grid;
 use super::splat::Projector;
 use super::{
-    PreparedVolume, RenderOutput, RenderStats, millis_since, pixel_ray, principal_axes, view_direction_voxel,
+    PreparedVolume, RenderOutput, RenderStats, Stop, millis_since, pixel_ray, principal_axes, stopped,
+    view_direction_voxel,
 };
 use crate::sample::Sample;
 use crate::transfer::{Lut, TransferFunction};
@@ -282,8 +283,20 @@ pub fn render(
     camera: &Camera,
     s: &SliceSettings,
 ) -> RenderOutput {
+    render_until(pv, tf, camera, s, None)
+}
+
+/// [`render`] that skips the bands of rows not yet begun once `stop` is raised (see
+/// [`super::cancel`]).
+pub(crate) fn render_until(
+    pv: &PreparedVolume,
+    tf: &TransferFunction,
+    camera: &Camera,
+    s: &SliceSettings,
+    stop: Stop,
+) -> RenderOutput {
     let start = Instant::now();
-    let (rgba, mut stats) = dispatch!(pv.volume(), v => slices_typed(pv, v, tf, camera, s));
+    let (rgba, mut stats) = dispatch!(pv.volume(), v => slices_typed(pv, v, tf, camera, s, stop));
     stats.millis = millis_since(start);
     RenderOutput::new(camera.width as usize, camera.height as usize, rgba, s.background, stats)
 }
@@ -296,6 +309,7 @@ fn slices_typed<T: Sample>(
     tf: &TransferFunction,
     camera: &Camera,
     s: &SliceSettings,
+    stop: Stop,
 ) -> (Vec<Vec4>, RenderStats) {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let dims = v.dims();
@@ -355,6 +369,9 @@ fn slices_typed<T: Sample>(
         .enumerate()
         .map(|(band, out)| {
             let mut st = RenderStats::default();
+            if stopped(stop) {
+                return st;
+            }
             let y_base = band * BAND;
             let rows = out.len() / w;
             let level: Vec<u8> = (0..rows * w).map(|i| level_of(rays[y_base * w + i].2) as u8).collect();

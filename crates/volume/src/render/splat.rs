@@ -29,7 +29,10 @@ use glam::{Mat3, Vec2, Vec3, Vec4};
 use prism_core::{Camera, CameraKind, Rgb};
 use rayon::prelude::*;
 
-use super::{PreparedVolume, RenderOutput, RenderStats, millis_since, principal_axes, view_direction_voxel};
+use super::{
+    PreparedVolume, RenderOutput, RenderStats, Stop, millis_since, principal_axes, stopped,
+    view_direction_voxel,
+};
 use crate::sample::Sample;
 use crate::transfer::TransferFunction;
 use crate::volume::Volume;
@@ -126,8 +129,20 @@ pub fn render(
     camera: &Camera,
     s: &SplatSettings,
 ) -> RenderOutput {
+    render_until(pv, tf, camera, s, None)
+}
+
+/// [`render`] that throws no more slabs of slices once `stop` is raised (see
+/// [`super::cancel`]).
+pub(crate) fn render_until(
+    pv: &PreparedVolume,
+    tf: &TransferFunction,
+    camera: &Camera,
+    s: &SplatSettings,
+    stop: Stop,
+) -> RenderOutput {
     let start = Instant::now();
-    let (rgba, mut stats) = dispatch!(pv.volume(), v => splat_typed(pv, v, tf, camera, s));
+    let (rgba, mut stats) = dispatch!(pv.volume(), v => splat_typed(pv, v, tf, camera, s, stop));
     stats.millis = millis_since(start);
     RenderOutput::new(camera.width as usize, camera.height as usize, rgba, s.background, stats)
 }
@@ -140,6 +155,7 @@ fn splat_typed<T: Sample>(
     tf: &TransferFunction,
     camera: &Camera,
     s: &SplatSettings,
+    stop: Stop,
 ) -> (Vec<Vec4>, RenderStats) {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let dims = v.dims();
@@ -190,6 +206,9 @@ fn splat_typed<T: Sample>(
     let mut stats = RenderStats::default();
     // Slices in chunks: build the chunk's splats in parallel, then composite them band by band.
     for chunk in back_to_front.chunks(8) {
+        if stopped(stop) {
+            break;
+        }
         let lists: Vec<(Vec<Vec<Splat>>, RenderStats)> = chunk
             .par_iter()
             .map(|&kk| {
