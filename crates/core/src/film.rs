@@ -7,7 +7,7 @@
 
 use crate::color::Rgb;
 use crate::hdr_image::HdrImage;
-use glam::Vec2;
+use glam::{Vec2, Vec4, Vec4Swizzles};
 
 /// A separable reconstruction filter, `w(dx, dy) = f(dx) f(dy)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,20 +55,26 @@ impl Filter {
     /// falls by a constant factor), not one exponential per tap.
     #[inline]
     fn taps(&self, x0: f32, cutoff: f32, out: &mut [f32]) {
-        if let Filter::Gaussian { sigma, .. } = *self {
+        self.taps_with(x0, &TapConsts::new(self, cutoff), out);
+    }
+
+    /// [`Filter::taps`] with the constants that depend only on the filter made once (a film
+    /// keeps them: they cost a division and an exponential per axis per sample).
+    #[inline]
+    fn taps_with(&self, x0: f32, k: &TapConsts, out: &mut [f32]) {
+        if let Filter::Gaussian { .. } = *self {
             // exp(-c (x0 - k)^2): the ratio of tap k + 1 to tap k is exp(c (2 x0 - 2k - 1)).
-            let c = 1.0 / (2.0 * sigma * sigma);
-            let step = (-2.0 * c).exp();
+            let c = k.c;
             let (mut e, mut ratio) = ((-c * x0 * x0).exp(), (c * (2.0 * x0 - 1.0)).exp());
             for w in out {
-                *w = (e - cutoff).max(0.0);
+                *w = (e - k.cutoff).max(0.0);
                 e *= ratio;
-                ratio *= step;
+                ratio *= k.step;
             }
             return;
         }
-        for (k, w) in out.iter_mut().enumerate() {
-            *w = self.eval_1d_cut(x0 - k as f32, cutoff);
+        for (i, w) in out.iter_mut().enumerate() {
+            *w = self.eval_1d_cut(x0 - i as f32, k.cutoff);
         }
     }
 
@@ -101,6 +107,43 @@ impl Filter {
     }
 }
 
+/// `v.floor() as i64` from the truncating conversion: without SSE4.1 (the baseline target)
+/// `floor` is a library call, four of which cost a splat as much as its sums.
+#[inline(always)]
+fn floor_i64(v: f32) -> i64 {
+    let t = v as i64; // saturating; NaN gives 0 as `floor() as i64` does
+    if (t as f32) > v { t.saturating_sub(1) } else { t }
+}
+
+/// `v.ceil() as i64`, as [`floor_i64`].
+#[inline(always)]
+fn ceil_i64(v: f32) -> i64 {
+    let t = v as i64;
+    if (t as f32) < v { t.saturating_add(1) } else { t }
+}
+
+/// What [`Filter::taps`] needs besides the tap position: the cutoff, and for the Gaussian
+/// `c = 1 / (2 sigma^2)` and the recurrence's step `exp(-2c)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TapConsts {
+    cutoff: f32,
+    c: f32,
+    step: f32,
+}
+
+impl TapConsts {
+    #[inline]
+    fn new(filter: &Filter, cutoff: f32) -> Self {
+        match *filter {
+            Filter::Gaussian { sigma, .. } => {
+                let c = 1.0 / (2.0 * sigma * sigma);
+                TapConsts { cutoff, c, step: (-2.0 * c).exp() }
+            }
+            _ => TapConsts { cutoff, c: 0.0, step: 0.0 },
+        }
+    }
+}
+
 /// A rectangle of accumulated samples. The whole image is one `Film`; a tile is a `Film` with
 /// an offset, covering its pixels plus a border of the filter radius.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,8 +157,8 @@ pub struct Film {
     pub full: (usize, usize),
     /// Set once, with `cut` derived from it (see [`Film::filter`]).
     filter: Filter,
-    /// The filter's [`Filter::cutoff`], computed once.
-    cut: f32,
+    /// The filter's [`Filter::cutoff`] and tap constants, computed once.
+    cut: TapConsts,
     sum: Vec<[f32; 3]>,
     weight: Vec<f32>,
     /// Light splatted onto the whole image by light paths (bidirectional methods' light
@@ -134,7 +177,7 @@ impl Film {
     /// A tile covering pixels `[x0, x0 + w) x [y0, y0 + h)` of a `full` image.
     pub fn tile(x0: i64, y0: i64, width: usize, height: usize, full: (usize, usize), filter: Filter) -> Self {
         let n = width * height;
-        let cut = filter.cutoff();
+        let cut = TapConsts::new(&filter, filter.cutoff());
         Film {
             width,
             height,
@@ -216,43 +259,83 @@ impl Film {
         }
         let r = self.filter.radius();
         // Pixel i covers [i, i + 1) with its centre at i + 0.5.
-        let lo_x = ((p.x - 0.5 - r).ceil() as i64).max(self.x0).max(0);
-        let hi_x =
-            ((p.x - 0.5 + r).floor() as i64).min(self.x0 + self.width as i64 - 1).min(self.full.0 as i64 - 1);
-        let lo_y = ((p.y - 0.5 - r).ceil() as i64).max(self.y0).max(0);
-        let hi_y = ((p.y - 0.5 + r).floor() as i64)
-            .min(self.y0 + self.height as i64 - 1)
-            .min(self.full.1 as i64 - 1);
+        let lo_x = ceil_i64(p.x - 0.5 - r).max(self.x0).max(0);
+        let hi_x = floor_i64(p.x - 0.5 + r).min(self.x0 + self.width as i64 - 1).min(self.full.0 as i64 - 1);
+        let lo_y = ceil_i64(p.y - 0.5 - r).max(self.y0).max(0);
+        let hi_y = floor_i64(p.y - 0.5 + r).min(self.y0 + self.height as i64 - 1).min(self.full.1 as i64 - 1);
         // The filter is separable: evaluate each axis once (at most 2r + 1 taps per axis).
         const TAPS: usize = 34;
         let (nx, ny) = ((hi_x - lo_x + 1).max(0) as usize, (hi_y - lo_y + 1).max(0) as usize);
         if nx == 0 || ny == 0 || nx > TAPS || ny > TAPS {
             return;
         }
+        let (x0, y0) = (p.x - (lo_x as f32 + 0.5), p.y - (lo_y as f32 + 0.5));
+        let first = (lo_y - self.y0) as usize * self.width + (lo_x - self.x0) as usize;
+        // A sample of the default Gaussian (radius 2) away from the image's edges covers 4 x 4
+        // pixels: that case is unrolled, its taps in fixed arrays.
+        if nx == 4 && ny == 4 {
+            let (mut wx, mut wy) = ([0f32; 4], [0f32; 4]);
+            self.filter.taps_with(x0, &self.cut, &mut wx);
+            self.filter.taps_with(y0, &self.cut, &mut wy);
+            let wx = Vec4::from_array(wx);
+            // The sample's colour lined up with a row of four pixels' sums, three floats
+            // each, read as three 4-lane vectors: (r g b r) (g b r g) (b r g b).
+            let lv =
+                [Vec4::new(l.x, l.y, l.z, l.x), Vec4::new(l.y, l.z, l.x, l.y), Vec4::new(l.z, l.x, l.y, l.z)];
+            for (ky, fy) in wy.into_iter().enumerate() {
+                self.add_row4(first + ky * self.width, wx, fy * weight, &lv);
+            }
+            return;
+        }
         let mut wx = [0f32; TAPS];
         let mut wy = [0f32; TAPS];
-        self.filter.taps(p.x - (lo_x as f32 + 0.5), self.cut, &mut wx[..nx]);
-        self.filter.taps(p.y - (lo_y as f32 + 0.5), self.cut, &mut wy[..ny]);
-        for w in &mut wy[..ny] {
-            *w *= weight;
-        }
+        self.filter.taps_with(x0, &self.cut, &mut wx[..nx]);
+        self.filter.taps_with(y0, &self.cut, &mut wy[..ny]);
         for (ky, &fy) in wy[..ny].iter().enumerate() {
-            if fy <= 0.0 {
-                continue;
-            }
-            let row = (lo_y + ky as i64 - self.y0) as usize * self.width;
-            for (kx, &fx) in wx[..nx].iter().enumerate() {
-                let w = fx * fy;
-                if w <= 0.0 {
-                    continue;
-                }
-                let i = row + (lo_x + kx as i64 - self.x0) as usize;
-                let s = &mut self.sum[i];
-                s[0] += w * l.x;
-                s[1] += w * l.y;
-                s[2] += w * l.z;
-                self.weight[i] += w;
-            }
+            self.add_row(first + ky * self.width, &wx[..nx], fy * weight, l);
+        }
+    }
+
+    /// [`Film::add_row`] for a row of four pixels, in 4-lane vectors: each lane does the
+    /// multiplications and the addition the scalar loop does, so the sums are the same to
+    /// the bit.
+    #[inline(always)]
+    fn add_row4(&mut self, start: usize, wx: Vec4, fy: f32, lv: &[Vec4; 3]) {
+        if fy <= 0.0 {
+            return;
+        }
+        let w = wx * fy;
+        let sums: &mut [f32; 12] = bytemuck::cast_mut::<[[f32; 3]; 4], [f32; 12]>(
+            (&mut self.sum[start..start + 4]).try_into().expect("a row of four pixels"),
+        );
+        let terms = [w.xxxy() * lv[0], w.yyzz() * lv[1], w.zwww() * lv[2]];
+        for (chunk, t) in sums.chunks_exact_mut(4).zip(terms) {
+            (Vec4::from_slice(chunk) + t).write_to_slice(chunk);
+        }
+        let weights = &mut self.weight[start..start + 4];
+        (Vec4::from_slice(weights) + w).write_to_slice(weights);
+    }
+
+    /// Add `l` with weights `wx[k] * fy` to the pixels `start..start + wx.len()` of one row:
+    /// the row as one slice, so one bounds check per row, not two per tap. A zero weight
+    /// adds +0 and -0 terms, which leave every sum as it was (no sum is ever -0), so no tap
+    /// is skipped.
+    #[inline(always)]
+    fn add_row<W: AsRef<[f32]> + ?Sized>(&mut self, start: usize, wx: &W, fy: f32, l: Rgb) {
+        if fy <= 0.0 {
+            return;
+        }
+        let wx = wx.as_ref();
+        let n = wx.len();
+        let sums = &mut self.sum[start..start + n];
+        let weights = &mut self.weight[start..start + n];
+        for k in 0..n {
+            let w = wx[k] * fy;
+            let s = &mut sums[k];
+            s[0] += w * l.x;
+            s[1] += w * l.y;
+            s[2] += w * l.z;
+            weights[k] += w;
         }
     }
 
@@ -320,7 +403,7 @@ impl Film {
             y0: 0,
             full: (width, height),
             filter,
-            cut: filter.cutoff(),
+            cut: TapConsts::new(&filter, filter.cutoff()),
             sum,
             weight,
             splat: Vec::new(),
@@ -355,11 +438,98 @@ mod tests {
                 let mut out = [0f32; 13];
                 let n = (2.0 * r).ceil() as usize + 1;
                 f.taps(x0, f.cutoff(), &mut out[..n]);
+                let mut with = [0f32; 13];
+                f.taps_with(x0, &TapConsts::new(&f, f.cutoff()), &mut with[..n]);
+                assert_eq!(out, with);
                 for (k, &w) in out[..n].iter().enumerate() {
                     let want = f.eval_1d(x0 - k as f32);
                     assert!((w - want).abs() <= 2e-6 * want.max(1.0), "{f:?} x0 {x0} tap {k}: {w} vs {want}");
                 }
             }
+        }
+    }
+
+    /// The splat's fast paths (the unrolled 4 x 4 Gaussian in vector lanes, the row slices,
+    /// the conversions without `floor`) give the sums of the plain loop over every tap to
+    /// the bit, with every filter, in tiles and at the image's edges.
+    #[test]
+    fn splats_are_the_plain_tap_loop_to_the_bit() {
+        fn plain(f: &mut Film, p: Vec2, l: Rgb, weight: f32) {
+            let r = f.filter.radius();
+            let lo_x = ((p.x - 0.5 - r).ceil() as i64).max(f.x0).max(0);
+            let hi_x =
+                ((p.x - 0.5 + r).floor() as i64).min(f.x0 + f.width as i64 - 1).min(f.full.0 as i64 - 1);
+            let lo_y = ((p.y - 0.5 - r).ceil() as i64).max(f.y0).max(0);
+            let hi_y =
+                ((p.y - 0.5 + r).floor() as i64).min(f.y0 + f.height as i64 - 1).min(f.full.1 as i64 - 1);
+            for y in lo_y..=hi_y {
+                let wy = tap(&f.filter, p.y - (lo_y as f32 + 0.5), (y - lo_y) as usize) * weight;
+                for x in lo_x..=hi_x {
+                    let w = tap(&f.filter, p.x - (lo_x as f32 + 0.5), (x - lo_x) as usize) * wy;
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    let i = (y - f.y0) as usize * f.width + (x - f.x0) as usize;
+                    for c in 0..3 {
+                        f.sum[i][c] += w * l[c];
+                    }
+                    f.weight[i] += w;
+                }
+            }
+        }
+        /// Tap `k` of the row [`Filter::taps`] makes from `x0`.
+        fn tap(f: &Filter, x0: f32, k: usize) -> f32 {
+            let mut out = [0f32; 34];
+            f.taps(x0, f.cutoff(), &mut out[..k + 1]);
+            out[k]
+        }
+        let mut s = crate::sampling::Sampler::new(5, 0, 0);
+        for filter in [
+            Filter::default(),
+            Filter::Box,
+            Filter::Tent { radius: 1.5 },
+            Filter::Gaussian { sigma: 1.0, radius: 3.0 },
+        ] {
+            for (x0, y0, w, h) in [(0, 0, 12, 9), (3, 2, 6, 5)] {
+                let mut fast = Film::tile(x0, y0, w, h, (12, 9), filter);
+                let mut slow = fast.clone();
+                for k in 0..4000 {
+                    let p = Vec2::new(s.next_f32() * 14.0 - 1.0, s.next_f32() * 11.0 - 1.0);
+                    let p = if k % 7 == 0 { p.floor() + 0.5 } else { p };
+                    let l = Rgb::new(s.next_f32(), s.next_f32() - 0.3, 4.0 * s.next_f32());
+                    let weight = if k % 3 == 0 { 0.25 + s.next_f32() } else { 1.0 };
+                    fast.add_weighted_sample(p, l, weight);
+                    plain(&mut slow, p, l, weight);
+                }
+                let bits = |f: &Film| {
+                    f.sum.iter().flatten().chain(&f.weight).map(|v| v.to_bits()).collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&fast), bits(&slow), "{filter:?} tile at ({x0}, {y0})");
+                assert!(fast.weight.iter().any(|&w| w > 0.0));
+            }
+        }
+    }
+
+    #[test]
+    fn floor_and_ceil_by_truncation_are_the_library_ones() {
+        let mut s = crate::sampling::Sampler::new(6, 0, 0);
+        let mut values =
+            vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.5, -2.5, 1e-30, -1e-30, 8388607.5, -8388607.5];
+        values.extend([
+            3e9,
+            -3e9,
+            1e19,
+            -1e19,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ]);
+        values.extend((0..10000).map(|_| (s.next_f32() - 0.5) * 600.0));
+        for v in values {
+            assert_eq!(floor_i64(v), v.floor() as i64, "floor {v}");
+            assert_eq!(ceil_i64(v), v.ceil() as i64, "ceil {v}");
         }
     }
 

@@ -74,17 +74,9 @@ pub struct Sampler {
 
 impl Sampler {
     /// An independent sampler (every dimension its own hash).
+    #[inline]
     pub fn new(seed: u64, pixel: u64, index: u64) -> Self {
-        Sampler {
-            key: sample_key(pixel_base(seed, pixel), index),
-            pixel_key: 0,
-            dim: 0,
-            kind: SamplerKind::Independent,
-            index: index as u32,
-            count: 1,
-            bits: 0,
-            points: None,
-        }
+        PixelStream::new(seed, pixel).sampler(index)
     }
 
     /// Sample `index` of `count` of a pixel, spread by `kind`.
@@ -98,6 +90,13 @@ impl Sampler {
             s.pixel_key = mix64(mix64(seed ^ 0x5bd1_e995).wrapping_add(pixel));
         }
         s
+    }
+
+    /// This sampler with the kind, count and pixel key of `proto` (a sampler of the same
+    /// pixel), its own sample key kept.
+    #[inline]
+    fn with_pixel_of(self, proto: &Sampler) -> Sampler {
+        Sampler { key: self.key, ..proto.clone() }
     }
 
     /// A hash of this sample's key, dimension `dim` and `salt`.
@@ -123,12 +122,18 @@ impl Sampler {
         count: u32,
     ) -> impl Iterator<Item = (u32, Sampler)> {
         let end = indices.end;
+        // The pixel's keys once (what `with_kind` makes for each sample); each sample's own.
+        let proto = Sampler::with_kind(kind, seed, pixel, indices.start, count);
+        let stream = PixelStream::new(seed, pixel);
         indices.clone().step_by(8).flat_map(move |first| {
             let n = (end - first).min(8);
             let batch = if kind == SamplerKind::Sobol {
                 Sampler::sobol_batch(seed, pixel, first, n, count)
             } else {
-                std::array::from_fn(|k| Sampler::with_kind(kind, seed, pixel, first + k as u32, count))
+                std::array::from_fn(|k| {
+                    let i = first + k as u32;
+                    Sampler { index: i, ..stream.sampler(i as u64).with_pixel_of(&proto) }
+                })
             };
             (first..).zip(batch.into_iter().take(n as usize))
         })
@@ -176,8 +181,19 @@ impl Sampler {
     }
 
     /// Uniform in [0, 1).
-    #[inline]
+    #[inline(always)]
     pub fn next_f32(&mut self) -> f32 {
+        // Independent numbers (the path tracer's default) inline: one hash; the structured
+        // kinds' larger code stays out of line.
+        if self.kind == SamplerKind::Independent {
+            return to_unit(self.next_u64());
+        }
+        self.next_f32_structured()
+    }
+
+    /// [`Sampler::next_f32`] for every kind (the structured ones reach it).
+    #[inline(never)]
+    fn next_f32_structured(&mut self) -> f32 {
         match self.kind {
             SamplerKind::Independent => to_unit(self.next_u64()),
             SamplerKind::Stratified => {
@@ -211,8 +227,23 @@ impl Sampler {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn next_2d(&mut self) -> Vec2 {
+        if self.kind == SamplerKind::Independent {
+            // (Two dimensions, each its own hash: what two `next_f32` calls give.)
+            let (a, b) = (self.hash(self.dim + 1, 0), self.hash(self.dim + 2, 0));
+            self.dim += 2;
+            return Vec2::new(to_unit(a), to_unit(b));
+        }
+        if self.kind == SamplerKind::Sobol && self.dim < SOBOL_DRAWS {
+            return self.next_point();
+        }
+        self.next_2d_structured()
+    }
+
+    /// [`Sampler::next_2d`] for the structured kinds (out of line).
+    #[inline(never)]
+    fn next_2d_structured(&mut self) -> Vec2 {
         if self.kind == SamplerKind::Stratified {
             // A jittered grid when the count is a square; otherwise Latin-hypercube pairs.
             let side = (self.count as f32).sqrt() as u32;
@@ -236,6 +267,33 @@ impl Sampler {
             return self.next_point();
         }
         Vec2::new(self.next_f32(), self.next_f32())
+    }
+}
+
+/// The independent samplers of one pixel, `Sampler::new(seed, pixel, index)` for each index,
+/// with the pixel's part of their keys hashed once (two of a sampler's three hashes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelStream(u64);
+
+impl PixelStream {
+    #[inline]
+    pub fn new(seed: u64, pixel: u64) -> Self {
+        PixelStream(pixel_base(seed, pixel))
+    }
+
+    /// Sample `index`'s sampler.
+    #[inline]
+    pub fn sampler(&self, index: u64) -> Sampler {
+        Sampler {
+            key: sample_key(self.0, index),
+            pixel_key: 0,
+            dim: 0,
+            kind: SamplerKind::Independent,
+            index: index as u32,
+            count: 1,
+            bits: 0,
+            points: None,
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use crate::stats::RayStats;
 use crate::tiles::{TileFilm, TileSelection, tile_origins};
 use glam::Vec2;
 use prism_core::color::luminance;
-use prism_core::sampling::{Sampler, SamplerKind};
+use prism_core::sampling::{PixelStream, Sampler, SamplerKind};
 use prism_core::{Camera, Film, Filter, Ray, Rgb};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -131,12 +131,13 @@ where
                     PixelSampling::Grid | PixelSampling::Jittered => {
                         let grid = opts.sampling == PixelSampling::Grid;
                         let samples = opts.first_sample..opts.first_sample + opts.spp;
+                        let offsets = SampleOffsets::new(total, grid, opts.seed, pixel);
                         for (s, mut sampler) in
                             Sampler::pixel_samples(opts.sampler, opts.seed, pixel, samples, total)
                         {
                             // Structured samplers place the film sample themselves.
                             let offset = if opts.sampler == SamplerKind::Independent || grid {
-                                sample_offset(s, total, grid, opts.seed, pixel)
+                                offsets.at(s)
                             } else {
                                 sampler.next_2d()
                             };
@@ -229,17 +230,34 @@ fn tile_origins_len(w: usize, h: usize, ts: usize) -> usize {
     w.div_ceil(ts) * h.div_ceil(ts)
 }
 
-/// Position of sample `s` of `n` inside the unit pixel.
-#[inline]
-pub(crate) fn sample_offset(s: u32, n: u32, grid: bool, seed: u64, pixel: u64) -> Vec2 {
-    let side = (n as f64).sqrt().ceil() as u32;
-    let cell = Vec2::new((s % side) as f32, (s / side) as f32);
-    if grid {
-        return (cell + 0.5) / side as f32;
+/// Where a pixel's samples fall inside it (sample `s` of `n`: its stratum of a grid, jittered
+/// or at the centre), with what depends only on the pixel made once: the grid's side and the
+/// jitter stream's key.
+pub(crate) struct SampleOffsets {
+    side: u32,
+    n: u32,
+    grid: bool,
+    /// Jitter from a stream separate from the ray's own dimensions.
+    jitter: PixelStream,
+}
+
+impl SampleOffsets {
+    pub(crate) fn new(n: u32, grid: bool, seed: u64, pixel: u64) -> Self {
+        let side = (n as f64).sqrt().ceil() as u32;
+        SampleOffsets { side, n, grid, jitter: PixelStream::new(seed ^ 0x5a5a_5a5a, pixel) }
     }
-    // Jitter from a stream separate from the ray's own dimensions.
-    let mut j = Sampler::new(seed ^ 0x5a5a_5a5a, pixel, s as u64);
-    if side * side == n { (cell + j.next_2d()) / side as f32 } else { j.next_2d() }
+
+    /// Position of sample `s` inside the unit pixel.
+    #[inline]
+    pub(crate) fn at(&self, s: u32) -> Vec2 {
+        let side = self.side;
+        let cell = Vec2::new((s % side) as f32, (s / side) as f32);
+        if self.grid {
+            return (cell + 0.5) / side as f32;
+        }
+        let mut j = self.jitter.sampler(s as u64);
+        if side * side == self.n { (cell + j.next_2d()) / side as f32 } else { j.next_2d() }
+    }
 }
 
 /// Adaptive supersampling of one pixel on a lattice of (2^d + 1)^2 points: each square is

@@ -3,7 +3,7 @@
 //! `render::render`, made into a wave of camera rays.
 
 use super::batch::PathBatch;
-use crate::render::{PixelSampling, RenderOptions, sample_offset};
+use crate::render::{PixelSampling, RenderOptions, SampleOffsets};
 use crate::stats::RayStats;
 use glam::Vec2;
 use prism_core::camera::RayGenerator;
@@ -22,10 +22,11 @@ pub fn tile_samples(
         let pixel = (y * width + x) as u64;
         let corner = Vec2::new(x as f32, y as f32);
         let samples = opts.first_sample..opts.first_sample + opts.spp;
+        let offsets = SampleOffsets::new(total, grid, opts.seed, pixel);
         Sampler::pixel_samples(opts.sampler, opts.seed, pixel, samples, total).map(move |(s, mut sampler)| {
             // Structured samplers place the film sample themselves.
             let offset = if opts.sampler == SamplerKind::Independent || grid {
-                sample_offset(s, total, grid, opts.seed, pixel)
+                offsets.at(s)
             } else {
                 sampler.next_2d()
             };
