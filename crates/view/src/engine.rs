@@ -12,9 +12,10 @@ use crate::encode::encode;
 use crate::frame::Frame;
 use crate::god::GodView;
 use crate::protocol::{CameraPose, Method};
-use crate::radiosity::{RadiosityView, solving_message};
+use crate::radiosity::{RadiosityView, SolveKey, solving_message};
 use crate::rasterize::{Painter, draw_culled};
 use crate::settings::{Invalidates, ViewState};
+use crate::solver::{Solver, SolvingView};
 use crate::tracer::{Accumulation, Pass, Tracer};
 use crate::volume::VolumeTarget;
 use prism_core::{Camera, HdrImage};
@@ -87,6 +88,11 @@ pub struct Engine {
     tracer: Option<Tracer>,
     painter: Option<Painter>,
     radiosity: Option<RadiosityView>,
+    /// The solve running for the radiosity method, what is drawn meanwhile, and the last
+    /// solve that failed (not started again for the same settings).
+    solver: Option<Solver>,
+    solving: SolvingView,
+    solve_failed: Option<(SolveKey, String)>,
     god: Option<GodView>,
     cost: Option<crate::cost::CostView>,
     volume: Option<VolumeTarget>,
@@ -131,6 +137,9 @@ impl Engine {
             tracer: None,
             painter: None,
             radiosity: None,
+            solver: None,
+            solving: SolvingView::default(),
+            solve_failed: None,
             god: None,
             cost: None,
             volume,
@@ -355,38 +364,10 @@ impl Engine {
                 // moves faster than frames take would never see one.
                 let stoppable = (!st.interactive(Instant::now())).then_some(cancel);
                 let drawn = if s.method == Method::Radiosity {
-                    if self.radiosity.as_ref().is_none_or(|r| r.refine != s.refine) {
-                        self.radiosity = None;
-                        let Some(scene) = self.world().map(|w| w.scene.clone()) else {
-                            return self.refuse(st);
-                        };
-                        self.status(&solving_message(&scene, s.refine));
-                        // Stop (and drop the solve) when the page leaves the method or asks
-                        // for other rounds; a camera move waits for the solution.
-                        let keep_going = || {
-                            let g = shared.lock();
-                            !shared.shutdown.load(Ordering::SeqCst)
-                                && g.settings.method == Method::Radiosity
-                                && g.settings.refine == s.refine
-                        };
-                        match RadiosityView::solve(&scene, s.refine, &keep_going) {
-                            Ok(Some(v)) => self.radiosity = Some(v),
-                            Ok(None) => {
-                                self.rendered_generation = st.render_generation;
-                                return;
-                            }
-                            Err(e) => {
-                                self.rendered_generation = st.render_generation;
-                                return self.status(&format!("radiosity failed: {e}"));
-                            }
-                        }
-                        // The camera may have moved while solving: draw the newest pose.
-                        if shared.lock().render_generation != st.render_generation {
-                            return;
-                        }
+                    match self.radiosity_frame(st, &camera, stoppable) {
+                        Some(d) => d,
+                        None => return,
                     }
-                    let Some(r) = self.radiosity.as_mut() else { return };
-                    r.draw(&camera, s, stoppable)
                 } else if s.method == Method::Raster {
                     if self.culler.is_none() {
                         let Some(world) = self.world.take() else { return };
@@ -462,6 +443,94 @@ impl Engine {
             crate::save::camera_snippet(&name, &camera, &st.pose);
         self.rendered_generation = st.render_generation;
         self.publish(Arc::new(image), header, st);
+    }
+
+    /// The radiosity method's frame: the solution once solved, else the partly solved mesh
+    /// while a solve (started here when none runs for these settings) goes on off this
+    /// thread. `None`: nothing to draw now (a status line said why, or a newer input waits).
+    fn radiosity_frame(
+        &mut self,
+        st: &ViewState,
+        camera: &Camera,
+        stoppable: Option<&AtomicBool>,
+    ) -> Option<Result<crate::rasterize::Drawn, String>> {
+        let s = &st.settings;
+        let key = SolveKey::of(s);
+        if self.radiosity.as_ref().is_some_and(|r| r.key != key) {
+            self.radiosity = None;
+        }
+        if self.radiosity.is_none() {
+            if self.solver.as_ref().is_some_and(|v| v.key != key) {
+                self.solver = None;
+            }
+            if let Some((k, e)) = self.solve_failed.clone()
+                && k == key
+            {
+                self.rendered_generation = st.render_generation;
+                self.status(&format!("radiosity failed: {e}"));
+                return None;
+            }
+            let Some(scene) = self.world().map(|w| w.scene.clone()) else {
+                self.refuse(st);
+                return None;
+            };
+            if self.solver.is_none() {
+                self.status(&solving_message(&scene, key.refine));
+                let shared = self.shared.clone();
+                // Stop (and drop the solve) when the page leaves the method or changes what
+                // the solve depends on.
+                let keep_going = move || {
+                    let g = shared.lock();
+                    !shared.shutdown.load(Ordering::SeqCst)
+                        && g.settings.method == Method::Radiosity
+                        && SolveKey::of(&g.settings) == key
+                };
+                let shared = self.shared.clone();
+                let wake = move || {
+                    shared.change(|g| {
+                        if g.settings.method == Method::Radiosity {
+                            Invalidates::Render
+                        } else {
+                            Invalidates::Nothing
+                        }
+                    })
+                };
+                match Solver::start(scene.clone(), key, keep_going, wake) {
+                    Ok(v) => self.solver = Some(v),
+                    Err(e) => {
+                        self.rendered_generation = st.render_generation;
+                        self.status(&e);
+                        return None;
+                    }
+                }
+            }
+            let solver = self.solver.as_ref()?;
+            match solver.take_result() {
+                Some(Ok(Some(v))) => {
+                    self.solver = None;
+                    self.solving = SolvingView::default();
+                    self.radiosity = Some(v);
+                }
+                Some(Ok(None)) => {
+                    // Stopped for a change that is already waiting.
+                    self.solver = None;
+                    return None;
+                }
+                Some(Err(e)) => {
+                    self.solver = None;
+                    self.solve_failed = Some((key, e.clone()));
+                    self.rendered_generation = st.render_generation;
+                    self.status(&format!("radiosity failed: {e}"));
+                    return None;
+                }
+                None => {
+                    let p = solver.partial();
+                    return Some(self.solving.draw(&scene, &p, camera, s, stoppable));
+                }
+            }
+        }
+        let r = self.radiosity.as_mut()?;
+        Some(r.draw(camera, s, stoppable))
     }
 
     /// A method this target cannot draw (the server refuses those; nothing to do if one

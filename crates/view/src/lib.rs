@@ -31,6 +31,7 @@ pub mod rasterize;
 pub mod save;
 pub mod server;
 pub mod settings;
+pub mod solver;
 pub mod srgb;
 pub mod tracer;
 pub mod volume;
@@ -124,6 +125,8 @@ pub fn initial_settings(world: &World, o: &Options) -> Settings {
         wireframe: false,
         refine: 0,
         step: 0,
+        patch_size: 0.0,
+        element_size: 0.0,
     }
 }
 
@@ -224,6 +227,8 @@ fn prepare_volume(v: VolumeTarget, o: &Options) -> Prepared {
         wireframe: false,
         refine: 0,
         step: 0,
+        patch_size: 0.0,
+        element_size: 0.0,
     };
     let bounds = v.bounds();
     let pose = camera::pose_of(&v.camera(width, height), &bounds);

@@ -195,6 +195,11 @@ pub struct SettingsChange {
     pub wireframe: Option<bool>,
     /// Radiosity: rounds of adaptive subdivision (0 to [`MAX_REFINE`]); a change solves again.
     pub refine: Option<u32>,
+    /// Radiosity: the longest patch edge in scene units (0: the scene's default, an eighth
+    /// of its longest surface edge); a change solves again.
+    pub patch_size: Option<f32>,
+    /// Radiosity: the longest element edge (0: a quarter of the patch size).
+    pub element_size: Option<f32>,
     /// Radiosity: 0 shows the solution, k the k-th snapshot taken along the solve.
     pub step: Option<u32>,
 }
@@ -367,6 +372,15 @@ fn validate_settings(s: &SettingsChange) -> Result<(), String> {
     {
         return Err(format!("refine {r}: at most {MAX_REFINE} rounds"));
     }
+    for (name, v) in [("patch_size", s.patch_size), ("element_size", s.element_size)] {
+        if let Some(v) = v
+            && !(v.is_finite() && (0.0..=MAX_COORDINATE).contains(&v))
+        {
+            return Err(format!(
+                "{name} {v}: must be 0 (the default) or a positive size within {MAX_COORDINATE}"
+            ));
+        }
+    }
     if let Some(v) = s.iso
         && !(v.is_finite() && v.abs() <= MAX_COORDINATE)
     {
@@ -438,6 +452,8 @@ mod tests {
             (r#"{"type":"settings","quality":0}"#, "quality 0"),
             (r#"{"type":"settings","refine":4}"#, "refine 4"),
             (r#"{"type":"settings","step":65}"#, "step 65"),
+            (r#"{"type":"settings","patch_size":-1}"#, "patch_size -1"),
+            (r#"{"type":"settings","element_size":1e30}"#, "element_size"),
             (r#"{"type":"settings","wireframe":"yes"}"#, "invalid type"),
             (r#"{"type":"settings","god":1}"#, "invalid type"),
             (r#"{"type":"settings","cells":33}"#, "cells 33"),

@@ -12,8 +12,9 @@
 //!   hidden where the depth buffer has something nearer: where adaptive subdivision split
 //!   elements, the wireframe is denser.
 //!
-//! A solve takes seconds (form factors); it runs on the render thread with a status
-//! message, and stops early (and is thrown away) when the page leaves the method.
+//! A solve takes seconds (form factors); it runs on its own thread ([`crate::solver`]) while
+//! the camera stays live over the partly solved mesh, and stops early (and is thrown away)
+//! when the page leaves the method or changes what it depends on ([`SolveKey`]).
 
 use crate::lines::draw_lines;
 use crate::protocol::MAX_STEP;
@@ -23,7 +24,7 @@ use prism_core::{Aabb, Camera, Mesh, Rgb};
 use prism_radiosity::output::{ColouredMesh, coloured_mesh};
 use prism_radiosity::pipeline::{Adaptive, Settings as SolveConfig, Solved, solve_scene};
 use prism_radiosity::solve::{Progress, SolveSettings};
-use prism_radiosity::{Discrete, Hierarchy};
+use prism_radiosity::{Discrete, Hierarchy, Sizes};
 use prism_raster::{
     DebugView, RasterCamera, RasterObject, RasterOptions, RasterScene, Shading, Triangle, Vertex,
 };
@@ -44,10 +45,35 @@ struct Snapshot {
     radiosity: Vec<Rgb>,
 }
 
+/// What a solution depends on besides the scene: a change solves again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveKey {
+    /// Rounds of adaptive subdivision.
+    pub refine: u32,
+    /// Longest patch and element edges (0: the scene's defaults).
+    pub patch_size: f32,
+    pub element_size: f32,
+}
+
+impl SolveKey {
+    pub fn of(s: &crate::settings::Settings) -> SolveKey {
+        SolveKey { refine: s.refine, patch_size: s.patch_size, element_size: s.element_size }
+    }
+
+    /// The sizes to solve `input` with: the scene's default patch where none is given, an
+    /// element a quarter of the patch where none is given, and never larger than its patch.
+    pub fn sizes(&self, input: &prism_radiosity::SceneSurfaces) -> Sizes {
+        let d = prism_radiosity::pipeline::default_sizes(input);
+        let patch = if self.patch_size > 0.0 { self.patch_size } else { d.patch };
+        let element = if self.element_size > 0.0 { self.element_size } else { patch / 4.0 };
+        Sizes { patch, element: element.min(patch) }
+    }
+}
+
 /// A solved scene ready to draw.
 pub struct RadiosityView {
-    /// The adaptive rounds it was solved with.
-    pub refine: u32,
+    /// What it was solved with.
+    pub key: SolveKey,
     solved: Solved,
     snapshots: Vec<Snapshot>,
     solve_ms: f64,
@@ -78,26 +104,32 @@ pub fn solve_config(refine: u32) -> SolveConfig {
 }
 
 impl RadiosityView {
-    /// Solve `scene`; `keep_going` is asked after every shot (false: stop, `Ok(None)`).
-    pub fn solve(scene: &Scene, refine: u32, keep_going: &dyn Fn() -> bool) -> Result<Option<Self>, String> {
+    /// Solve `scene`; `report` is told every shot (false: stop, `Ok(None)`).
+    pub fn solve(
+        scene: &Scene,
+        key: SolveKey,
+        report: &mut dyn FnMut(&Progress, &Hierarchy) -> bool,
+    ) -> Result<Option<Self>, String> {
         let t = Instant::now();
         let input = prism_radiosity::scene_surfaces(scene, &Default::default()).map_err(|e| e.to_string())?;
-        let bound = prism_radiosity::hierarchy::element_bound(
-            &input,
-            prism_radiosity::pipeline::default_sizes(&input),
-        );
+        let sizes = key.sizes(&input);
+        sizes.check().map_err(|e| e.to_string())?;
+        let bound = prism_radiosity::hierarchy::element_bound(&input, sizes);
         if bound > MAX_ELEMENTS {
             return Err(format!(
-                "{} would make up to {bound:.0} elements, more than the viewer solves ({MAX_ELEMENTS}); use prism radiosity with larger --patch-size and --element-size",
-                scene.name
+                "{} would make up to {bound:.0} elements with patches of {} and elements of {}, more than the viewer solves ({MAX_ELEMENTS}); choose larger sizes",
+                scene.name, sizes.patch, sizes.element
             ));
         }
         drop(input);
+        let mut config = solve_config(key.refine);
+        config.sizes = Some(sizes);
         let mut snapshots: Vec<Snapshot> = Vec::new();
         let mut round_nodes = usize::MAX;
         let mut stopped = false;
         let mut progress = |p: Progress, h: &Hierarchy| {
-            if let Progress::Shot { shot, shot_fraction, radiosity } = p {
+            if let Progress::Shot { shot, shot_fraction, radiosity } = &p {
+                let (shot, shot_fraction) = (*shot, *shot_fraction);
                 // A new round (adaptive subdivision solves again on a grown hierarchy):
                 // only the last round's snapshots belong to the final mesh.
                 if h.nodes.len() != round_nodes || snapshots.last().is_some_and(|s| s.shot >= shot) {
@@ -108,11 +140,11 @@ impl RadiosityView {
                     snapshots.push(Snapshot { shot, shot_fraction, radiosity: radiosity.to_vec() });
                 }
             }
-            let go = keep_going();
+            let go = report(&p, h);
             stopped |= !go;
             go
         };
-        let solved = solve_scene(scene, &solve_config(refine), &mut progress).map_err(|e| e.to_string())?;
+        let solved = solve_scene(scene, &config, &mut progress).map_err(|e| e.to_string())?;
         if stopped || solved.solution.stats.interrupted {
             return Ok(None);
         }
@@ -132,7 +164,7 @@ impl RadiosityView {
         let bounds =
             solved.input.occluders.iter().flat_map(|t| t.iter()).fold(Aabb::EMPTY, |b, &p| b.union_point(p));
         Ok(Some(RadiosityView {
-            refine,
+            key,
             solved,
             snapshots,
             solve_ms: t.elapsed().as_secs_f64() * 1e3,
@@ -202,7 +234,7 @@ impl RadiosityView {
             "patches": sol.stats.patches,
             "element_size": self.solved.sizes.element,
             "patch_size": self.solved.sizes.patch,
-            "refine": self.refine,
+            "refine": self.key.refine,
             "refined": self.solved.refine_reports.iter().map(|r| r.split).collect::<Vec<_>>(),
             "shots": sol.stats.iterations,
             "form_factor_ms": sol.stats.form_factor_ms,
@@ -287,5 +319,5 @@ pub fn raster_scene(mesh: &Mesh, camera: &Camera, background: Rgb, bounds: Aabb)
 /// The status line the page shows while a solve runs.
 pub fn solving_message(scene: &Scene, refine: u32) -> String {
     let round = if refine > 0 { format!(" with {refine} adaptive rounds") } else { String::new() };
-    format!("solving radiosity for {}{round} (form factors first; this takes seconds)", scene.name)
+    format!("solving radiosity for {}{round} (this takes seconds; the camera stays live)", scene.name)
 }

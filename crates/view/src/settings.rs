@@ -37,6 +37,9 @@ pub struct Settings {
     pub refine: u32,
     /// Radiosity: 0 the solution, k the k-th snapshot along the solve.
     pub step: u32,
+    /// Radiosity: the patch and element sizes solved with (0: the scene's defaults).
+    pub patch_size: f32,
+    pub element_size: f32,
 }
 
 impl Default for Settings {
@@ -61,6 +64,8 @@ impl Default for Settings {
             wireframe: false,
             refine: 0,
             step: 0,
+            patch_size: 0.0,
+            element_size: 0.0,
         }
     }
 }
@@ -83,8 +88,26 @@ impl Settings {
             ($($f:ident),*) => { $( if let Some(v) = c.$f { self.$f = v; } )* };
         }
         set!(
-            method, spp, max_depth, exposure, tonemap, cull, shading, format, quality, width, height, god,
-            cells, iso, clip, wireframe, refine, step
+            method,
+            spp,
+            max_depth,
+            exposure,
+            tonemap,
+            cull,
+            shading,
+            format,
+            quality,
+            width,
+            height,
+            god,
+            cells,
+            iso,
+            clip,
+            wireframe,
+            refine,
+            step,
+            patch_size,
+            element_size
         );
         let render_same = Settings {
             exposure: before.exposure,
@@ -189,10 +212,13 @@ mod tests {
             wireframe: Some(true),
             refine: Some(2),
             step: Some(3),
+            patch_size: Some(0.5),
+            element_size: Some(0.125),
             ..Default::default()
         };
         assert_eq!(s.apply(&all), Invalidates::Render);
         assert!(s.god && s.cells == 4 && s.wireframe && s.refine == 2 && s.step == 3, "{s:?}");
+        assert!(s.patch_size == 0.5 && s.element_size == 0.125, "{s:?}");
     }
 
     #[test]

@@ -115,3 +115,58 @@ async fn the_solved_cornell_box_is_walked_through_with_its_wireframe_and_steps()
         assert_eq!(next_text(&mut s).await["type"], "error", "{bad}");
     }
 }
+
+/// The solve runs off the render thread: while it goes on, frames of the partly solved mesh
+/// come with its progress and follow the camera, before the solution. Patch and element
+/// sizes are settings: larger ones solve again with fewer elements.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_camera_moves_while_radiosity_solves_and_sizes_are_settings() {
+    let viewer = common::viewer("cornell", Method::Radiosity, 64, 64, 1);
+    let mut s = connect(&viewer.ws_url()).await;
+    let (h, _) = next_frame(&mut s, |h| h["stats"]["kind"] == "radiosity_solving").await;
+    assert!(h["stats"]["unshot"].as_f64() <= Some(1.0), "{h}");
+    let pose =
+        json!({"type": "camera", "eye": [0.5, 0.0, 4.0], "target": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0]});
+    send(&mut s, &pose).await;
+    let (h, _) = next_frame(&mut s, |h| h["camera"]["eye"][0] == 0.5).await;
+    assert_eq!(h["stats"]["kind"], "radiosity_solving", "the camera waited for the solve: {h}");
+    // Frames with more shots and less energy unshot, until the solution.
+    let mut seen: Vec<(u64, f64)> = Vec::new();
+    let solution = loop {
+        let (h, _) =
+            next_frame(&mut s, |h| h["stats"]["kind"].as_str().is_some_and(|k| k.starts_with("radiosity")))
+                .await;
+        if h["stats"]["kind"] == "radiosity" {
+            break h;
+        }
+        if h["stats"]["mesh_shots"].as_u64().is_some() {
+            seen.push((
+                h["stats"]["shots"].as_u64().unwrap_or(0),
+                h["stats"]["unshot"].as_f64().unwrap_or(9.0),
+            ));
+        }
+    };
+    assert!(seen.len() >= 2, "too few frames of the partly solved mesh: {seen:?}");
+    assert!(seen.windows(2).all(|w| w[1].0 >= w[0].0), "shots went back: {seen:?}");
+    assert!(seen[seen.len() - 1].1 < seen[0].1, "the energy unshot did not fall: {seen:?}");
+    let st = &solution["stats"];
+    let (patch, element, elements) = (
+        st["patch_size"].as_f64().expect("a patch size"),
+        st["element_size"].as_f64().expect("an element size"),
+        st["elements"].as_u64().expect("elements"),
+    );
+    send(&mut s, &json!({"type": "settings", "patch_size": 2.0 * patch, "element_size": 2.0 * element}))
+        .await;
+    let (h, _) = next_frame(&mut s, |h| {
+        h["stats"]["kind"] == "radiosity"
+            && h["stats"]["patch_size"].as_f64() == Some((2.0 * patch) as f32 as f64)
+    })
+    .await;
+    let (e2, el2) = (h["stats"]["elements"].as_u64().unwrap_or(0), h["stats"]["element_size"].as_f64());
+    assert_eq!(el2, Some((2.0 * element) as f32 as f64), "{h}");
+    // Elements twice as long each way: about a quarter as many.
+    assert!(
+        e2 * 3 < elements && e2 * 6 > elements,
+        "{e2} elements at twice the sizes, {elements} at the defaults"
+    );
+}

@@ -168,6 +168,8 @@ function showStats(h) {
     rows.push(['transfer function', st.transfer]);
   } else if (st.kind === 'radiosity') {
     rows.push(['elements / patches', `${fmt(st.elements)} / ${fmt(st.patches)}`]);
+    rows.push(['patch / element size', `${fmt(st.patch_size, 4)} / ${fmt(st.element_size, 4)}`]);
+    for (const id of ['patch_size', 'element_size']) $(id).placeholder = fmt(st[id], 4);
     rows.push(['adaptive splits', st.refined.length ? st.refined.map((n) => fmt(n)).join(' + ') : 'none']);
     rows.push(['shots', fmt(st.shots)]);
     rows.push(['shown', st.step ? `after ${fmt(st.step_shots)} shots` : 'solution']);
@@ -182,6 +184,11 @@ function showStats(h) {
     step.max = st.steps.length;
     $('step_out').textContent = st.step ? `${fmt(st.step_shots)} shots` : 'solution';
     state.radiosity = st;
+  } else if (st.kind === 'radiosity_solving') {
+    rows.push(['solving', `${fmt(st.shots)} shots · ${fmt(100 * st.unshot, 1)} % of the energy unshot`]);
+    rows.push(['elements', fmt(st.elements)]);
+    rows.push(['shown', st.mesh_shots === null ? 'the scene, before the first shot' : `after ${fmt(st.mesh_shots)} shots`]);
+    rows.push(['solving for ms', fmt(st.elapsed_ms, 0)]);
   } else if (st.kind === 'cost') {
     rows.push(['triangles', fmt(st.triangles)]);
     rows.push(['BVH nodes', fmt(st.bvh_nodes)]);
@@ -214,7 +221,9 @@ function showStats(h) {
       `<tr data-stage="${s.name}"><td>${s.name}</td><td>${fmt(s.objects_in)}</td><td>${fmt(s.objects_culled)}</td>` +
       `<td>${fmt(s.triangles_in)}</td><td>${fmt(s.triangles_culled)}</td><td>${fmt(s.ms, 2)}</td></tr>`).join('');
   }
-  setStatus(`frame ${h.seq} · ${fmt(fps(), 1)} fps` + (h.preview ? ' · preview' : ''));
+  const solving = st.kind === 'radiosity_solving'
+    ? ` · solving radiosity: ${fmt(st.shots)} shots, ${fmt(100 * st.unshot, 1)} % of the energy unshot` : '';
+  setStatus(`frame ${h.seq} · ${fmt(fps(), 1)} fps` + (h.preview ? ' · preview' : '') + solving);
   if (!dragging && !flying()) showCamera(h.camera);
 }
 
@@ -246,6 +255,7 @@ function showSettings(s) {
   if (document.activeElement !== $('cells')) $('cells').value = s.cells;
   $('wireframe').checked = !!s.wireframe;
   if (document.activeElement !== $('refine')) $('refine').value = s.refine;
+  for (const id of ['patch_size', 'element_size']) if (document.activeElement !== $(id)) $(id).value = s[id];
   if (document.activeElement !== $('step')) $('step').value = s.step;
 }
 
@@ -278,6 +288,8 @@ function bindSettings() {
     send({ type: 'settings', iso: number('iso') });
   });
   on('refine', () => ({ refine: number('refine') }));
+  on('patch_size', () => ({ patch_size: Math.max(0, number('patch_size')) }));
+  on('element_size', () => ({ element_size: Math.max(0, number('element_size')) }));
   $('step').addEventListener('input', () => send({ type: 'settings', step: number('step') }));
   $('exposure').addEventListener('input', () => {
     $('exposure_out').textContent = $('exposure').value;
