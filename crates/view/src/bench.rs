@@ -1,7 +1,8 @@
 //! `prism bench view`: what a client over loopback gets, measured by a headless client that
 //! speaks the page's protocol: frames per second delivered (rendering, encoding and the
 //! socket included) and the latency from a camera message to the first frame from that
-//! camera.
+//! camera; for volumes, from a transfer-function edit to its full frame, and to its preview
+//! while a point is dragged.
 
 use crate::frame::unpack;
 use crate::protocol::{CameraPose, Method};
@@ -189,6 +190,34 @@ pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
                 }
             }
         }
+        // The same while dragging (`interactive` edits, as the page sends them): to the
+        // preview frame drawn with the edit; then the drag ends, as on letting go.
+        let mut transfer_preview = Vec::new();
+        if let Some(points) = &opacity {
+            for k in 0..r.moves {
+                let f = if k % 2 == 0 { 0.75 } else { 0.25 };
+                let edited: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a * f]).collect();
+                let t = Instant::now();
+                let m = json!({"type": "transfer", "opacity": edited, "interactive": true});
+                s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))?;
+                loop {
+                    let (h, _) = next_frame(&mut s).await?;
+                    if same_opacity(&h, &edited) {
+                        transfer_preview.push(t.elapsed().as_secs_f64() * 1e3);
+                        break;
+                    }
+                }
+            }
+            let original: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a]).collect();
+            let m = json!({"type": "transfer", "opacity": original});
+            s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))?;
+            loop {
+                let (h, _) = next_frame(&mut s).await?;
+                if same_opacity(&h, &original) && h["preview"] == false {
+                    break;
+                }
+            }
+        }
         // Throughput: cameras streamed at 60 per second, as the page sends them while the
         // user drags (one per animation frame, not waiting for frames), for `seconds`.
         let (mut tx, mut rx) = s.split();
@@ -237,6 +266,7 @@ pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
             "encode_ms": summary(encode),
             "frame_bytes": summary(bytes),
             "transfer_latency_ms": summary(transfer),
+            "transfer_preview_latency_ms": summary(transfer_preview),
         }))
     });
     drop(viewer);

@@ -109,6 +109,15 @@ pub struct Engine {
     seq: u64,
 }
 
+/// A volume preview's width and height are the frame's over this.
+pub const VOLUME_PREVIEW_DIVISOR: u32 = 2;
+
+/// Methods that draw a smaller frame while the user drags: the direct volume renderers (the
+/// isosurface is a rasterized mesh, fast at any size).
+fn volume_previews(m: Method) -> bool {
+    Method::VOLUME.contains(&m) && m != Method::Iso
+}
+
 /// What the loop does next.
 enum Next {
     Work,
@@ -166,6 +175,14 @@ impl Engine {
             return Next::Work;
         }
         if !st.settings.method.progressive() {
+            // A volume preview from a drag is drawn again in full once the drag is over (or
+            // its deadline passes).
+            if self.preview_shown && volume_previews(st.settings.method) {
+                return match st.interactive(now) {
+                    true => Next::Wait(st.interactive_until.map(|t| t.saturating_duration_since(now))),
+                    false => Next::Work,
+                };
+            }
             return Next::Wait(None);
         }
         if st.interactive(now) {
@@ -276,9 +293,20 @@ impl Engine {
             | Method::SlicesAxis
             | Method::SlicesView
             | Method::Iso => {
-                if !fresh {
+                // While the user drags the camera or a transfer-function point, a frame of a
+                // quarter of the pixels; the full frame follows when the drag ends.
+                let preview = volume_previews(s.method) && st.interactive(Instant::now());
+                if !fresh && (preview || !self.preview_shown) {
                     return self.encode_again(st);
                 }
+                let small = (s.width / VOLUME_PREVIEW_DIVISOR).max(1);
+                let small = (small, (s.height / VOLUME_PREVIEW_DIVISOR).max(1));
+                let camera = match preview {
+                    true => {
+                        camera_at(&self.lens, &st.pose, small.0, small.1).unwrap_or_else(|| camera.clone())
+                    }
+                    false => camera.clone(),
+                };
                 let Some(v) = self.volume.as_ref() else { return self.refuse(st) };
                 let tf = match (&st.opacity, &st.colors) {
                     (None, None) => v.transfer.clone(),
@@ -331,7 +359,8 @@ impl Engine {
                 };
                 self.shared.snippets.lock().unwrap_or_else(|e| e.into_inner()).transfer =
                     Some(tf.to_toml_string());
-                (image, stats, ms, false)
+                self.preview_shown = preview;
+                (image, stats, ms, preview)
             }
             Method::Cost => {
                 if !fresh {
