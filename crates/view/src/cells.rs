@@ -54,6 +54,58 @@ pub fn accel_cells_at(bvh: &prism_accel::Bvh, depth: u32) -> Vec<Aabb> {
     out
 }
 
+/// The kd-tree's cells `depth` levels down (depth 1: its bounds): each interior node's
+/// plane splits its cell into the below and above children's (leaves that end sooner are
+/// kept at their own depth).
+pub fn kd_cells_at(kd: &prism_accel::KdTree, depth: u32) -> Vec<Aabb> {
+    let nodes = kd.nodes();
+    let mut out = Vec::new();
+    if nodes.is_empty() || depth == 0 || kd.is_empty() {
+        return out;
+    }
+    let mut stack = vec![(0usize, 1u32, kd.bounds())];
+    while let Some((i, d, b)) = stack.pop() {
+        let n = &nodes[i];
+        if d == depth || n.is_leaf() {
+            out.push(b);
+        } else {
+            let (a, s) = (n.axis(), n.split());
+            let (mut below, mut above) = (b, b);
+            below.max[a] = s;
+            above.min[a] = s;
+            stack.push((n.above_child(), d + 1, above));
+            stack.push((i + 1, d + 1, below));
+        }
+    }
+    out
+}
+
+/// The octree's cubes `depth` levels down (depth 1: the root cube): the leaves that end
+/// sooner, and for the deeper ones their ancestor at that depth (found from the leaf's place
+/// in the root cube, since every level halves the cube), each once.
+pub fn octree_cells_at(o: &prism_accel::Octree, depth: u32) -> Vec<Aabb> {
+    let mut out = Vec::new();
+    if o.is_empty() || depth == 0 {
+        return out;
+    }
+    let root = o.bounds();
+    let size = (root.max - root.min) / (1u64 << (depth - 1).min(62)) as f32;
+    let mut seen = std::collections::BTreeSet::new();
+    o.for_each_leaf(|b, d, _| {
+        if d < depth {
+            out.push(*b);
+            return;
+        }
+        let c = (b.min + b.max) * 0.5 - root.min;
+        let k = [0, 1, 2].map(|a| if size[a] > 0.0 { (c[a] / size[a]).floor() as i64 } else { 0 });
+        if seen.insert(k) {
+            let min = root.min + glam::Vec3A::new(k[0] as f32, k[1] as f32, k[2] as f32) * size;
+            out.push(Aabb { min, max: min + size });
+        }
+    });
+    out
+}
+
 /// Draw `boxes` over `image` seen through `rc`, in the cells' colour.
 pub fn draw_boxes(image: &mut HdrImage, rc: &prism_raster::RasterCamera, boxes: &[Aabb], near: f32) {
     let segments: Vec<[Vec3; 2]> = boxes.iter().flat_map(edges).collect();
@@ -117,5 +169,48 @@ mod tests {
         assert_eq!(accel_cells_at(&abvh, 64).len(), leaves);
         let all = accel_cells_at(&abvh, 64).iter().fold(Aabb::EMPTY, |b, c| b.union(*c));
         assert_eq!(all, abvh.bounds(), "the leaves cover the root");
+    }
+
+    /// Space-partitioning cells tile their root: at every depth the cells' volumes add up
+    /// to the root's (kd-tree), and the octree's level d has at most 8^(d-1) cubes, none
+    /// smaller than 2^(d-1) times below the root per side, that cover every leaf.
+    #[test]
+    fn kd_and_octree_cells_partition_their_root() {
+        let tris = prism_accel::Triangles(
+            (0..200)
+                .map(|i| {
+                    let p = Vec3::new((i * 37 % 101) as f32, (i * 53 % 89) as f32, (i * 71 % 97) as f32);
+                    prism_core::shape::Triangle::from_array([p, p + Vec3::X, p + Vec3::Y])
+                })
+                .collect(),
+        );
+        let kd = prism_accel::KdTree::build(&tris);
+        let vol = |b: &Aabb| (b.max - b.min).x * (b.max - b.min).y * (b.max - b.min).z;
+        let root = vol(&kd.bounds());
+        assert_eq!(kd_cells_at(&kd, 1), vec![kd.bounds()]);
+        for d in 2..12 {
+            let cells = kd_cells_at(&kd, d);
+            let sum: f32 = cells.iter().map(vol).sum();
+            assert!((sum / root - 1.0).abs() < 1e-3, "depth {d}: {} cells of {sum} for {root}", cells.len());
+            let within = |c: &Aabb| kd.bounds().contains(c.min) && kd.bounds().contains(c.max);
+            assert!(cells.iter().all(within), "depth {d}: a cell outside");
+        }
+        assert!(kd_cells_at(&kd, 12).len() > kd_cells_at(&kd, 2).len());
+        let o = prism_accel::Octree::build(&tris, 4, 8);
+        assert_eq!(octree_cells_at(&o, 1), vec![o.bounds()]);
+        let mut leaves = Vec::new();
+        o.for_each_leaf(|b, _, _| leaves.push(*b));
+        for d in 2..6 {
+            let cells = octree_cells_at(&o, d);
+            assert!(cells.len() <= 8usize.pow(d - 1), "depth {d}: {} cubes", cells.len());
+            let side = (o.bounds().max - o.bounds().min).x / (1 << (d - 1)) as f32;
+            for l in &leaves {
+                let c = (l.min + l.max) * 0.5;
+                assert!(cells.iter().any(|b| b.contains(c)), "depth {d}: a leaf outside every cube");
+            }
+            // (Leaves that end sooner are larger; none is smaller than the level's cubes.)
+            assert!(cells.iter().all(|b| (b.max - b.min).x >= side * 0.9999), "depth {d}: a cube too small");
+        }
+        assert!(kd_cells_at(&kd, 0).is_empty() && octree_cells_at(&o, 0).is_empty());
     }
 }

@@ -6,21 +6,26 @@
 //! structure costs time (silhouettes, thin geometry seen edge-on, empty space the boxes
 //! overlap).
 
+use crate::protocol::CellStructure;
 use glam::Vec2;
 use prism_accel::sphere_bvh::box_node_tests;
-use prism_accel::{Bvh, Primitives, Triangles};
+use prism_accel::{Bvh, KdTree, Octree, Primitives, Triangles};
 use prism_core::shape::Triangle;
 use prism_core::{Camera, HdrImage, Rgb};
 use prism_raster::RasterScene;
 use rayon::prelude::*;
 use serde_json::{Value, json};
+use std::sync::OnceLock;
 use std::time::Instant;
 
-/// The scene's triangles and their BVH, built once.
+/// The scene's triangles and their BVH, built once (a kd-tree and an octree over them too,
+/// on first use, for their cells).
 pub struct CostView {
     tris: Triangles,
     bvh: Bvh,
     build_ms: f64,
+    kd: OnceLock<KdTree>,
+    octree: OnceLock<Octree>,
 }
 
 /// Blue, cyan, green, yellow, red at `t` in 0..=1.
@@ -46,12 +51,39 @@ impl CostView {
                 .collect(),
         );
         let bvh = Bvh::build(&tris.bounds());
-        CostView { tris, bvh, build_ms: t.elapsed().as_secs_f64() * 1e3 }
+        CostView {
+            tris,
+            bvh,
+            build_ms: t.elapsed().as_secs_f64() * 1e3,
+            kd: OnceLock::new(),
+            octree: OnceLock::new(),
+        }
     }
 
-    /// The node tests of every pixel's primary ray as false colour, the BVH's boxes `cells`
-    /// levels down over it (0: none).
-    pub fn draw(&self, camera: &Camera, cells: u32) -> Result<(HdrImage, Value, f64), String> {
+    /// The cells of `structure` `cells` levels down (1: the root).
+    fn cells(&self, structure: CellStructure, cells: u32) -> Vec<prism_core::Aabb> {
+        match structure {
+            CellStructure::Bvh => crate::cells::accel_cells_at(&self.bvh, cells),
+            CellStructure::Kdtree => {
+                crate::cells::kd_cells_at(self.kd.get_or_init(|| KdTree::build(&self.tris)), cells)
+            }
+            CellStructure::Octree => {
+                let o = self.octree.get_or_init(|| {
+                    Octree::build(&self.tris, Octree::DEFAULT_MAX_PER_LEAF, Octree::DEFAULT_MAX_DEPTH)
+                });
+                crate::cells::octree_cells_at(o, cells)
+            }
+        }
+    }
+
+    /// The node tests of every pixel's primary ray as false colour, the boxes of `structure`
+    /// `cells` levels down over it (0: none).
+    pub fn draw(
+        &self,
+        camera: &Camera,
+        cells: u32,
+        structure: CellStructure,
+    ) -> Result<(HdrImage, Value, f64), String> {
         let t = Instant::now();
         let (w, h) = (camera.width as usize, camera.height as usize);
         let rays = camera.ray_generator();
@@ -72,7 +104,7 @@ impl CostView {
         }
         let mut boxes = 0;
         if cells > 0 {
-            let b = crate::cells::accel_cells_at(&self.bvh, cells);
+            let b = self.cells(structure, cells);
             let root = self.bvh.bounds();
             let rc =
                 prism_raster::RasterCamera::fitted(camera, &root, None, None).map_err(|e| e.to_string())?;
@@ -92,7 +124,7 @@ impl CostView {
             "scale": "log",
         });
         if cells > 0 {
-            stats["cells"] = json!({"depth": cells, "boxes": boxes});
+            stats["cells"] = json!({"depth": cells, "boxes": boxes, "structure": structure});
         }
         Ok((img, stats, ms))
     }

@@ -376,7 +376,7 @@ impl Engine {
                     self.cost = Some(crate::cost::CostView::new(&scene));
                 }
                 let Some(cost) = self.cost.as_ref() else { return };
-                match cost.draw(&camera, s.cells) {
+                match cost.draw(&camera, s.cells, s.structure) {
                     Ok((image, stats, ms)) => (image, stats, ms, false),
                     Err(e) => {
                         self.rendered_generation = st.render_generation;

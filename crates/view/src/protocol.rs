@@ -118,6 +118,19 @@ pub enum Format {
     Png,
 }
 
+/// The structure whose cells the `cost` view draws.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellStructure {
+    /// The triangle BVH the cost view traverses.
+    #[default]
+    Bvh,
+    /// A SAH kd-tree over the same triangles (`prism-accel`'s, as `--accel kdtree` builds).
+    Kdtree,
+    /// An octree over them (`--accel octree`'s defaults).
+    Octree,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToneCurve {
@@ -186,6 +199,8 @@ pub struct SettingsChange {
     pub god: Option<bool>,
     /// Raster: draw the object hierarchy's cells at this depth (0: none; 1: the root).
     pub cells: Option<u32>,
+    /// `cost`: which structure's cells `cells` draws (default the BVH).
+    pub structure: Option<CellStructure>,
     /// Volumes: the isosurface level of the `iso` method (in the volume's values).
     pub iso: Option<f32>,
     /// Volumes: the box kept, per axis the share of the grid from its first sample (0) to its

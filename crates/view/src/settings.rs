@@ -1,7 +1,9 @@
 //! What every client sees: one set of settings and one camera, shared, so that all clients
 //! watch the same frames (rendered once).
 
-use crate::protocol::{CameraPose, CullStages, Format, Method, SettingsChange, ShadingMode, ToneCurve};
+use crate::protocol::{
+    CameraPose, CellStructure, CullStages, Format, Method, SettingsChange, ShadingMode, ToneCurve,
+};
 use prism_core::tonemap::{ToneMap, ToneSettings};
 use prism_raster::Shading;
 use prism_raster::cull::{Backface, CullOptions, DEFAULT_DETAIL};
@@ -27,6 +29,8 @@ pub struct Settings {
     pub god: bool,
     /// Raster: the object hierarchy's cells at this depth over the frame (0: none).
     pub cells: u32,
+    /// `cost`: the structure whose cells are drawn.
+    pub structure: CellStructure,
     /// Volumes: the `iso` method's level.
     pub iso: f32,
     /// Volumes: the box kept (see [`crate::clip`]).
@@ -59,6 +63,7 @@ impl Default for Settings {
             height: 480,
             god: false,
             cells: 0,
+            structure: CellStructure::Bvh,
             iso: 0.0,
             clip: crate::clip::NONE,
             wireframe: false,
@@ -101,6 +106,7 @@ impl Settings {
             height,
             god,
             cells,
+            structure,
             iso,
             clip,
             wireframe,

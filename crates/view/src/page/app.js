@@ -195,7 +195,7 @@ function showStats(h) {
     rows.push(['node tests, mean', fmt(st.mean_node_tests, 1)]);
     rows.push(['node tests, most (red)', fmt(st.max_node_tests)]);
     rows.push(['colour scale', 'log: blue 0, green, yellow, red most']);
-    if (st.cells) rows.push([`BVH cells at depth ${st.cells.depth}`, fmt(st.cells.boxes)]);
+    if (st.cells) rows.push([`${st.cells.structure || 'bvh'} cells at depth ${st.cells.depth}`, fmt(st.cells.boxes)]);
   } else if (st.kind === 'iso') {
     rows.push(['level', fmt(st.level, 2)]);
     rows.push(['triangles', fmt(st.triangles)]);
@@ -253,6 +253,8 @@ function showSettings(s) {
   if (document.activeElement !== $('iso')) $('iso').value = s.iso;
   $('iso_out').textContent = fmt(s.iso, 2);
   if (document.activeElement !== $('cells')) $('cells').value = s.cells;
+  $('structure').value = s.structure;
+  $('structure').classList.toggle('hidden', s.method !== 'cost');
   $('wireframe').checked = !!s.wireframe;
   if (document.activeElement !== $('refine')) $('refine').value = s.refine;
   for (const id of ['patch_size', 'element_size']) if (document.activeElement !== $(id)) $(id).value = s[id];
@@ -274,6 +276,7 @@ function bindSettings() {
   on('wireframe', () => ({ wireframe: $('wireframe').checked }));
   on('god', () => ({ god: $('god').checked }));
   on('cells', () => ({ cells: number('cells') }));
+  on('structure', () => ({ structure: $('structure').value }));
   // A clip box: each axis's start below its end (the server refuses the others).
   for (const [i, id] of clipIds.entries()) {
     $(id).addEventListener('input', () => {
