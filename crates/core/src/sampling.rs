@@ -120,23 +120,19 @@ impl Sampler {
         pixel: u64,
         indices: std::ops::Range<u32>,
         count: u32,
-    ) -> impl Iterator<Item = (u32, Sampler)> {
-        let end = indices.end;
+    ) -> PixelSamples {
         // The pixel's keys once (what `with_kind` makes for each sample); each sample's own.
         let proto = Sampler::with_kind(kind, seed, pixel, indices.start, count);
-        let stream = PixelStream::new(seed, pixel);
-        indices.clone().step_by(8).flat_map(move |first| {
-            let n = (end - first).min(8);
-            let batch = if kind == SamplerKind::Sobol {
-                Sampler::sobol_batch(seed, pixel, first, n, count)
-            } else {
-                std::array::from_fn(|k| {
-                    let i = first + k as u32;
-                    Sampler { index: i, ..stream.sampler(i as u64).with_pixel_of(&proto) }
-                })
-            };
-            (first..).zip(batch.into_iter().take(n as usize))
-        })
+        PixelSamples {
+            seed,
+            pixel,
+            start: indices.start,
+            next: indices.start,
+            end: indices.end,
+            stream: PixelStream::new(seed, pixel),
+            batch: std::array::from_fn(|_| proto.clone()),
+            proto,
+        }
     }
 
     /// Samplers for Sobol samples `first..first + n` of `count` of a pixel (`1 <= n <= 8`;
@@ -269,6 +265,56 @@ impl Sampler {
         Vec2::new(self.next_f32(), self.next_f32())
     }
 }
+
+/// The samplers of a pixel's samples, in order, each with its index (what
+/// [`Sampler::pixel_samples`] returns): made one at a time, but Sobol ones eight at a time
+/// from the first index on.
+#[derive(Clone, Debug)]
+pub struct PixelSamples {
+    seed: u64,
+    pixel: u64,
+    start: u32,
+    next: u32,
+    end: u32,
+    stream: PixelStream,
+    /// The pixel's sampler (kind, count and pixel key) that each sample's key goes into.
+    proto: Sampler,
+    /// Sobol samplers: the batch of eight that holds `next - 1`.
+    batch: [Sampler; 8],
+}
+
+impl Iterator for PixelSamples {
+    type Item = (u32, Sampler);
+
+    #[inline]
+    fn next(&mut self) -> Option<(u32, Sampler)> {
+        if self.next >= self.end {
+            return None;
+        }
+        let i = self.next;
+        self.next += 1;
+        if self.proto.kind != SamplerKind::Sobol {
+            return Some((
+                i,
+                Sampler { index: i, ..self.stream.sampler(i as u64).with_pixel_of(&self.proto) },
+            ));
+        }
+        let k = ((i - self.start) % 8) as usize;
+        if k == 0 {
+            let n = (self.end - i).min(8);
+            self.batch = Sampler::sobol_batch(self.seed, self.pixel, i, n, self.proto.count);
+        }
+        Some((i, self.batch[k].clone()))
+    }
+
+    #[inline]
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.end.saturating_sub(self.next) as usize;
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for PixelSamples {}
 
 /// The independent samplers of one pixel, `Sampler::new(seed, pixel, index)` for each index,
 /// with the pixel's part of their keys hashed once (two of a sampler's three hashes).
