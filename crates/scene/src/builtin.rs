@@ -164,6 +164,7 @@ pub fn smoke() -> Scene {
         sigma_a: Rgb::splat(0.4),
         sigma_s: Rgb::new(5.0, 5.5, 6.0),
         g: 0.3,
+        density: None,
     });
     s.media.push(crate::scene::Medium {
         min: Vec3::ZERO,
@@ -172,6 +173,7 @@ pub fn smoke() -> Scene {
         sigma_a: Rgb::new(0.2, 1.4, 2.6),
         sigma_s: Rgb::ZERO,
         g: 0.0,
+        density: None,
     });
     s.settings.max_depth = 64;
     s
@@ -540,6 +542,7 @@ pub fn fog() -> Scene {
         sigma_a: Rgb::splat(0.01),
         sigma_s: Rgb::splat(0.06),
         g: 0.3,
+        density: None,
     });
     s
 }

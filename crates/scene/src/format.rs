@@ -430,6 +430,7 @@ impl Builder<'_> {
                 sigma_a: v3(m.sigma_a),
                 sigma_s: v3(m.sigma_s),
                 g: m.g,
+                density: None,
             });
         }
         let default_material = scene.add_material(Material { name: "default".into(), ..Default::default() });

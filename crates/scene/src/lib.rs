@@ -1,6 +1,7 @@
 //! Scenes for Prism: the TOML scene format, loaders for OBJ/MTL, glTF 2.0 and PLY, mesh
 //! writers, and the built-in scenes (`cornell`, `whitted`, ...).
 
+pub mod density_grid;
 pub mod error;
 pub mod gltf_io;
 pub mod imported;
@@ -14,6 +15,7 @@ pub mod pbrt;
 pub mod ply;
 pub mod texture;
 
+pub use density_grid::{DensityGrid, GridEdge};
 pub use error::{Result, SceneError};
 pub use imported::Imported;
 pub use light::Light;

@@ -74,6 +74,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+mod grid_volume;
 mod media;
 use media::{MediaState, Side};
 

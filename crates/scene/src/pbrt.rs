@@ -120,12 +120,13 @@ struct GraphicsState {
     medium: (String, String),
 }
 
-/// A homogeneous medium from `MakeNamedMedium`.
-#[derive(Clone, Copy, Debug)]
+/// A medium from `MakeNamedMedium`: homogeneous, or scaled by a density grid.
+#[derive(Clone, Debug)]
 struct MediumDef {
     sigma_a: Rgb,
     sigma_s: Rgb,
     g: f32,
+    density: Option<Arc<crate::DensityGrid>>,
 }
 
 /// A material as defined in the file; it enters the scene when a shape first uses it.
@@ -1739,20 +1740,23 @@ impl Loader {
 
     // ---- media --------------------------------------------------------------------------
 
-    /// `MakeNamedMedium`: `homogeneous` (`sigma_a`, `sigma_s` as rgb or spectra, `scale`, `g`);
-    /// the other kinds are refused by name.
+    /// `MakeNamedMedium`: `homogeneous` (`sigma_a`, `sigma_s` as rgb or spectra, `scale`, `g`),
+    /// and `uniformgrid`, the same scaled by a grid of densities (`density`, `nx`, `ny`, `nz`,
+    /// between `p0` and `p1` of the medium's space, the CTM here); the other kinds are
+    /// refused by name.
     fn named_medium(&mut self, name: String, p: &Params) -> Result<()> {
         let pe = |e| self.perr(e);
         let ty = p
             .string("type")
             .map_err(pe)?
             .ok_or_else(|| self.fail("MakeNamedMedium: missing \"string type\""))?;
-        if ty != "homogeneous" {
+        if ty != "homogeneous" && ty != "uniformgrid" {
             p.ignore_all();
             return Err(self.fail(format!(
-                "MakeNamedMedium \"{name}\": medium type \"{ty}\" is not supported (homogeneous)"
+                "MakeNamedMedium \"{name}\": medium type \"{ty}\" is not supported (homogeneous, uniformgrid)"
             )));
         }
+        let density = if ty == "uniformgrid" { Some(Arc::new(self.density_grid(&name, p)?)) } else { None };
         if p.has("preset") {
             return Err(
                 self.fail("MakeNamedMedium: named presets are not supported (give sigma_a and sigma_s)")
@@ -1787,8 +1791,43 @@ impl Loader {
         if !(-1.0 < g && g < 1.0) {
             return Err(self.fail("MakeNamedMedium: g must be in (-1, 1)"));
         }
-        self.media.insert(name, MediumDef { sigma_a, sigma_s, g });
+        self.media.insert(name, MediumDef { sigma_a, sigma_s, g, density });
         Ok(())
+    }
+
+    /// A `uniformgrid` medium's densities, placed by `p0`, `p1` and the CTM. Emission and
+    /// temperature grids are refused.
+    fn density_grid(&self, name: &str, p: &Params) -> Result<crate::DensityGrid> {
+        let pe = |e| self.perr(e);
+        let what = format!("MakeNamedMedium \"{name}\"");
+        for refused in ["temperature", "temperaturecutoff", "temperaturescale"] {
+            if p.has(refused) {
+                return Err(self.fail(format!("{what}: \"{refused}\" (emissive grids) is not supported")));
+            }
+        }
+        let mut dims = [0u32; 3];
+        for (d, axis) in dims.iter_mut().zip(["nx", "ny", "nz"]) {
+            let n = p.int(axis, 1).map_err(pe)?;
+            if !(1..=4096).contains(&n) {
+                return Err(self.fail(format!("{what}: {axis} {n} is not in 1..4096")));
+            }
+            *d = n as u32;
+        }
+        let values = p
+            .nums("density", &["float"], 1)
+            .map_err(pe)?
+            .ok_or_else(|| self.fail(format!("{what}: a uniformgrid needs \"float density\"")))?;
+        let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+        let p0 = DVec3::from(p.vec3("p0", &["point3", "point"], [0.0; 3]).map_err(pe)?);
+        let p1 = DVec3::from(p.vec3("p1", &["point3", "point"], [1.0; 3]).map_err(pe)?);
+        if !(p1 - p0).min_element().is_finite() || (p1 - p0).min_element() <= 0.0 {
+            return Err(self.fail(format!("{what}: p1 must exceed p0 in x, y and z")));
+        }
+        // Grid space from the medium's: the box p0..p1 onto the unit cube.
+        let from_medium = DMat4::from_scale(1.0 / (p1 - p0)) * DMat4::from_translation(-p0);
+        let to_grid = self.affine(from_medium * self.gs.ctm.inverse())?;
+        crate::DensityGrid::new(dims, values, to_grid, crate::GridEdge::Zero)
+            .map_err(|e| self.fail(format!("{what}: {e}")))
     }
 
     /// The material index for `material` bounding the medium `inside` (a name, "" for
@@ -1800,10 +1839,10 @@ impl Loader {
             return i;
         }
         let def = match inside {
-            "" => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0 },
-            n => self.media[n],
+            "" => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0, density: None },
+            n => self.media[n].clone(),
         };
-        let i = self.scene.add_bounding_material(material, def.sigma_a, def.sigma_s, def.g);
+        let i = self.scene.add_bounding_material(material, def.sigma_a, def.sigma_s, def.g, def.density);
         self.interiors.insert(key, i);
         i
     }

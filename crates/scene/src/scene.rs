@@ -67,8 +67,8 @@ pub struct Object {
     pub motion: Vec3,
 }
 
-/// A homogeneous participating medium (fog, smoke) filling an axis-aligned box, or the
-/// inside of every closed surface of one material.
+/// A participating medium (fog, smoke) filling an axis-aligned box, or the inside of every
+/// closed surface of one material; homogeneous, or scaled by a density grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Medium {
     /// The box it fills (ignored when `inside` is set).
@@ -84,6 +84,9 @@ pub struct Medium {
     pub sigma_s: Rgb,
     /// Henyey-Greenstein asymmetry in (-1, 1): 0 scatters evenly, > 0 forward.
     pub g: f32,
+    /// A heterogeneous medium's densities, which scale `sigma_a` and `sigma_s` point by
+    /// point (only for media inside closed surfaces); `None` for a homogeneous one.
+    pub density: Option<std::sync::Arc<crate::DensityGrid>>,
 }
 
 /// Render settings that travel with a scene; the command line may override them.
@@ -214,10 +217,25 @@ impl Scene {
     /// [`Medium::inside`] describes): how the scene readers express a surface with different
     /// media on its two sides (pbrt's `MediumInterface`, Mitsuba's `interior`/`exterior`).
     /// A zero medium is vacuum inside (a glass ball in fog).
-    pub fn add_bounding_material(&mut self, material: u32, sigma_a: Rgb, sigma_s: Rgb, g: f32) -> u32 {
+    pub fn add_bounding_material(
+        &mut self,
+        material: u32,
+        sigma_a: Rgb,
+        sigma_s: Rgb,
+        g: f32,
+        density: Option<std::sync::Arc<crate::DensityGrid>>,
+    ) -> u32 {
         let m = self.materials[material as usize].clone();
         let i = self.add_material(m);
-        self.media.push(Medium { min: Vec3::ZERO, max: Vec3::ZERO, inside: Some(i), sigma_a, sigma_s, g });
+        self.media.push(Medium {
+            min: Vec3::ZERO,
+            max: Vec3::ZERO,
+            inside: Some(i),
+            sigma_a,
+            sigma_s,
+            g,
+            density,
+        });
         i
     }
 

@@ -483,7 +483,7 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             2,
             "unknown transform operation <skew>",
         ),
-        ("<medium type=\"heterogeneous\"/>", 2, "heterogeneous media"),
+        ("<medium type=\"heterogeneous\"/>", 2, "needs a <volume name=\"sigma_t\""),
         (
             "<bsdf type=\"twosided\" id=\"t\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf>",
             2,
@@ -623,7 +623,7 @@ fn bad_input_mitsuba_files_are_refused_with_one_line_naming_them() {
         }
         "mitsuba-blendbsdf-one-bsdf.xml" => "line 3: <bsdf type=\"blendbsdf\">: blendbsdf needs two nested",
         "mitsuba-bumpmap-no-texture.xml" => "line 3: <bsdf type=\"bumpmap\">: bumpmap needs a nested texture",
-        "mitsuba-medium-heterogeneous.xml" => "line 3: <medium type=\"heterogeneous\">: heterogeneous media",
+        "mitsuba-medium-heterogeneous.xml" => "line 4: <volume type=\"gridvolume\">: ",
         "mitsuba-medium-exterior-only.xml" => {
             "line 5: <shape type=\"sphere\">: medium \"fog\" is this shape's exterior"
         }

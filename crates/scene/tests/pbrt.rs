@@ -563,7 +563,7 @@ fn bad_input_pbrt_files_are_refused_with_one_line_naming_them() {
         "pbrt-unsupported-shape.pbrt" => "line 5: Shape \"curve\" is not supported",
         "pbrt-index-out-of-range.pbrt" => "line 3: \"integer indices\": index 7 out of range (3 vertices)",
         "pbrt-mix-unknown-material.pbrt" => "line 3: mix: no material named \"nowhere\"",
-        "pbrt-medium-grid.pbrt" => "medium type \"uniformgrid\" is not supported",
+        "pbrt-medium-grid.pbrt" => "a 4 x 4 x 4 grid needs 64 values, not 1",
         "pbrt-coat-negative-thickness.pbrt" => "line 2: thickness must be > 0",
         "pbrt-envmap-missing.pbrt" => "missing-sky.exr",
         "pbrt-unknown-metal.pbrt" => "\"metal-Unobtainium-eta\" is not a known metal spectrum",

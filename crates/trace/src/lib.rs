@@ -6,6 +6,7 @@ pub mod bdpt;
 pub mod bsdf;
 pub mod emitters;
 pub mod envmap;
+pub mod grid_tracking;
 pub mod local;
 pub mod material_bsdf;
 pub mod media;

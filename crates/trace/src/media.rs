@@ -10,13 +10,15 @@
 //! (path-space one-sample MIS over wavelengths, as pbrt-v4 does): choosing per collision
 //! instead multiplies ratios along long paths, and the variance explodes.
 
+use crate::grid_tracking::{self, Tracked};
 use crate::local::Local;
 use crate::stats::RayStats;
 use glam::Vec3A;
 use prism_core::sampling::Sampler;
 use prism_core::{Aabb, Ray, Rgb};
-use prism_scene::Medium;
+use prism_scene::{DensityGrid, Medium};
 use std::f32::consts::PI;
+use std::sync::Arc;
 
 #[derive(Clone, Debug)]
 struct Region {
@@ -26,13 +28,15 @@ struct Region {
     g: f32,
 }
 
-/// A medium filling the inside of the closed surfaces of one material.
-#[derive(Clone, Copy, Debug)]
+/// A medium filling the inside of the closed surfaces of one material: its coefficients,
+/// times the densities of `grid` for a heterogeneous one.
+#[derive(Clone, Debug)]
 struct Interior {
     material: u32,
     sigma_s: Rgb,
     sigma_t: Rgb,
     g: f32,
+    grid: Option<Arc<DensityGrid>>,
 }
 
 /// What happens to a path along one ray segment in the media (see [`Media::sample_flight`]).
@@ -87,6 +91,7 @@ impl Media {
                     sigma_s: m.sigma_s,
                     sigma_t: m.sigma_a + m.sigma_s,
                     g: m.g,
+                    grid: m.density.clone(),
                 })
             })
             .collect();
@@ -149,7 +154,12 @@ impl Media {
         match interior {
             None => boxes,
             Some(i) => {
-                boxes * optical_depth(self.interiors[i as usize].sigma_t, ray.t_max - ray.t_min).neg_exp()
+                let m = &self.interiors[i as usize];
+                let length = match &m.grid {
+                    None => ray.t_max - ray.t_min,
+                    Some(g) => grid_tracking::depth(g, ray, ray.t_min, ray.t_max),
+                };
+                boxes * optical_depth(m.sigma_t, length).neg_exp()
             }
         }
     }
@@ -170,10 +180,33 @@ impl Media {
         let c = channel.min(2);
         let target = -(1.0 - u_dist).max(f32::MIN_POSITIVE).ln();
         let inv = ray.dir.recip();
-        let interior = interior.map(|i| self.interiors[i as usize]);
+        let interior = interior.map(|i| &self.interiors[i as usize]);
+        let grid = interior.and_then(|m| Some((m, m.grid.as_deref()?)));
         let (mut t, mut tau) = (0.0f32, Rgb::ZERO);
         while t < t_end {
             let (next, sigma_t, sigma_s, g) = self.stretch(ray, inv, t, t_end, interior);
+            if let Some((m, grid)) = grid {
+                // The boxes' coefficients are constant over the stretch; the interior's
+                // scale with the grid's density along it.
+                let remaining = target - tau[c];
+                match grid_tracking::find(grid, ray, t, next, sigma_t[c], m.sigma_t[c], remaining) {
+                    Tracked::Collision { t: ts, depth } => {
+                        let tr = (tau + optical_depth(sigma_t, ts - t) + optical_depth(m.sigma_t, depth))
+                            .neg_exp();
+                        let density = grid.at(ray.at(ts));
+                        let (ss_grid, ws) = (m.sigma_s * density, sigma_s.element_sum());
+                        let wg = ss_grid.element_sum();
+                        let g = if ws + wg > 0.0 { (g * ws + m.g * wg) / (ws + wg) } else { 0.0 };
+                        let (sigma_t, sigma_s) = (sigma_t + m.sigma_t * density, sigma_s + ss_grid);
+                        return Flight::Scatter { t: ts, tr, sigma_t, sigma_s, g };
+                    }
+                    Tracked::Passed { depth } => {
+                        tau += optical_depth(sigma_t, next - t) + optical_depth(m.sigma_t, depth);
+                        t = next;
+                        continue;
+                    }
+                }
+            }
             let depth = optical_depth(sigma_t, next - t);
             if sigma_t[c] > 0.0 && tau[c] + depth[c] >= target {
                 let ts = (t + (target - tau[c]) / sigma_t[c]).min(next);
@@ -188,15 +221,16 @@ impl Media {
 
     /// The stretch of the ray from `t` on: where it ends (the next distance up to `t_end`
     /// where a box begins or ends) and the summed coefficients over it, from one slab test
-    /// per box. Where media of different asymmetry overlap, `g` is their average weighted
-    /// by scattering: an approximation of their mixture, exact when they agree.
+    /// per box (and the interior's, unless a grid scales it). Where media of different
+    /// asymmetry overlap, `g` is their average weighted by scattering: an approximation of
+    /// their mixture, exact when they agree.
     fn stretch(
         &self,
         ray: &Ray,
         inv: Vec3A,
         t: f32,
         t_end: f32,
-        interior: Option<Interior>,
+        interior: Option<&Interior>,
     ) -> (f32, Rgb, Rgb, f32) {
         let (mut sigma_t, mut sigma_s, mut gw, mut w) = (Rgb::ZERO, Rgb::ZERO, 0.0, 0.0);
         let mut add = |st: Rgb, ss: Rgb, g: f32| {
@@ -206,7 +240,7 @@ impl Media {
             gw += g * s;
             w += s;
         };
-        if let Some(m) = interior {
+        if let Some(m) = interior.filter(|m| m.grid.is_none()) {
             add(m.sigma_t, m.sigma_s, m.g);
         }
         let whole = Ray { t_min: 0.0, t_max: f32::INFINITY, ..*ray };
@@ -376,6 +410,7 @@ mod tests {
                 sigma_a: Rgb::new(0.1, 0.2, 0.3),
                 sigma_s: Rgb::splat(0.1),
                 g: 0.0,
+                density: None,
             }],
             8,
         );
@@ -443,6 +478,7 @@ mod tests {
                 sigma_a: Rgb::ZERO,
                 sigma_s: sigma,
                 g: 0.0,
+                density: None,
             }],
             8,
         );

@@ -19,7 +19,7 @@ fn clear(ior: f32) -> Material {
 }
 
 fn medium_inside(material: u32, sigma_a: Rgb, sigma_s: Rgb, g: f32) -> Medium {
-    Medium { min: Vec3::ZERO, max: Vec3::ZERO, inside: Some(material), sigma_a, sigma_s, g }
+    Medium { min: Vec3::ZERO, max: Vec3::ZERO, inside: Some(material), sigma_a, sigma_s, g, density: None }
 }
 
 /// A ball of medium that absorbs nothing, in a uniform white environment, is invisible:
@@ -121,7 +121,15 @@ fn box_medium_and_the_same_cube_as_an_interior_agree() {
     let light = prism_scene::Light::Point { position: Vec3::new(2.0, 2.5, 1.0), intensity: Rgb::splat(6.0) };
     let mut a = empty(0.7, 16);
     a.lights.push(light.clone());
-    a.media.push(Medium { min: Vec3::splat(-1.0), max: Vec3::splat(1.0), inside: None, sigma_a, sigma_s, g });
+    a.media.push(Medium {
+        min: Vec3::splat(-1.0),
+        max: Vec3::splat(1.0),
+        inside: None,
+        sigma_a,
+        sigma_s,
+        g,
+        density: None,
+    });
     let mut b = empty(0.7, 16);
     b.lights.push(light);
     let m = b.add_material(clear(1.0));

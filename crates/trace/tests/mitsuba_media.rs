@@ -67,7 +67,7 @@ fn media_in_mitsuba_xml_are_read_or_refused() {
             r#"<shape type="sphere"><ref name="interior" id="smoke"/></shape>"#,
             "no <medium> with id \"smoke\"",
         ),
-        (r#"<medium type="heterogeneous" id="h"/>"#, "heterogeneous media"),
+        (r#"<medium type="heterogeneous" id="h"/>"#, "needs a <volume name=\"sigma_t\""),
         (
             r#"<medium type="homogeneous" id="h"><phase type="rayleigh"/></medium>"#,
             "phase function \"rayleigh\"",

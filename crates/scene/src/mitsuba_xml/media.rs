@@ -1,5 +1,6 @@
-//! Mitsuba 3's participating media: `<medium type="homogeneous">` (at the top level with an
-//! `id`, or nested in a shape) and the `interior` / `exterior` media of shapes.
+//! Mitsuba 3's participating media: `<medium type="homogeneous">` and `"heterogeneous"` (a
+//! `gridvolume` of densities, see [`super::grid_volume`]), at the top level with an `id` or
+//! nested in a shape, and the `interior` / `exterior` media of shapes.
 //!
 //! Mitsuba attaches media to the surfaces that bound them, as pbrt's `MediumInterface` does;
 //! Prism keeps a medium inside the closed surfaces of one material
@@ -13,15 +14,20 @@
 
 use super::{Doc, Loader, Plugin, Prop, Val};
 use crate::error::{Result, SceneError};
+use crate::{DensityGrid, GridEdge};
+use glam::{Affine3A, DMat4, DVec3};
 use prism_core::Rgb;
 use roxmltree::Node;
+use std::sync::Arc;
 
-/// A homogeneous medium's coefficients per unit length, and its Henyey-Greenstein `g`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A medium's coefficients per unit length (per unit density in a grid), its
+/// Henyey-Greenstein `g`, and a heterogeneous medium's densities.
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct MediumDef {
     pub sigma_a: Rgb,
     pub sigma_s: Rgb,
     pub g: f32,
+    pub density: Option<Arc<DensityGrid>>,
 }
 
 /// What the reader keeps of the media while it reads shapes.
@@ -47,15 +53,19 @@ pub(super) enum Side {
 
 impl Loader {
     /// A `<medium>` element: `homogeneous` with `sigma_t` and `albedo` (floats or rgb),
-    /// `scale`, and a nested `<phase>` (`isotropic`, or `hg` with `g`).
+    /// `scale`, and a nested `<phase>` (`isotropic`, or `hg` with `g`); `heterogeneous`, the
+    /// same with `sigma_t` a `<volume type="gridvolume">` (one channel).
     pub(super) fn medium(&mut self, d: &Doc, n: Node) -> Result<MediumDef> {
         let p = self.plugin(d, n)?;
+        let mut density = None;
         match p.ty.as_str() {
             "homogeneous" => {}
-            "heterogeneous" => {
-                return Err(d.err(n, "heterogeneous media (grid volumes) are not supported (homogeneous)"));
+            "heterogeneous" => density = Some(Arc::new(self.sigma_t_grid(d, &p)?)),
+            other => {
+                return Err(
+                    d.err(n, format!("medium \"{other}\" is not supported (homogeneous, heterogeneous)"))
+                );
             }
-            other => return Err(d.err(n, format!("medium \"{other}\" is not supported (homogeneous)"))),
         }
         let coefficient = |name: &str, default: f64| -> Result<Rgb> {
             match p.get(name) {
@@ -85,13 +95,91 @@ impl Loader {
         }
         let g = self.phase(d, &p)?;
         let sigma_t = sigma_t * scale;
-        Ok(MediumDef { sigma_a: sigma_t * (Rgb::ONE - albedo), sigma_s: sigma_t * albedo, g })
+        Ok(MediumDef { sigma_a: sigma_t * (Rgb::ONE - albedo), sigma_s: sigma_t * albedo, g, density })
+    }
+
+    /// A heterogeneous medium's `<volume name="sigma_t" type="gridvolume">`: its `.vol` file
+    /// (`filename`), placed by `to_world` on the unit cube, or on the file's own box with
+    /// `use_grid_bbox`. Trilinear filtering and the `clamp` wrap mode only; other volumes
+    /// (`albedo` grids among them) are refused by name.
+    fn sigma_t_grid(&self, d: &Doc, p: &Plugin) -> Result<DensityGrid> {
+        let mut grid = None;
+        for &c in &p.children {
+            match (c.tag_name().name(), c.attribute("name")) {
+                ("phase", _) => {}
+                ("volume", Some("sigma_t")) if grid.is_none() => grid = Some(c),
+                ("volume", name) => {
+                    return Err(d.err(
+                        c,
+                        format!("volume \"{}\": only a sigma_t grid is supported", name.unwrap_or("")),
+                    ));
+                }
+                _ => return Err(d.err(c, format!("not supported inside {}", d.describe(p.node)))),
+            }
+        }
+        let Some(c) = grid else {
+            return Err(d.err(
+                p.node,
+                "a heterogeneous medium needs a <volume name=\"sigma_t\" type=\"gridvolume\">",
+            ));
+        };
+        let v = self.plugin(d, c)?;
+        self.no_children(d, &v)?;
+        if v.ty != "gridvolume" {
+            return Err(d.err(c, format!("volume \"{}\" is not supported (gridvolume)", v.ty)));
+        }
+        let file = v.string(d, "filename", "")?;
+        if file.is_empty() {
+            return Err(d.err(c, "gridvolume: missing 'filename'"));
+        }
+        let filter = v.string(d, "filter_type", "trilinear")?;
+        if filter != "trilinear" {
+            return Err(
+                d.err(c, format!("gridvolume: filter_type \"{filter}\" is not supported (trilinear)"))
+            );
+        }
+        let wrap = v.string(d, "wrap_mode", "clamp")?;
+        if wrap != "clamp" {
+            return Err(d.err(c, format!("gridvolume: wrap_mode \"{wrap}\" is not supported (clamp)")));
+        }
+        let to_world = v.transform(d, "to_world")?;
+        let use_bbox = v.bool(d, "use_grid_bbox", false)?;
+        // `raw` only changes how 3-channel (colour) grids are read.
+        v.ignore(&["raw"]);
+        self.check_unused(d, &v)?;
+        let vol = super::grid_volume::read_vol(&self.find(&file)).map_err(|e| d.err(c, e))?;
+        if vol.channels != 1 {
+            return Err(d.err(
+                c,
+                format!("{file}: a sigma_t grid of {} channels is not supported (1)", vol.channels),
+            ));
+        }
+        let mut grid_to_world = to_world;
+        if use_bbox {
+            let (lo, hi) =
+                (DVec3::from(vol.bbox_min.map(f64::from)), DVec3::from(vol.bbox_max.map(f64::from)));
+            if (hi - lo).min_element().is_nan() || (hi - lo).min_element() <= 0.0 {
+                return Err(d.err(c, format!("{file}: use_grid_bbox with an empty box")));
+            }
+            grid_to_world = to_world * DMat4::from_translation(lo) * DMat4::from_scale(hi - lo);
+        }
+        let det = grid_to_world.determinant();
+        if !(det.is_finite() && det.abs() > 1e-30) {
+            return Err(d.err(c, "gridvolume: to_world is singular"));
+        }
+        let to_grid = Affine3A::from_mat4(grid_to_world.inverse().as_mat4());
+        DensityGrid::new(vol.dims, vol.values, to_grid, GridEdge::Clamp)
+            .map_err(|e| d.err(c, format!("{file}: {e}")))
     }
 
     /// The Henyey-Greenstein `g` of a medium's nested `<phase>` (0 without one).
     fn phase(&self, d: &Doc, p: &Plugin) -> Result<f32> {
         let mut g = 0.0;
         for &c in &p.children {
+            if c.tag_name().name() == "volume" && p.ty == "heterogeneous" {
+                // (Read by sigma_t_grid.)
+                continue;
+            }
             if c.tag_name().name() != "phase" {
                 return Err(d.err(c, format!("not supported inside {}", d.describe(p.node))));
             }
@@ -175,13 +263,13 @@ impl Loader {
             return i;
         }
         let def = match self.media.defs.get(&inside) {
-            Some(&m) => m,
-            None => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0 },
+            Some(m) => m.clone(),
+            None => MediumDef { sigma_a: Rgb::ZERO, sigma_s: Rgb::ZERO, g: 0.0, density: None },
         };
         if !inside.is_empty() {
             self.media.bounded.insert(inside);
         }
-        let i = self.scene.add_bounding_material(material, def.sigma_a, def.sigma_s, def.g);
+        let i = self.scene.add_bounding_material(material, def.sigma_a, def.sigma_s, def.g, def.density);
         self.media.bounding.insert(key, i);
         i
     }
