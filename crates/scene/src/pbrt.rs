@@ -172,6 +172,9 @@ struct Loader {
     defs: Vec<MatDef>,
     named_materials: HashMap<String, MatRef>,
     textures: HashMap<String, TexDef>,
+    /// Whether a float texture is being defined: its `tex` may then name float textures
+    /// (`scale` over a float image, the usual way to set a bump map's height).
+    float_texture: bool,
     emissive: HashMap<(usize, [u32; 3], bool), u32>,
     instances: HashMap<String, Vec<Object>>,
     building: Option<(String, Vec<Object>)>,
@@ -230,6 +233,7 @@ impl Loader {
             defs: vec![MatDef { material: default, index: None }],
             named_materials: HashMap::new(),
             textures: HashMap::new(),
+            float_texture: false,
             emissive: HashMap::new(),
             instances: HashMap::new(),
             building: None,
@@ -1022,6 +1026,12 @@ impl Loader {
                 };
                 match self.textures.get(t) {
                     Some(TexDef::Color(c)) => *c,
+                    Some(TexDef::Float(Ok(c))) if self.float_texture => *c,
+                    Some(TexDef::Float(Err(e))) if self.float_texture => {
+                        return Err(
+                            self.param_fail(param, format!("float texture \"{t}\" could not be read: {e}"))
+                        );
+                    }
                     Some(TexDef::Float(_)) => {
                         return Err(self.param_fail(param, format!("texture \"{t}\" is a float texture")));
                     }
@@ -1449,7 +1459,9 @@ impl Loader {
 
     fn texture(&mut self, ty: &str, class: &str, p: &Params) -> Result<TexDef> {
         if ty == "float" {
+            self.float_texture = true;
             let read = self.texture_body(class, p).map_err(|e| e.to_string());
+            self.float_texture = false;
             p.ignore_all();
             return Ok(TexDef::Float(read));
         }

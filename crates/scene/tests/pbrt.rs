@@ -701,3 +701,35 @@ fn area_light_power_sets_radiance_from_each_shapes_area() {
     assert!(close(emission(1), Rgb::new(1.0, 2.0, 3.0) * (60.0 / (pi * 4.0 * pi)), 1e-4), "{}", emission(1));
     assert!(close(emission(2), Rgb::ONE * (10.0 / (pi * 4.0 * pi * 2.0)), 1e-4), "{}", emission(2));
 }
+
+/// A float `scale` texture over a float image (how pbrt scenes set a bump map's height)
+/// becomes a bump map of the image times the scale; float textures stay
+/// refused where a colour is expected.
+#[test]
+fn float_scale_textures_scale_a_bump_map() {
+    let peers = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers");
+    let height = peers.join("mitsuba_bump_height.png");
+    let text = |material: &str| {
+        format!(
+            "WorldBegin\nTexture \"h\" \"float\" \"imagemap\" \"string filename\" \"{}\" \"float scale\" 0.5\n\
+             Texture \"bump\" \"float\" \"scale\" \"texture tex\" \"h\" \"float scale\" 0.2\n\
+             Material {material}\n\
+             Shape \"trianglemesh\" \"point3 P\" [ 0 0 0 1 0 0 1 1 0 ] \"integer indices\" [ 0 1 2 ] \"point2 uv\" [ 0 0 1 0 1 1 ]\n",
+            height.display()
+        )
+    };
+    let dir = scratch("pbrt_float_scale");
+    let s =
+        load_pbrt(&write(&dir, "bump.pbrt", &text("\"diffuse\" \"texture displacement\" \"bump\""))).unwrap();
+    let m = &s.materials[mesh(&s, 0).material_ids.first().map_or(0, |&i| i as usize)];
+    match &m.normal_map {
+        // (The image's own scale is applied to its texels when it is read.)
+        Some(prism_scene::NormalMap::Bump { scale, .. }) => {
+            assert!((scale - 0.2).abs() < 1e-6, "scale {scale}")
+        }
+        other => panic!("a bump map expected, got {other:?}"),
+    }
+    let e = load_pbrt(&write(&dir, "colour.pbrt", &text("\"diffuse\" \"texture reflectance\" \"bump\"")))
+        .unwrap_err();
+    assert!(e.to_string().contains("is a float texture"), "{e}");
+}
