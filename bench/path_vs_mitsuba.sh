@@ -7,12 +7,14 @@
 # for the comparison at equal time.
 # Usage: bench/path_vs_mitsuba.sh [ROUNDS] [SOBOL_SPP...]   (from the workspace root after
 #        `cargo build --release -p prism`; needs ~/.prism-peers, see ../shared/peers/setup.sh)
+#        PRISM=path/to/prism times another build (default target/release/prism).
 set -euo pipefail
 ROUNDS=${1:-3}
 shift || true
 SOBOL=("$@")
 [ ${#SOBOL[@]} -eq 0 ] && SOBOL=(32 40 48)
 PY=${PY:-$HOME/.prism-peers/bin/python}
+PRISM=${PRISM:-target/release/prism}
 PEERS=../shared/peers
 REF=$PEERS/refs/cornell_mitsuba_4096spp.exr
 OUT=target/peers
@@ -25,11 +27,11 @@ for r in $(seq "$ROUNDS"); do
   m_s=$(echo "$m" | field seconds_median)
   m_rate=$(echo "$m" | field msamples_per_s_median)
   m_err=$("$PY" $PEERS/image_diff.py --ours "$OUT/mitsuba_64.exr" --ref "$REF" | field relmse)
-  p=$(target/release/prism bench path --repeats 3 --json)
+  p=$("$PRISM" bench path --repeats 3 --json)
   p_s=$(echo "$p" | field seconds_median)
   p_rate=$(echo "$p" | field msamples_per_s)
   p_err=$(echo "$p" | field relmse_vs_mitsuba_4096spp)
-  w=$(target/release/prism bench path --repeats 3 --json --wavefront)
+  w=$("$PRISM" bench path --repeats 3 --json --wavefront)
   w_s=$(echo "$w" | field seconds_median)
   w_rate=$(echo "$w" | field msamples_per_s)
   w_err=$(echo "$w" | field relmse_vs_mitsuba_4096spp)
@@ -40,7 +42,7 @@ for r in $(seq "$ROUNDS"); do
   printf '%-26s %8.3f %12.3f %10.5f   (%.2fx mitsuba samples/s)\n' "prism wavefront 64 spp" \
     "$w_s" "$w_rate" "$w_err" "$(python3 -c "print($w_rate / $m_rate)")"
   for spp in "${SOBOL[@]}"; do
-    q=$(target/release/prism bench path --repeats 3 --sampler sobol --spp "$spp" --json)
+    q=$("$PRISM" bench path --repeats 3 --sampler sobol --spp "$spp" --json)
     printf '%-26s %8.3f %12.3f %10.5f\n' "prism sobol $spp spp" "$(echo "$q" | field seconds_median)" \
       "$(echo "$q" | field msamples_per_s)" "$(echo "$q" | field relmse_vs_mitsuba_4096spp)"
   done
