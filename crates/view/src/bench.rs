@@ -31,7 +31,8 @@ pub struct Run {
     pub moves: usize,
     /// Seconds of back-to-back frames for the throughput figure.
     pub seconds: f64,
-    /// `interactive` camera messages: progressive methods answer with previews.
+    /// `interactive` camera messages for the latency figures: progressive methods (and
+    /// volumes) answer with previews. The throughput stream is always interactive, as a drag.
     pub interactive: bool,
 }
 
@@ -219,7 +220,9 @@ pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
             }
         }
         // Throughput: cameras streamed at 60 per second, as the page sends them while the
-        // user drags (one per animation frame, not waiting for frames), for `seconds`.
+        // user drags (one per animation frame, not waiting for frames, marked interactive:
+        // a frame in flight then finishes, where a pose the user stopped at would be dropped
+        // for the next), for `seconds`.
         let (mut tx, mut rx) = s.split();
         let t = Instant::now();
         let sender = async {
@@ -227,7 +230,7 @@ pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
             for k in 0.. {
                 tick.tick().await;
                 let p = &poses[k % poses.len()];
-                let m = json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": r.interactive});
+                let m = json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": true});
                 if tx.send(Message::Text(m.to_string().into())).await.is_err() {
                     break;
                 }
