@@ -6,10 +6,12 @@
 # samples per pixel (independent samples), medians of 3 renders per round.
 # Usage: bench/sponza_vs_mitsuba.sh [ROUNDS] [SPP]   (from the workspace root after
 #        `cargo build --release -p prism`; needs ~/.prism-peers, see ../shared/peers/setup.sh)
+#        PRISM=path/to/prism times another build (default target/release/prism).
 set -euo pipefail
 ROUNDS=${1:-3}
 SPP=${2:-16}
 PY=${PY:-$HOME/.prism-peers/bin/python}
+PRISM=${PRISM:-target/release/prism}
 SCENE=bench/sponza/sponza.xml
 OUT=target/peers
 mkdir -p "$OUT"
@@ -22,7 +24,7 @@ for r in $(seq "$ROUNDS"); do
   printf '%-22s %8.3f %12.3f\n' "mitsuba llvm" "$(echo "$m" | field seconds_median)" "$m_rate"
   for core in scalar wavefront; do
     flag=""; [ "$core" = wavefront ] && flag="--wavefront"
-    p=$(target/release/prism bench path --scene "$SCENE" --spp "$SPP" --repeats 3 --json $flag)
+    p=$("$PRISM" bench path --scene "$SCENE" --spp "$SPP" --repeats 3 --json $flag)
     p_rate=$(echo "$p" | field msamples_per_s)
     printf '%-22s %8.3f %12.3f   (%.2fx mitsuba samples/s)\n' "prism $core" "$(echo "$p" | field seconds_median)" \
       "$p_rate" "$(python3 -c "print($p_rate / $m_rate)")"
