@@ -66,7 +66,11 @@ async fn cornell_draws_orbits_and_switches_method() {
 
     // Drag across the canvas (it sits at the page's top left): the camera orbits.
     let eye_before = b.eval("JSON.stringify(prism.header.camera.eye)").await;
-    b.drag((60.0, 128.0), (200.0, 100.0), 12).await;
+    // Hold the button until a preview has been shown: on a loaded machine the drag's
+    // moves can all pass before the server has drawn one.
+    b.press_and_move((60.0, 128.0), (200.0, 100.0), 12).await;
+    b.hold_until((200.0, 100.0), "prism.previews > 0", 60, "a preview while dragging").await;
+    b.release((200.0, 100.0)).await;
     b.wait_for(
         &format!("JSON.stringify(prism.header.camera.eye) !== {eye_before} && !prism.header.preview && prism.header.stats.spp >= 2"),
         60,

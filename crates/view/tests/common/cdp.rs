@@ -177,16 +177,42 @@ impl Browser {
 
     /// Press at `from`, move to `to` in `steps`, release: a drag with the left button.
     pub async fn drag(&mut self, from: (f64, f64), to: (f64, f64), steps: u32) {
-        let ev = |kind: &str, (x, y): (f64, f64), buttons: u32| json!({"type": kind, "x": x, "y": y, "button": "left", "buttons": buttons, "clickCount": 1});
-        self.call("Input.dispatchMouseEvent", ev("mouseMoved", from, 0)).await;
-        self.call("Input.dispatchMouseEvent", ev("mousePressed", from, 1)).await;
+        self.press_and_move(from, to, steps).await;
+        self.release(to).await;
+    }
+
+    /// The first half of [`Browser::drag`]: press at `from` and move to `to`, the button
+    /// still held (so a test can wait for what the page shows mid-drag).
+    pub async fn press_and_move(&mut self, from: (f64, f64), to: (f64, f64), steps: u32) {
+        self.call("Input.dispatchMouseEvent", mouse("mouseMoved", from, 0)).await;
+        self.call("Input.dispatchMouseEvent", mouse("mousePressed", from, 1)).await;
         for i in 1..=steps {
             let f = i as f64 / steps as f64;
             let p = (from.0 + (to.0 - from.0) * f, from.1 + (to.1 - from.1) * f);
-            self.call("Input.dispatchMouseEvent", ev("mouseMoved", p, 1)).await;
+            self.call("Input.dispatchMouseEvent", mouse("mouseMoved", p, 1)).await;
             tokio::time::sleep(Duration::from_millis(16)).await;
         }
-        self.call("Input.dispatchMouseEvent", ev("mouseReleased", to, 0)).await;
+    }
+
+    /// With the button held at `at`, keep nudging the mouse by a pixel (as a hand does)
+    /// until `js` is true, for at most `secs` seconds: on a loaded machine a drag's moves
+    /// can all pass before the server has drawn a preview, and a still mouse ends the drag's
+    /// grace period.
+    pub async fn hold_until(&mut self, at: (f64, f64), js: &str, secs: u64, what: &str) {
+        let deadline = Instant::now() + Duration::from_secs(secs);
+        let mut k = 0u32;
+        while self.eval(js).await != Value::Bool(true) {
+            assert!(Instant::now() < deadline, "timed out waiting for {what}");
+            let p = (at.0 + (k % 2) as f64, at.1);
+            self.call("Input.dispatchMouseEvent", mouse("mouseMoved", p, 1)).await;
+            k += 1;
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+
+    /// Let go of the mouse button at `at`.
+    pub async fn release(&mut self, at: (f64, f64)) {
+        self.call("Input.dispatchMouseEvent", mouse("mouseReleased", at, 0)).await;
     }
 
     /// A PNG of the page, written to `path` (the test's artefact) and returned decoded.
@@ -201,6 +227,11 @@ impl Browser {
         std::fs::write(path, &png).expect("screenshot written");
         image::load_from_memory(&png).expect("a PNG").to_rgb8()
     }
+}
+
+/// A CDP mouse event of the left button.
+fn mouse(kind: &str, (x, y): (f64, f64), buttons: u32) -> serde_json::Value {
+    json!({"type": kind, "x": x, "y": y, "button": "left", "buttons": buttons, "clickCount": 1})
 }
 
 fn rand_suffix() -> u128 {
