@@ -289,7 +289,7 @@ pub fn bench(a: BenchViewArgs) -> Result<()> {
     }
     t.print();
     println!(
-        "{} threads; fps: frames delivered to a headless client over loopback that streams 60 camera messages a second (interactive ones for the preview row); latency: from one camera message, waited for, to the first frame from that camera; render and encode: the server's ms per frame; tf edit: from a transfer-function message to the frame drawn with it",
+        "{} threads; fps: frames delivered to a headless client over loopback that streams 60 interactive camera messages a second, as the page does while the user drags; latency: from one camera message, waited for, to the first frame from that camera (interactive messages for the preview row, so it measures the preview); render and encode: the server's ms per frame; tf edit: from a transfer-function message to the frame drawn with it",
         a.threads
     );
     Ok(())
