@@ -82,8 +82,8 @@ fn both_files_place_the_grid_alike() {
     let (gx, gp) = (x.media[0].density.as_ref().unwrap(), p.media[0].density.as_ref().unwrap());
     assert_eq!(x.media[0].sigma_s, p.media[0].sigma_s);
     let mut peak = 0.0f32;
-    for i in 0..2000 {
-        let h = |k: u32| ((i * 2654435761u32.wrapping_add(k * 40503)) % 10007) as f32 / 10007.0;
+    for i in 0..2000u32 {
+        let h = |k: u32| (i.wrapping_mul(2654435761u32.wrapping_add(k * 40503)) % 10007) as f32 / 10007.0;
         let w = glam::Vec3A::new(-0.7 + 1.4 * h(1), 0.1 + 1.4 * h(2), -0.7 + 1.4 * h(3));
         let (a, b) = (gx.at(w), gp.at(w));
         assert!((a - b).abs() < 1e-4, "at {w}: {a} vs {b}");
