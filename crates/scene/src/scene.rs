@@ -273,8 +273,23 @@ impl Scene {
         }
         let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
         let emissive = self.materials.iter().filter(|m| m.is_emissive()).count();
+        let grids: Vec<String> = self
+            .media
+            .iter()
+            .filter_map(|m| m.density.as_ref())
+            .map(|g| format!("{}x{}x{}", g.dims[0], g.dims[1], g.dims[2]))
+            .collect();
+        let media = match grids.len() {
+            0 => String::new(),
+            _ => format!(
+                " ({} density grid{}: {})",
+                grids.len(),
+                if grids.len() > 1 { "s" } else { "" },
+                grids.join(", ")
+            ),
+        };
         format!(
-            "scene {}\n  camera: {:?} at {:?}, {}x{}\n  objects: {} ({})\n  triangles: {}\n  materials: {} ({} emissive)\n  textures: {}\n  lights: {} (+ emissive objects)",
+            "scene {}\n  camera: {:?} at {:?}, {}x{}\n  objects: {} ({})\n  triangles: {}\n  materials: {} ({} emissive)\n  textures: {}\n  lights: {} (+ emissive objects)\n  media: {}{}",
             self.name,
             self.camera.kind,
             self.camera.position(),
@@ -287,6 +302,8 @@ impl Scene {
             emissive,
             self.textures.len(),
             self.lights.len(),
+            self.media.len(),
+            media,
         )
     }
 }

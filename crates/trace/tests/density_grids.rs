@@ -62,6 +62,7 @@ fn smoke_grid_from_mitsuba_xml_matches_mitsuba() {
     let scene = sized(prism_scene::mitsuba_xml::load_mitsuba_xml(&peers().join("smoke_grid.xml")).unwrap());
     let grid = scene.media[0].density.as_ref().expect("a heterogeneous medium");
     assert_eq!(grid.dims, [20, 16, 12]);
+    assert!(scene.summary().contains("media: 1 (1 density grid: 20x16x12)"), "{}", scene.summary());
     assert_eq!(scene.settings.max_depth, 8);
     check("Mitsuba XML", &scene);
 }
