@@ -885,23 +885,12 @@ impl Loader {
                 if to_uv != DMat4::IDENTITY {
                     return Err(d.err(n, "bitmap: a to_uv other than the identity is not supported"));
                 }
-                let f = p.string(d, "filename", "")?;
-                if f.is_empty() {
-                    return Err(d.err(n, "missing 'filename'"));
-                }
+                let f = p.filename(d)?;
                 let raw = p.bool(d, "raw", false)?;
                 // Prism's lookup is bilinear (with mip-maps where a footprint is wide):
                 // Mitsuba's default `bilinear` is what it does up close.
-                let filter = p.string(d, "filter_type", "bilinear")?;
-                if filter != "bilinear" {
-                    return Err(
-                        d.err(n, format!("bitmap: filter_type \"{filter}\" is not supported (bilinear)"))
-                    );
-                }
-                let wrap = p.string(d, "wrap_mode", "repeat")?;
-                if wrap != "repeat" {
-                    return Err(d.err(n, format!("bitmap: wrap_mode \"{wrap}\" is not supported (repeat)")));
-                }
+                p.only(d, "filter_type", "bilinear")?;
+                p.only(d, "wrap_mode", "repeat")?;
                 self.check_unused(d, &p)?;
                 let path = self.find(&f);
                 // `raw` keeps 8-bit values as stored; otherwise they are sRGB, as in Mitsuba.
@@ -1501,10 +1490,7 @@ impl Loader {
         if self.scene.settings.background != Rgb::ZERO {
             return Err(d.err(n, "an envmap together with a constant emitter is not supported"));
         }
-        let f = p.string(d, "filename", "")?;
-        if f.is_empty() {
-            return Err(d.err(n, "missing 'filename'"));
-        }
+        let f = p.filename(d)?;
         let scale = p.float(d, "scale", 1.0)?;
         if !(scale >= 0.0 && scale.is_finite()) {
             return Err(d.err(n, "scale must be >= 0 (and finite)"));
@@ -1642,10 +1628,7 @@ impl Loader {
                 mesh_shape(m, flip, xf)
             }
             "obj" | "ply" => {
-                let f = p.string(d, "filename", "")?;
-                if f.is_empty() {
-                    return Err(d.err(n, "missing 'filename'"));
-                }
+                let f = p.filename(d)?;
                 let path = self.find(&f);
                 let face_normals = p.bool(d, "face_normals", false)?;
                 let mut mesh = if p.ty == "obj" {
@@ -1891,6 +1874,25 @@ impl Plugin<'_, '_> {
             Some(Prop { val: Val::Bool(v), .. }) => Ok(*v),
             Some(q) => Err(d.err(q.node, format!("expected a boolean, not {}", q.val.kind()))),
         }
+    }
+
+    /// The `filename` of a plugin that reads a file; a plugin without one is an error.
+    fn filename(&self, d: &Doc) -> Result<String> {
+        let f = self.string(d, "filename", "")?;
+        if f.is_empty() {
+            return Err(d.err(self.node, "missing 'filename'"));
+        }
+        Ok(f)
+    }
+
+    /// Refuse a string option (`filter_type`, `wrap_mode`) other than `only`, its default
+    /// and the one value Prism does.
+    fn only(&self, d: &Doc, name: &str, only: &str) -> Result<()> {
+        let v = self.string(d, name, only)?;
+        if v != only {
+            return Err(d.err(self.node, format!("{}: {name} \"{v}\" is not supported ({only})", self.ty)));
+        }
+        Ok(())
     }
 
     fn string(&self, d: &Doc, name: &str, default: &str) -> Result<String> {

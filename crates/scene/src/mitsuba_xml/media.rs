@@ -12,7 +12,7 @@
 //! interior of a surface light crosses, has nothing in Prism that bounds it, and is refused
 //! (as are media around the camera, which would need the same).
 
-use super::{Doc, Loader, Plugin, Prop, Val};
+use super::{Doc, Loader, Prop, Val};
 use crate::error::{Result, SceneError};
 use crate::{DensityGrid, GridEdge};
 use glam::{Affine3A, DMat4, DVec3};
@@ -57,16 +57,38 @@ impl Loader {
     /// same with `sigma_t` a `<volume type="gridvolume">` (one channel).
     pub(super) fn medium(&mut self, d: &Doc, n: Node) -> Result<MediumDef> {
         let p = self.plugin(d, n)?;
-        let mut density = None;
-        match p.ty.as_str() {
-            "homogeneous" => {}
-            "heterogeneous" => density = Some(Arc::new(self.sigma_t_grid(d, &p)?)),
+        let heterogeneous = match p.ty.as_str() {
+            "homogeneous" => false,
+            "heterogeneous" => true,
             other => {
                 return Err(
                     d.err(n, format!("medium \"{other}\" is not supported (homogeneous, heterogeneous)"))
                 );
             }
+        };
+        let (mut g, mut grid) = (0.0, None);
+        for &c in &p.children {
+            match (c.tag_name().name(), c.attribute("name")) {
+                ("phase", _) => g = self.phase(d, c)?,
+                ("volume", Some("sigma_t")) if heterogeneous && grid.is_none() => grid = Some(c),
+                ("volume", name) if heterogeneous => {
+                    return Err(d.err(
+                        c,
+                        format!("volume \"{}\": only a sigma_t grid is supported", name.unwrap_or("")),
+                    ));
+                }
+                _ => return Err(d.err(c, format!("not supported inside {}", d.describe(n)))),
+            }
         }
+        let density = match grid {
+            Some(c) => Some(Arc::new(self.sigma_t_grid(d, c)?)),
+            None if heterogeneous => {
+                return Err(
+                    d.err(n, "a heterogeneous medium needs a <volume name=\"sigma_t\" type=\"gridvolume\">")
+                );
+            }
+            None => None,
+        };
         let coefficient = |name: &str, default: f64| -> Result<Rgb> {
             match p.get(name) {
                 None => Ok(Rgb::splat(default as f32)),
@@ -93,55 +115,23 @@ impl Loader {
         if !(albedo.is_finite() && albedo.min_element() >= 0.0 && albedo.max_element() <= 1.0) {
             return Err(d.err(n, "albedo must be in [0, 1]"));
         }
-        let g = self.phase(d, &p)?;
         let sigma_t = sigma_t * scale;
         Ok(MediumDef { sigma_a: sigma_t * (Rgb::ONE - albedo), sigma_s: sigma_t * albedo, g, density })
     }
 
     /// A heterogeneous medium's `<volume name="sigma_t" type="gridvolume">`: its `.vol` file
     /// (`filename`), placed by `to_world` on the unit cube, or on the file's own box with
-    /// `use_grid_bbox`. Trilinear filtering and the `clamp` wrap mode only; other volumes
-    /// (`albedo` grids among them) are refused by name.
-    fn sigma_t_grid(&self, d: &Doc, p: &Plugin) -> Result<DensityGrid> {
-        let mut grid = None;
-        for &c in &p.children {
-            match (c.tag_name().name(), c.attribute("name")) {
-                ("phase", _) => {}
-                ("volume", Some("sigma_t")) if grid.is_none() => grid = Some(c),
-                ("volume", name) => {
-                    return Err(d.err(
-                        c,
-                        format!("volume \"{}\": only a sigma_t grid is supported", name.unwrap_or("")),
-                    ));
-                }
-                _ => return Err(d.err(c, format!("not supported inside {}", d.describe(p.node)))),
-            }
-        }
-        let Some(c) = grid else {
-            return Err(d.err(
-                p.node,
-                "a heterogeneous medium needs a <volume name=\"sigma_t\" type=\"gridvolume\">",
-            ));
-        };
+    /// `use_grid_bbox`. Trilinear filtering and the `clamp` wrap mode only (other volumes,
+    /// `albedo` grids among them, are refused by [`Loader::medium`]).
+    fn sigma_t_grid(&self, d: &Doc, c: Node) -> Result<DensityGrid> {
         let v = self.plugin(d, c)?;
         self.no_children(d, &v)?;
         if v.ty != "gridvolume" {
             return Err(d.err(c, format!("volume \"{}\" is not supported (gridvolume)", v.ty)));
         }
-        let file = v.string(d, "filename", "")?;
-        if file.is_empty() {
-            return Err(d.err(c, "gridvolume: missing 'filename'"));
-        }
-        let filter = v.string(d, "filter_type", "trilinear")?;
-        if filter != "trilinear" {
-            return Err(
-                d.err(c, format!("gridvolume: filter_type \"{filter}\" is not supported (trilinear)"))
-            );
-        }
-        let wrap = v.string(d, "wrap_mode", "clamp")?;
-        if wrap != "clamp" {
-            return Err(d.err(c, format!("gridvolume: wrap_mode \"{wrap}\" is not supported (clamp)")));
-        }
+        let file = v.filename(d)?;
+        v.only(d, "filter_type", "trilinear")?;
+        v.only(d, "wrap_mode", "clamp")?;
         let to_world = v.transform(d, "to_world")?;
         let use_bbox = v.bool(d, "use_grid_bbox", false)?;
         // `raw` only changes how 3-channel (colour) grids are read.
@@ -172,32 +162,20 @@ impl Loader {
             .map_err(|e| d.err(c, format!("{file}: {e}")))
     }
 
-    /// The Henyey-Greenstein `g` of a medium's nested `<phase>` (0 without one).
-    fn phase(&self, d: &Doc, p: &Plugin) -> Result<f32> {
-        let mut g = 0.0;
-        for &c in &p.children {
-            if c.tag_name().name() == "volume" && p.ty == "heterogeneous" {
-                // (Read by sigma_t_grid.)
-                continue;
+    /// The Henyey-Greenstein `g` of a medium's `<phase>` element `c`.
+    fn phase(&self, d: &Doc, c: Node) -> Result<f32> {
+        let ph = self.plugin(d, c)?;
+        self.no_children(d, &ph)?;
+        let g = match ph.ty.as_str() {
+            "isotropic" => 0.0,
+            "hg" => ph.float(d, "g", 0.8)?,
+            other => {
+                return Err(d.err(c, format!("phase function \"{other}\" is not supported (isotropic, hg)")));
             }
-            if c.tag_name().name() != "phase" {
-                return Err(d.err(c, format!("not supported inside {}", d.describe(p.node))));
-            }
-            let ph = self.plugin(d, c)?;
-            self.no_children(d, &ph)?;
-            g = match ph.ty.as_str() {
-                "isotropic" => 0.0,
-                "hg" => ph.float(d, "g", 0.8)?,
-                other => {
-                    return Err(
-                        d.err(c, format!("phase function \"{other}\" is not supported (isotropic, hg)"))
-                    );
-                }
-            };
-            self.check_unused(d, &ph)?;
-            if !(-1.0 < g && g < 1.0) {
-                return Err(d.err(c, format!("hg: g {g} is not in (-1, 1)")));
-            }
+        };
+        self.check_unused(d, &ph)?;
+        if !(-1.0 < g && g < 1.0) {
+            return Err(d.err(c, format!("hg: g {g} is not in (-1, 1)")));
         }
         Ok(g as f32)
     }
