@@ -20,8 +20,8 @@ use prism_scene::DensityGrid;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Tracked {
     /// The optical depth reached its target at distance `t`; `depth` is the density's
-    /// integral up to there.
-    Collision { t: f32, depth: f32 },
+    /// integral up to there, `density` the density at `t`.
+    Collision { t: f32, depth: f32, density: f32 },
     /// It did not before the end; `depth` is the integral over the whole stretch.
     Passed { depth: f32 },
 }
@@ -79,6 +79,9 @@ fn walk(grid: &DensityGrid, ray: &Ray, t0: f32, t1: f32, mut visit: impl FnMut(f
         grid.in_cell(cell, w)
     };
     let mut t = ta;
+    // The density where the last segment ended: trilinear interpolation is continuous
+    // across cell faces, so it is where the next one starts (3 lookups per cell, not 4).
+    let mut start = density(cell, t);
     loop {
         let k = if next[0] <= next[1] && next[0] <= next[2] {
             0
@@ -90,11 +93,11 @@ fn walk(grid: &DensityGrid, ray: &Ray, t0: f32, t1: f32, mut visit: impl FnMut(f
         let te = next[k].min(tb);
         if te > t {
             let h = (te - t) / 3.0;
-            let f = [density(cell, t), density(cell, t + h), density(cell, t + 2.0 * h), density(cell, te)];
+            let f = [start, density(cell, t + h), density(cell, t + 2.0 * h), density(cell, te)];
             if visit(t, te, f) {
                 return;
             }
-            t = te;
+            (t, start) = (te, f[3]);
         }
         if te >= tb {
             break;
@@ -138,9 +141,9 @@ pub fn find(grid: &DensityGrid, ray: &Ray, t0: f32, t1: f32, hom: f32, sig: f32,
         let seg = integral(len, f);
         let step = if hom > 0.0 { hom * len } else { 0.0 } + sig * seg;
         if tau + step >= target && step > 0.0 {
-            let u = solve(hom * len, sig * len, f, target - tau);
+            let (u, part, density) = solve(hom * len, sig * len, f, target - tau);
             let t = (a + u * len).min(b);
-            hit = Some(Tracked::Collision { t, depth: sum + len * cubic_integral(f, u) });
+            hit = Some(Tracked::Collision { t, depth: sum + len * part, density });
             return true;
         }
         tau += step;
@@ -161,40 +164,36 @@ fn coefficients(f: [f32; 4]) -> [f32; 4] {
     ]
 }
 
-/// The cubic's integral from 0 to `u` (over a segment of unit length).
-#[inline]
-fn cubic_integral(f: [f32; 4], u: f32) -> f32 {
-    let c = coefficients(f);
-    u * (c[0] + u * (c[1] / 2.0 + u * (c[2] / 3.0 + u * c[3] / 4.0)))
-}
-
 /// The fraction u of a segment where `a u + b F(u)` reaches `r`, F the integral of the
-/// cubic through `f` (a, b >= 0 and the whole segment reaching at least `r`): Newton steps
-/// kept inside a shrinking bracket, which the function's monotonicity guarantees.
-fn solve(a: f32, b: f32, f: [f32; 4], r: f32) -> f32 {
+/// cubic f through `f` (a, b >= 0 and the whole segment reaching at least `r`), with F(u)
+/// and f(u) there: Newton steps kept inside a shrinking bracket, which the function's
+/// monotonicity guarantees.
+fn solve(a: f32, b: f32, f: [f32; 4], r: f32) -> (f32, f32, f32) {
     let c = coefficients(f);
+    let big_f = |u: f32| u * (c[0] + u * (c[1] / 2.0 + u * (c[2] / 3.0 + u * c[3] / 4.0)));
+    let small_f = |u: f32| c[0] + u * (c[1] + u * (c[2] + u * c[3]));
     let (mut lo, mut hi) = (0.0f32, 1.0f32);
     let total = a + b * integral(1.0, f);
     let mut u = if total > 0.0 { (r / total).clamp(0.0, 1.0) } else { 0.5 };
     for _ in 0..32 {
-        let big_f = u * (c[0] + u * (c[1] / 2.0 + u * (c[2] / 3.0 + u * c[3] / 4.0)));
-        let g = a * u + b * big_f - r;
+        let g = a * u + b * big_f(u) - r;
         if g > 0.0 {
             hi = u;
         } else {
             lo = u;
         }
-        let slope = a + b * (c[0] + u * (c[1] + u * (c[2] + u * c[3])));
+        let slope = a + b * small_f(u);
         let mut next = if slope > 0.0 { u - g / slope } else { 0.5 * (lo + hi) };
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
         }
         if (next - u).abs() < 1e-7 {
-            return next;
+            u = next;
+            break;
         }
         u = next;
     }
-    u
+    (u, big_f(u), small_f(u).max(0.0))
 }
 
 #[cfg(test)]
@@ -259,7 +258,9 @@ mod tests {
         let total = hom * 4.0 + sig * depth(&g, &ray, 0.0, 4.0);
         for target in [0.01, 0.5, 1.0, 3.0, total * 0.999] {
             match find(&g, &ray, 0.0, 4.0, hom, sig, target) {
-                Tracked::Collision { t, depth: dd } => {
+                Tracked::Collision { t, depth: dd, density } => {
+                    let at = g.at(ray.at(t));
+                    assert!((density - at).abs() < 1e-3 * (1.0 + at), "density {density} vs {at} at {t}");
                     let reached = hom * t + sig * depth(&g, &ray, 0.0, t);
                     assert!((reached - target).abs() < 1e-3, "target {target}: reached {reached} at {t}");
                     assert!((dd - depth(&g, &ray, 0.0, t)).abs() < 1e-4);

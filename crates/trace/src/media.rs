@@ -190,10 +190,9 @@ impl Media {
                 // scale with the grid's density along it.
                 let remaining = target - tau[c];
                 match grid_tracking::find(grid, ray, t, next, sigma_t[c], m.sigma_t[c], remaining) {
-                    Tracked::Collision { t: ts, depth } => {
+                    Tracked::Collision { t: ts, depth, density } => {
                         let tr = (tau + optical_depth(sigma_t, ts - t) + optical_depth(m.sigma_t, depth))
                             .neg_exp();
-                        let density = grid.at(ray.at(ts));
                         let (ss_grid, ws) = (m.sigma_s * density, sigma_s.element_sum());
                         let wg = ss_grid.element_sum();
                         let g = if ws + wg > 0.0 { (g * ws + m.g * wg) / (ws + wg) } else { 0.0 };
