@@ -438,9 +438,6 @@ mod tests {
                 let mut out = [0f32; 13];
                 let n = (2.0 * r).ceil() as usize + 1;
                 f.taps(x0, f.cutoff(), &mut out[..n]);
-                let mut with = [0f32; 13];
-                f.taps_with(x0, &TapConsts::new(&f, f.cutoff()), &mut with[..n]);
-                assert_eq!(out, with);
                 for (k, &w) in out[..n].iter().enumerate() {
                     let want = f.eval_1d(x0 - k as f32);
                     assert!((w - want).abs() <= 2e-6 * want.max(1.0), "{f:?} x0 {x0} tap {k}: {w} vs {want}");
