@@ -244,6 +244,11 @@ impl Engine {
         let fresh = st.render_generation != self.rendered_generation;
         let shared = self.shared.clone();
         let cancel = &shared.cancel;
+        // Volume, iso, radiosity and rasterized frames: only a frame for a pose or transfer
+        // function the user has stopped at (or a setting) stops when something changes.
+        // Frames during a drag always finish, or a drag sending moves faster than frames
+        // take would never see one.
+        let stoppable = (!st.interactive(Instant::now())).then_some(cancel);
         let (image, stats, render_ms, preview) = match s.method {
             Method::Raycast | Method::Whitted | Method::Path | Method::Bdpt | Method::Sppm => {
                 let passes = self.acc.as_ref().map_or(0, |a| a.passes);
@@ -323,10 +328,6 @@ impl Engine {
                     self.iso = None;
                 }
                 let pv = self.clipped.1.as_ref().unwrap_or(&v.volume);
-                // As for the rasterizers (below): a frame for a camera or transfer function
-                // the user has stopped at stops when anything changes; frames during a drag
-                // finish.
-                let stoppable = (!st.interactive(Instant::now())).then_some(cancel);
                 let (image, stats, ms) = if s.method == Method::Iso {
                     if self.iso.as_ref().is_none_or(|i| i.level() != s.iso) {
                         self.iso = None;
@@ -348,11 +349,8 @@ impl Engine {
                         }
                     }
                 } else {
-                    let never = AtomicBool::new(false);
                     // `None`: stopped by a change; the next generation is already waiting.
-                    let Some(d) =
-                        crate::volume::draw_prepared(pv, s.method, &tf, &camera, stoppable.unwrap_or(&never))
-                    else {
+                    let Some(d) = crate::volume::draw_prepared(pv, s.method, &tf, &camera, stoppable) else {
                         return;
                     };
                     d
@@ -388,10 +386,6 @@ impl Engine {
                 if !fresh {
                     return self.encode_again(st);
                 }
-                // Only a frame for a pose the user has stopped at (or a setting) stops when
-                // something changes: frames during a drag always finish, or a drag sending
-                // moves faster than frames take would never see one.
-                let stoppable = (!st.interactive(Instant::now())).then_some(cancel);
                 let drawn = if s.method == Method::Radiosity {
                     match self.radiosity_frame(st, &camera, stoppable) {
                         Some(d) => d,

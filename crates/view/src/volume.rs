@@ -66,19 +66,19 @@ impl VolumeTarget {
 
     /// One frame with `method`; the statistics as the header's `stats`.
     pub fn draw(&self, method: Method, tf: &TransferFunction, camera: &Camera) -> (HdrImage, Value, f64) {
-        let never = AtomicBool::new(false);
-        draw_prepared(&self.volume, method, tf, camera, &never).expect("a flag never raised")
+        draw_prepared(&self.volume, method, tf, camera, None).expect("no flag, so a frame")
     }
 }
 
 /// One frame of `pv` (the volume, or a clipped part of it) with `method`; `None` when
-/// `cancel` was raised while it rendered (each renderer stops within a tile, row or slab).
+/// `cancel` (if any) was raised while it rendered (each renderer stops within a tile, row
+/// or slab).
 pub fn draw_prepared(
     pv: &PreparedVolume,
     method: Method,
     tf: &TransferFunction,
     camera: &Camera,
-    cancel: &AtomicBool,
+    cancel: Option<&AtomicBool>,
 ) -> Option<(HdrImage, Value, f64)> {
     let shaded = RayCastSettings { shading: Some(Shading::default()), ..Default::default() };
     let slicing = |o| SliceSettings::default().with_orientation(o);

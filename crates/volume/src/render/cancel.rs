@@ -2,20 +2,19 @@
 //! that, once raised (the camera moved, the transfer function was edited), stops the frame
 //! within a tile, a row, a band or a slab of slices instead of at its end. They return
 //! `None` when the flag was raised while they ran, since the partial image is of no use; a
-//! flag that stays lowered gives exactly the plain renderer's output.
-
-use std::sync::atomic::{AtomicBool, Ordering};
+//! flag that stays lowered (or none) gives exactly the plain renderer's output.
 
 use prism_core::Camera;
+use std::sync::atomic::AtomicBool;
 
 use super::{
-    PreparedVolume, RayCastSettings, RenderOutput, ShearWarpSettings, SliceSettings, SplatSettings, raycast,
-    shear_warp, slices, splat,
+    PreparedVolume, RayCastSettings, RenderOutput, ShearWarpSettings, SliceSettings, SplatSettings, Stop,
+    raycast, shear_warp, slices, splat, stopped,
 };
 use crate::transfer::TransferFunction;
 
-fn unless_raised(out: RenderOutput, cancel: &AtomicBool) -> Option<RenderOutput> {
-    (!cancel.load(Ordering::SeqCst)).then_some(out)
+fn unless_raised(out: RenderOutput, cancel: Stop) -> Option<RenderOutput> {
+    (!stopped(cancel)).then_some(out)
 }
 
 /// [`raycast::render`], checked per tile of the image.
@@ -24,9 +23,9 @@ pub fn raycast(
     tf: &TransferFunction,
     camera: &Camera,
     s: &RayCastSettings,
-    cancel: &AtomicBool,
+    cancel: Option<&AtomicBool>,
 ) -> Option<RenderOutput> {
-    unless_raised(raycast::render_until(pv, tf, camera, s, Some(cancel)), cancel)
+    unless_raised(raycast::render_until(pv, tf, camera, s, cancel), cancel)
 }
 
 /// [`shear_warp::render`], checked per row of the intermediate image and per tile of the
@@ -36,9 +35,9 @@ pub fn shear_warp(
     tf: &TransferFunction,
     camera: &Camera,
     s: &ShearWarpSettings,
-    cancel: &AtomicBool,
+    cancel: Option<&AtomicBool>,
 ) -> Option<RenderOutput> {
-    unless_raised(shear_warp::render_until(pv, tf, camera, s, Some(cancel)), cancel)
+    unless_raised(shear_warp::render_until(pv, tf, camera, s, cancel), cancel)
 }
 
 /// [`splat::render`], checked per slab of eight slices.
@@ -47,9 +46,9 @@ pub fn splat(
     tf: &TransferFunction,
     camera: &Camera,
     s: &SplatSettings,
-    cancel: &AtomicBool,
+    cancel: Option<&AtomicBool>,
 ) -> Option<RenderOutput> {
-    unless_raised(splat::render_until(pv, tf, camera, s, Some(cancel)), cancel)
+    unless_raised(splat::render_until(pv, tf, camera, s, cancel), cancel)
 }
 
 /// [`slices::render`], checked per band of eight image rows.
@@ -58,9 +57,9 @@ pub fn slices(
     tf: &TransferFunction,
     camera: &Camera,
     s: &SliceSettings,
-    cancel: &AtomicBool,
+    cancel: Option<&AtomicBool>,
 ) -> Option<RenderOutput> {
-    unless_raised(slices::render_until(pv, tf, camera, s, Some(cancel)), cancel)
+    unless_raised(slices::render_until(pv, tf, camera, s, cancel), cancel)
 }
 
 #[cfg(test)]
@@ -97,7 +96,7 @@ mod tests {
             "splat" => splat::render_until(&pv, &tf, &camera, &sp, stop),
             _ => slices::render_until(&pv, &tf, &camera, &axis, stop),
         };
-        let entry = |name: &str, flag: &AtomicBool| match name {
+        let entry = |name: &str, flag: Option<&AtomicBool>| match name {
             "raycast" => super::raycast(&pv, &tf, &camera, &shaded, flag),
             "shear-warp" => super::shear_warp(&pv, &tf, &camera, &sw, flag),
             "splat" => super::splat(&pv, &tf, &camera, &sp, flag),
@@ -112,10 +111,10 @@ mod tests {
         for (name, plain) in ["raycast", "shear-warp", "splat", "slices"].into_iter().zip(plain) {
             assert!(plain.stats.samples > 0, "{name}: nothing drawn");
             let lowered = AtomicBool::new(false);
-            let got = entry(name, &lowered).expect("a frame when the flag stays lowered");
+            let got = entry(name, Some(&lowered)).expect("a frame when the flag stays lowered");
             assert_eq!(got.rgba, plain.rgba, "{name}");
             let raised = AtomicBool::new(true);
-            assert!(entry(name, &raised).is_none(), "{name}");
+            assert!(entry(name, Some(&raised)).is_none(), "{name}");
             assert_eq!(until(name, Some(&raised)).stats.samples, 0, "{name}: a raised flag still sampled");
         }
     }
