@@ -148,9 +148,7 @@ async fn city_culling_stages_show_in_the_statistics() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn volume_follows_a_dragged_transfer_function_point() {
     let Some(exe) = browser_or_skip("volume_follows_a_dragged_transfer_function_point") else { return };
-    let o = prism_view::Options { width: Some(256), height: Some(256), ..Default::default() };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
-        .expect("the viewer starts");
+    let viewer = common::ball_viewer(256, 256, None);
     let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
     b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
         .await;
@@ -198,9 +196,7 @@ async fn volume_follows_a_dragged_transfer_function_point() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn volume_colour_strip_and_saves() {
     let Some(exe) = browser_or_skip("volume_colour_strip_and_saves") else { return };
-    let o = prism_view::Options { width: Some(256), height: Some(256), ..Default::default() };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
-        .expect("the viewer starts");
+    let viewer = common::ball_viewer(256, 256, None);
     let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
     b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
         .await;
@@ -308,9 +304,7 @@ async fn city_god_camera_shows_the_culled_blocks() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn volume_isosurface_slider_and_clip_sliders() {
     let Some(exe) = browser_or_skip("volume_isosurface_slider_and_clip_sliders") else { return };
-    let o = prism_view::Options { width: Some(192), height: Some(192), ..Default::default() };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
-        .expect("the viewer starts");
+    let viewer = common::ball_viewer(192, 192, None);
     let mut b = Browser::open(&exe, &viewer.url, 1100, 900).await;
     b.wait_for("window.prism && prism.header && prism.header.stats.kind === 'volume'", 60, "a volume frame")
         .await;

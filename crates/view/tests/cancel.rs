@@ -34,9 +34,7 @@ fn pose(x: f64, y: f64, z: f64, target: [f64; 3]) -> Value {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_volume_frame_in_flight_stops_when_the_camera_moves_or_the_transfer_function_changes() {
-    let o = prism_view::Options { width: Some(2048), height: Some(2048), ..Default::default() };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
-        .expect("the viewer starts");
+    let viewer = common::ball_viewer(2048, 2048, None);
     let mut s = connect(&viewer.ws_url()).await;
     let slow = slow_frame(&mut s, |h| h["stats"]["kind"] == "volume").await;
     let c = [23.5, 23.5, 23.5];

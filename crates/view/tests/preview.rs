@@ -9,9 +9,7 @@ use serde_json::json;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_dragged_transfer_point_previews_then_draws_in_full() {
-    let o = prism_view::Options { width: Some(128), height: Some(96), ..Default::default() };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o)
-        .expect("the viewer starts");
+    let viewer = common::ball_viewer(128, 96, None);
     let mut s = connect(&viewer.ws_url()).await;
     let (h, _) = next_frame(&mut s, |h| h["stats"]["kind"] == "volume").await;
     assert_eq!((h["width"].as_u64(), h["preview"].as_bool()), (Some(128), Some(false)), "{h}");

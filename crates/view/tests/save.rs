@@ -72,8 +72,7 @@ async fn exr_and_camera_snippet_are_the_frames_own() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_edited_transfer_function_saves_as_the_tf_file_of_the_frame() {
-    let o = prism_view::Options { width: Some(64), height: Some(64), ..Default::default() };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o).expect("starts");
+    let viewer = common::ball_viewer(64, 64, None);
     let mut s = connect(&viewer.ws_url()).await;
     send(&mut s, &json!({"type": "settings", "format": "png"})).await;
     let (_, before) = next_frame(&mut s, |h| h["format"] == "png").await;
@@ -106,13 +105,7 @@ async fn an_edited_transfer_function_saves_as_the_tf_file_of_the_frame() {
 /// change the frame, and the covered area goes as the radius squared.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_isosurface_follows_its_level() {
-    let o = prism_view::Options {
-        width: Some(128),
-        height: Some(128),
-        method: Some(Method::Iso),
-        ..Default::default()
-    };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o).expect("starts");
+    let viewer = common::ball_viewer(128, 128, Some(Method::Iso));
     let mut s = connect(&viewer.ws_url()).await;
     let hello = next_text(&mut s).await;
     assert!(hello["methods"].as_array().is_some_and(|m| m.contains(&json!("iso"))), "{hello}");
@@ -138,13 +131,7 @@ async fn the_isosurface_follows_its_level() {
 /// triangles and a smaller picture for every volume method; the whole box is the volume again.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_clip_box_cuts_the_volume_for_every_method() {
-    let o = prism_view::Options {
-        width: Some(96),
-        height: Some(96),
-        method: Some(Method::Iso),
-        ..Default::default()
-    };
-    let viewer = prism_view::start(prism_view::Target::Volume(Box::new(common::ball())), &o).expect("starts");
+    let viewer = common::ball_viewer(96, 96, Some(Method::Iso));
     let mut s = connect(&viewer.ws_url()).await;
     send(&mut s, &json!({"type": "settings", "iso": 60.0, "format": "png"})).await;
     let (h, whole) = next_frame(&mut s, |h| h["stats"]["level"] == 60.0 && h["format"] == "png").await;

@@ -34,6 +34,12 @@ pub fn viewer(name: &str, method: Method, width: u32, height: u32, spp: u32) -> 
 }
 
 /// A 48³ ball whose value falls from 255 at the centre to 0 at its surface.
+/// A viewer of [`ball`] at `width` x `height`, with `method` (the volume default without).
+pub fn ball_viewer(width: u32, height: u32, method: Option<Method>) -> Viewer {
+    let o = Options { width: Some(width), height: Some(height), method, ..Options::default() };
+    prism_view::start(prism_view::Target::Volume(Box::new(ball())), &o).expect("the viewer starts")
+}
+
 pub fn ball() -> prism_view::volume::VolumeTarget {
     use prism_volume::transfer::{ControlPoint, TransferFunction};
     let n = 48usize;
