@@ -106,9 +106,62 @@ pub fn octree_cells_at(o: &prism_accel::Octree, depth: u32) -> Vec<Aabb> {
     out
 }
 
+/// A uniform grid's cells to a chosen depth. The grid has one level of cells, so depth
+/// follows the implicit tree its region queries descend: the grid halved `depth - 1` times,
+/// each time along the block's longest side in cells (depth 1: the whole grid), down to
+/// single cells. Blocks that hold no primitive are left out, so deep enough the boxes are
+/// exactly the occupied cells, the ones a ray's walk tests primitives in.
+pub fn grid_cells_at(grid: &prism_accel::Grid, depth: u32) -> Vec<Aabb> {
+    let mut out = Vec::new();
+    if grid.is_empty() || depth == 0 {
+        return out;
+    }
+    let occupied = |lo: [u32; 3], hi: [u32; 3]| {
+        (lo[2]..hi[2])
+            .any(|z| (lo[1]..hi[1]).any(|y| (lo[0]..hi[0]).any(|x| !grid.cell([x, y, z]).is_empty())))
+    };
+    let mut stack = vec![([0u32; 3], grid.resolution(), 1u32)];
+    while let Some((lo, hi, d)) = stack.pop() {
+        let size = [0, 1, 2].map(|a| hi[a] - lo[a]);
+        if d == depth || size == [1, 1, 1] {
+            if occupied(lo, hi) {
+                let last = grid.cell_bounds([hi[0] - 1, hi[1] - 1, hi[2] - 1]);
+                out.push(Aabb { min: grid.cell_bounds(lo).min, max: last.max });
+            }
+            continue;
+        }
+        let a = if size[0] >= size[1] && size[0] >= size[2] {
+            0
+        } else if size[1] >= size[2] {
+            1
+        } else {
+            2
+        };
+        let mid = lo[a] + size[a] / 2;
+        let (mut first_hi, mut second_lo) = (hi, lo);
+        first_hi[a] = mid;
+        second_lo[a] = mid;
+        stack.push((second_lo, hi, d + 1));
+        stack.push((lo, first_hi, d + 1));
+    }
+    out
+}
+
 /// Draw `boxes` over `image` seen through `rc`, in the cells' colour.
 pub fn draw_boxes(image: &mut HdrImage, rc: &prism_raster::RasterCamera, boxes: &[Aabb], near: f32) {
     let segments: Vec<[Vec3; 2]> = boxes.iter().flat_map(edges).collect();
+    draw_lines(image, None, rc, near, &segments, &|_| CELL_LINE);
+}
+
+/// Draw the outlines of convex polygons over `image`, in the cells' colour.
+pub fn draw_polygons(
+    image: &mut HdrImage,
+    rc: &prism_raster::RasterCamera,
+    polygons: &[Vec<Vec3>],
+    near: f32,
+) {
+    let segments: Vec<[Vec3; 2]> =
+        polygons.iter().flat_map(|p| (0..p.len()).map(move |i| [p[i], p[(i + 1) % p.len()]])).collect();
     draw_lines(image, None, rc, near, &segments, &|_| CELL_LINE);
 }
 
@@ -212,5 +265,66 @@ mod tests {
             assert!(cells.iter().all(|b| (b.max - b.min).x >= side * 0.9999), "depth {d}: a cube too small");
         }
         assert!(kd_cells_at(&kd, 0).is_empty() && octree_cells_at(&o, 0).is_empty());
+    }
+
+    /// The grid's blocks: depth 1 the grid, at most 2^(d-1) blocks at depth d, each holding
+    /// occupied cells and together holding all of them, each cell in one block; deep enough
+    /// exactly the occupied cells (found here cell by cell).
+    #[test]
+    fn grid_blocks_hold_exactly_the_occupied_cells() {
+        let tris = prism_accel::Triangles(
+            (0..60)
+                .map(|i| {
+                    let p =
+                        Vec3::new((i * 37 % 101) as f32, (i * 53 % 89) as f32 * 0.5, (i * 71 % 97) as f32);
+                    prism_core::shape::Triangle::from_array([p, p + Vec3::X, p + Vec3::Y])
+                })
+                .collect(),
+        );
+        let g = prism_accel::Grid::build(&tris, 3.0);
+        let r = g.resolution();
+        let mut occupied = Vec::new();
+        for z in 0..r[2] {
+            for y in 0..r[1] {
+                for x in 0..r[0] {
+                    if !g.cell([x, y, z]).is_empty() {
+                        occupied.push(g.cell_bounds([x, y, z]));
+                    }
+                }
+            }
+        }
+        assert!(occupied.len() < g.cell_count(), "every cell occupied: nothing to leave out");
+        assert_eq!(
+            grid_cells_at(&g, 1),
+            vec![Aabb { min: g.bounds().min, max: g.cell_bounds([r[0] - 1, r[1] - 1, r[2] - 1]).max }]
+        );
+        let mut last = 1;
+        for d in 2..40 {
+            let blocks = grid_cells_at(&g, d);
+            assert!(
+                blocks.len() >= last && blocks.len() <= 1 << (d - 1).min(30),
+                "depth {d}: {}",
+                blocks.len()
+            );
+            last = blocks.len();
+            for c in &occupied {
+                let mid = (c.min + c.max) * 0.5;
+                let n = blocks.iter().filter(|b| b.contains(mid)).count();
+                assert_eq!(n, 1, "depth {d}: an occupied cell in {n} blocks");
+            }
+            for b in &blocks {
+                assert!(
+                    occupied.iter().any(|c| b.contains((c.min + c.max) * 0.5)),
+                    "depth {d}: an empty block"
+                );
+            }
+        }
+        let key = |b: &Aabb| [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+        let mut deep: Vec<_> = grid_cells_at(&g, 40).iter().map(key).collect();
+        let mut want: Vec<_> = occupied.iter().map(key).collect();
+        deep.sort();
+        want.sort();
+        assert_eq!(deep, want, "the deepest blocks are the occupied cells");
+        assert!(grid_cells_at(&g, 0).is_empty());
     }
 }

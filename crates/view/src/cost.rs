@@ -9,7 +9,7 @@
 use crate::protocol::CellStructure;
 use glam::Vec2;
 use prism_accel::sphere_bvh::box_node_tests;
-use prism_accel::{Bvh, KdTree, Octree, Primitives, Triangles};
+use prism_accel::{BspConfig, BspTree, Bvh, Grid, KdTree, Octree, Primitives, Triangles};
 use prism_core::shape::Triangle;
 use prism_core::{Camera, HdrImage, Rgb};
 use prism_raster::RasterScene;
@@ -18,14 +18,26 @@ use serde_json::{Value, json};
 use std::sync::OnceLock;
 use std::time::Instant;
 
-/// The scene's triangles and their BVH, built once (a kd-tree and an octree over them too,
-/// on first use, for their cells).
+/// The scene's triangles and their BVH, built once (a kd-tree, an octree, a grid and a BSP
+/// tree over them too, on first use, for their cells).
 pub struct CostView {
     tris: Triangles,
     bvh: Bvh,
     build_ms: f64,
     kd: OnceLock<KdTree>,
     octree: OnceLock<Octree>,
+    grid: OnceLock<Grid>,
+    bsp: OnceLock<BspTree>,
+}
+
+/// The cells of one structure at one depth: boxes, or a BSP tree's splitting polygons.
+struct Cells {
+    boxes: Vec<prism_core::Aabb>,
+    planes: Vec<Vec<glam::Vec3>>,
+    /// Cells at the depth (the boxes, or the BSP's convex cells).
+    count: usize,
+    /// What the page shows besides the count.
+    extra: Value,
 }
 
 /// Blue, cyan, green, yellow, red at `t` in 0..=1.
@@ -57,21 +69,57 @@ impl CostView {
             build_ms: t.elapsed().as_secs_f64() * 1e3,
             kd: OnceLock::new(),
             octree: OnceLock::new(),
+            grid: OnceLock::new(),
+            bsp: OnceLock::new(),
         }
     }
 
+    /// Whether drawing the cells of `structure` builds a structure that can take a while
+    /// (the BSP tree: its splits grow faster than the triangles), so the caller can say so.
+    pub fn builds_slowly(&self, structure: CellStructure) -> bool {
+        structure == CellStructure::Bsp && self.bsp.get().is_none()
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.tris.count()
+    }
+
     /// The cells of `structure` `cells` levels down (1: the root).
-    fn cells(&self, structure: CellStructure, cells: u32) -> Vec<prism_core::Aabb> {
+    fn cells(&self, structure: CellStructure, cells: u32) -> Cells {
+        let boxes = |boxes: Vec<prism_core::Aabb>, extra| Cells {
+            count: boxes.len(),
+            boxes,
+            planes: Vec::new(),
+            extra,
+        };
         match structure {
-            CellStructure::Bvh => crate::cells::accel_cells_at(&self.bvh, cells),
-            CellStructure::Kdtree => {
-                crate::cells::kd_cells_at(self.kd.get_or_init(|| KdTree::build(&self.tris)), cells)
-            }
+            CellStructure::Bvh => boxes(crate::cells::accel_cells_at(&self.bvh, cells), Value::Null),
+            CellStructure::Kdtree => boxes(
+                crate::cells::kd_cells_at(self.kd.get_or_init(|| KdTree::build(&self.tris)), cells),
+                Value::Null,
+            ),
             CellStructure::Octree => {
                 let o = self.octree.get_or_init(|| {
                     Octree::build(&self.tris, Octree::DEFAULT_MAX_PER_LEAF, Octree::DEFAULT_MAX_DEPTH)
                 });
-                crate::cells::octree_cells_at(o, cells)
+                boxes(crate::cells::octree_cells_at(o, cells), Value::Null)
+            }
+            CellStructure::Grid => {
+                let g = self.grid.get_or_init(|| Grid::build(&self.tris, Grid::DEFAULT_DENSITY));
+                let extra = json!({"resolution": g.resolution(), "grid_cells": g.cell_count()});
+                boxes(crate::cells::grid_cells_at(g, cells), extra)
+            }
+            CellStructure::Bsp => {
+                let t = self.bsp.get_or_init(|| {
+                    let polygons: Vec<Vec<glam::Vec3>> =
+                        self.tris.0.iter().map(|t| t.v.map(glam::Vec3::from).to_vec()).collect();
+                    BspTree::build(&polygons, BspConfig::default())
+                });
+                let root = self.bvh.bounds();
+                let c = crate::bsp_cells::bsp_cells_at(t, &root, cells);
+                let extra = json!({"planes": c.planes.len(), "bsp_nodes": t.nodes().len(), "bsp_depth": t.stats().depth});
+                // The box the cells cut, then the planes.
+                Cells { boxes: vec![root], count: c.cells, planes: c.planes, extra }
             }
         }
     }
@@ -102,16 +150,17 @@ impl CostView {
         for (p, &n) in img.pixels.iter_mut().zip(&tests) {
             *p = heat(((n as f32) + 1.0).ln() / scale);
         }
-        let mut boxes = 0;
+        let mut drawn = None;
         if cells > 0 {
-            let b = self.cells(structure, cells);
+            let c = self.cells(structure, cells);
             let root = self.bvh.bounds();
             let rc =
                 prism_raster::RasterCamera::fitted(camera, &root, None, None).map_err(|e| e.to_string())?;
             let size = root.extent().length();
             let near = 1e-6 * if size.is_finite() { size.max(1e-3) } else { 1.0 };
-            crate::cells::draw_boxes(&mut img, &rc, &b, near);
-            boxes = b.len();
+            crate::cells::draw_boxes(&mut img, &rc, &c.boxes, near);
+            crate::cells::draw_polygons(&mut img, &rc, &c.planes, near);
+            drawn = Some(c);
         }
         let ms = t.elapsed().as_secs_f64() * 1e3;
         let mut stats = json!({
@@ -123,8 +172,12 @@ impl CostView {
             "mean_node_tests": total as f64 / tests.len().max(1) as f64,
             "scale": "log",
         });
-        if cells > 0 {
-            stats["cells"] = json!({"depth": cells, "boxes": boxes, "structure": structure});
+        if let Some(c) = drawn {
+            let mut j = json!({"depth": cells, "boxes": c.count, "structure": structure});
+            if let (Value::Object(j), Value::Object(extra)) = (&mut j, c.extra) {
+                j.extend(extra);
+            }
+            stats["cells"] = j;
         }
         Ok((img, stats, ms))
     }

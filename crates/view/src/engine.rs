@@ -373,6 +373,10 @@ impl Engine {
                     };
                     self.cost = Some(crate::cost::CostView::new(&scene));
                 }
+                if let Some(c) = self.cost.as_ref().filter(|c| s.cells > 0 && c.builds_slowly(s.structure)) {
+                    let n = c.triangle_count();
+                    self.status(&format!("building the BSP tree over {n} triangles for its cells"));
+                }
                 let Some(cost) = self.cost.as_ref() else { return };
                 match cost.draw(&camera, s.cells, s.structure) {
                     Ok((image, stats, ms)) => (image, stats, ms, false),

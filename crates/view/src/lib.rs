@@ -15,6 +15,7 @@
 
 pub mod access;
 pub mod bench;
+pub mod bsp_cells;
 pub mod camera;
 pub mod cells;
 pub mod clip;

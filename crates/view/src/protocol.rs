@@ -129,6 +129,12 @@ pub enum CellStructure {
     Kdtree,
     /// An octree over them (`--accel octree`'s defaults).
     Octree,
+    /// A uniform grid over them (`--accel grid`'s density): its occupied cells, grouped by
+    /// halving the grid to the depth chosen.
+    Grid,
+    /// The polygon-aligned BSP tree the `bsp` method paints with: its splitting planes,
+    /// each clipped to the cell it splits.
+    Bsp,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]

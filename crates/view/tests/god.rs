@@ -203,15 +203,16 @@ async fn a_raster_frame_in_flight_stops_when_the_camera_moves() {
     assert_eq!(h["camera"]["eye"][0], 2.0, "the frame in flight for the first camera was sent");
 }
 
-/// The cost view draws the cells of the structure chosen: the BVH it traverses, a kd-tree or
-/// an octree over the same triangles, each a different set of boxes over the same colours.
+/// The cost view draws the cells of the structure chosen: the BVH it traverses, a kd-tree,
+/// an octree, a uniform grid or the BSP tree over the same triangles, each a different set of
+/// lines over the same colours.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_cost_view_draws_kd_tree_and_octree_cells_too() {
+async fn the_cost_view_draws_the_cells_of_every_structure() {
     let viewer = common::viewer("cornell", Method::Cost, 128, 128, 1);
     let mut s = connect(&viewer.ws_url()).await;
     send(&mut s, &json!({"type": "settings", "format": "png", "cells": 3})).await;
     let mut images = Vec::new();
-    for name in ["bvh", "kdtree", "octree"] {
+    for name in ["bvh", "kdtree", "octree", "grid", "bsp"] {
         send(&mut s, &json!({"type": "settings", "structure": name})).await;
         let (h, img) = next_frame(&mut s, |h| {
             h["format"] == "png" && h["settings"]["cells"] == 3 && h["stats"]["cells"]["structure"] == name
@@ -219,6 +220,12 @@ async fn the_cost_view_draws_kd_tree_and_octree_cells_too() {
         .await;
         let boxes = h["stats"]["cells"]["boxes"].as_u64().unwrap_or(0);
         assert!(boxes >= 2, "{name}: {}", h["stats"]);
+        let cells = &h["stats"]["cells"];
+        match name {
+            "grid" => assert!(cells["resolution"].as_array().is_some_and(|r| r.len() == 3), "{cells}"),
+            "bsp" => assert!(cells["planes"].as_u64().is_some_and(|n| n >= 1), "{cells}"),
+            _ => {}
+        }
         images.push((name, boxes, img));
     }
     for i in 0..images.len() {
@@ -227,7 +234,7 @@ async fn the_cost_view_draws_kd_tree_and_octree_cells_too() {
             assert!(d > 20, "{} and {} cells differ in {d} pixels", images[i].0, images[j].0);
         }
     }
-    send(&mut s, &json!({"type": "settings", "structure": "grid"})).await;
+    send(&mut s, &json!({"type": "settings", "structure": "quadtree"})).await;
     let e = common::ws::next_text(&mut s).await;
     assert!(
         e["type"] == "error" && e["message"].as_str().is_some_and(|m| m.contains("unknown variant")),

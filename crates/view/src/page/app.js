@@ -196,6 +196,8 @@ function showStats(h) {
     rows.push(['node tests, most (red)', fmt(st.max_node_tests)]);
     rows.push(['colour scale', 'log: blue 0, green, yellow, red most']);
     if (st.cells) rows.push([`${st.cells.structure || 'bvh'} cells at depth ${st.cells.depth}`, fmt(st.cells.boxes)]);
+    if (st.cells && st.cells.resolution) rows.push(['grid resolution', st.cells.resolution.join(' x ')]);
+    if (st.cells && st.cells.planes !== undefined) rows.push(['BSP planes drawn', fmt(st.cells.planes)]);
   } else if (st.kind === 'iso') {
     rows.push(['level', fmt(st.level, 2)]);
     rows.push(['triangles', fmt(st.triangles)]);
