@@ -33,6 +33,10 @@ pub struct Shared {
     pub wake: Condvar,
     /// Raised with every change that makes the frame in flight useless.
     pub cancel: AtomicBool,
+    /// Raised with the changes that make a marching-cubes extraction in flight useless (its
+    /// level, the clip box, the method): a camera move does not, since the surface does not
+    /// depend on it, and a drag would otherwise never let a long extraction finish.
+    pub cancel_extraction: AtomicBool,
     pub frames: watch::Sender<Option<Arc<Frame>>>,
     /// The linear image of the latest frame, for saving.
     pub latest: Mutex<Option<Arc<HdrImage>>>,
@@ -52,12 +56,16 @@ impl Shared {
     /// thread for it.
     pub fn change(&self, f: impl FnOnce(&mut ViewState) -> Invalidates) {
         let mut g = self.lock();
+        let surface = extraction_inputs(&g.settings);
         match f(&mut g) {
             Invalidates::Nothing => return,
             Invalidates::Encoding => g.encode_generation += 1,
             Invalidates::Render => {
                 g.render_generation += 1;
                 self.cancel.store(true, Ordering::SeqCst);
+                if extraction_inputs(&g.settings) != surface {
+                    self.cancel_extraction.store(true, Ordering::SeqCst);
+                }
             }
         }
         drop(g);
@@ -67,8 +75,15 @@ impl Shared {
     pub fn stop(&self) {
         self.shutdown.store(true, Ordering::SeqCst);
         self.cancel.store(true, Ordering::SeqCst);
+        self.cancel_extraction.store(true, Ordering::SeqCst);
         self.wake.notify_all();
     }
+}
+
+/// What an isosurface extraction depends on: the method (it is thrown away when the page
+/// leaves `iso`), the level and the clip box.
+fn extraction_inputs(s: &crate::settings::Settings) -> (Method, u32, [u32; 6]) {
+    (s.method, s.iso.to_bits(), s.clip.map(f32::to_bits))
 }
 
 /// The latest frame's camera as a scene snippet and transfer function as a `--tf` file.
@@ -97,6 +112,8 @@ pub struct Engine {
     cost: Option<crate::cost::CostView>,
     volume: Option<VolumeTarget>,
     iso: Option<crate::iso::IsoView>,
+    /// Extractions abandoned for a newer level, box or method (shown with the `iso` stats).
+    extractions_stopped: u64,
     /// The clip box of the volume drawn and its cropped grid (`None`: the whole volume).
     clipped: ([f32; 6], Option<prism_volume::render::PreparedVolume>),
     acc: Option<Accumulation>,
@@ -153,6 +170,7 @@ impl Engine {
             cost: None,
             volume,
             iso: None,
+            extractions_stopped: 0,
             clipped: (crate::clip::NONE, None),
             acc: None,
             acc_generation: u64::MAX,
@@ -212,6 +230,7 @@ impl Engine {
                     }
                 }
                 shared.cancel.store(false, Ordering::SeqCst);
+                shared.cancel_extraction.store(false, Ordering::SeqCst);
                 g.clone()
             };
             // A renderer that panics (a bug) must not take the viewer down with it: the
@@ -331,8 +350,14 @@ impl Engine {
                 let (image, stats, ms) = if s.method == Method::Iso {
                     if self.iso.as_ref().is_none_or(|i| i.level() != s.iso) {
                         self.iso = None;
-                        match crate::iso::IsoView::extract(pv, s.iso, &camera) {
-                            Ok(i) => self.iso = Some(i),
+                        let stop = Some(&shared.cancel_extraction);
+                        match crate::iso::IsoView::extract(pv, s.iso, &camera, stop) {
+                            Ok(Some(i)) => self.iso = Some(i),
+                            Ok(None) => {
+                                // A new level (or box, or method) is already waiting.
+                                self.extractions_stopped += 1;
+                                return;
+                            }
                             Err(e) => {
                                 self.rendered_generation = st.render_generation;
                                 return self.status(&format!("isosurface: {e}"));
@@ -342,7 +367,10 @@ impl Engine {
                     let Some(iso) = self.iso.as_mut() else { return };
                     match iso.draw(&tf, &camera, stoppable) {
                         Ok(_) if stoppable.is_some_and(|c| c.load(Ordering::SeqCst)) => return,
-                        Ok(d) => d,
+                        Ok(mut d) => {
+                            d.1["extractions_stopped"] = json!(self.extractions_stopped);
+                            d
+                        }
                         Err(e) => {
                             self.rendered_generation = st.render_generation;
                             return self.status(&format!("isosurface: {e}"));

@@ -1,14 +1,14 @@
 //! Volumes as an isosurface: marching cubes (`prism volume iso`'s extraction) at the page's
 //! level, the mesh rasterized with a headlight. A new level (or clip box) extracts again
-//! (milliseconds for small volumes, about a second for 256^3); a moved camera only draws
-//! again.
+//! (milliseconds for small volumes, about a second for 256^3), stopping an extraction in
+//! flight for an older one; a moved camera only draws again.
 
 use crate::radiosity::raster_scene;
 use glam::Vec3;
 use prism_core::{Camera, HdrImage, Rgb};
 use prism_raster::{RasterOptions, RasterScene, Shading};
 use prism_scene::{Light, Material};
-use prism_volume::iso::{IsoOptions, extract_any};
+use prism_volume::iso::{IsoOptions, extract_any_until};
 use prism_volume::render::PreparedVolume;
 use prism_volume::transfer::TransferFunction;
 use serde_json::{Value, json};
@@ -48,21 +48,28 @@ impl IsoView {
         self.level
     }
 
-    /// Extract the surface at `level`.
-    pub fn extract(pv: &PreparedVolume, level: f32, camera: &Camera) -> Result<IsoView, String> {
+    /// Extract the surface at `level`; raising `cancel` stops it (`Ok(None)`: see
+    /// [`prism_volume::iso::extract_until`]).
+    pub fn extract(
+        pv: &PreparedVolume,
+        level: f32,
+        camera: &Camera,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Option<IsoView>, String> {
         let t = Instant::now();
-        let surface =
-            extract_any(pv.volume(), &[level], &IsoOptions::default()).map_err(|e| e.to_string())?;
+        let surface = extract_any_until(pv.volume(), &[level], &IsoOptions::default(), cancel)
+            .map_err(|e| e.to_string())?;
+        let Some(surface) = surface else { return Ok(None) };
         let mut scene = raster_scene(&surface.mesh, camera, Rgb::ZERO, pv.world_bounds());
         for v in &mut scene.vertices {
             v.color = Rgb::ONE;
         }
-        Ok(IsoView {
+        Ok(Some(IsoView {
             level,
             triangles: surface.stats.triangles,
             scene,
             extract_ms: t.elapsed().as_secs_f64() * 1e3,
-        })
+        }))
     }
 
     /// One frame: the surface in the transfer function's colour at the level, lit from the eye.

@@ -282,6 +282,7 @@ pub fn start(target: impl Into<Target>, o: &Options) -> Result<Viewer, ViewError
         }),
         wake: Condvar::new(),
         cancel: AtomicBool::new(false),
+        cancel_extraction: AtomicBool::new(false),
         frames,
         latest: Mutex::new(None),
         snippets: Mutex::new(engine::Snippets::default()),

@@ -202,6 +202,7 @@ function showStats(h) {
     rows.push(['level', fmt(st.level, 2)]);
     rows.push(['triangles', fmt(st.triangles)]);
     rows.push(['marching cubes ms', fmt(st.extract_ms, 1)]);
+    rows.push(['extractions stopped', fmt(st.extractions_stopped)]);
   } else if (st.kind === 'bsp') {
     rows.push(['world triangles', fmt(st.world_triangles)]);
     rows.push(['BSP pieces', fmt(st.pieces)]);

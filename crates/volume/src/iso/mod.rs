@@ -78,5 +78,8 @@ pub mod surface;
 pub mod tables;
 
 pub use lines::{Field2, Isoline, PlotOptions, Polyline, isolines, write_png, write_svg};
-pub use surface::{ColorBy, IsoOptions, IsoStats, IsoSurface, extract, extract_any, isosurface};
+pub use surface::{
+    ColorBy, IsoOptions, IsoStats, IsoSurface, extract, extract_any, extract_any_until, extract_until,
+    isosurface,
+};
 pub use tables::{Configuration, Resolved, Tables, build_tables, tables};

@@ -6,6 +6,7 @@ use glam::{Mat3, Vec3, Vec3A};
 use prism_core::{Mesh, Rgb};
 use rayon::prelude::*;
 use std::mem::MaybeUninit;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::cube::{corner_coords, edge_corners};
 use super::signs::sign_bits;
@@ -90,11 +91,21 @@ pub fn isosurface<T: Sample>(vol: &Volume<T>, level: f32) -> Mesh {
 
 /// [`extract`] on a volume of any sample type.
 pub fn extract_any(vol: &AnyVolume, levels: &[f32], opts: &IsoOptions) -> Result<IsoSurface> {
+    Ok(extract_any_until(vol, levels, opts, None)?.unwrap_or_default())
+}
+
+/// [`extract_until`] on a volume of any sample type.
+pub fn extract_any_until(
+    vol: &AnyVolume,
+    levels: &[f32],
+    opts: &IsoOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<Option<IsoSurface>> {
     match vol {
-        AnyVolume::U8(v) => extract(v, levels, opts),
-        AnyVolume::U16(v) => extract(v, levels, opts),
-        AnyVolume::I16(v) => extract(v, levels, opts),
-        AnyVolume::F32(v) => extract(v, levels, opts),
+        AnyVolume::U8(v) => extract_until(v, levels, opts, cancel),
+        AnyVolume::U16(v) => extract_until(v, levels, opts, cancel),
+        AnyVolume::I16(v) => extract_until(v, levels, opts, cancel),
+        AnyVolume::F32(v) => extract_until(v, levels, opts, cancel),
     }
 }
 
@@ -106,6 +117,20 @@ pub fn extract_any(vol: &AnyVolume, levels: &[f32], opts: &IsoOptions) -> Result
 /// With more than one level, `material_ids` holds each triangle's level index. Samples that
 /// are NaN count as below every level.
 pub fn extract<T: Sample>(vol: &Volume<T>, levels: &[f32], opts: &IsoOptions) -> Result<IsoSurface> {
+    // (Without a flag nothing stops it: the surface is always there.)
+    Ok(extract_until(vol, levels, opts, None)?.unwrap_or_default())
+}
+
+/// [`extract`] that an interactive viewer can abandon (a new level is wanted): `cancel`,
+/// once raised, skips the z-planes of rows each pass has not begun and returns `Ok(None)`,
+/// since a partial surface is of no use. A flag that stays lowered (or none) gives exactly
+/// [`extract`]'s surface.
+pub fn extract_until<T: Sample>(
+    vol: &Volume<T>,
+    levels: &[f32],
+    opts: &IsoOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<Option<IsoSurface>> {
     if let Some(c) = &opts.color
         && c.field.dims() != vol.dims()
     {
@@ -117,7 +142,7 @@ pub fn extract<T: Sample>(vol: &Volume<T>, levels: &[f32], opts: &IsoOptions) ->
     }
     let mut out = IsoSurface::default();
     for (li, &level) in levels.iter().enumerate() {
-        let part = extract_level(vol, level, opts)?;
+        let Some(part) = extract_level(vol, level, opts, cancel)? else { return Ok(None) };
         let base = out.mesh.positions.len();
         if base + part.mesh.positions.len() > u32::MAX as usize {
             return Err(VolumeError::Invalid("isosurface has more than 2^32 vertices".into()));
@@ -139,7 +164,7 @@ pub fn extract<T: Sample>(vol: &Volume<T>, levels: &[f32], opts: &IsoOptions) ->
         }
         out.stats = out.stats.add(part.stats);
     }
-    Ok(out)
+    Ok(Some(out))
 }
 
 /// Counts for one row of samples (and the row of cubes that starts there).
@@ -348,11 +373,29 @@ fn split_planes<'a, U>(mut v: &'a mut [U], sizes: &[usize]) -> Vec<&'a mut [U]> 
     out
 }
 
-fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> Result<IsoSurface> {
+/// One level's surface (`None`: `cancel` was raised and planes were skipped). A skipped
+/// plane leaves its part of a pass's output unwritten, so each pass checks `skipped` before
+/// its output's length is set, and returns without it.
+fn extract_level<T: Sample>(
+    vol: &Volume<T>,
+    level: f32,
+    opts: &IsoOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<Option<IsoSurface>> {
     let [nx, ny, nz] = vol.dims();
     if nx < 2 || ny < 2 || nz < 2 || level.is_nan() {
-        return Ok(IsoSurface::default());
+        return Ok(Some(IsoSurface::default()));
     }
+    let skipped = AtomicBool::new(false);
+    // Whether to skip a plane: the flag was raised (remembered, so that a flag lowered
+    // meanwhile cannot make a pass with skipped planes look complete).
+    let skip = || {
+        let raised = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+        if raised {
+            skipped.store(true, Ordering::Relaxed);
+        }
+        raised
+    };
     let s = vol.as_slice();
     let m = vol.direction * Mat3::from_diagonal(vol.spacing);
     let xf = Xform { origin: vol.origin, m, g: m.inverse().transpose(), flip: m.determinant() < 0.0 };
@@ -363,8 +406,13 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
     // words 0).
     let mut bits: Vec<u64> = Vec::with_capacity(rows * w);
     bits.spare_capacity_mut()[..rows * w].par_chunks_mut(w * ny).enumerate().for_each(|(z, plane)| {
-        sign_bits(&s[z * nx * ny..][..nx * ny], nx, level, plane, w);
+        if !skip() {
+            sign_bits(&s[z * nx * ny..][..nx * ny], nx, level, plane, w);
+        }
     });
+    if skipped.load(Ordering::Relaxed) {
+        return Ok(None);
+    }
     // SAFETY: the planes' chunks cover the first `rows * w` words, and `sign_bits` writes
     // every word of each plane.
     unsafe { bits.set_len(rows * w) };
@@ -386,6 +434,9 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
         .map(|(z, plane)| {
             let mut st = IsoStats::default();
             let (mut v, mut t) = (0usize, 0usize);
+            if skip() {
+                return (st, v, t);
+            }
             for (y, c) in plane.iter_mut().enumerate() {
                 let mut rc = ctx.count_row(y, z, &mut st);
                 // Plane totals above 2^32 - 1 are refused below, before these are used.
@@ -398,8 +449,11 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
             (st, v, t)
         })
         .collect();
+    if skipped.load(Ordering::Relaxed) {
+        return Ok(None);
+    }
     // SAFETY: the loop above wrote each of the first `rows` elements (the chunks of `ny`
-    // cover them, and each chunk's loop writes all of its elements).
+    // cover them, and each chunk's loop writes all of its elements; none was skipped).
     unsafe { counts.set_len(rows) };
 
     // Prefix sums over the planes: where each plane's vertices and triangles go.
@@ -445,10 +499,17 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
         .map(|(((pos, nrm), col), tri)| PlaneOut { pos, nrm, col, tri })
         .collect();
     planes.into_par_iter().enumerate().for_each(|(z, mut out)| {
+        if skip() {
+            return;
+        }
         for y in 0..ny {
             generate_row(&ctx, opts, y, z, &counts, &vbase, &mut out);
         }
     });
+    if skipped.load(Ordering::Relaxed) {
+        // (The vectors are dropped with length 0: nothing unwritten is read.)
+        return Ok(None);
+    }
     // SAFETY: `generate_row` checks that each row wrote exactly the vertices and triangles
     // it counted in pass 2, at its own offsets; those ranges tile `0..v` and `0..t` (prefix
     // sums of the same counts), so every element below the new lengths has been written.
@@ -466,7 +527,7 @@ fn extract_level<T: Sample>(vol: &Volume<T>, level: f32, opts: &IsoOptions) -> R
         indices.set_len(t);
     }
     let mesh = Mesh { positions, normals, colors, indices, ..Mesh::default() };
-    Ok(IsoSurface { mesh, stats })
+    Ok(Some(IsoSurface { mesh, stats }))
 }
 
 /// Writes the vertices of the crossed edges along `AXIS` that start in sample row `(y, z)`,

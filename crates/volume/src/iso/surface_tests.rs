@@ -12,7 +12,7 @@ use prism_core::{Mesh, Rgb};
 
 use super::super::cube::{corner_coords, edge_corners};
 use super::super::tables::tables;
-use super::{ColorBy, IsoOptions, extract};
+use super::{ColorBy, IsoOptions, extract, extract_until};
 use crate::sample::Sample;
 use crate::volume::{AnyVolume, Volume};
 
@@ -235,4 +235,41 @@ fn matches_the_reference_on_integer_samples() {
     check("u16", &u16v, &[32000.0, 31999.5, 40000.0, 64000.0, 65535.5, -1.0], &IsoOptions::default());
     let i16v = Volume::from_fn([130, 5, 4], |_, _, _| ((rng.next_u64() % 5) as i32 * 16000 - 32000) as i16);
     check("i16", &i16v, &[0.0, -0.5, -32000.0, -32768.0, 32000.0, 32767.5], &IsoOptions::default());
+}
+
+/// A flag that stays lowered gives `extract`'s surface bit for bit; a raised one gives none;
+/// one raised while the passes run gives either none or the whole surface (never a partial
+/// one: planes skipped in a pass must not leave unwritten output behind).
+#[test]
+fn a_lowered_flag_changes_nothing_and_a_raised_one_stops() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let vol = noise_volume([96, 96, 96], 3, false);
+    let opts = IsoOptions::default();
+    let want = extract(&vol, &[0.5, 0.25], &opts).unwrap();
+    let same = |got: &super::IsoSurface| {
+        got.mesh.indices == want.mesh.indices
+            && same_bits(&got.mesh.positions, &want.mesh.positions)
+            && same_bits(&got.mesh.normals, &want.mesh.normals)
+    };
+    let lowered = AtomicBool::new(false);
+    let got = extract_until(&vol, &[0.5, 0.25], &opts, Some(&lowered)).unwrap().expect("a surface");
+    assert!(same(&got), "a lowered flag changed the surface");
+    let raised = AtomicBool::new(true);
+    assert!(extract_until(&vol, &[0.5, 0.25], &opts, Some(&raised)).unwrap().is_none(), "a raised flag");
+    let mut stopped = 0;
+    for wait_us in [0u64, 200, 1000, 3000, 10_000, 300_000] {
+        let flag = AtomicBool::new(false);
+        let got = std::thread::scope(|s| {
+            s.spawn(|| {
+                std::thread::sleep(std::time::Duration::from_micros(wait_us));
+                flag.store(true, Ordering::SeqCst);
+            });
+            extract_until(&vol, &[0.5, 0.25], &opts, Some(&flag)).unwrap()
+        });
+        match got {
+            Some(g) => assert!(same(&g), "raised after {wait_us} us: a different surface"),
+            None => stopped += 1,
+        }
+    }
+    assert!(stopped >= 1, "a flag raised at once never stopped the extraction");
 }
