@@ -108,10 +108,45 @@ async fn next_frame(s: &mut Socket) -> Result<(Value, usize), String> {
     }
 }
 
-async fn send_pose(s: &mut Socket, p: &CameraPose, interactive: bool) -> Result<(), String> {
-    let m =
-        json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": interactive});
+/// A camera message, as the page sends one (`interactive` while the user drags).
+fn pose_message(p: &CameraPose, interactive: bool) -> Value {
+    json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": interactive})
+}
+
+async fn send_json(s: &mut Socket, m: &Value) -> Result<(), String> {
     s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))
+}
+
+/// The first frame whose header `want` accepts (earlier ones are skipped).
+async fn frame_where(s: &mut Socket, want: impl Fn(&Value) -> bool) -> Result<(Value, usize), String> {
+    loop {
+        let (h, n) = next_frame(s).await?;
+        if want(&h) {
+            return Ok((h, n));
+        }
+    }
+}
+
+/// `moves` transfer-function edits, each scaling every opacity of `points` by the next of
+/// `factors` in turn, sent `interactive` or not: the milliseconds from each edit to the
+/// first frame drawn with it (a preview when interactive).
+async fn transfer_latencies(
+    s: &mut Socket,
+    points: &[(f32, f32)],
+    factors: [f32; 2],
+    moves: usize,
+    interactive: bool,
+) -> Result<Vec<f64>, String> {
+    let mut out = Vec::with_capacity(moves);
+    for k in 0..moves {
+        let f = factors[k % 2];
+        let edited: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a * f]).collect();
+        let t = Instant::now();
+        send_json(s, &json!({"type": "transfer", "opacity": edited, "interactive": interactive})).await?;
+        frame_where(s, |h| same_opacity(h, &edited)).await?;
+        out.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(out)
 }
 
 fn summary(mut v: Vec<f64>) -> Value {
@@ -160,64 +195,23 @@ pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
         for k in 0..r.moves {
             let p = &poses[k % poses.len()];
             let t = Instant::now();
-            send_pose(&mut s, p, r.interactive).await?;
-            loop {
-                let (h, n) = next_frame(&mut s).await?;
-                if same_pose(&h, p) {
-                    latency.push(t.elapsed().as_secs_f64() * 1e3);
-                    render.push(h["render_ms"].as_f64().unwrap_or(0.0));
-                    encode.push(h["encode_ms"].as_f64().unwrap_or(0.0));
-                    bytes.push(n as f64);
-                    break;
-                }
-            }
+            send_json(&mut s, &pose_message(p, r.interactive)).await?;
+            let (h, n) = frame_where(&mut s, |h| same_pose(h, p)).await?;
+            latency.push(t.elapsed().as_secs_f64() * 1e3);
+            render.push(h["render_ms"].as_f64().unwrap_or(0.0));
+            encode.push(h["encode_ms"].as_f64().unwrap_or(0.0));
+            bytes.push(n as f64);
         }
         // Volumes: from a transfer-function edit (every opacity scaled) to the frame drawn
-        // with it.
-        let mut transfer = Vec::new();
+        // with it; then the same while dragging (`interactive` edits, as the page sends
+        // them) to the preview frame drawn with the edit, and the drag ends, as on letting go.
+        let (mut transfer, mut transfer_preview) = (Vec::new(), Vec::new());
         if let Some(points) = &opacity {
-            for k in 0..r.moves {
-                let f = if k % 2 == 0 { 0.5 } else { 1.0 };
-                let edited: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a * f]).collect();
-                let t = Instant::now();
-                let m = json!({"type": "transfer", "opacity": edited});
-                s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))?;
-                loop {
-                    let (h, _) = next_frame(&mut s).await?;
-                    if same_opacity(&h, &edited) {
-                        transfer.push(t.elapsed().as_secs_f64() * 1e3);
-                        break;
-                    }
-                }
-            }
-        }
-        // The same while dragging (`interactive` edits, as the page sends them): to the
-        // preview frame drawn with the edit; then the drag ends, as on letting go.
-        let mut transfer_preview = Vec::new();
-        if let Some(points) = &opacity {
-            for k in 0..r.moves {
-                let f = if k % 2 == 0 { 0.75 } else { 0.25 };
-                let edited: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a * f]).collect();
-                let t = Instant::now();
-                let m = json!({"type": "transfer", "opacity": edited, "interactive": true});
-                s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))?;
-                loop {
-                    let (h, _) = next_frame(&mut s).await?;
-                    if same_opacity(&h, &edited) {
-                        transfer_preview.push(t.elapsed().as_secs_f64() * 1e3);
-                        break;
-                    }
-                }
-            }
+            transfer = transfer_latencies(&mut s, points, [0.5, 1.0], r.moves, false).await?;
+            transfer_preview = transfer_latencies(&mut s, points, [0.75, 0.25], r.moves, true).await?;
             let original: Vec<[f32; 2]> = points.iter().map(|&(v, a)| [v, a]).collect();
-            let m = json!({"type": "transfer", "opacity": original});
-            s.send(Message::Text(m.to_string().into())).await.map_err(|e| format!("socket: {e}"))?;
-            loop {
-                let (h, _) = next_frame(&mut s).await?;
-                if same_opacity(&h, &original) && h["preview"] == false {
-                    break;
-                }
-            }
+            send_json(&mut s, &json!({"type": "transfer", "opacity": original})).await?;
+            frame_where(&mut s, |h| same_opacity(h, &original) && h["preview"] == false).await?;
         }
         // Throughput: cameras streamed at 60 per second, as the page sends them while the
         // user drags (one per animation frame, not waiting for frames, marked interactive:
@@ -229,8 +223,7 @@ pub fn run(target: impl Into<Target>, r: &Run) -> Result<Value, String> {
             let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / SEND_RATE));
             for k in 0.. {
                 tick.tick().await;
-                let p = &poses[k % poses.len()];
-                let m = json!({"type": "camera", "eye": p.eye, "target": p.target, "up": p.up, "interactive": true});
+                let m = pose_message(&poses[k % poses.len()], true);
                 if tx.send(Message::Text(m.to_string().into())).await.is_err() {
                     break;
                 }
