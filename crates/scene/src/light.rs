@@ -1,8 +1,10 @@
 //! Light sources. Area lights are emissive objects (see `Scene::objects`); the lights here
 //! are the ones without geometry, plus the list of area emitters a renderer samples.
 
+use crate::light_profile::LightProfile;
 use glam::Vec3;
 use prism_core::Rgb;
+use std::sync::Arc;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -14,6 +16,10 @@ pub enum Light {
     /// A point light restricted to a cone: full intensity inside `inner` (radians from the
     /// axis), falling smoothly to zero at `outer`.
     Spot { position: Vec3, direction: Vec3, intensity: Rgb, inner: f32, outer: f32 },
+    /// A point light whose intensity depends on direction by a picture (pbrt-v4's
+    /// goniometric and projection lights, Mitsuba's projector): `intensity` times the
+    /// profile's value toward the direction.
+    Profiled { position: Vec3, intensity: Rgb, profile: Arc<LightProfile> },
 }
 
 impl Light {
@@ -36,6 +42,12 @@ impl Light {
             }
             Light::Directional { direction, irradiance } => {
                 (-Vec3A::from(direction), f32::INFINITY, irradiance)
+            }
+            Light::Profiled { position, intensity, ref profile } => {
+                let d = Vec3A::from(position) - p;
+                let r2 = d.length_squared();
+                let wi = d / r2.sqrt();
+                (wi, r2.sqrt(), intensity * profile.value((-wi).into()) / r2)
             }
         }
     }

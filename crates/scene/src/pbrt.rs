@@ -25,8 +25,9 @@
 //!   others as an 8 x 8 grid), `sphere`, `disk`, `cylinder`; `ObjectBegin`/`End`/`ObjectInstance`.
 //!   A shape's `alpha` (a float or a float texture) cuts it out ([`crate::Alpha`]).
 //! - **Lights**: `AreaLightSource "diffuse"` (`L`, `scale`, `twosided`) makes the shapes after
-//!   it emissive; `LightSource` `point`, `spot`, `distant`, and `infinite` with a constant `L`
-//!   (the background).
+//!   it emissive; `LightSource` `point`, `spot`, `distant`, `infinite` with a constant `L`
+//!   (the background) or an image, and `goniometric` and `projection` with their images
+//!   ([`crate::light_profile`]).
 //! - `Include`/`Import`.
 //!
 //! Colours: `rgb` values are taken as linear sRGB as given. Spectra (`"spectrum"` as
@@ -54,6 +55,7 @@ pub mod spectrum;
 
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
+use crate::light_profile::{LightProfile, Lookup};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use crate::{Alpha, Bxdf, Coat, ColorSource, Light, Material, NormalMap, Roughness, Texture};
 use glam::{Affine3A, DMat4, DVec3, DVec4, Vec2, Vec3};
@@ -1652,7 +1654,12 @@ impl Loader {
         let xf = self.affine(self.gs.ctm)?;
         let point = |v: [f64; 3]| xf.transform_point3(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
         let vector = |v: [f64; 3]| xf.transform_vector3(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
-        let from = p.vec3("from", &["point3"], [0.0; 3]).map_err(pe)?;
+        // Goniometric and projection lights sit at their frame's origin (no `from`).
+        let from = if matches!(ty, "goniometric" | "projection") {
+            [0.0; 3]
+        } else {
+            p.vec3("from", &["point3"], [0.0; 3]).map_err(pe)?
+        };
         let light = match ty {
             "point" => {
                 let i = photometric(self.emission(p, "I", Rgb::ONE)?, power, 4.0 * std::f32::consts::PI)?;
@@ -1707,9 +1714,29 @@ impl Loader {
                 }
                 None
             }
+            "goniometric" | "projection" => {
+                let f = p
+                    .string("filename")
+                    .map_err(pe)?
+                    .ok_or_else(|| self.fail(format!("LightSource \"{ty}\": needs a filename (an image)")))?;
+                let path = self.resolve(&f);
+                let img = prism_core::image_io::read_image(&path)
+                    .map_err(|e| self.fail(format!("LightSource \"{ty}\": {e}")))?;
+                let frame = glam::Mat3::from(xf.matrix3);
+                let profile = if ty == "goniometric" {
+                    LightProfile::goniometric(&img, frame)
+                } else {
+                    let fov = p.float("fov", 90.0).map_err(pe)? as f32;
+                    LightProfile::projection(&img, fov, frame, Lookup::Nearest)
+                }
+                .map_err(|e| self.fail(format!("LightSource \"{ty}\" \"{f}\": {e}")))?;
+                let i = if ty == "goniometric" { self.emission(p, "I", Rgb::ONE)? } else { Rgb::ONE };
+                let intensity = photometric(i, power, profile.power())? * scale;
+                Some(Light::Profiled { position: point([0.0; 3]), intensity, profile: Arc::new(profile) })
+            }
             other => {
                 return Err(self.fail(format!(
-                    "LightSource \"{other}\" is not supported (point, spot, distant, infinite)"
+                    "LightSource \"{other}\" is not supported (point, spot, distant, infinite, goniometric, projection)"
                 )));
             }
         };

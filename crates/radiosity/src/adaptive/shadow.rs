@@ -79,9 +79,9 @@ impl ShadowSettings {
     pub fn with_lights(mut self, lights: &[Light]) -> Self {
         for l in lights {
             match *l {
-                Light::Point { position, .. } | Light::Spot { position, .. } => {
-                    self.point_lights.push(position)
-                }
+                Light::Point { position, .. }
+                | Light::Spot { position, .. }
+                | Light::Profiled { position, .. } => self.point_lights.push(position),
                 Light::Directional { direction, .. } => self.directions.push(direction),
             }
         }

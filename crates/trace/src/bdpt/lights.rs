@@ -89,6 +89,7 @@ impl<'a> LightSet<'a> {
                     2.0 * PI * (1.0 - 0.5 * (inner.cos() + outer.cos())) * luminance(intensity)
                 }
                 Light::Directional { irradiance, .. } => disc * luminance(irradiance),
+                Light::Profiled { intensity, ref profile, .. } => profile.power() * luminance(intensity),
             };
             sources.push(Source::Delta(i as u32));
             power.push(p);
@@ -252,6 +253,19 @@ impl<'a> LightSet<'a> {
                         pdf_disc: None,
                     })
                 }
+                Light::Profiled { position, intensity, ref profile } => {
+                    // The picture's texels by their power: the first number picks one.
+                    let (dir, value, pdf_dir) = profile.sample(u_pos.x, u_dir)?;
+                    let p = Vec3A::from(position);
+                    let v = Vertex::endpoint(Kind::Light(source), p, Vec3A::ZERO, intensity, pick, none);
+                    Some(Emission {
+                        vertex: v,
+                        ray: Ray::new(p, Vec3A::from(dir)).with_time(time),
+                        beta: intensity * value / (pick * pdf_dir),
+                        pdf_dir,
+                        pdf_disc: None,
+                    })
+                }
                 Light::Directional { direction, irradiance } => {
                     let w = -Vec3A::from(direction).normalize();
                     let origin = self.disc_origin(w, u_pos);
@@ -305,6 +319,10 @@ impl<'a> LightSet<'a> {
                     }
                     to_area(1.0 / (2.0 * PI * (1.0 - cos_max)).max(1e-12), v.p, next, false)
                 }
+                Light::Profiled { ref profile, .. } => {
+                    let w = (next.p - v.p).normalize();
+                    to_area(profile.pdf(w.into()), v.p, next, false)
+                }
             },
             Kind::Surface | Kind::Light(Source::Area) => {
                 let w = (next.p - v.p).normalize();
@@ -317,7 +335,8 @@ impl<'a> LightSet<'a> {
     }
 
     /// The share of a light vertex's emission that leaves toward `w` (unit): 1 or 0 for
-    /// area lights by their sides, a spot light's falloff, 1 for a point light.
+    /// area lights by their sides, a spot light's falloff, 1 for a point light, a
+    /// profiled light's picture toward `w`.
     pub fn emitted_toward(&self, v: &Vertex, w: Vec3A) -> Rgb {
         match v.kind {
             Kind::Light(Source::Area) => {
@@ -332,6 +351,7 @@ impl<'a> LightSet<'a> {
                     Rgb::splat(Light::spot_falloff(direction, inner, outer, Vec3::from(w)))
                 }
                 Light::Point { .. } => Rgb::ONE,
+                Light::Profiled { ref profile, .. } => profile.value(w.into()),
                 Light::Directional { .. } => Rgb::ZERO,
             },
             _ => Rgb::ZERO,
