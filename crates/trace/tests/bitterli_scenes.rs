@@ -107,11 +107,24 @@ fn coffee_matches_tungsten_with_lossless_coats_and_is_darker_as_pbrt_defines_the
 /// `water-caustic` names `sppm`: a room seen through water, lit through the water surface
 /// by a light 5 mm across, so its walls get their light along specular-diffuse-specular
 /// chains that only photon mapping gathers. At 64 px, 32 iterations of 100,000 photons,
-/// against Tungsten's reference where it is finite (one pixel of the light's image through
-/// the water overflowed its half floats; Prism's image of the light is left out with it):
-/// 90% of 8 x 8 blocks within 15% (measured 13%), and the mean within 12% per channel
-/// (measured 11%; at 256 px, 3% red, 6% green, 10% blue low: a colour shift not yet
-/// explained, so the 3% bar is not met).
+/// against Tungsten's reference.
+///
+/// Left out of both images: the pixels where the reference sees the light itself through
+/// the water (the 64 px pixels whose reference exceeds 2.5; one of its full-size pixels
+/// overflowed its half floats). The light's image there is smaller than a pixel, so a
+/// camera ray finds it about once in 400 samples of such a pixel, at a value near 10^6;
+/// 26 of the reference's 1024^2 pixels hold 51% (red) to 60% (blue) of its whole image
+/// that way. No render at a usable sample count converges there (Prism's at 64 spp has
+/// none), so the light's image says nothing about the rest; with it the means were 3% red
+/// to 10% blue low at 256 px, which an earlier note took for a colour shift.
+///
+/// The rest, measured: at 64 px and 32 iterations (this test) mean errors of +3.1% red,
+/// +0.2% green, -2.5% blue, and 90% of the 61 whole blocks within 11%; at 64 px and 512
+/// iterations +3.0% red, +0.6% green, -2.2% blue; at 256 px and 64 iterations +3.2%,
+/// +1.1%, -1.7%. That tilt grows with the depth (`--max-depth` 7: -6.3%, -6.1%, -5.9%;
+/// 9: +1.2%, -0.4%, -2.4%; 12: +5.7%, +2.6%, -1.0%, at 128 px): red, which the walls
+/// reflect most, gains most from long paths, so the reference's depth counts are not
+/// Prism's, and no one maxdepth matches all three channels.
 #[test]
 fn water_caustic_renders_with_photon_mapping() {
     let Some((file, reference)) = bitterli("bitterli_water_caustic") else { return };
@@ -126,7 +139,7 @@ fn water_caustic_renders_with_photon_mapping() {
     opts.sppm = prism_trace::sppm::SppmOptions { photons: 100_000, radius: 0.01, ..Default::default() };
     let img = render(&scene, &opts);
     let f = reference.width / 64;
-    // Each 64 px pixel's reference, and whether all of it is finite.
+    // Each 64 px pixel's reference, or None where it is not finite or sees the light.
     let refpx = |x: usize, y: usize| {
         let mut s = Rgb::ZERO;
         for j in 0..f {
@@ -134,37 +147,42 @@ fn water_caustic_renders_with_photon_mapping() {
                 s += reference.get(x * f + i, y * f + j);
             }
         }
-        s / (f * f) as f32
+        let s = s / (f * f) as f32;
+        (s.is_finite() && s.max_element() < 2.5).then_some(s)
     };
-    let (mut blocks, mut sum_o, mut sum_r) = (Vec::new(), Rgb::ZERO, Rgb::ZERO);
+    let (mut blocks, mut sum_o, mut sum_r, mut left_out) = (Vec::new(), Rgb::ZERO, Rgb::ZERO, 0);
     for by in 0..8 {
         for bx in 0..8 {
             let (mut o, mut r, mut n) = (Rgb::ZERO, Rgb::ZERO, 0);
             for y in by * 8..by * 8 + 8 {
                 for x in bx * 8..bx * 8 + 8 {
-                    let q = refpx(x, y);
-                    if q.is_finite() {
-                        o += img.get(x, y);
-                        r += q;
-                        n += 1;
+                    match refpx(x, y) {
+                        Some(q) => {
+                            o += img.get(x, y);
+                            r += q;
+                            n += 1;
+                        }
+                        None => left_out += 1,
                     }
                 }
             }
+            sum_o += o;
+            sum_r += r;
             if n == 64 {
-                sum_o += o;
-                sum_r += r;
                 blocks.push(((o - r).abs() / r.max(Rgb::splat(0.02 * 64.0))).max_element());
             }
         }
     }
     blocks.sort_by(|a, b| a.total_cmp(b));
     let p90 = blocks[blocks.len() * 9 / 10];
-    let mean = ((sum_o - sum_r).abs() / sum_r).max_element();
+    let per_channel = (sum_o - sum_r) / sum_r;
+    let mean = per_channel.abs().max_element();
     eprintln!(
-        "water-caustic, sppm: p90 block error {p90:.3}, mean error {mean:.3} over {} blocks",
+        "water-caustic, sppm: p90 block error {p90:.3}, mean error {per_channel} over {} blocks, {left_out} pixels left out",
         blocks.len()
     );
-    assert!(p90 < 0.15 && mean < 0.12, "p90 {p90}, mean {mean}");
+    assert!((1..=8).contains(&left_out), "the light's image is a few pixels, not {left_out}");
+    assert!(p90 < 0.15 && mean < 0.04, "p90 {p90}, mean {mean}");
 }
 
 /// `volumetric-caustic` as its pbrt-v4 file defines it, checked against Mitsuba 3 rather
