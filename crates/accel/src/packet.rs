@@ -24,7 +24,7 @@
 //! [`WideBvhN::closest_hit`].
 
 use crate::query::Primitives;
-use crate::wide::lanes::{F4, Lanes};
+use crate::wide::lanes::{F4, LaneMath, Lanes};
 use crate::wide::{
     BoxRay, BoxTest, Closest, EXIT_GROWTH, Stack, WideBvhN, WideNodeN, WideTriangleBvhN, is_leaf_ref,
     leaf_parts, quad, widen_min,

@@ -38,6 +38,8 @@ pub(crate) mod lanes;
 mod queries;
 mod spatial;
 pub(crate) mod tri;
+#[cfg(target_arch = "x86_64")]
+mod tri_avx;
 
 use crate::bvh::Bvh;
 use bytemuck::{Pod, Zeroable};

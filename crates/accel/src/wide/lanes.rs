@@ -9,8 +9,9 @@
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
-/// The operations the box and triangle kernels need, over four lanes.
-pub(crate) trait Lanes:
+/// The per-lane operations the box and triangle kernels need, at any width (four lanes
+/// in [`Lanes`]; eight in `Avx`, the triangle test's AVX2 lanes).
+pub(crate) trait LaneMath:
     Copy
     + Add<Output = Self>
     + Sub<Output = Self>
@@ -20,8 +21,6 @@ pub(crate) trait Lanes:
     + BitOr<Output = Self>
 {
     fn splat(x: f32) -> Self;
-    fn load(a: &[f32; 4]) -> Self;
-    fn store(self) -> [f32; 4];
     /// `if self < o { self } else { o }` per lane.
     fn min(self, o: Self) -> Self;
     /// `if self > o { self } else { o }` per lane.
@@ -34,9 +33,15 @@ pub(crate) trait Lanes:
     fn bits(self) -> u32;
 }
 
+/// Four lanes, loaded from and stored to arrays of four.
+pub(crate) trait Lanes: LaneMath {
+    fn load(a: &[f32; 4]) -> Self;
+    fn store(self) -> [f32; 4];
+}
+
 #[cfg(target_arch = "x86_64")]
 mod sse {
-    use super::Lanes;
+    use super::{LaneMath, Lanes};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
@@ -65,11 +70,6 @@ mod sse {
 
     impl Lanes for Sse {
         #[inline(always)]
-        fn splat(x: f32) -> Sse {
-            // SAFETY: SSE is part of the x86_64 baseline.
-            Sse(unsafe { _mm_set1_ps(x) })
-        }
-        #[inline(always)]
         fn load(a: &[f32; 4]) -> Sse {
             // SAFETY: `a` is four readable f32s; the load is unaligned.
             Sse(unsafe { _mm_loadu_ps(a.as_ptr()) })
@@ -80,6 +80,14 @@ mod sse {
             // SAFETY: `a` has room for four f32s; the store is unaligned.
             unsafe { _mm_storeu_ps(a.as_mut_ptr(), self.0) };
             a
+        }
+    }
+
+    impl LaneMath for Sse {
+        #[inline(always)]
+        fn splat(x: f32) -> Sse {
+            // SAFETY: SSE is part of the x86_64 baseline.
+            Sse(unsafe { _mm_set1_ps(x) })
         }
         #[inline(always)]
         fn min(self, o: Sse) -> Sse {
@@ -121,7 +129,7 @@ mod sse {
 
 #[cfg(any(test, not(target_arch = "x86_64")))]
 mod scalar {
-    use super::Lanes;
+    use super::{LaneMath, Lanes};
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
     #[derive(Clone, Copy, Debug)]
@@ -159,16 +167,19 @@ mod scalar {
 
     impl Lanes for Scalar {
         #[inline(always)]
-        fn splat(x: f32) -> Scalar {
-            Scalar([x; 4])
-        }
-        #[inline(always)]
         fn load(a: &[f32; 4]) -> Scalar {
             Scalar(*a)
         }
         #[inline(always)]
         fn store(self) -> [f32; 4] {
             self.0
+        }
+    }
+
+    impl LaneMath for Scalar {
+        #[inline(always)]
+        fn splat(x: f32) -> Scalar {
+            Scalar([x; 4])
         }
         #[inline(always)]
         fn min(self, o: Scalar) -> Scalar {
@@ -201,6 +212,98 @@ mod scalar {
     }
 }
 
+/// Eight lanes on AVX with the semantics of [`Lanes`]: the triangle test at twice the
+/// width (two four-triangle packets, `wide::tri_avx`). The intrinsics are inlined into
+/// callers compiled with `#[target_feature(enable = "avx2")]`, the only place this type
+/// is made.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::LaneMath;
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
+
+    #[derive(Clone, Copy, Debug)]
+    #[repr(transparent)]
+    pub(crate) struct Avx(pub __m256);
+
+    macro_rules! binop {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for Avx {
+                type Output = Avx;
+                #[inline(always)]
+                fn $f(self, o: Avx) -> Avx {
+                    // SAFETY: `Avx` values exist only on CPUs with AVX2 (see the type).
+                    Avx(unsafe { $intr(self.0, o.0) })
+                }
+            }
+        };
+    }
+    binop!(Add, add, _mm256_add_ps);
+    binop!(Sub, sub, _mm256_sub_ps);
+    binop!(Mul, mul, _mm256_mul_ps);
+    binop!(Div, div, _mm256_div_ps);
+    binop!(BitAnd, bitand, _mm256_and_ps);
+    binop!(BitOr, bitor, _mm256_or_ps);
+
+    /// A comparison with the quiet predicate (false where either lane is NaN, as the SSE
+    /// comparisons give).
+    macro_rules! cmp {
+        ($f:ident, $pred:ident) => {
+            #[inline(always)]
+            fn $f(self, o: Avx) -> Avx {
+                // SAFETY: as in `binop`.
+                Avx(unsafe { _mm256_cmp_ps::<$pred>(self.0, o.0) })
+            }
+        };
+    }
+
+    impl Avx {
+        /// Lanes 0-3 from `lo`, 4-7 from `hi`.
+        #[inline(always)]
+        pub(crate) fn load2(lo: &[f32; 4], hi: &[f32; 4]) -> Avx {
+            // SAFETY: as in `binop`; both are four readable f32s (unaligned loads).
+            Avx(unsafe { _mm256_set_m128(_mm_loadu_ps(hi.as_ptr()), _mm_loadu_ps(lo.as_ptr())) })
+        }
+
+        #[inline(always)]
+        pub(crate) fn store(self) -> [f32; 8] {
+            let mut a = [0.0f32; 8];
+            // SAFETY: as in `binop`; `a` has room for eight f32s (unaligned store).
+            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) };
+            a
+        }
+    }
+
+    impl LaneMath for Avx {
+        #[inline(always)]
+        fn splat(x: f32) -> Avx {
+            // SAFETY: as in `binop`.
+            Avx(unsafe { _mm256_set1_ps(x) })
+        }
+        #[inline(always)]
+        fn min(self, o: Avx) -> Avx {
+            // SAFETY: as in `binop` (`vminps` returns the second operand on NaN, as `minps`).
+            Avx(unsafe { _mm256_min_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn max(self, o: Avx) -> Avx {
+            // SAFETY: as in `min`.
+            Avx(unsafe { _mm256_max_ps(self.0, o.0) })
+        }
+        cmp!(lt, _CMP_LT_OQ);
+        cmp!(le, _CMP_LE_OQ);
+        cmp!(gt, _CMP_GT_OQ);
+        cmp!(eq, _CMP_EQ_OQ);
+        #[inline(always)]
+        fn bits(self) -> u32 {
+            // SAFETY: as in `binop`.
+            unsafe { _mm256_movemask_ps(self.0) as u32 }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx::Avx;
 #[cfg(test)]
 pub(crate) use scalar::Scalar;
 #[cfg(target_arch = "x86_64")]
@@ -264,6 +367,58 @@ mod tests {
                 assert_eq!(x.bits(), y.bits());
                 same(x, y);
             }
+        }
+    }
+
+    /// The eight AVX lanes compute what two SSE halves compute, bit for bit.
+    #[test]
+    fn avx_is_two_sse_halves() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe { avx_halves() }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn avx_halves() {
+        let v = specials();
+        let n = v.len();
+        for i in 0..n * n {
+            // Every pair of specials meets in lanes 0 and 1 of each half (equal ones too).
+            let (x, y) = (v[i % n], v[(i / n) % n]);
+            let a0 = [x, y, v[(i * 7 + 3) % n], v[(i * 5 + 1) % n]];
+            let b0 = [y, x, v[(i * 3 + 2) % n], v[(i + 4) % n]];
+            let (a1, b1) = ([y, x, b0[3], a0[2]], [x, y, a0[3], b0[2]]);
+            let (a, b) = (Avx::load2(&a0, &a1), Avx::load2(&b0, &b1));
+            let halves = [(Sse::load(&a0), Sse::load(&b0)), (Sse::load(&a1), Sse::load(&b1))];
+            let check = |x: Avx, f: &dyn Fn(Sse, Sse) -> Sse| {
+                let x = x.store();
+                for (h, &(sa, sb)) in halves.iter().enumerate() {
+                    let y = f(sa, sb).store();
+                    for k in 0..4 {
+                        let (p, q) = (x[4 * h + k], y[k]);
+                        assert!(
+                            p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()),
+                            "{a0:?} {b0:?}: {p} vs {q}"
+                        );
+                    }
+                }
+            };
+            check(a + b, &|x, y| x + y);
+            check(a - b, &|x, y| x - y);
+            check(a * b, &|x, y| x * y);
+            check(a / b, &|x, y| x / y);
+            check(a.min(b), &|x, y| x.min(y));
+            check(a.max(b), &|x, y| x.max(y));
+            check(a.lt(b), &|x, y| x.lt(y));
+            check(a.le(b), &|x, y| x.le(y));
+            check(a.gt(b), &|x, y| x.gt(y));
+            check(a.eq(b), &|x, y| x.eq(y));
+            check(a.lt(b) | a.eq(b), &|x, y| x.lt(y) | x.eq(y));
+            check(a.le(b) & a.gt(a), &|x, y| x.le(y) & x.gt(x));
+            let bits = |x: Sse, y: Sse| x.lt(y).bits();
+            assert_eq!(a.lt(b).bits(), bits(halves[0].0, halves[0].1) | bits(halves[1].0, halves[1].1) << 4);
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The triangle-specialised wide BVH: triangles copied into leaf order, four to a
 //! structure-of-arrays packet, tested four at a time.
 
-use super::lanes::{F4, Lanes};
+use super::lanes::{F4, LaneMath, Lanes};
 use super::{
     Closest, MAX_ITEMS, WideBvhN, WideNodeN, any_dispatch, closest_dispatch, is_leaf_ref, leaf_parts,
     leaf_ref,
@@ -53,10 +53,16 @@ pub(crate) struct TriRay<L> {
     pub(crate) ray: Ray,
 }
 
-impl<L: Lanes> TriRay<L> {
+impl<L: LaneMath> TriRay<L> {
     #[inline(always)]
     pub(crate) fn new(ray: &Ray) -> Self {
-        let (k, s) = prism_core::shape::watertight_shear(ray.dir);
+        Self::sheared(ray, prism_core::shape::watertight_shear(ray.dir))
+    }
+
+    /// The lanes for `ray` given its shear `(k, s)` (from `watertight_shear`), which rays
+    /// prepared at two widths compute once.
+    #[inline(always)]
+    pub(crate) fn sheared(ray: &Ray, (k, s): ([usize; 3], [f32; 3])) -> Self {
         let o = [ray.origin.x, ray.origin.y, ray.origin.z, 0.0];
         TriRay {
             k,
@@ -73,16 +79,32 @@ impl<L: Lanes> TriRay<L> {
 /// exactly zero (the scalar test redoes those in f64; the caller must ask it), and `t`.
 #[inline(always)]
 pub(crate) fn hit4<L: Lanes>(p: &Tri4, r: &TriRay<L>, t_min: L, t_max: L) -> (u32, u32, L) {
+    hit_lanes(|j, a| L::load(&p.v[j][a]), r, t_min, t_max)
+}
+
+/// A vertex `[x, y, z]` (in the ray's permuted axes) in the ray's sheared frame.
+#[inline(always)]
+fn shear_vertex<L: LaneMath>([x, y, z]: [L; 3], r: &TriRay<L>) -> (L, L, L) {
+    let (x, y, z) = (x - r.o[0], y - r.o[1], z - r.o[2]);
+    (x - r.s[0] * z, y - r.s[1] * z, z)
+}
+
+/// [`hit4`] over any lanes: `load(j, axis)` gives that coordinate of vertex `j` per lane
+/// (one packet's four, or two packets' eight).
+#[inline(always)]
+pub(crate) fn hit_lanes<L: LaneMath>(
+    load: impl Fn(usize, usize) -> L,
+    r: &TriRay<L>,
+    t_min: L,
+    t_max: L,
+) -> (u32, u32, L) {
     let [kx, ky, kz] = r.k;
-    let [sx, sy, sz] = r.s;
-    let vert = |j: usize| {
-        let v = &p.v[j];
-        let (x, y, z) = (L::load(&v[kx]) - r.o[0], L::load(&v[ky]) - r.o[1], L::load(&v[kz]) - r.o[2]);
-        (x - sx * z, y - sy * z, z)
-    };
-    let (ax, ay, az) = vert(0);
-    let (bx, by, bz) = vert(1);
-    let (cx, cy, cz) = vert(2);
+    let sz = r.s[2];
+    // (No closure here: a closure is compiled without the AVX2 feature of the callers that
+    // inline this, and LLVM then left the `Avx` intrinsics inside it as calls.)
+    let (ax, ay, az) = shear_vertex([load(0, kx), load(0, ky), load(0, kz)], r);
+    let (bx, by, bz) = shear_vertex([load(1, kx), load(1, ky), load(1, kz)], r);
+    let (cx, cy, cz) = shear_vertex([load(2, kx), load(2, ky), load(2, kz)], r);
     let u = cx * by - cy * bx;
     let v = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
@@ -254,24 +276,8 @@ impl<const W: usize> WideTriangleBvhN<W> {
     pub(crate) fn leaf_closest(&self, first: usize, count: usize, tr: &TriRay<F4>, st: &mut Closest) {
         for p in &self.packets[first..first + count.div_ceil(4)] {
             let (ok, zero, t) = hit4(p, tr, F4::splat(st.ray.t_min), F4::splat(st.ray.t_max));
-            let mut m = ok | zero;
-            if m == 0 {
-                continue;
-            }
-            let t = t.store();
-            while m != 0 {
-                let i = m.trailing_zeros() as usize;
-                m &= m - 1;
-                let ti = if zero >> i & 1 == 0 {
-                    Some(t[i])
-                } else {
-                    let mut w = WatertightRay::new(&tr.ray);
-                    (w.t_min, w.t_max) = (st.ray.t_min, st.ray.t_max);
-                    p.triangle(i).intersect_watertight(&w).map(|h| h.t)
-                };
-                if let Some(ti) = ti {
-                    st.offer(p.ids[i], ti);
-                }
+            if ok | zero != 0 {
+                offer_lanes(p, ok, zero, &t.store(), &tr.ray, st);
             }
         }
     }
@@ -280,10 +286,15 @@ impl<const W: usize> WideTriangleBvhN<W> {
     /// lowest id (as in [`Bvh::closest_hit`]).
     #[inline]
     pub fn closest_hit(&self, ray: &Ray) -> Option<(u32, f32)> {
+        #[cfg(target_arch = "x86_64")]
+        if W == 8 && self.avx2 {
+            // SAFETY: `avx2` is only set on CPUs with AVX2 (`use_avx2`).
+            return unsafe { super::tri_avx::closest_hit(self, ray) };
+        }
         let tr = TriRay::<F4>::new(ray);
         closest_dispatch(
             &self.nodes,
-            self.avx2,
+            false,
             ray,
             |first, count, st| self.leaf_closest(first, count, &tr, st),
             |first, _| super::prefetch(self.packets.as_ptr().wrapping_add(first), 3),
@@ -295,30 +306,61 @@ impl<const W: usize> WideTriangleBvhN<W> {
     pub(crate) fn leaf_any(&self, first: usize, count: usize, tr: &TriRay<F4>) -> bool {
         let (t_min, t_max) = (F4::splat(tr.ray.t_min), F4::splat(tr.ray.t_max));
         self.packets[first..first + count.div_ceil(4)].iter().any(|p| {
-            let (ok, mut zero, _) = hit4(p, tr, t_min, t_max);
-            if ok != 0 {
-                return true;
-            }
-            while zero != 0 {
-                let i = zero.trailing_zeros() as usize;
-                zero &= zero - 1;
-                if p.triangle(i).intersect_watertight(&WatertightRay::new(&tr.ray)).is_some() {
-                    return true;
-                }
-            }
-            false
+            let (ok, zero, _) = hit4(p, tr, t_min, t_max);
+            ok != 0 || zero_lanes_hit(p, zero, &tr.ray)
         })
     }
 
     /// Whether any triangle is hit within the ray's interval.
     #[inline]
     pub fn any_hit(&self, ray: &Ray) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if W == 8 && self.avx2 {
+            // SAFETY: as in `closest_hit`.
+            return unsafe { super::tri_avx::any_hit(self, ray) };
+        }
         // Made at the first leaf: many shadow rays enter none.
         let mut tr = None;
-        any_dispatch(&self.nodes, self.avx2, ray, |first, count| {
+        any_dispatch(&self.nodes, false, ray, |first, count| {
             self.leaf_any(first, count, tr.get_or_insert_with(|| TriRay::<F4>::new(ray)))
         })
     }
+}
+
+/// Offer packet `p`'s lanes in `ok | zero` (their distances in `t`) to `st`, in lane
+/// order; the lanes in `zero` are decided by the scalar test (in f64) over `st`'s interval.
+#[inline(always)]
+pub(crate) fn offer_lanes(p: &Tri4, ok: u32, zero: u32, t: &[f32], ray: &Ray, st: &mut Closest) {
+    let mut m = (ok | zero) & 0xf;
+    while m != 0 {
+        let i = m.trailing_zeros() as usize;
+        m &= m - 1;
+        let ti = if zero >> i & 1 == 0 {
+            Some(t[i])
+        } else {
+            let mut w = WatertightRay::new(ray);
+            (w.t_min, w.t_max) = (st.ray.t_min, st.ray.t_max);
+            p.triangle(i).intersect_watertight(&w).map(|h| h.t)
+        };
+        if let Some(ti) = ti {
+            st.offer(p.ids[i], ti);
+        }
+    }
+}
+
+/// Whether one of packet `p`'s lanes in `zero` (exact zeros of the edge functions) is hit,
+/// by the scalar test.
+#[inline(always)]
+pub(crate) fn zero_lanes_hit(p: &Tri4, mut zero: u32, ray: &Ray) -> bool {
+    zero &= 0xf;
+    while zero != 0 {
+        let i = zero.trailing_zeros() as usize;
+        zero &= zero - 1;
+        if p.triangle(i).intersect_watertight(&WatertightRay::new(ray)).is_some() {
+            return true;
+        }
+    }
+    false
 }
 
 #[cfg(test)]
