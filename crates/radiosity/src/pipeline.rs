@@ -2,6 +2,7 @@
 
 use prism_scene::Scene;
 use prism_scene::tessellate::Tessellation;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::adaptive::{
     RefineReport, RefineSettings, ShadowReport, ShadowSettings, presubdivide_shadows, refine,
@@ -75,6 +76,27 @@ pub use crate::solve::{SceneProgress, quiet};
 
 /// Solves `scene`, reporting progress to `progress`.
 pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) -> Result<Solved> {
+    match solve_scene_until(scene, s, progress, None)? {
+        Some(solved) => Ok(solved),
+        None => unreachable!("only a raised flag stops the set-up, and there is none"),
+    }
+}
+
+/// [`solve_scene`] that an interactive viewer can abandon before the first shot, when
+/// `progress` cannot stop it yet: `cancel`, once raised, stops the set-up between its stages
+/// (surfaces, visibility, patches and elements, shadow subdivision, direct light) and
+/// returns `Ok(None)`; from the first shot on it stops the solve as `progress` returning
+/// false does (the solution then has `interrupted` set). A flag that stays lowered (or none)
+/// gives exactly [`solve_scene`]'s solution.
+pub fn solve_scene_until(
+    scene: &Scene,
+    s: &Settings,
+    progress: &mut SceneProgress,
+    cancel: Option<&AtomicBool>,
+) -> Result<Option<Solved>> {
+    let raised = || cancel.is_some_and(|c| c.load(Ordering::SeqCst));
+    let mut progress = |p: Progress, h: &Hierarchy| !raised() && progress(p, h);
+    let progress: &mut SceneProgress = &mut progress;
     let input = scene_surfaces(scene, &s.tessellation)?;
     let sizes = s.sizes.unwrap_or_else(|| default_sizes(&input));
     sizes.check()?;
@@ -82,7 +104,13 @@ pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) ->
         // It builds patches only (below), but refines toward the element size.
         crate::hierarchy::check_element_budget(&input, sizes)?;
     }
+    if raised() {
+        return Ok(None);
+    }
     let transport = Transport::new(&input, s.form_factors)?;
+    if raised() {
+        return Ok(None);
+    }
     let far = far_distance(&input);
     let mut hierarchy = if s.solve.method == Method::Hierarchical {
         // The hierarchy grows where the oracle asks: start from the patches only.
@@ -90,6 +118,9 @@ pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) ->
     } else {
         Hierarchy::build(scene, input.clone(), sizes)?
     };
+    if raised() {
+        return Ok(None);
+    }
     let a = &s.adaptive;
     let min_size = if a.min_size > 0.0 { a.min_size } else { sizes.element / 4.0 };
     let hierarchical = s.solve.method == Method::Hierarchical;
@@ -97,7 +128,14 @@ pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) ->
         let settings = ShadowSettings { min_size, ..Default::default() }.with_lights(&scene.lights);
         presubdivide_shadows(&mut hierarchy, &input, &settings)
     });
-    let mut solution = solve_hierarchy(&mut hierarchy, &transport, scene, far, sizes, &s.solve, progress)?;
+    if raised() {
+        return Ok(None);
+    }
+    let Some(mut solution) =
+        solve_hierarchy_until(&mut hierarchy, &transport, scene, far, sizes, &s.solve, progress, cancel)?
+    else {
+        return Ok(None);
+    };
     let mut refine_reports = Vec::new();
     if !hierarchical && !solution.stats.interrupted {
         let rs = RefineSettings::new(if a.threshold > 0.0 { a.threshold } else { 0.25 }, min_size);
@@ -113,7 +151,7 @@ pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) ->
             }
         }
     }
-    Ok(Solved { input, hierarchy, solution, sizes, shadow_report, refine_reports })
+    Ok(Some(Solved { input, hierarchy, solution, sizes, shadow_report, refine_reports }))
 }
 
 /// Solves an already built hierarchy with the chosen method.
@@ -126,23 +164,49 @@ pub fn solve_hierarchy(
     s: &SolveSettings,
     progress: &mut SceneProgress,
 ) -> Result<Solution> {
-    match s.method {
+    match solve_hierarchy_until(h, t, scene, far, sizes, s, progress, None)? {
+        Some(solution) => Ok(solution),
+        None => unreachable!("only a raised flag stops the set-up, and there is none"),
+    }
+}
+
+/// [`solve_hierarchy`], `Ok(None)` when `cancel` is raised between the direct light and the
+/// first shot (shooting and matrix methods).
+#[allow(clippy::too_many_arguments)]
+fn solve_hierarchy_until(
+    h: &mut Hierarchy,
+    t: &Transport,
+    scene: &Scene,
+    far: f32,
+    sizes: Sizes,
+    s: &SolveSettings,
+    progress: &mut SceneProgress,
+    cancel: Option<&AtomicBool>,
+) -> Result<Option<Solution>> {
+    let raised = || cancel.is_some_and(|c| c.load(Ordering::SeqCst));
+    Ok(Some(match s.method {
         Method::Hierarchical => {
             let mut hs = *s;
             if hs.min_area <= 0.0 {
                 hs.min_area = sizes.element * sizes.element;
             }
-            solve::hierarchical::solve(h, t, &scene.lights, far, &hs, progress)
+            solve::hierarchical::solve(h, t, &scene.lights, far, &hs, progress)?
         }
         _ => {
             let d = Discrete::new(h);
+            if raised() {
+                return Ok(None);
+            }
             let direct = solve::lights::direct_irradiance(&d, &scene.lights, t.visibility(), far);
+            if raised() {
+                return Ok(None);
+            }
             let h: &Hierarchy = h;
             let mut report = |p: Progress| progress(p, h);
             match s.method {
-                Method::Progressive => solve::progressive::solve(d, t, &direct, s, &mut report),
-                _ => solve::matrix::solve(d, t, &direct, s, &mut report),
+                Method::Progressive => solve::progressive::solve(d, t, &direct, s, &mut report)?,
+                _ => solve::matrix::solve(d, t, &direct, s, &mut report)?,
             }
         }
-    }
+    }))
 }

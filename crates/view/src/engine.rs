@@ -251,6 +251,11 @@ impl Engine {
 
     fn step(&mut self, st: &ViewState) {
         let s = &st.settings;
+        if s.method != Method::Radiosity {
+            // A solve is of no use to another method: stop it now (its set-up does not ask
+            // `keep_going`, only its shots do).
+            self.solver = None;
+        }
         let Some(camera) = camera_at(&self.lens, &st.pose, s.width, s.height) else {
             // (The protocol refuses degenerate poses; nothing to draw if one got here.)
             self.rendered_generation = st.render_generation;

@@ -22,7 +22,7 @@ use crate::rasterize::Drawn;
 use glam::{Vec2, Vec3};
 use prism_core::{Aabb, Camera, Mesh, Rgb};
 use prism_radiosity::output::{ColouredMesh, coloured_mesh};
-use prism_radiosity::pipeline::{Adaptive, Settings as SolveConfig, Solved, solve_scene};
+use prism_radiosity::pipeline::{Adaptive, Settings as SolveConfig, Solved, solve_scene_until};
 use prism_radiosity::solve::{Progress, SolveSettings};
 use prism_radiosity::{Discrete, Hierarchy, Sizes};
 use prism_raster::{
@@ -104,11 +104,14 @@ pub fn solve_config(refine: u32) -> SolveConfig {
 }
 
 impl RadiosityView {
-    /// Solve `scene`; `report` is told every shot (false: stop, `Ok(None)`).
+    /// Solve `scene`; `report` is told every shot (false: stop, `Ok(None)`), and raising
+    /// `cancel` stops it too, also before the first shot (while patches, elements and
+    /// visibility are set up).
     pub fn solve(
         scene: &Scene,
         key: SolveKey,
         report: &mut dyn FnMut(&Progress, &Hierarchy) -> bool,
+        cancel: Option<&AtomicBool>,
     ) -> Result<Option<Self>, String> {
         let t = Instant::now();
         let input = prism_radiosity::scene_surfaces(scene, &Default::default()).map_err(|e| e.to_string())?;
@@ -144,7 +147,8 @@ impl RadiosityView {
             stopped |= !go;
             go
         };
-        let solved = solve_scene(scene, &config, &mut progress).map_err(|e| e.to_string())?;
+        let solved = solve_scene_until(scene, &config, &mut progress, cancel).map_err(|e| e.to_string())?;
+        let Some(solved) = solved else { return Ok(None) };
         if stopped || solved.solution.stats.interrupted {
             return Ok(None);
         }

@@ -1,8 +1,9 @@
 //! The radiosity solve on a thread of its own, so that the render thread stays free: while
 //! it solves, the camera moves over the partly solved mesh (a coloured mesh of the latest
 //! shot, rebuilt a few times a second) and the page's status line counts shots and the
-//! energy still unshot. Dropping a [`Solver`] (the scene or a setting it depends on
-//! changed) stops the solve at its next shot.
+//! energy still unshot. Dropping a [`Solver`] (the page left the method, or a setting the
+//! solve depends on changed) stops the solve at its next shot, or before the first one
+//! between the stages of its set-up.
 
 use crate::radiosity::{RadiosityView, SolveKey, raster_scene};
 use crate::rasterize::Drawn;
@@ -75,7 +76,7 @@ impl Solver {
                 let start = Instant::now();
                 let mut shown: Option<Instant> = None;
                 let mut report = |p: &Progress, h: &Hierarchy| {
-                    if thread_stop.load(Ordering::SeqCst) || !keep_going() {
+                    if !keep_going() || thread_stop.load(Ordering::SeqCst) {
                         return false;
                     }
                     if let Progress::Shot { shot, shot_fraction, radiosity } = p {
@@ -98,7 +99,7 @@ impl Solver {
                 };
                 // A panic in the solver (a bug) ends this solve with a message, not silence.
                 let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    RadiosityView::solve(&scene, key, &mut report)
+                    RadiosityView::solve(&scene, key, &mut report, Some(&thread_stop))
                 }))
                 .unwrap_or_else(|_| Err("the solver panicked".into()));
                 *lock(&thread_slots.result) = Some(outcome);
@@ -227,5 +228,25 @@ mod tests {
         assert!(matches!(outcome, Ok(None)), "a dropped solve still solved");
         let last = lock(&slots.partial).shots;
         assert!(last < shots + 50, "{last} shots after the drop at {shots}");
+    }
+
+    /// A solve dropped before its first shot stops in its set-up: it never reaches a shot
+    /// (where `keep_going` is asked), and ends with nothing solved. (Elements of 0.02, 69,560
+    /// of them, take about 0.1 s to set up and shoot once: the drop comes long before.)
+    #[test]
+    fn a_solve_dropped_before_its_first_shot_stops_in_its_set_up() {
+        let key = SolveKey { refine: 0, patch_size: 0.25, element_size: 0.02 };
+        let asked = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let a = asked.clone();
+        let keep_going = move || {
+            a.fetch_add(1, Ordering::SeqCst);
+            true
+        };
+        let solver = Solver::start(cornell(), key, keep_going, || {}).expect("started");
+        let slots = solver.slots.clone();
+        drop(solver);
+        let outcome = wait_for("outcome", || lock(&slots.result).take());
+        assert!(matches!(outcome, Ok(None)), "a dropped solve still solved");
+        assert_eq!(asked.load(Ordering::SeqCst), 0, "the dropped solve shot");
     }
 }
