@@ -32,7 +32,9 @@ impl BoxTest<8> for Avx8 {
         let s = ray.origin.abs().max_element();
         let (t_min, t_max) = (widen_min(ray.t_min, s), widen_max(ray.t_max, s));
         let inv = ray.dir.recip();
-        let neg = |a: usize| inv[a].is_sign_negative() as usize;
+        // The three sign bits at once (`movmskps`), not one extraction per axis and array.
+        let signs = inv.is_negative_bitmask() as usize;
+        let neg = |a: usize| signs >> a & 1;
         // SAFETY: `Avx8` is only used by the traversals below, which run on CPUs with AVX2.
         unsafe {
             Avx8 {

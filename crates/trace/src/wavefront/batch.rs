@@ -75,18 +75,27 @@ impl PathBatch {
         self.ray.is_empty()
     }
 
-    /// A new camera path in the next slot.
+    /// A new camera path in the next slot: its ray, film position and sampler. The other
+    /// quantities start at their camera-path values in [`PathBatch::start_paths`], once for
+    /// the wave (whole-array fills, not a push per array and path).
+    #[inline]
     pub fn push(&mut self, ray: Ray, film: Vec2, sampler: Sampler) {
-        self.live.push(self.ray.len() as u32);
         self.ray.push(ray);
-        self.beta.push(Rgb::ONE);
-        self.l.push(Rgb::ZERO);
-        self.specular.push(true);
-        self.prev_pdf.push(0.0);
-        self.depth.push(1);
-        self.travelled.push(0.0);
         self.film.push(film);
         self.sampler.push(sampler);
-        self.hit.push(None);
+    }
+
+    /// Give every path pushed since [`PathBatch::clear`] its starting state (unit
+    /// throughput, no radiance, a camera vertex of depth 1) and make them all live.
+    pub fn start_paths(&mut self) {
+        let n = self.ray.len();
+        self.beta.resize(n, Rgb::ONE);
+        self.l.resize(n, Rgb::ZERO);
+        self.specular.resize(n, true);
+        self.prev_pdf.resize(n, 0.0);
+        self.depth.resize(n, 1);
+        self.travelled.resize(n, 0.0);
+        self.hit.resize(n, None);
+        self.live.extend(0..n as u32);
     }
 }

@@ -50,4 +50,5 @@ pub fn generate(
         stats.primary += 1;
         batch.push(ray, p, sampler);
     }
+    batch.start_paths();
 }
