@@ -4,8 +4,8 @@
 //! * pbrt-v4's `projection` light: a picture thrown through a pinhole, as a slide
 //!   projector does, each texel's colour the intensity toward it;
 //! * Mitsuba 3's `projector`, the same with the picture's values as irradiance on a plane
-//!   at unit distance (so the intensity grows by 1 / cos^3 toward the picture's edges) and
-//!   a bilinear lookup.
+//!   at unit distance (so the intensity grows by 1 / cos^3 toward the picture's edges),
+//!   read bilinearly.
 //!
 //! The renderers see a point light with an intensity that depends on direction: [`value`]
 //! for next-event estimation, and [`sample`] / [`pdf`] for light paths (BDPT and photon
@@ -29,19 +29,26 @@ pub enum ProfileShape {
     /// pbrt-v4's equal-area octahedral square over the whole sphere (`size` x `size`),
     /// row 0 at the top; the light frame's +y (pbrt swaps y and z) is the map's pole.
     Goniometric { size: usize, values: Vec<f32> },
-    /// A picture on the plane z = 1 of the light frame, spanning `[-half.x, half.x]` x
-    /// `[-half.y, half.y]` (in units of that plane), row 0 toward +y.
-    Projection { width: usize, height: usize, rgb: Vec<Rgb>, half: Vec2, lookup: Lookup },
+    /// A picture on the plane z = 1 of the profile's frame, spanning `[-half.x, half.x]` x
+    /// `[-half.y, half.y]` (in units of that plane), row 0 and column 0 toward -y and -x
+    /// (each convention's frame turns the picture its way).
+    Projection { width: usize, height: usize, rgb: Vec<Rgb>, half: Vec2, convention: Convention },
 }
 
-/// How a projection's picture is read between texel centres.
+/// Whose projection light: each defines the field of view, the orientation, the lookup and
+/// the meaning of a texel differently.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Lookup {
-    /// pbrt-v4: the nearest texel, and the texel's value is the intensity.
-    Nearest,
-    /// Mitsuba 3's `projector`: bilinear, and the value is irradiance on the plane z = 1,
-    /// so the intensity is the value over cos^3.
-    BilinearIrradiance,
+pub enum Convention {
+    /// pbrt-v4's `projection`: `fov` across the picture's shorter side, row 0 toward the
+    /// light frame's +y (pbrt flips y), column 0 toward -x; the nearest texel, whose value
+    /// is the intensity.
+    Pbrt,
+    /// Mitsuba 3's `projector`: `fov` across the picture's width, row 0 toward +y and
+    /// column 0 toward +x (Mitsuba's cameras look down +z with +x to the left); bilinear
+    /// between texel centres, wrapping round at the edges (its bitmaps' default `repeat`);
+    /// the value is irradiance on the plane z = 1, so the intensity is the value over
+    /// cos^3 (times pi, Mitsuba's scale for it, applied by the reader).
+    Mitsuba,
 }
 
 /// A direction-dependent intensity with its sampling distribution.
@@ -87,9 +94,13 @@ impl LightProfile {
     }
 
     /// A projection profile: `picture` thrown through a pinhole along the light frame's +z,
-    /// `fov` degrees across its shorter side (pbrt-v4's `projection`, `lookup` Nearest, with
-    /// its flip of y so that the picture's top lands toward +y; or Mitsuba's `projector`).
-    pub fn projection(picture: &HdrImage, fov: f32, to_world: Mat3, lookup: Lookup) -> Result<Self, String> {
+    /// `fov` degrees wide as `convention` measures it.
+    pub fn projection(
+        picture: &HdrImage,
+        fov: f32,
+        to_world: Mat3,
+        convention: Convention,
+    ) -> Result<Self, String> {
         if picture.width == 0 || picture.height == 0 {
             return Err("the picture is empty".into());
         }
@@ -100,7 +111,11 @@ impl LightProfile {
         let (w, h) = (picture.width, picture.height);
         let t = (fov.to_radians() * 0.5).tan();
         let aspect = w as f32 / h as f32;
-        let half = if aspect > 1.0 { Vec2::new(aspect * t, t) } else { Vec2::new(t, t / aspect) };
+        let half = match convention {
+            Convention::Pbrt if aspect > 1.0 => Vec2::new(aspect * t, t),
+            Convention::Pbrt => Vec2::new(t, t / aspect),
+            Convention::Mitsuba => Vec2::new(t, t / aspect),
+        };
         let rgb: Vec<Rgb> = picture.pixels.iter().map(|c| c.max(Rgb::ZERO)).collect();
         // A texel of the plane z = 1 covers `da` of it, and da cos^3 steradians.
         let da = 4.0 * half.x * half.y / (w * h) as f32;
@@ -111,36 +126,37 @@ impl LightProfile {
                 let p =
                     plane_point(half, Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32));
                 let cos3 = (1.0 / (1.0 + p.length_squared())).powf(1.5);
-                let weight = match lookup {
+                let weight = match convention {
                     // The intensity is the texel's over its solid angle.
-                    Lookup::Nearest => lum(x, y) * da * cos3,
+                    Convention::Pbrt => lum(x, y) * da * cos3,
                     // The intensity over cos^3 d(omega) = dA: the bilinear surface's
                     // integral, which is the texels' sum (each span is a trapezoid). The
                     // samples take the brightest neighbour, which the bilinear lookup
-                    // blends into this texel, so that no lit direction has density 0.
-                    Lookup::BilinearIrradiance => {
+                    // blends into this texel (round the edges too), so that no lit
+                    // direction has density 0.
+                    Convention::Mitsuba => {
                         power += (lum(x, y) * da) as f64;
                         let mut m = 0.0f32;
-                        for j in y.saturating_sub(1)..(y + 2).min(h) {
-                            for i in x.saturating_sub(1)..(x + 2).min(w) {
-                                m = m.max(lum(i, j));
+                        for j in [y + h - 1, y, y + 1] {
+                            for i in [x + w - 1, x, x + 1] {
+                                m = m.max(lum(i % w, j % h));
                             }
                         }
                         m * da
                     }
                 };
-                if lookup == Lookup::Nearest {
+                if convention == Convention::Pbrt {
                     power += weight as f64;
                 }
                 weights.push(weight);
             }
         }
-        let flip = Mat3::from_diagonal(Vec3::new(1.0, -1.0, 1.0));
-        let frame = match lookup {
-            Lookup::Nearest => to_world * flip,
-            Lookup::BilinearIrradiance => to_world,
+        let flip = match convention {
+            Convention::Pbrt => Vec3::new(1.0, -1.0, 1.0),
+            Convention::Mitsuba => Vec3::new(-1.0, -1.0, 1.0),
         };
-        let shape = ProfileShape::Projection { width: w, height: h, rgb, half, lookup };
+        let frame = to_world * Mat3::from_diagonal(flip);
+        let shape = ProfileShape::Projection { width: w, height: h, rgb, half, convention };
         Ok(Self::build(frame, shape, &weights, power as f32))
     }
 
@@ -183,7 +199,7 @@ impl LightProfile {
                 let y = ((uv.y * *size as f32) as usize).min(size - 1);
                 Rgb::splat(values[y * size + x])
             }
-            ProfileShape::Projection { width, height, rgb, half, lookup } => {
+            ProfileShape::Projection { width, height, rgb, half, convention } => {
                 if d.z < 1e-3 {
                     return Rgb::ZERO;
                 }
@@ -192,13 +208,13 @@ impl LightProfile {
                     return Rgb::ZERO;
                 }
                 let uv = Vec2::new(0.5 + 0.5 * p.x / half.x, 0.5 + 0.5 * p.y / half.y);
-                match lookup {
-                    Lookup::Nearest => {
+                match convention {
+                    Convention::Pbrt => {
                         let x = ((uv.x * *width as f32) as usize).min(width - 1);
                         let y = ((uv.y * *height as f32) as usize).min(height - 1);
                         rgb[y * width + x]
                     }
-                    Lookup::BilinearIrradiance => bilinear(rgb, *width, *height, uv) / (d.z * d.z * d.z),
+                    Convention::Mitsuba => bilinear_repeat(rgb, *width, *height, uv) / (d.z * d.z * d.z),
                 }
             }
         }
@@ -283,15 +299,14 @@ fn check_finite(img: &HdrImage) -> Result<(), String> {
     }
 }
 
-/// Bilinear lookup with texel centres at half-integers, clamped at the edges.
-fn bilinear(rgb: &[Rgb], w: usize, h: usize, uv: Vec2) -> Rgb {
+/// Bilinear lookup with texel centres at half-integers, wrapping round at the edges.
+fn bilinear_repeat(rgb: &[Rgb], w: usize, h: usize, uv: Vec2) -> Rgb {
     let x = uv.x * w as f32 - 0.5;
     let y = uv.y * h as f32 - 0.5;
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0, y - y0);
-    let cx = |i: f32| (i.max(0.0) as usize).min(w - 1);
-    let cy = |i: f32| (i.max(0.0) as usize).min(h - 1);
-    let at = |x: f32, y: f32| rgb[cy(y) * w + cx(x)];
+    let wrap = |i: f32, n: usize| (i as i64).rem_euclid(n as i64) as usize;
+    let at = |x: f32, y: f32| rgb[wrap(y, h) * w + wrap(x, w)];
     let top = at(x0, y0).lerp(at(x0 + 1.0, y0), fx);
     let bot = at(x0, y0 + 1.0).lerp(at(x0 + 1.0, y0 + 1.0), fx);
     top.lerp(bot, fy)
@@ -353,18 +368,18 @@ mod tests {
         let rot = Mat3::from_rotation_y(-0.7);
         for (w, h) in [(12, 8), (8, 12)] {
             check_sampling(
-                &LightProfile::projection(&gradient(w, h), 70.0, rot, Lookup::Nearest).unwrap(),
+                &LightProfile::projection(&gradient(w, h), 70.0, rot, Convention::Pbrt).unwrap(),
                 true,
             );
             check_sampling(
-                &LightProfile::projection(&gradient(w, h), 50.0, rot, Lookup::BilinearIrradiance).unwrap(),
+                &LightProfile::projection(&gradient(w, h), 50.0, rot, Convention::Mitsuba).unwrap(),
                 true,
             );
         }
         // A scaled frame: densities are of world directions all the same.
         let squash = Mat3::from_diagonal(Vec3::new(2.0, 1.0, 0.5));
         check_sampling(
-            &LightProfile::projection(&gradient(12, 8), 60.0, squash, Lookup::Nearest).unwrap(),
+            &LightProfile::projection(&gradient(12, 8), 60.0, squash, Convention::Pbrt).unwrap(),
             false,
         );
     }
@@ -388,7 +403,7 @@ mod tests {
         // pbrt: row 0 (the top) toward +y after its flip, column 0 toward -x.
         let mut pic = HdrImage::from_fn(2, 2, |_, _| Rgb::ZERO);
         pic.pixels[0] = Rgb::new(1.0, 0.0, 0.0); // top left
-        let p = LightProfile::projection(&pic, 90.0, Mat3::IDENTITY, Lookup::Nearest).unwrap();
+        let p = LightProfile::projection(&pic, 90.0, Mat3::IDENTITY, Convention::Pbrt).unwrap();
         assert_eq!(p.value(Vec3::new(-0.5, 0.5, 1.0)), Rgb::new(1.0, 0.0, 0.0));
         assert_eq!(p.value(Vec3::new(0.5, 0.5, 1.0)), Rgb::ZERO);
         assert_eq!(p.value(Vec3::new(-0.5, 0.5, -1.0)), Rgb::ZERO, "behind");
@@ -396,17 +411,32 @@ mod tests {
         // The intensity is the texel's value at any angle (no cos^3 in pbrt's definition),
         // and Mitsuba's irradiance on the plane z = 1 grows by 1 / cos^3.
         let white = HdrImage::from_fn(3, 3, |_, _| Rgb::ONE);
-        let nearest = LightProfile::projection(&white, 90.0, Mat3::IDENTITY, Lookup::Nearest).unwrap();
+        let nearest = LightProfile::projection(&white, 90.0, Mat3::IDENTITY, Convention::Pbrt).unwrap();
         let w = Vec3::new(0.9, 0.0, 1.0);
         assert_eq!(nearest.value(w), Rgb::ONE);
-        let mitsuba =
-            LightProfile::projection(&white, 90.0, Mat3::IDENTITY, Lookup::BilinearIrradiance).unwrap();
+        let mitsuba = LightProfile::projection(&white, 90.0, Mat3::IDENTITY, Convention::Mitsuba).unwrap();
         let cos = w.normalize().z;
         assert!((mitsuba.value(w).x - 1.0 / (cos * cos * cos)).abs() < 1e-4);
+        // Mitsuba, as its `projector` answers `sample_direction` (scalar_rgb, a 4 x 2
+        // picture, fov 90 across its width): the top-right texel toward (-0.75, 0.25, 1),
+        // the top-left toward (0.75, 0.25, 1), the bottom-left toward (0.75, -0.25, 1).
+        let mut pic = HdrImage::from_fn(4, 2, |_, _| Rgb::ZERO);
+        pic.pixels[0] = Rgb::new(1.0, 0.0, 0.0);
+        pic.pixels[3] = Rgb::new(0.0, 1.0, 0.0);
+        pic.pixels[4] = Rgb::new(0.0, 0.0, 1.0);
+        let m = LightProfile::projection(&pic, 90.0, Mat3::IDENTITY, Convention::Mitsuba).unwrap();
+        let k = |v: Vec3| v.normalize().z.powi(3);
+        for (w, c) in [
+            (Vec3::new(-0.75, 0.25, 1.0), Rgb::new(0.0, 1.0, 0.0)),
+            (Vec3::new(0.75, 0.25, 1.0), Rgb::new(1.0, 0.0, 0.0)),
+            (Vec3::new(0.75, -0.25, 1.0), Rgb::new(0.0, 0.0, 1.0)),
+        ] {
+            assert!((m.value(w) * k(w) - c).abs().max_element() < 1e-5, "{w}: {}", m.value(w) * k(w));
+        }
         assert!(LightProfile::goniometric(&gradient(4, 3), Mat3::IDENTITY).is_err());
         let mut nan = white.clone();
         nan.pixels[4] = Rgb::splat(f32::NAN);
-        assert!(LightProfile::projection(&nan, 90.0, Mat3::IDENTITY, Lookup::Nearest).is_err());
-        assert!(LightProfile::projection(&white, 180.0, Mat3::IDENTITY, Lookup::Nearest).is_err());
+        assert!(LightProfile::projection(&nan, 90.0, Mat3::IDENTITY, Convention::Pbrt).is_err());
+        assert!(LightProfile::projection(&white, 180.0, Mat3::IDENTITY, Convention::Pbrt).is_err());
     }
 }

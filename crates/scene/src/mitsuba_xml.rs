@@ -76,6 +76,7 @@ use std::sync::Arc;
 
 mod grid_volume;
 mod media;
+mod projector;
 use media::{MediaState, Side};
 
 /// Read a Mitsuba 3 XML scene. Relative file names are looked up in the scene's folder (and
@@ -1401,9 +1402,12 @@ impl Loader {
 
     fn emitter(&mut self, d: &Doc, n: Node) -> Result<()> {
         let p = self.plugin(d, n)?;
-        self.no_children(d, &p)?;
         let to_world = p.transform(d, "to_world")?;
         let xf = affine(to_world).ok_or_else(|| d.err(n, "to_world is singular or projective"))?;
+        if p.ty == "projector" {
+            return self.projector(d, &p, xf);
+        }
+        self.no_children(d, &p)?;
         match p.ty.as_str() {
             "area" => {
                 let l = self.radiance(d, &p, "radiance")?;
@@ -1469,7 +1473,7 @@ impl Loader {
                 return Err(d.err(
                     n,
                     format!(
-                        "emitter \"{other}\" is not supported (area, point, spot, directional, constant, envmap)"
+                        "emitter \"{other}\" is not supported (area, point, spot, directional, constant, envmap, projector)"
                     ),
                 ));
             }

@@ -55,7 +55,7 @@ pub mod spectrum;
 
 use crate::error::{Result, SceneError};
 use crate::format::MAX_RESOLUTION;
-use crate::light_profile::{LightProfile, Lookup};
+use crate::light_profile::{Convention, LightProfile};
 use crate::scene::{Object, RenderSettings, Scene, SceneIntegrator, SceneMethod, SceneSampler, Shape};
 use crate::{Alpha, Bxdf, Coat, ColorSource, Light, Material, NormalMap, Roughness, Texture};
 use glam::{Affine3A, DMat4, DVec3, DVec4, Vec2, Vec3};
@@ -1727,7 +1727,7 @@ impl Loader {
                     LightProfile::goniometric(&img, frame)
                 } else {
                     let fov = p.float("fov", 90.0).map_err(pe)? as f32;
-                    LightProfile::projection(&img, fov, frame, Lookup::Nearest)
+                    LightProfile::projection(&img, fov, frame, Convention::Pbrt)
                 }
                 .map_err(|e| self.fail(format!("LightSource \"{ty}\" \"{f}\": {e}")))?;
                 let i = if ty == "goniometric" { self.emission(p, "I", Rgb::ONE)? } else { Rgb::ONE };
