@@ -420,7 +420,12 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             2,
             "lanczos",
         ),
-        ("<emitter type=\"projector\"/>", 2, "emitter \"projector\" is not supported"),
+        (
+            "<emitter type=\"projector\"/>",
+            2,
+            "a projector needs <texture type=\"bitmap\" name=\"irradiance\">",
+        ),
+        ("<emitter type=\"spotlight\"/>", 2, "emitter \"spotlight\" is not supported"),
         ("<emitter type=\"envmap\"/>", 2, "missing 'filename'"),
         (
             "<emitter type=\"envmap\"><string name=\"filename\" value=\"no-such-sky.exr\"/></emitter>",
@@ -626,6 +631,12 @@ fn bad_input_mitsuba_files_are_refused_with_one_line_naming_them() {
         "mitsuba-medium-heterogeneous.xml" => "line 4: <volume type=\"gridvolume\">: ",
         "mitsuba-medium-exterior-only.xml" => {
             "line 5: <shape type=\"sphere\">: medium \"fog\" is this shape's exterior"
+        }
+        "mitsuba-projector-no-picture.xml" => {
+            "line 3: <emitter type=\"projector\">: a projector needs <texture"
+        }
+        "mitsuba-projector-nearest.xml" => {
+            "line 4: <texture type=\"bitmap\">: bitmap: filter_type \"nearest\" is not supported (bilinear)"
         }
         other => panic!("no expectation for {other}: add one"),
     };

@@ -463,7 +463,9 @@ fn unsupported_input_gives_one_line_naming_file_and_line() {
             "g must be in (-1, 1)",
         ),
         ("Camera \"realistic\"", 1, "Camera \"realistic\" is not supported"),
-        ("WorldBegin\nLightSource \"goniometric\"", 2, "goniometric"),
+        ("WorldBegin\nLightSource \"goniometric\"", 2, "LightSource \"goniometric\": needs a filename"),
+        ("WorldBegin\nLightSource \"projection\" \"string filename\" \"no-slide.png\"", 2, "no-slide.png"),
+        ("WorldBegin\nLightSource \"sunsky\"", 2, "LightSource \"sunsky\" is not supported"),
         ("WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"", 2, "sky.exr"),
         (
             "WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\" \"point3 portal\" [0 0 0 1 0 0 1 1 0 0 1 0]",
@@ -573,6 +575,11 @@ fn bad_input_pbrt_files_are_refused_with_one_line_naming_them() {
         }
         "pbrt-displacement-color-texture.pbrt" => {
             "\"texture displacement\": texture \"checks\" is not a float texture"
+        }
+        "pbrt-projection-no-file.pbrt" => "line 2: LightSource \"projection\": needs a filename (an image)",
+        "pbrt-projection-fov.pbrt" => "fov must be in (0, 180) degrees, not 180",
+        "pbrt-goniometric-not-square.pbrt" => {
+            "a goniometric map must be square (pbrt-v4's equal-area layout), not 3 x 2"
         }
         other => panic!("no expectation for {other}: add one"),
     };
