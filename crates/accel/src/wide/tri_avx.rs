@@ -39,8 +39,8 @@ pub(crate) unsafe fn any_hit<const W: usize>(bvh: &WideTriangleBvhN<W>, ray: &Ra
     // Made at the first leaf: many shadow rays enter none.
     let mut tr = None;
     any_core::<Avx8, 8>(as8(&bvh.nodes), ray, |first, count| {
-        let (tr, tr8) = tr.get_or_insert_with(|| rays(ray));
-        leaf_any(&bvh.packets[first..first + count.div_ceil(4)], tr, tr8)
+        let tr8 = tr.get_or_insert_with(|| TriRay::<Avx>::new(ray));
+        leaf_any(&bvh.packets[first..first + count.div_ceil(4)], tr8)
     })
 }
 
@@ -88,21 +88,16 @@ fn leaf_closest(packets: &[Tri4], tr: &TriRay<F4>, tr8: &TriRay<Avx>, st: &mut C
     }
 }
 
-/// Whether a triangle of a leaf's packets is hit, two packets at a time.
+/// Whether a triangle of a leaf's packets is hit, two packets at a time (a lone last packet
+/// fills both halves: one ray set-up, the eight-lane one, serves every shadow ray).
 #[inline(always)]
-fn leaf_any(packets: &[Tri4], tr: &TriRay<F4>, tr8: &TriRay<Avx>) -> bool {
-    let mut pairs = packets.chunks_exact(2);
-    for pair in &mut pairs {
-        let (a, b) = (&pair[0], &pair[1]);
-        let (t_min, t_max) = (Avx::splat(tr.ray.t_min), Avx::splat(tr.ray.t_max));
+fn leaf_any(packets: &[Tri4], tr8: &TriRay<Avx>) -> bool {
+    let ray = &tr8.ray;
+    let (t_min, t_max) = (Avx::splat(ray.t_min), Avx::splat(ray.t_max));
+    packets.chunks(2).any(|pair| {
+        let (a, b) = (&pair[0], &pair[pair.len() - 1]);
         // SAFETY: as in `leaf_closest`.
         let (ok, zero, _) = unsafe { hit8(a, b, tr8, t_min, t_max) };
-        if ok != 0 || zero_lanes_hit(a, zero, &tr.ray) || zero_lanes_hit(b, zero >> 4, &tr.ray) {
-            return true;
-        }
-    }
-    pairs.remainder().iter().any(|p| {
-        let (ok, zero, _) = hit4(p, tr, F4::splat(tr.ray.t_min), F4::splat(tr.ray.t_max));
-        ok != 0 || zero_lanes_hit(p, zero, &tr.ray)
+        ok != 0 || zero_lanes_hit(a, zero, ray) || (pair.len() == 2 && zero_lanes_hit(b, zero >> 4, ray))
     })
 }

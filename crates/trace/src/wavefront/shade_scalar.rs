@@ -115,7 +115,9 @@ impl Wavefront<'_> {
 
     /// A feeler toward every point, spot and directional light that lights `p` (which
     /// starts at `behind` for lights on the far side of `side`), carrying `beta f |cos| E`
-    /// with `scatter(wi)` giving f |cos|.
+    /// with `scatter(wi)` giving f |cos|. (Inlined: as a call from the SIMD kernel's lane
+    /// loop it cost 9% more instructions in that kernel on Sponza under a sun.)
+    #[inline(always)]
     pub(super) fn point_lights(
         &self,
         shadows: &mut Vec<Shadow>,
