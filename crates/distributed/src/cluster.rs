@@ -116,6 +116,17 @@ impl Cluster {
         })
     }
 
+    /// Send to `to` while receiving from `from` (radix-k's ring shifts within a group).
+    pub(crate) fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8> {
+        let p = self.world.process_at_rank(to as i32);
+        mpi::request::scope(|scope| {
+            let req = p.immediate_send_with_tag(scope, bytes, TAG_DATA);
+            let got = self.receive(from, TAG_DATA);
+            req.wait();
+            got
+        })
+    }
+
     /// Rank 0: tell every worker.
     pub fn command(&self, c: Command) {
         let words = match c {
@@ -287,7 +298,7 @@ impl Cluster {
     }
 }
 
-/// Sort-last compositing over MPI ([`crate::composite::binary_swap`]).
+/// Sort-last compositing over MPI ([`crate::composite::radix_k`]).
 impl crate::composite::Exchange for Cluster {
     fn rank(&self) -> usize {
         Cluster::rank(self)
@@ -297,6 +308,9 @@ impl crate::composite::Exchange for Cluster {
     }
     fn exchange(&self, partner: usize, bytes: &[u8]) -> Vec<u8> {
         Cluster::exchange(self, partner, bytes)
+    }
+    fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8> {
+        Cluster::shift(self, to, bytes, from)
     }
     fn send(&self, to: usize, bytes: &[u8]) {
         Cluster::send(self, to, TAG_DATA, bytes)

@@ -1,15 +1,18 @@
 //! Sort-last compositing: every rank holds a premultiplied RGBA layer of the whole screen
 //! (its brick's contribution), and the layers are joined with the *over* operator in
-//! visibility order by **binary swap** (Ma et al. 1994): in round k each rank trades half
-//! of its current region with the partner whose position in the order differs in bit k,
-//! and composites the half it keeps, front over back. After log2(N) rounds every rank holds
-//! one N-th of the final image, which rank 0 gathers.
+//! visibility order by **radix-k** (Peterka et al. 2009), of which **binary swap** (Ma et
+//! al. 1994) is the case of every factor 2. The rank count N is factored, N = k_0 k_1 ...
+//! (its prime factors). A rank's position in the visibility order, written in that mixed
+//! radix, names its group in each round: in round r the k_r ranks whose positions differ
+//! only in digit r split their current region into k_r parts, each keeps the part of its
+//! digit, receives that part from the others and composites the k_r pieces front to back.
+//! Digit 0 is the lowest, so each round joins runs of positions that are consecutive in the
+//! order, and the result is the sequential composite for any N. After the last round every
+//! rank holds one N-th of the image, which rank 0 gathers.
 //!
-//! A rank count that is not a power of two is first folded down to one: the first 2r
-//! positions (r = N - 2^floor(log2 N)) pair up with their neighbour in the order, the back
-//! one sending its whole layer to the front one. That keeps the order (neighbours only), so
-//! the result is still the sequential composite; it costs one full-image message for r
-//! ranks, where radix-k (Peterka et al. 2009) would spread it (not built).
+//! Every rank sends (1 - 1/N) of an image over the rounds, as binary swap does for powers of
+//! two; a count that is not one no longer idles ranks (the fold that handed whole layers to
+//! a neighbour first is gone). A prime count is one round of direct send.
 //!
 //! The algorithm runs over any [`Exchange`]: MPI in [`crate::cluster`], threads in the
 //! tests, so the schedule is checked without MPI.
@@ -43,17 +46,36 @@ pub trait Exchange {
     fn size(&self) -> usize;
     /// Send `bytes` to `partner` and receive what it sends back (both call it).
     fn exchange(&self, partner: usize, bytes: &[u8]) -> Vec<u8>;
+    /// Send `bytes` to `to` while receiving the message from `from` (a ring shift within a
+    /// group: no deadlock when every member sends a large image at once).
+    fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8>;
     fn send(&self, to: usize, bytes: &[u8]);
     fn receive(&self, from: usize) -> Vec<u8>;
 }
 
-/// Bytes this rank sent in each step of [`binary_swap`]: the fold (0 when it took no part),
-/// each swap round, and the final gather.
+/// Bytes this rank sent in each round of [`radix_k`], and in the final gather.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct CompositeStats {
-    pub fold: usize,
     pub rounds: Vec<usize>,
     pub gather: usize,
+}
+
+/// The factors of `n` radix-k runs on: its prime factors, smallest first (all 2 for a power
+/// of two: binary swap).
+pub fn factors(n: usize) -> Vec<usize> {
+    let (mut n, mut f, mut out) = (n.max(1), 2, Vec::new());
+    while n > 1 {
+        while n % f == 0 {
+            out.push(f);
+            n /= f;
+        }
+        f += 1;
+        if f * f > n && n > 1 {
+            out.push(n);
+            break;
+        }
+    }
+    out
 }
 
 fn to_bytes(p: &[Rgba]) -> Vec<u8> {
@@ -69,80 +91,74 @@ fn from_bytes(b: &[u8]) -> Vec<Rgba> {
         .collect()
 }
 
+/// Part `j` of `k` of the region `[lo, hi)`.
+fn part(lo: usize, hi: usize, j: usize, k: usize) -> (usize, usize) {
+    (lo + (hi - lo) * j / k, lo + (hi - lo) * (j + 1) / k)
+}
+
+/// The region the rank at visibility position `pos` holds after every round.
+fn region_of(pos: usize, len: usize, factors: &[usize]) -> (usize, usize) {
+    let (mut lo, mut hi, mut stride) = (0, len, 1);
+    for &k in factors {
+        (lo, hi) = part(lo, hi, (pos / stride) % k, k);
+        stride *= k;
+    }
+    (lo, hi)
+}
+
 /// Composite every rank's `layer` (all the same length) in the visibility `order` (ranks,
-/// front first). Rank 0 gets the image; the others `None`. Every rank must call it.
-pub fn binary_swap<E: Exchange>(
+/// front first) by radix-k over `factors` (their product the rank count; see
+/// [`factors`]). Rank 0 gets the image; the others `None`. Every rank must call it.
+pub fn radix_k<E: Exchange>(
     e: &E,
     order: &[usize],
     layer: Vec<Rgba>,
+    factors: &[usize],
 ) -> (Option<Vec<Rgba>>, CompositeStats) {
     let n = e.size();
+    assert_eq!(factors.iter().product::<usize>().max(1), n.max(1), "factors of {n}");
     let mut stats = CompositeStats::default();
     let len = layer.len();
     let pos = order.iter().position(|&r| r == e.rank()).unwrap_or(0);
-    let m = if n == 0 { 1 } else { 1usize << (usize::BITS - 1 - n.leading_zeros()) };
-    let extra = n - m;
     let mut mine = layer;
-    // Fold: positions 2i + 1 < 2 extra hand their layer to 2i, in front of them.
-    let virtual_pos = if pos < 2 * extra {
-        if pos % 2 == 1 {
-            let b = to_bytes(&mine);
-            stats.fold = b.len();
-            e.send(order[pos - 1], &b);
-            None
-        } else {
-            let back = from_bytes(&e.receive(order[pos + 1]));
-            for (f, b) in mine.iter_mut().zip(back) {
-                *f = over(*f, b);
-            }
-            Some(pos / 2)
+    let (mut lo, mut hi, mut stride) = (0, len, 1);
+    for &k in factors {
+        let digit = (pos / stride) % k;
+        // The group: positions that differ from this one in this digit only.
+        let member = |j: usize| order[pos - digit * stride + j * stride];
+        let keep = part(lo, hi, digit, k);
+        let mut pieces: Vec<Option<Vec<Rgba>>> = vec![None; k];
+        let mut sent = 0;
+        for s in 1..k {
+            let (to, from) = ((digit + s) % k, (digit + k - s) % k);
+            let (a, b) = part(lo, hi, to, k);
+            let bytes = to_bytes(&mine[a..b]);
+            sent += bytes.len();
+            pieces[from] = Some(from_bytes(&e.shift(member(to), &bytes, member(from))));
         }
-    } else {
-        Some(pos - extra)
-    };
-    // The rank at each virtual position.
-    let rank_at = |vp: usize| if vp < extra { order[2 * vp] } else { order[vp + extra] };
-    let (mut lo, mut hi) = (0, len);
-    if let Some(vp) = virtual_pos {
-        let mut bit = 1;
-        while bit < m {
-            let partner = rank_at(vp ^ bit);
-            let mid = lo + (hi - lo) / 2;
-            let front = vp & bit == 0;
-            let (keep, give) = if front { ((lo, mid), (mid, hi)) } else { ((mid, hi), (lo, mid)) };
-            let b = to_bytes(&mine[give.0..give.1]);
-            stats.rounds.push(b.len());
-            let theirs = from_bytes(&e.exchange(partner, &b));
-            for (f, t) in mine[keep.0..keep.1].iter_mut().zip(theirs) {
-                *f = if front { over(*f, t) } else { over(t, *f) };
+        stats.rounds.push(sent);
+        // Front to back: the member with digit 0 is the front of the group's run.
+        let own = mine[keep.0..keep.1].to_vec();
+        pieces[digit] = Some(own);
+        let mut acc = pieces.pop().flatten().unwrap_or_default();
+        while let Some(p) = pieces.pop() {
+            for (b, f) in acc.iter_mut().zip(p.unwrap_or_default()) {
+                *b = over(f, *b);
             }
-            (lo, hi) = keep;
-            bit <<= 1;
         }
+        mine[keep.0..keep.1].copy_from_slice(&acc[..keep.1 - keep.0]);
+        (lo, hi) = keep;
+        stride *= k;
     }
-    // Gather each virtual position's region on rank 0.
-    let region_of = |vp: usize| {
-        let (mut lo, mut hi) = (0, len);
-        let mut bit = 1;
-        while bit < m {
-            let mid = lo + (hi - lo) / 2;
-            (lo, hi) = if vp & bit == 0 { (lo, mid) } else { (mid, hi) };
-            bit <<= 1;
-        }
-        (lo, hi)
-    };
     if e.rank() != 0 {
-        if virtual_pos.is_some() {
-            let b = to_bytes(&mine[lo..hi]);
-            stats.gather = b.len();
-            e.send(0, &b);
-        }
+        let b = to_bytes(&mine[lo..hi]);
+        stats.gather = b.len();
+        e.send(0, &b);
         return (None, stats);
     }
     let mut image = vec![[0.0; 4]; len];
-    for vp in 0..m {
-        let (a, b) = region_of(vp);
-        let r = rank_at(vp);
+    for (p, &r) in order.iter().enumerate() {
+        let (a, b) = region_of(p, len, factors);
         if r == 0 {
             image[a..b].copy_from_slice(&mine[a..b]);
         } else {
@@ -152,6 +168,15 @@ pub fn binary_swap<E: Exchange>(
         }
     }
     (Some(image), stats)
+}
+
+/// [`radix_k`] over the prime [`factors`] of the rank count.
+pub fn composite<E: Exchange>(
+    e: &E,
+    order: &[usize],
+    layer: Vec<Rgba>,
+) -> (Option<Vec<Rgba>>, CompositeStats) {
+    radix_k(e, order, layer, &factors(e.size()))
 }
 
 /// An [`Exchange`] between threads of one process (one channel per ordered pair of ranks),
@@ -202,6 +227,11 @@ pub mod threads {
             self.send(partner, bytes);
             self.receive(partner)
         }
+        fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8> {
+            // (Channels do not block the sender, so sending first cannot deadlock.)
+            self.send(to, bytes);
+            self.receive(from)
+        }
         fn send(&self, to: usize, bytes: &[u8]) {
             // (A receiver gone means its thread panicked; the test fails there.)
             let _ = self.to[to].send(bytes.to_vec());
@@ -238,6 +268,15 @@ mod tests {
     }
 
     fn run(n: usize, order: &[usize], layers: &[Vec<Rgba>]) -> (Vec<Rgba>, Vec<CompositeStats>) {
+        run_with(n, order, layers, &factors(n))
+    }
+
+    fn run_with(
+        n: usize,
+        order: &[usize],
+        layers: &[Vec<Rgba>],
+        factors: &[usize],
+    ) -> (Vec<Rgba>, Vec<CompositeStats>) {
         let ends = threads::connect(n);
         let results: Vec<(Option<Vec<Rgba>>, CompositeStats)> = std::thread::scope(|s| {
             let handles: Vec<_> = ends
@@ -245,7 +284,7 @@ mod tests {
                 .enumerate()
                 .map(|(r, e)| {
                     let layer = layers[r].clone();
-                    s.spawn(move || binary_swap(&e, order, layer))
+                    s.spawn(move || radix_k(&e, order, layer, factors))
                 })
                 .collect();
             handles.into_iter().map(|h| h.join().expect("rank thread")).collect()
@@ -255,25 +294,46 @@ mod tests {
         (image, stats)
     }
 
-    /// Binary swap, with the fold for counts that are not powers of two, equals compositing
-    /// the layers one after another in visibility order, for 1 to 8 ranks in a shuffled
-    /// order and an image length that does not halve evenly.
+    /// Radix-k equals compositing the layers one after another in visibility order, for 1
+    /// to 12 ranks over their prime factors and over other factorings of 6, 8 and 12 (binary
+    /// swap, direct send, mixed radices in both orders), in a shuffled order and an image
+    /// length that does not divide evenly.
     #[test]
-    fn binary_swap_equals_sequential_over() {
-        for n in 1..=8 {
+    fn radix_k_equals_sequential_over() {
+        let mut cases: Vec<(usize, Vec<usize>)> = (1..=12).map(|n| (n, factors(n))).collect();
+        cases.extend([
+            (6, vec![6]),
+            (6, vec![3, 2]),
+            (8, vec![4, 2]),
+            (8, vec![8]),
+            (12, vec![4, 3]),
+            (12, vec![3, 4]),
+            (12, vec![2, 6]),
+        ]);
+        for (n, f) in cases {
             let len = 37 * 5;
             let all = layers(n, len, n as u64);
             // A visibility order that is not the rank order.
             let order: Vec<usize> = (0..n).map(|i| (n - i + n / 2) % n).collect();
             let front_first: Vec<Vec<Rgba>> = order.iter().map(|&r| all[r].clone()).collect();
             let want = sequential(&front_first);
-            let (got, _) = run(n, &order, &all);
+            let (got, _) = run_with(n, &order, &all, &f);
             for (g, w) in got.iter().zip(&want) {
                 for c in 0..4 {
-                    assert!((g[c] - w[c]).abs() < 1e-5, "{n} ranks: {g:?} vs {w:?}");
+                    assert!((g[c] - w[c]).abs() < 1e-5, "{n} ranks, factors {f:?}: {g:?} vs {w:?}");
                 }
             }
         }
+    }
+
+    #[test]
+    fn factors_are_the_prime_factors() {
+        assert_eq!(factors(1), Vec::<usize>::new());
+        assert_eq!(factors(8), vec![2, 2, 2]);
+        assert_eq!(factors(12), vec![2, 2, 3]);
+        assert_eq!(factors(9), vec![3, 3]);
+        assert_eq!(factors(7), vec![7]);
+        assert_eq!(factors(50), vec![2, 5, 5]);
     }
 
     /// The order matters: composited in the reverse order the image differs (so the test
@@ -289,20 +349,23 @@ mod tests {
         assert!(max > 0.05, "front-to-back and back-to-front agree ({max})");
     }
 
-    /// Each rank sends (1 - 1/N) of an image in the swap rounds (N a power of two), plus its
-    /// 1/N share in the gather.
+    /// Each rank sends (1 - 1/N) of an image over the rounds, plus its 1/N share in the
+    /// gather: for a power of two (binary swap, one round per factor 2) and for counts that
+    /// are not (where the old fold sent whole layers).
     #[test]
-    fn binary_swap_sends_the_theoretical_bytes() {
-        let (n, len) = (8, 1024);
-        let all = layers(n, len, 3);
-        let order: Vec<usize> = (0..n).collect();
-        let (_, stats) = run(n, &order, &all);
-        let image = len * 16;
-        for (r, s) in stats.iter().enumerate() {
-            assert_eq!(s.rounds.iter().sum::<usize>(), image - image / n, "rank {r}");
-            assert_eq!(s.rounds.len(), 3);
-            if r != 0 {
-                assert_eq!(s.gather, image / n);
+    fn radix_k_sends_the_theoretical_bytes() {
+        let len = 2 * 720;
+        for (n, rounds) in [(8, 3), (6, 2), (12, 3), (5, 1)] {
+            let all = layers(n, len, 3);
+            let order: Vec<usize> = (0..n).collect();
+            let (_, stats) = run(n, &order, &all);
+            let image = len * 16;
+            for (r, s) in stats.iter().enumerate() {
+                assert_eq!(s.rounds.iter().sum::<usize>(), image - image / n, "{n} ranks, rank {r}");
+                assert_eq!(s.rounds.len(), rounds);
+                if r != 0 {
+                    assert_eq!(s.gather, image / n);
+                }
             }
         }
     }

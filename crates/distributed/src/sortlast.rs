@@ -11,7 +11,7 @@
 //! difference.
 
 use crate::bricks::{Brick, KdSplit};
-use crate::composite::{CompositeStats, Exchange, binary_swap};
+use crate::composite::{CompositeStats, Exchange, composite};
 use glam::{Vec3, Vec4};
 use prism_core::Camera;
 use prism_volume::render::{PreparedVolume, RayCastSettings, RenderOutput, SampleWindow, raycast};
@@ -114,12 +114,12 @@ pub fn render_brick(
     BrickLayer { brick: b.brick, output, order, render_ms }
 }
 
-/// Composite every rank's layer by binary swap; rank 0's frame holds the image over
+/// Composite every rank's layer by radix-k; rank 0's frame holds the image over
 /// `background`.
 pub fn composite_layers<E: Exchange>(e: &E, layer: BrickLayer, background: prism_core::Rgb) -> BrickFrame {
     let t = std::time::Instant::now();
     let px = layer.output.rgba.iter().map(|p| p.to_array()).collect();
-    let (image, bytes) = binary_swap(e, &layer.order, px);
+    let (image, bytes) = composite(e, &layer.order, px);
     let composite_ms = t.elapsed().as_secs_f64() * 1e3;
     let output = image.map(|px| {
         let rgba: Vec<Vec4> = px.into_iter().map(Vec4::from_array).collect();
