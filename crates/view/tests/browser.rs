@@ -347,5 +347,18 @@ async fn cells_and_traversal_cost_from_the_page() {
     let text = b.eval("document.getElementById('stats').textContent").await;
     assert!(text.as_str().is_some_and(|t| t.contains("node tests, mean")), "{text}");
     b.screenshot(&artefact("rooms_cost.png")).await;
+    // The structure selector: the grid's and the BSP tree's cells, each named in the stats.
+    for (name, row) in [("grid", "grid resolution"), ("bsp", "BSP planes drawn")] {
+        b.eval(&format!("(() => {{ const s = document.getElementById('structure'); s.value = '{name}'; s.dispatchEvent(new Event('change')); }})()")).await;
+        b.wait_for(
+            &format!("prism.header.stats.cells && prism.header.stats.cells.structure === '{name}'"),
+            60,
+            name,
+        )
+        .await;
+        let text = b.eval("document.getElementById('stats').textContent").await;
+        assert!(text.as_str().is_some_and(|t| t.contains(row)), "{name}: {text}");
+        b.screenshot(&artefact(&format!("rooms_cost_{name}.png"))).await;
+    }
     assert!(b.eval("prism.errors.length").await == 0, "{}", b.eval("prism.errors").await);
 }
