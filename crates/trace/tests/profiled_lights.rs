@@ -2,6 +2,7 @@
 //! * against the light's definition, pixel by pixel: a light at the camera's own position
 //!   facing a diffuse wall gives each pixel rho / pi I(w) cos^3 / d^2 for the pixel's
 //!   direction w, so the picture must come back upright, unmirrored, at the right scale;
+//! * the wavefront core against the scalar one;
 //! * BDPT and photon mapping, which start paths at the light (drawing directions by the
 //!   picture's power), against the path tracer, which only connects to it.
 
@@ -155,6 +156,12 @@ fn light_paths_from_profiled_lights_agree_with_the_path_tracer() {
         render(&scene, &opts)
     };
     let path = mean(prism_trace::Method::Path, 256);
+    // The wavefront core lights its lanes through the same light code.
+    let (scene, opts) = load(&scene_file(&dir, light, extra, "path"), 256);
+    let wave = render(&scene, &prism_trace::RendererOptions { wavefront: true, ..opts });
+    let worst =
+        wave.pixels.iter().zip(&path.pixels).map(|(a, b)| (*a - *b).abs().max_element()).fold(0.0, f32::max);
+    assert!(worst < 1e-4, "wavefront against scalar: {worst}");
     let bdpt = mean(prism_trace::Method::Bdpt, 64);
     let sppm = mean(prism_trace::Method::Sppm, 64);
     let (p, b, s) = (path.mean(), bdpt.mean(), sppm.mean());
