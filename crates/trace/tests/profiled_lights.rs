@@ -158,6 +158,9 @@ fn light_paths_from_profiled_lights_agree_with_the_path_tracer() {
     let path = mean(prism_trace::Method::Path, 256);
     // The wavefront core lights its lanes through the same light code.
     let (scene, opts) = load(&scene_file(&dir, light, extra, "path"), 256);
+    let fallback =
+        prism_trace::Renderer::new(&scene, prism_trace::AccelKind::Bvh).wavefront_fallback(&opts.render);
+    assert_eq!(fallback, None, "the wavefront core takes profiled lights");
     let wave = render(&scene, &prism_trace::RendererOptions { wavefront: true, ..opts });
     let worst =
         wave.pixels.iter().zip(&path.pixels).map(|(a, b)| (*a - *b).abs().max_element()).fold(0.0, f32::max);
