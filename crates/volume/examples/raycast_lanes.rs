@@ -3,7 +3,10 @@
 //! busy machine slows both alike. `prism bench volume` is the benchmark of record; this
 //! builds in a fraction of its time, for trying changes to the kernel.
 //!
-//!     cargo run --release -p prism-volume --example raycast_lanes -- [FRAMES] [THREADS] [ROW]
+//!     cargo run --release -p prism-volume --example raycast_lanes -- [FRAMES] [THREADS] [ROW] [VOLUME]
+//!
+//! VOLUME is any volume file `prism volume` reads (a `.raw` named with its dimensions and
+//! type, as the peers write Marschner-Lobb); the engine by default.
 
 use std::time::Instant;
 
@@ -22,7 +25,10 @@ fn main() {
     let frames: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(10);
     let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(2);
     let only = args.next().unwrap_or_default();
-    let Some(path) = prism_core::test_data::data_file("volumes/engine_256x256x128_uint8.raw") else {
+    let file = args.next().map(std::path::PathBuf::from);
+    let Some(path) =
+        file.or_else(|| prism_core::test_data::data_file("volumes/engine_256x256x128_uint8.raw"))
+    else {
         eprintln!("the engine is not in the data folder (PRISM_DATA)");
         std::process::exit(1);
     };

@@ -39,12 +39,16 @@ fn volumes() -> Vec<(String, PreparedVolume)> {
             .unwrap();
     let odd = Volume::from_fn([23, 31, 17], |x, y, z| ((x * 7 + y * 3 + z * 5) % 40) as u8 * (x > 4) as u8)
         .with_spacing(Vec3::new(1.0, 0.8, 1.7));
+    let thin = Volume::from_fn([17, 2, 33], |x, y, z| ((x * 131 + y * 977 + z * 37) % 1500) as u16);
     let mut out = vec![
         ("f32 blobs".to_string(), PreparedVolume::new(b.clone())),
         ("u8 blobs".to_string(), PreparedVolume::new(u8v)),
         ("u16 blobs".to_string(), PreparedVolume::new(u16v)),
         ("i16 blobs, bricks of 5".to_string(), PreparedVolume::with_brick_size(i16v, 5)),
         ("u8 odd, bricks of 3".to_string(), PreparedVolume::with_brick_size(odd, 3)),
+        // Two samples along y (a single cell), and sides one past a multiple of the 8-cell
+        // bricks: corners read on every top face, last bricks one cell deep.
+        ("u16 thin".to_string(), PreparedVolume::new(thin)),
     ];
     if let Some(p) = data_file("volumes/engine_256x256x128_uint8.raw") {
         out.push(("engine".to_string(), PreparedVolume::new(load_volume(&p, &RawHint::default()).unwrap())));
