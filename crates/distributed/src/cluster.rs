@@ -105,18 +105,9 @@ impl Cluster {
         }
     }
 
-    /// Send and receive at once with `partner` (no deadlock when both send large images).
-    pub(crate) fn exchange(&self, partner: usize, bytes: &[u8]) -> Vec<u8> {
-        let p = self.world.process_at_rank(partner as i32);
-        mpi::request::scope(|scope| {
-            let req = p.immediate_send_with_tag(scope, bytes, TAG_DATA);
-            let got = self.receive(partner, TAG_DATA);
-            req.wait();
-            got
-        })
-    }
-
-    /// Send to `to` while receiving from `from` (radix-k's ring shifts within a group).
+    /// Send to `to` while receiving from `from` (radix-k's ring shifts within a group; with
+    /// `to == from` a pairwise exchange): the send is immediate, so no deadlock when every
+    /// member sends a large image at once.
     pub(crate) fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8> {
         let p = self.world.process_at_rank(to as i32);
         mpi::request::scope(|scope| {
@@ -305,9 +296,6 @@ impl crate::composite::Exchange for Cluster {
     }
     fn size(&self) -> usize {
         Cluster::size(self)
-    }
-    fn exchange(&self, partner: usize, bytes: &[u8]) -> Vec<u8> {
-        Cluster::exchange(self, partner, bytes)
     }
     fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8> {
         Cluster::shift(self, to, bytes, from)

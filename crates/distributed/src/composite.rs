@@ -44,8 +44,6 @@ pub fn sequential(layers: &[Vec<Rgba>]) -> Vec<Rgba> {
 pub trait Exchange {
     fn rank(&self) -> usize;
     fn size(&self) -> usize;
-    /// Send `bytes` to `partner` and receive what it sends back (both call it).
-    fn exchange(&self, partner: usize, bytes: &[u8]) -> Vec<u8>;
     /// Send `bytes` to `to` while receiving the message from `from` (a ring shift within a
     /// group: no deadlock when every member sends a large image at once).
     fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8>;
@@ -222,10 +220,6 @@ pub mod threads {
         }
         fn size(&self) -> usize {
             self.to.len()
-        }
-        fn exchange(&self, partner: usize, bytes: &[u8]) -> Vec<u8> {
-            self.send(partner, bytes);
-            self.receive(partner)
         }
         fn shift(&self, to: usize, bytes: &[u8], from: usize) -> Vec<u8> {
             // (Channels do not block the sender, so sending first cannot deadlock.)

@@ -18,6 +18,7 @@
 //! [`pdf`]: LightProfile::pdf
 
 use crate::pbrt::envmap::{equal_area_sphere_to_square, equal_area_square_to_sphere};
+use crate::texture::bilinear;
 use glam::{Mat3, Vec2, Vec3};
 use prism_core::color::luminance;
 use prism_core::{HdrImage, Rgb};
@@ -25,14 +26,14 @@ use std::f32::consts::PI;
 
 /// How a profile's picture covers directions.
 #[derive(Clone, Debug, PartialEq)]
-pub enum ProfileShape {
+enum ProfileShape {
     /// pbrt-v4's equal-area octahedral square over the whole sphere (`size` x `size`),
     /// row 0 at the top; the light frame's +y (pbrt swaps y and z) is the map's pole.
     Goniometric { size: usize, values: Vec<f32> },
     /// A picture on the plane z = 1 of the profile's frame, spanning `[-half.x, half.x]` x
     /// `[-half.y, half.y]` (in units of that plane), row 0 and column 0 toward -y and -x
     /// (each convention's frame turns the picture its way).
-    Projection { width: usize, height: usize, rgb: Vec<Rgb>, half: Vec2, convention: Convention },
+    Projection { picture: HdrImage, half: Vec2, convention: Convention },
 }
 
 /// Whose projection light: each defines the field of view, the orientation, the lookup and
@@ -58,8 +59,10 @@ pub struct LightProfile {
     /// necessarily orthonormal when the light's transform scales, so results are
     /// normalised).
     from_world: Mat3,
-    /// The inverse: the profile's frame to world directions.
+    /// The inverse: the profile's frame to world directions, and its determinant (for the
+    /// densities of a frame that scales).
     to_world: Mat3,
+    det: f32,
     shape: ProfileShape,
     /// Cumulative distribution over texels (row-major) in proportion to the luminance each
     /// sends out, ending at 1; empty when the picture is black.
@@ -116,10 +119,14 @@ impl LightProfile {
             Convention::Pbrt => Vec2::new(t, t / aspect),
             Convention::Mitsuba => Vec2::new(t, t / aspect),
         };
-        let rgb: Vec<Rgb> = picture.pixels.iter().map(|c| c.max(Rgb::ZERO)).collect();
+        let picture = HdrImage {
+            width: w,
+            height: h,
+            pixels: picture.pixels.iter().map(|c| c.max(Rgb::ZERO)).collect(),
+        };
         // A texel of the plane z = 1 covers `da` of it, and da cos^3 steradians.
         let da = 4.0 * half.x * half.y / (w * h) as f32;
-        let lum = |x: usize, y: usize| luminance(rgb[y * w + x]);
+        let lum = |x: usize, y: usize| luminance(picture.get(x, y));
         let (mut weights, mut power) = (Vec::with_capacity(w * h), 0.0f64);
         for y in 0..h {
             for x in 0..w {
@@ -156,7 +163,7 @@ impl LightProfile {
             Convention::Mitsuba => Vec3::new(-1.0, -1.0, 1.0),
         };
         let frame = to_world * Mat3::from_diagonal(flip);
-        let shape = ProfileShape::Projection { width: w, height: h, rgb, half, convention };
+        let shape = ProfileShape::Projection { picture, half, convention };
         Ok(Self::build(frame, shape, &weights, power as f32))
     }
 
@@ -175,7 +182,8 @@ impl LightProfile {
         } else {
             Vec::new()
         };
-        LightProfile { from_world: to_world.inverse(), to_world, shape, cdf, power }
+        let det = to_world.determinant().abs();
+        LightProfile { from_world: to_world.inverse(), to_world, det, shape, cdf, power }
     }
 
     /// The integral of the luminance of [`LightProfile::value`] over the sphere: the power
@@ -184,40 +192,46 @@ impl LightProfile {
         self.power
     }
 
-    pub fn shape(&self) -> &ProfileShape {
-        &self.shape
-    }
-
     /// The relative intensity toward world direction `w` (unit or not), by channel.
     #[inline]
     pub fn value(&self, w: Vec3) -> Rgb {
-        let Some(d) = (self.from_world * w).try_normalize() else { return Rgb::ZERO };
+        let Some((d, st)) = self.picture_coords(w) else { return Rgb::ZERO };
         match &self.shape {
-            ProfileShape::Goniometric { size, values } => {
-                let uv = equal_area_sphere_to_square(d);
-                let x = ((uv.x * *size as f32) as usize).min(size - 1);
-                let y = ((uv.y * *size as f32) as usize).min(size - 1);
-                Rgb::splat(values[y * size + x])
+            ProfileShape::Goniometric { values, .. } => Rgb::splat(values[self.texel(st)]),
+            ProfileShape::Projection { picture, convention: Convention::Pbrt, .. } => {
+                picture.pixels[self.texel(st)]
             }
-            ProfileShape::Projection { width, height, rgb, half, convention } => {
-                if d.z < 1e-3 {
-                    return Rgb::ZERO;
-                }
-                let p = Vec2::new(d.x / d.z, d.y / d.z);
-                if p.x.abs() > half.x || p.y.abs() > half.y {
-                    return Rgb::ZERO;
-                }
-                let uv = Vec2::new(0.5 + 0.5 * p.x / half.x, 0.5 + 0.5 * p.y / half.y);
-                match convention {
-                    Convention::Pbrt => {
-                        let x = ((uv.x * *width as f32) as usize).min(width - 1);
-                        let y = ((uv.y * *height as f32) as usize).min(height - 1);
-                        rgb[y * width + x]
-                    }
-                    Convention::Mitsuba => bilinear_repeat(rgb, *width, *height, uv) / (d.z * d.z * d.z),
-                }
+            // (The texture lookup counts rows from the bottom.)
+            ProfileShape::Projection { picture, convention: Convention::Mitsuba, .. } => {
+                bilinear(picture, Vec2::new(st.x, 1.0 - st.y)) / (d.z * d.z * d.z)
             }
         }
+    }
+
+    /// The frame direction toward world direction `w`, and where it lands on the picture
+    /// (`[0, 1]^2`, row 0 at `st.y = 0`); `None` outside a projection's picture.
+    #[inline]
+    fn picture_coords(&self, w: Vec3) -> Option<(Vec3, Vec2)> {
+        let d = (self.from_world * w).try_normalize()?;
+        match &self.shape {
+            ProfileShape::Goniometric { .. } => Some((d, equal_area_sphere_to_square(d))),
+            ProfileShape::Projection { half, .. } => {
+                if d.z < 1e-3 {
+                    return None;
+                }
+                let p = Vec2::new(d.x, d.y) / (d.z * *half);
+                (p.x.abs() <= 1.0 && p.y.abs() <= 1.0).then(|| (d, 0.5 + 0.5 * p))
+            }
+        }
+    }
+
+    /// The texel (row-major index) under picture coordinates `st`.
+    #[inline]
+    fn texel(&self, st: Vec2) -> usize {
+        let (cols, rows) = self.grid();
+        let x = ((st.x * cols as f32) as usize).min(cols - 1);
+        let y = ((st.y * rows as f32) as usize).min(rows - 1);
+        y * cols + x
     }
 
     /// A direction drawn in proportion to the emitted luminance: (world direction, relative
@@ -242,28 +256,16 @@ impl LightProfile {
         if self.cdf.is_empty() {
             return 0.0;
         }
-        let Some(d) = (self.from_world * w).try_normalize() else { return 0.0 };
+        let Some((d, st)) = self.picture_coords(w) else { return 0.0 };
         let (cols, rows) = self.grid();
         let n = (cols * rows) as f32;
-        let (st, per_sr) = match &self.shape {
-            ProfileShape::Goniometric { .. } => (equal_area_sphere_to_square(d), n / (4.0 * PI)),
-            ProfileShape::Projection { half, .. } => {
-                if d.z < 1e-3 {
-                    return 0.0;
-                }
-                let p = Vec2::new(d.x / d.z, d.y / d.z);
-                if p.x.abs() > half.x || p.y.abs() > half.y {
-                    return 0.0;
-                }
-                // Uniform over a texel of the plane z = 1: a texel of area da, and
-                // d(omega) = cos^3 dA on that plane.
-                let da = 4.0 * half.x * half.y / n;
-                (Vec2::new(0.5 + 0.5 * p.x / half.x, 0.5 + 0.5 * p.y / half.y), 1.0 / (da * d.z * d.z * d.z))
-            }
+        let per_sr = match &self.shape {
+            ProfileShape::Goniometric { .. } => n / (4.0 * PI),
+            // Uniform over a texel of the plane z = 1: a texel of area da, and
+            // d(omega) = cos^3 dA on that plane.
+            ProfileShape::Projection { half, .. } => n / (4.0 * half.x * half.y * d.z * d.z * d.z),
         };
-        let x = ((st.x * cols as f32) as usize).min(cols - 1);
-        let y = ((st.y * rows as f32) as usize).min(rows - 1);
-        let i = y * cols + x;
+        let i = self.texel(st);
         let p = self.cdf[i] - if i == 0 { 0.0 } else { self.cdf[i - 1] };
         // The profile's frame may scale: convert the density of the frame's unit
         // directions to that of world unit directions.
@@ -272,15 +274,14 @@ impl LightProfile {
 
     /// d(omega_frame) / d(omega_world) at frame direction `d` (1 for a rotation).
     fn jacobian(&self, d: Vec3) -> f32 {
-        let det = self.to_world.determinant().abs();
         let len = (self.to_world * d).length();
-        if det > 0.0 { len * len * len / det } else { 0.0 }
+        if self.det > 0.0 { len * len * len / self.det } else { 0.0 }
     }
 
     fn grid(&self) -> (usize, usize) {
         match &self.shape {
             ProfileShape::Goniometric { size, .. } => (*size, *size),
-            ProfileShape::Projection { width, height, .. } => (*width, *height),
+            ProfileShape::Projection { picture, .. } => (picture.width, picture.height),
         }
     }
 }
@@ -297,19 +298,6 @@ fn check_finite(img: &HdrImage) -> Result<(), String> {
     } else {
         Err("the picture has infinite or not-a-number values, which no light can emit".into())
     }
-}
-
-/// Bilinear lookup with texel centres at half-integers, wrapping round at the edges.
-fn bilinear_repeat(rgb: &[Rgb], w: usize, h: usize, uv: Vec2) -> Rgb {
-    let x = uv.x * w as f32 - 0.5;
-    let y = uv.y * h as f32 - 0.5;
-    let (x0, y0) = (x.floor(), y.floor());
-    let (fx, fy) = (x - x0, y - y0);
-    let wrap = |i: f32, n: usize| (i as i64).rem_euclid(n as i64) as usize;
-    let at = |x: f32, y: f32| rgb[wrap(y, h) * w + wrap(x, w)];
-    let top = at(x0, y0).lerp(at(x0 + 1.0, y0), fx);
-    let bot = at(x0, y0 + 1.0).lerp(at(x0 + 1.0, y0 + 1.0), fx);
-    top.lerp(bot, fy)
 }
 
 #[cfg(test)]

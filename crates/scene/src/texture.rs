@@ -108,7 +108,7 @@ fn square_wave_mean(x: f32, w: f32) -> Option<f32> {
 
 /// Bilinear lookup with wrapping; v = 0 is the bottom row (OBJ and glTF flip differently:
 /// loaders convert to this convention).
-fn bilinear(img: &HdrImage, uv: Vec2) -> Rgb {
+pub(crate) fn bilinear(img: &HdrImage, uv: Vec2) -> Rgb {
     if img.width == 0 || img.height == 0 {
         return Rgb::ZERO;
     }
