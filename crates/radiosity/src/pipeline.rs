@@ -74,12 +74,14 @@ fn far_distance(input: &SceneSurfaces) -> f32 {
 
 pub use crate::solve::{SceneProgress, quiet};
 
+/// The result of an `_until` solve given no flag, which nothing can stop.
+fn uncancelled<T>(r: Result<Option<T>>) -> Result<T> {
+    r.map(|o| o.expect("only a raised flag stops the set-up, and there is none"))
+}
+
 /// Solves `scene`, reporting progress to `progress`.
 pub fn solve_scene(scene: &Scene, s: &Settings, progress: &mut SceneProgress) -> Result<Solved> {
-    match solve_scene_until(scene, s, progress, None)? {
-        Some(solved) => Ok(solved),
-        None => unreachable!("only a raised flag stops the set-up, and there is none"),
-    }
+    uncancelled(solve_scene_until(scene, s, progress, None))
 }
 
 /// [`solve_scene`] that an interactive viewer can abandon before the first shot, when
@@ -164,10 +166,7 @@ pub fn solve_hierarchy(
     s: &SolveSettings,
     progress: &mut SceneProgress,
 ) -> Result<Solution> {
-    match solve_hierarchy_until(h, t, scene, far, sizes, s, progress, None)? {
-        Some(solution) => Ok(solution),
-        None => unreachable!("only a raised flag stops the set-up, and there is none"),
-    }
+    uncancelled(solve_hierarchy_until(h, t, scene, far, sizes, s, progress, None))
 }
 
 /// [`solve_hierarchy`], `Ok(None)` when `cancel` is raised between the direct light and the

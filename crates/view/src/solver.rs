@@ -76,7 +76,8 @@ impl Solver {
                 let start = Instant::now();
                 let mut shown: Option<Instant> = None;
                 let mut report = |p: &Progress, h: &Hierarchy| {
-                    if !keep_going() || thread_stop.load(Ordering::SeqCst) {
+                    // (The solve itself stops on `thread_stop`, passed below.)
+                    if !keep_going() {
                         return false;
                     }
                     if let Progress::Shot { shot, shot_fraction, radiosity } = p {

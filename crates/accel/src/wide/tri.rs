@@ -3,7 +3,7 @@
 
 use super::lanes::{F4, LaneMath, Lanes};
 use super::{
-    Closest, MAX_ITEMS, WideBvhN, WideNodeN, any_dispatch, closest_dispatch, is_leaf_ref, leaf_parts,
+    BoxRay, Closest, MAX_ITEMS, WideBvhN, WideNodeN, any_core, closest_core, is_leaf_ref, leaf_parts,
     leaf_ref,
 };
 use crate::bvh::Bvh;
@@ -292,9 +292,9 @@ impl<const W: usize> WideTriangleBvhN<W> {
             return unsafe { super::tri_avx::closest_hit(self, ray) };
         }
         let tr = TriRay::<F4>::new(ray);
-        closest_dispatch(
+        // (AVX2 took the ray above: the baseline box test is the one left.)
+        closest_core::<BoxRay<F4>, W>(
             &self.nodes,
-            false,
             ray,
             |first, count, st| self.leaf_closest(first, count, &tr, st),
             |first, _| super::prefetch(self.packets.as_ptr().wrapping_add(first), 3),
@@ -321,7 +321,7 @@ impl<const W: usize> WideTriangleBvhN<W> {
         }
         // Made at the first leaf: many shadow rays enter none.
         let mut tr = None;
-        any_dispatch(&self.nodes, false, ray, |first, count| {
+        any_core::<BoxRay<F4>, W>(&self.nodes, ray, |first, count| {
             self.leaf_any(first, count, tr.get_or_insert_with(|| TriRay::<F4>::new(ray)))
         })
     }

@@ -390,7 +390,7 @@ fn extract_level<T: Sample>(
     // Whether to skip a plane: the flag was raised (remembered, so that a flag lowered
     // meanwhile cannot make a pass with skipped planes look complete).
     let skip = || {
-        let raised = cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+        let raised = crate::render::stopped(cancel);
         if raised {
             skipped.store(true, Ordering::Relaxed);
         }
