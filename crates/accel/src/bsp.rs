@@ -12,9 +12,9 @@
 
 mod geometry;
 
-pub use geometry::{Side, polygon_area};
+pub use geometry::{Side, polygon_area, split};
 
-use geometry::{classify, fit_plane, split};
+use geometry::{classify, fit_plane};
 use glam::{Vec3, Vec3A};
 use prism_core::Ray;
 use prism_core::shape::{InsideTest, Plane, Polygon};

@@ -8,6 +8,7 @@
 
 use glam::{Vec3, Vec3A};
 use prism_accel::BspTree;
+use prism_accel::bsp::split;
 use prism_core::Aabb;
 use prism_core::shape::Plane;
 
@@ -64,10 +65,10 @@ fn walk(
     let node = &tree.nodes()[n];
     let mut poly = plane_in_box(&node.plane, bounds, eps);
     for side in path.iter() {
-        poly = clip(&poly, side, eps);
+        poly = keep(&poly, side, eps);
     }
     if poly.len() >= 3 {
-        out.planes.push(poly.into_iter().map(Vec3::from).collect());
+        out.planes.push(poly);
     }
     for (child, sign) in [(node.front, 1.0), (node.back, -1.0)] {
         match child {
@@ -83,43 +84,32 @@ fn walk(
 
 /// The part of `plane` inside `bounds`: a square on the plane larger than the box, clipped
 /// by the box's six faces.
-fn plane_in_box(plane: &Plane, bounds: &Aabb, eps: f32) -> Vec<Vec3A> {
+fn plane_in_box(plane: &Plane, bounds: &Aabb, eps: f32) -> Vec<Vec3> {
     let n = plane.normal;
     let c = bounds.center();
     let c = c - n * plane.signed_distance(c);
     let r = bounds.extent().length().max(eps);
     let u = Vec3A::from(Vec3::from(n).any_orthonormal_vector());
     let v = n.cross(u);
-    let mut poly = vec![c + (u + v) * r, c + (v - u) * r, c - (u + v) * r, c + (u - v) * r];
+    let mut poly: Vec<Vec3> =
+        [c + (u + v) * r, c + (v - u) * r, c - (u + v) * r, c + (u - v) * r].map(Vec3::from).to_vec();
     for a in 0..3 {
         let mut e = Vec3A::ZERO;
         e[a] = 1.0;
         // Inside: x[a] >= min[a] and x[a] <= max[a].
         let lo = Plane { normal: e, d: -bounds.min[a] };
         let hi = Plane { normal: -e, d: bounds.max[a] };
-        poly = clip(&poly, &(lo, 1.0), eps);
-        poly = clip(&poly, &(hi, 1.0), eps);
+        poly = keep(&poly, &(lo, 1.0), eps);
+        poly = keep(&poly, &(hi, 1.0), eps);
     }
     poly
 }
 
-/// Sutherland-Hodgman: the part of a convex polygon on `side` (within `eps` counts as on it).
-fn clip(poly: &[Vec3A], side: &Side, eps: f32) -> Vec<Vec3A> {
-    let (plane, sign) = side;
-    let d: Vec<f32> = poly.iter().map(|&p| sign * plane.signed_distance(p)).collect();
-    let mut out = Vec::with_capacity(poly.len() + 1);
-    for i in 0..poly.len() {
-        let j = (i + 1) % poly.len();
-        let (ina, inb) = (d[i] >= -eps, d[j] >= -eps);
-        if ina {
-            out.push(poly[i]);
-        }
-        if ina != inb {
-            let t = d[i] / (d[i] - d[j]);
-            out.push(poly[i] + (poly[j] - poly[i]) * t);
-        }
-    }
-    out
+/// The part of a convex polygon on `side` (within `eps` counts as on it), by the BSP
+/// tree's own polygon split.
+fn keep(poly: &[Vec3], side: &Side, eps: f32) -> Vec<Vec3> {
+    let (front, back) = split(poly, &side.0, eps);
+    if side.1 > 0.0 { front } else { back }
 }
 
 #[cfg(test)]

@@ -70,7 +70,7 @@ pub(crate) fn classify(v: &[Vec3], plane: &Plane, eps: f32) -> Side {
 /// Split a convex polygon that spans the plane into its front and back pieces. Vertices
 /// within `eps` of the plane go to both pieces; each edge crossing from one side to the
 /// other is cut where it meets the plane, and the cut point goes to both.
-pub(crate) fn split(v: &[Vec3], plane: &Plane, eps: f32) -> (Vec<Vec3>, Vec<Vec3>) {
+pub fn split(v: &[Vec3], plane: &Plane, eps: f32) -> (Vec<Vec3>, Vec<Vec3>) {
     let d: Vec<f32> = v.iter().map(|&p| plane.signed_distance(Vec3A::from(p))).collect();
     let (mut front, mut back) = (Vec::new(), Vec::new());
     for i in 0..v.len() {
