@@ -474,6 +474,33 @@ impl Grid {
         }
     }
 
+    /// The blocks of the implicit tree [`Grid::blocks`] descends, `depth` levels down
+    /// (depth 1: the whole grid; blocks of one cell stop early), leaving out blocks that
+    /// hold no primitive: deep enough, exactly the occupied cells (for drawing the grid).
+    pub fn occupied_blocks_at(&self, depth: u32) -> Vec<Aabb> {
+        let mut out = Vec::new();
+        if self.is_empty() || depth == 0 {
+            return out;
+        }
+        let occupied = |lo: [u32; 3], hi: [u32; 3]| {
+            (lo[2]..hi[2])
+                .any(|z| (lo[1]..hi[1]).any(|y| (lo[0]..hi[0]).any(|x| !self.cell([x, y, z]).is_empty())))
+        };
+        let mut stack = vec![([0u32; 3], self.res, 1u32)];
+        while let Some((lo, hi, d)) = stack.pop() {
+            if d == depth || (0..3).all(|a| hi[a] - lo[a] == 1) {
+                if occupied(lo, hi) {
+                    out.push(self.block_box(lo, hi, 0.0));
+                }
+                continue;
+            }
+            let ((l1, h1), (l2, h2)) = split_block(lo, hi);
+            stack.push((l2, h2, d + 1));
+            stack.push((l1, h1, d + 1));
+        }
+        out
+    }
+
     /// Visit every cell whose box `enter` accepts, by halving blocks of cells (an implicit
     /// tree over the grid), so a small region costs a few box tests, not one per cell.
     fn blocks(&self, mut enter: impl FnMut(&Aabb) -> bool, mut cell: impl FnMut(usize)) {

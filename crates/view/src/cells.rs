@@ -112,39 +112,7 @@ pub fn octree_cells_at(o: &prism_accel::Octree, depth: u32) -> Vec<Aabb> {
 /// single cells. Blocks that hold no primitive are left out, so deep enough the boxes are
 /// exactly the occupied cells, the ones a ray's walk tests primitives in.
 pub fn grid_cells_at(grid: &prism_accel::Grid, depth: u32) -> Vec<Aabb> {
-    let mut out = Vec::new();
-    if grid.is_empty() || depth == 0 {
-        return out;
-    }
-    let occupied = |lo: [u32; 3], hi: [u32; 3]| {
-        (lo[2]..hi[2])
-            .any(|z| (lo[1]..hi[1]).any(|y| (lo[0]..hi[0]).any(|x| !grid.cell([x, y, z]).is_empty())))
-    };
-    let mut stack = vec![([0u32; 3], grid.resolution(), 1u32)];
-    while let Some((lo, hi, d)) = stack.pop() {
-        let size = [0, 1, 2].map(|a| hi[a] - lo[a]);
-        if d == depth || size == [1, 1, 1] {
-            if occupied(lo, hi) {
-                let last = grid.cell_bounds([hi[0] - 1, hi[1] - 1, hi[2] - 1]);
-                out.push(Aabb { min: grid.cell_bounds(lo).min, max: last.max });
-            }
-            continue;
-        }
-        let a = if size[0] >= size[1] && size[0] >= size[2] {
-            0
-        } else if size[1] >= size[2] {
-            1
-        } else {
-            2
-        };
-        let mid = lo[a] + size[a] / 2;
-        let (mut first_hi, mut second_lo) = (hi, lo);
-        first_hi[a] = mid;
-        second_lo[a] = mid;
-        stack.push((second_lo, hi, d + 1));
-        stack.push((lo, first_hi, d + 1));
-    }
-    out
+    grid.occupied_blocks_at(depth)
 }
 
 /// Draw `boxes` over `image` seen through `rc`, in the cells' colour.
